@@ -1,0 +1,52 @@
+"""dubtour: shortest Dubins paths and optimal target touring for fixed-wing UAVs.
+
+Conventions, stated once for the whole package:
+
+- A state is (x, y, heading). Positions are in any one length unit (the radius uses the same
+  unit); the heading is in radians, counter-clockwise from +x ("east").
+- Words: L = turn left (counter-clockwise), R = turn right (clockwise), S = straight.
+- For touring, alpha is the heading along the straight constraint segment through the target.
+- Compass headings (0 = north, clockwise) and degrees appear only at the edges (CLI, exports).
+"""
+
+from .dubins import (
+    candidate_lengths,
+    segment_table,
+    shortest_length,
+    shortest_length_gradient,
+    shortest_table,
+)
+from .errors import (
+    DubtourError,
+    InvalidParameterError,
+    InvalidRadiusError,
+    InvalidStateError,
+    UnknownWordError,
+)
+from .path import Control, DubinsPath, Segment, TurningCircle, candidates, shortest_path
+from .words import FAMILIES, WORDS, parse_words
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "FAMILIES",
+    "WORDS",
+    "Control",
+    "DubinsPath",
+    "DubtourError",
+    "InvalidParameterError",
+    "InvalidRadiusError",
+    "InvalidStateError",
+    "Segment",
+    "TurningCircle",
+    "UnknownWordError",
+    "__version__",
+    "candidate_lengths",
+    "candidates",
+    "parse_words",
+    "segment_table",
+    "shortest_length",
+    "shortest_length_gradient",
+    "shortest_path",
+    "shortest_table",
+]

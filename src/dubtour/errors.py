@@ -1,0 +1,27 @@
+"""Exceptions raised by dubtour.
+
+Every failure caused by the caller's input is a :class:`DubtourError` (a ``ValueError``),
+with a message that names the offending field and the value received.
+"""
+
+from __future__ import annotations
+
+
+class DubtourError(ValueError):
+    """Base class of every input error raised by dubtour."""
+
+
+class InvalidStateError(DubtourError):
+    """A state (x, y, heading) has the wrong shape or a non-finite entry."""
+
+
+class InvalidRadiusError(DubtourError):
+    """A turning radius is not a positive finite number."""
+
+
+class UnknownWordError(DubtourError):
+    """A word or word family is not one dubtour knows."""
+
+
+class InvalidParameterError(DubtourError):
+    """Some other parameter is out of its domain."""

@@ -1,0 +1,77 @@
+"""Input checks shared by the whole package: one place, one wording for each error."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .errors import InvalidParameterError, InvalidRadiusError, InvalidStateError
+
+
+def _shape_text(a: np.ndarray) -> str:
+    return str(tuple(a.shape))
+
+
+def as_states(value: Any, name: str) -> np.ndarray:
+    """Return ``value`` as a float array of shape (..., 3), or raise naming ``name``."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidStateError(
+            f"{name}: expected (x, y, heading) numbers, got {value!r}"
+        ) from None
+    if arr.ndim == 0 or arr.shape[-1] != 3:
+        raise InvalidStateError(
+            f"{name}: expected shape (3,) or (N, 3) for (x, y, heading), got {_shape_text(arr)}"
+        )
+    if not np.all(np.isfinite(arr)):
+        bad = arr.reshape(-1, 3)[~np.all(np.isfinite(arr.reshape(-1, 3)), axis=1)][0]
+        raise InvalidStateError(f"{name}: every entry must be finite, got {tuple(bad.tolist())}")
+    return arr
+
+
+def as_point(value: Any, name: str) -> np.ndarray:
+    """Return ``value`` as a finite float array of shape (2,), or raise naming ``name``."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidStateError(f"{name}: expected (x, y) numbers, got {value!r}") from None
+    if arr.shape != (2,):
+        raise InvalidStateError(f"{name}: expected shape (2,) for (x, y), got {_shape_text(arr)}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidStateError(f"{name}: every entry must be finite, got {tuple(arr.tolist())}")
+    return arr
+
+
+def as_radius(value: Any, name: str = "radius") -> np.ndarray | float:
+    """Return a positive finite radius (a float, or an array for per-pair radii)."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidRadiusError(f"{name}: expected a positive number, got {value!r}") from None
+    bad = ~(np.isfinite(arr) & (arr > 0))
+    if np.any(bad):
+        shown = arr if arr.ndim == 0 else arr[bad].ravel()[0]
+        raise InvalidRadiusError(f"{name}: must be positive and finite, got {float(shown)!r}")
+    return float(arr) if arr.ndim == 0 else arr
+
+
+def as_length(value: Any, name: str) -> float:
+    """Return a finite float (any sign), or raise naming ``name``."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(f"{name}: expected a number, got {value!r}") from None
+    if not np.isfinite(x):
+        raise InvalidParameterError(f"{name}: must be finite, got {x!r}")
+    return x
+
+
+def as_choice(value: Any, name: str, choices: tuple[str, ...]) -> str:
+    """Return ``value`` if it is one of ``choices``, else raise listing them."""
+    if not isinstance(value, str) or value not in choices:
+        raise InvalidParameterError(
+            f"{name}: expected one of {', '.join(choices)}, got {value!r}"
+        )
+    return value
