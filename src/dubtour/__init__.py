@@ -24,6 +24,7 @@ from .errors import (
     UnknownWordError,
 )
 from .path import Control, DubinsPath, Segment, TurningCircle, candidates, shortest_path
+from .tour import Breakpoint, TourProblem, TourResult, solve_tour
 from .words import FAMILIES, WORDS, parse_words
 
 __version__ = "0.1.0"
@@ -37,7 +38,10 @@ __all__ = [
     "InvalidParameterError",
     "InvalidRadiusError",
     "InvalidStateError",
+    "Breakpoint",
     "Segment",
+    "TourProblem",
+    "TourResult",
     "TurningCircle",
     "UnknownWordError",
     "__version__",
@@ -49,4 +53,5 @@ __all__ = [
     "shortest_length_gradient",
     "shortest_path",
     "shortest_table",
+    "solve_tour",
 ]

@@ -16,6 +16,7 @@ from . import __version__
 from .dubins import candidate_lengths
 from .errors import DubtourError
 from .path import shortest_path
+from .tour import METHODS, solve_tour
 from .words import WORDS, parse_words
 
 PLOT_SUFFIXES = (".png", ".svg", ".pdf")
@@ -117,7 +118,17 @@ radius_option = click.option(
 )
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Group(click.Group):
+    """Turns the library's input errors into clean usage errors (message, exit status 2)."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except DubtourError as exc:
+            raise click.UsageError(str(exc), ctx) from None
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="dubtour")
 def main() -> None:
     """Shortest Dubins paths and optimal target touring for fixed-wing UAVs.
@@ -171,6 +182,95 @@ def path(start, goal, radius, words, as_json, plot):
         f"{w} {v:.6g}" if v is not None else f"{w} -" for w, v in cands.items()))
     if plot:
         click.echo(f"wrote {plot}")
+
+
+def _echo_tour(result) -> None:
+    click.echo(f"heading alpha* = {result.heading:.10g} rad ({result.heading_deg:.6g} deg), "
+               f"{result.optimum}")
+    click.echo(f"length {result.length:.10g} = legs {result.legs_length:.10g} + segment "
+               f"{result.problem.segment_length:.10g}")
+    click.echo(f"inbound  {result.inbound.word} {result.inbound.length:.10g}   "
+               f"outbound {result.outbound.word} {result.outbound.length:.10g}")
+    click.echo(f"{len(result.breakpoints)} breakpoints of L, {result.evaluations} evaluations "
+               f"of L ({result.method})")
+
+
+@main.command()
+@click.option("--start", "-s", type=STATE, required=True, help="Start state X,Y,H.")
+@click.option("--goal", "-g", type=STATE, required=True, help="Goal state X,Y,H.")
+@click.option("--target", "-t", type=POINT, required=True, help="Target point X,Y.")
+@radius_option
+@click.option("--approach", "approach", type=float, default=0.0, show_default=True,
+              help="la: straight distance flown toward the target before it.")
+@click.option("--depart", "depart", type=float, default=0.0, show_default=True,
+              help="lb: straight distance after the target (negative: leave before it).")
+@words_option
+@click.option("--method", type=click.Choice(METHODS), default="exact", show_default=True,
+              help="exact: global optimum; paper: the paper's hybrid algorithm; grid: dense "
+                   "sampling.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@click.option("--plot", type=click.Path(dir_okay=False), help="Picture of the tour.")
+@click.option("--plot-cost", type=click.Path(dir_okay=False),
+              help="Picture of L(alpha) with breakpoints and the optimum.")
+def tour(start, goal, target, radius, approach, depart, words, method, as_json, plot,
+         plot_cost):
+    """Optimal tour from START to GOAL through TARGET, choosing the heading alpha there.
+
+    The vehicle flies straight with heading alpha from APPROACH before the target to DEPART
+    after it (approach + depart >= 0).
+
+    Example: dubtour tour --start 0,0,90 --goal 0,-1,-90 --target 0.5,-0.5 --radius 1
+    --approach 1 --depart -0.5 --words ccc
+    """
+    check_output(plot, "--plot", PLOT_SUFFIXES)
+    check_output(plot_cost, "--plot-cost", PLOT_SUFFIXES)
+    result = solve_tour(start, goal, target, radius, approach=approach, depart=depart,
+                        words=words, method=method)
+    if plot or plot_cost:
+        from .plot import plot_cost as draw_cost
+        from .plot import plot_tour
+
+        if plot:
+            plot_tour(result, plot)
+        if plot_cost:
+            draw_cost(result, plot_cost)
+    if as_json:
+        click.echo(json.dumps(result.to_dict(), indent=2))
+        return
+    _echo_tour(result)
+    for name in (plot, plot_cost):
+        if name:
+            click.echo(f"wrote {name}")
+
+
+@main.command()
+@click.option("--out", type=click.Path(file_okay=False), default="dubtour-demo",
+              show_default=True, help="Folder for the figures (created if missing).")
+@click.option("--no-plots", is_flag=True, help="Print the table only.")
+def demo(out, no_plots):
+    """Reproduce the paper's Section VI: table of printed vs computed optima, and figures."""
+    from . import demo as paper
+
+    data = paper.rows()
+    click.echo("Wong, Kapila & Vaidyanathan (CDC 2004), Section VI: la = 1, lb = -0.5, r = 1\n")
+    click.echo(paper.table(data))
+    click.echo("\n" + paper.NOTE)
+    if no_plots:
+        return
+    from .plot import plot_cost, plot_tour
+
+    os.makedirs(out, exist_ok=True)
+    written = []
+    for r in data:
+        stem = r["scenario"].replace("Fig. 1", "fig1").replace("(", "").replace(")", "")
+        stem = f"{stem}-{r['words']}"
+        res = r["result"]
+        title = (f"{r['scenario']} ({r['words']}): alpha* = {res.heading:.4f}, "
+                 f"L = {res.length:.4f} (legs {res.legs_length:.4f}), {res.optimum}")
+        plot_tour(res, os.path.join(out, f"{stem}-tour.png"), title)
+        plot_cost(res, os.path.join(out, f"{stem}-cost.png"), title)
+        written += [f"{stem}-tour.png", f"{stem}-cost.png"]
+    click.echo(f"\nwrote {len(written)} figures to {out}/: " + ", ".join(written))
 
 
 if __name__ == "__main__":  # pragma: no cover

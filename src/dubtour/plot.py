@@ -6,14 +6,12 @@ matplotlib is imported inside the functions, so importing dubtour never pays for
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Sequence
 
 import numpy as np
 
+from .atomic import atomic_path
 from .path import DubinsPath
-
-_WORD_COLOURS = {"start": "tab:blue", "goal": "tab:green"}
 
 
 def _pyplot():
@@ -52,18 +50,10 @@ def draw_path(ax, path: DubinsPath, colour: str = "tab:blue", label: str | None 
 
 
 def save_figure(fig, filename: str | os.PathLike) -> None:
-    """Write ``fig`` atomically: a temporary file in the same folder, then a rename."""
-    filename = os.fspath(filename)
-    folder = os.path.dirname(os.path.abspath(filename))
-    ext = os.path.splitext(filename)[1].lower()
-    fd, tmp = tempfile.mkstemp(prefix=".dubtour-", suffix=ext, dir=folder)
-    os.close(fd)
+    """Write ``fig`` atomically (the format follows the file's suffix) and close it."""
     try:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
-        os.replace(tmp, filename)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+        with atomic_path(filename) as tmp:
+            fig.savefig(tmp, dpi=120, bbox_inches="tight")
     finally:
         _pyplot().close(fig)
 
@@ -80,4 +70,71 @@ def plot_path(path: DubinsPath, goal: Sequence[float], filename, title: str | No
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     ax.set_title(title or f"{path.word}, length {path.length:.6g} (r = {path.radius:g})")
+    save_figure(fig, filename)
+
+
+def _draw_tour(ax, result, title: str | None = None) -> None:
+    p = result.problem
+    a, b = result.segment
+    size = 0.5 * p.radius
+    draw_path(ax, result.inbound, "tab:blue", f"inbound {result.inbound.word}")
+    ax.plot([a[0], b[0]], [a[1], b[1]], "-", color="tab:orange", lw=4, alpha=0.8,
+            label=f"constraint segment {p.segment_length:.4g}")
+    draw_path(ax, result.outbound, "tab:green", f"outbound {result.outbound.word}")
+    ax.plot([p.target[0]], [p.target[1]], "*", color="tab:red", ms=14, label="target")
+    draw_state(ax, p.start, "black", "start", size)
+    draw_state(ax, p.goal, "tab:purple", "goal", size)
+    for name, s in (("A", a), ("B", b)):
+        ax.annotate(name, (s[0], s[1]), textcoords="offset points", xytext=(6, 6))
+    ax.set_aspect("equal")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=7)
+    ax.set_title(title or (f"alpha* = {result.heading:.4f} rad, L = {result.length:.4f} "
+                           f"(legs {result.legs_length:.4f}), {result.optimum}"), fontsize=9)
+
+
+def plot_tour(result, filename, title: str | None = None) -> None:
+    """Write a picture of a tour: legs with turning circles, constraint segment, target."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 7))
+    _draw_tour(ax, result, title)
+    save_figure(fig, filename)
+
+
+def _draw_cost(ax, result, samples: int = 4000) -> None:
+    p = result.problem
+    alpha = np.linspace(0.0, 2 * np.pi, samples)
+    cost = np.asarray(p.length(alpha), dtype=float)
+    # Break the line at jumps so discontinuities show as gaps, not vertical strokes.
+    jump = np.abs(np.diff(cost)) > 0.2 * p.radius
+    xs = np.insert(alpha, np.nonzero(jump)[0] + 1, np.nan)
+    ys = np.insert(cost, np.nonzero(jump)[0] + 1, np.nan)
+    ax.plot(xs, ys, "-", color="tab:blue", lw=1.5, label="L(alpha)")
+    kinds = {"word-change": ("tab:gray", ":"), "wrap": ("tab:red", "--"),
+             "appear": ("tab:green", "--"), "disappear": ("tab:purple", "--")}
+    seen = set()
+    for bp in result.breakpoints:
+        colour, style = kinds.get(bp.kind, ("k", ":"))
+        ax.axvline(bp.alpha, color=colour, ls=style, lw=0.8,
+                   label=None if bp.kind in seen else f"breakpoint: {bp.kind}")
+        seen.add(bp.kind)
+    ax.plot([result.heading], [result.length], "o", color="tab:red", ms=8,
+            label=f"optimum ({result.optimum}) {result.heading:.4f}, {result.length:.4f}")
+    finite = cost[np.isfinite(cost)]
+    if finite.size:
+        lo, hi = finite.min(), finite.max()
+        ax.set_ylim(lo - 0.05 * (hi - lo + 1), hi + 0.05 * (hi - lo + 1))
+    ax.set_xlim(0, 2 * np.pi)
+    ax.set_xlabel("alpha (rad)")
+    ax.set_ylabel("tour length L")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=7)
+
+
+def plot_cost(result, filename, title: str | None = None, samples: int = 4000) -> None:
+    """Write L(alpha) over [0, 2 pi) with the breakpoints and the optimum marked."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    _draw_cost(ax, result, samples)
+    ax.set_title(title or f"L(alpha), words {','.join(result.problem.words)}", fontsize=9)
     save_figure(fig, filename)
