@@ -53,9 +53,9 @@ class DubinsPath:
     ``params`` are the segment lengths divided by the radius (the turn angles of the arcs, in
     radians). Build one with :func:`shortest_path`.
 
-    >>> path = shortest_path((0, 0, 0), (1, 3, np.pi / 2), 1.0)
-    >>> path.word, [round(s, 6) for s in path.segment_lengths]
-    ('LSL', [1.570796, 2.0, 0.0])
+    >>> path = shortest_path((0, 0, 0), (2, 4, np.pi), 1.0)
+    >>> path.word, [round(s / np.pi, 6) for s in path.params], round(path.length, 6)
+    ('LSL', [0.25, 0.900316, 0.75], 5.970019)
     """
 
     start: tuple[float, float, float]
