@@ -55,7 +55,7 @@ class DubinsPath:
 
     >>> path = shortest_path((0, 0, 0), (2, 4, np.pi), 1.0)
     >>> path.word, [round(s / np.pi, 6) for s in path.params], round(path.length, 6)
-    ('LSL', [0.25, 0.900316, 0.75], 5.970019)
+    ('LSL', [0.25, 0.900316, 0.75], 5.97002)
     """
 
     start: tuple[float, float, float]
