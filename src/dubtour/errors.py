@@ -25,3 +25,11 @@ class UnknownWordError(DubtourError):
 
 class InvalidParameterError(DubtourError):
     """Some other parameter is out of its domain."""
+
+
+class InvalidQuantityError(InvalidParameterError):
+    """A quantity is not a finite number followed by one of the accepted units."""
+
+
+class MissingOriginError(DubtourError):
+    """A geographic output was asked for a track that has no latitude/longitude (no origin)."""
