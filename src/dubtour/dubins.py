@@ -5,8 +5,11 @@ to the origin, the line to the goal is the x axis and lengths are divided by the
 pair of states becomes (d, alpha, beta). Each word then has a closed-form solution giving the
 three normalised segment lengths (t, p, q); the path length is r (t + p + q).
 
-The batch kernel :func:`segment_table` is the single source of truth: the scalar API, the
-gradients, the touring solver and the CLI all call it.
+The word formulas live in one place, the solvers below, and both batch entry points run them:
+:func:`segment_table` (the truth behind the scalar API, the gradients, the touring solver and
+the CLI) keeps every segment, :func:`shortest_length` keeps only the shortest sum. The kernel
+works on chunks of :data:`CHUNK` pairs in work arrays allocated once per call, so its memory
+does not grow with the batch; ``docs/benchmarks.md`` records what each choice bought.
 """
 
 from __future__ import annotations
@@ -26,15 +29,34 @@ WRAP_SNAP = 1e-10
 #: Tolerance on the existence tests (p^2 >= 0 for LSR/RSL, |cos| <= 1 for CCC).
 EXIST_TOL = 1e-10
 
-#: Chunk size of the batch kernel: small enough that its temporaries stay in cache.
-CHUNK = 4096
+#: Chunk size of the batch kernel: large enough to amortise the cost of a NumPy call (about
+#: 0.3 us, some 200 calls a chunk), small enough that the work arrays stay in the L2 cache.
+CHUNK = 8192
+
+_LSL, _RSR, _LSR, _RSL, _RLR, _LRL = range(6)
+_CCC_MAX = 1.0 + EXIST_TOL  # a CCC word exists where |cos of its middle arc| <= this
+
+
+def _wrap(x: np.ndarray, tmp: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """:func:`mod2pi` of ``x`` into ``out`` (which may be ``x``), with the scratch ``tmp``.
+
+    Counting the turns of x + WRAP_SNAP instead of x does the snap without a masked store,
+    the slowest NumPy step here: a value within WRAP_SNAP below a full turn gets one turn
+    more, its remainder falls in [-WRAP_SNAP, 0) and the clamp sends it to 0. Every other
+    value gets the same turn count, hence the same bits, as x - 2 pi floor(x / 2 pi).
+    """
+    np.add(x, WRAP_SNAP, tmp)
+    np.multiply(tmp, _INV_TWO_PI, tmp)
+    np.floor(tmp, tmp)
+    np.multiply(tmp, TWO_PI, tmp)
+    np.subtract(x, tmp, out)
+    return np.maximum(out, 0.0, out=out)
 
 
 def mod2pi(x: np.ndarray) -> np.ndarray:
     """``x`` wrapped into [0, 2 pi), with values a rounding error below 2 pi sent to 0."""
-    y = x - TWO_PI * np.floor(x * _INV_TWO_PI)
-    y[y >= TWO_PI - WRAP_SNAP] = 0.0
-    return y
+    x = np.asarray(x, dtype=float)
+    return _wrap(x, np.empty_like(x), np.empty_like(x))
 
 
 class Frame(NamedTuple):
@@ -50,101 +72,292 @@ class Frame(NamedTuple):
     cab: np.ndarray
 
 
+class _Work:
+    """The kernel's work arrays for one chunk: the frame, the shared intermediates, scratch.
+
+    Allocated once per call and reused for every chunk (:meth:`head` gives views for a
+    shorter last chunk), so the kernel's memory is a constant number of chunks. A CCC word is
+    solved on the pairs where it exists, in the first k entries of the ``*_s`` arrays.
+    """
+
+    _FIELDS = (
+        # the frame (see Frame)
+        "d", "a", "b", "sa", "ca", "sb", "cb", "cab",
+        # shared by several words, see _share
+        "ab", "x2", "same", "mixed", "ccc", "ds", "y2", "cs",
+        "theta_l", "u_l", "theta_r", "u_r",
+        # scratch
+        "t", "p", "q", "p2", "tmp", "c", "c_s", "u_s", "ab_s", "t_s", "p_s", "q_s",
+    )  # fmt: skip
+
+    def __init__(self, n: int, arrays: dict[str, np.ndarray] | None = None) -> None:
+        self.n = n
+        if arrays is None:
+            arrays = {name: np.empty(n) for name in self._FIELDS}
+            # atan2 is twice as fast on two arrays as on a number and an array
+            arrays["minus2"] = np.full(n, -2.0)
+            arrays["plus2"] = np.full(n, 2.0)
+        self.__dict__.update(arrays)
+        self._arrays = arrays
+
+    def head(self, k: int) -> _Work:
+        """The same arrays cut to their first ``k`` entries."""
+        if k == self.n:
+            return self
+        return _Work(k, {name: arr[:k] for name, arr in self._arrays.items()})
+
+    def frame(self) -> Frame:
+        return Frame(self.d, self.a, self.b, self.sa, self.ca, self.sb, self.cb, self.cab)
+
+
+def _sincos(theta: np.ndarray, s: np.ndarray, c: np.ndarray, tmp: np.ndarray) -> None:
+    """sin and cos of ``theta`` into ``s`` and ``c``, through t = tan(theta / 2).
+
+    NumPy's float64 tan is SIMD-vectorised and its sin and cos are not (1.4 against 2 x 9 ns a
+    value here). sin = 2t / (1 + t^2) and cos = (1 - t^2) / (1 + t^2) stay within 3 ulp of
+    them for every heading, including theta = pi, where t is about 1e16 and t^2 does not
+    overflow.
+    """
+    np.multiply(theta, 0.5, tmp)
+    np.tan(tmp, tmp)
+    np.multiply(tmp, tmp, c)
+    np.add(tmp, tmp, s)
+    np.add(c, 1.0, tmp)
+    np.divide(s, tmp, s)
+    np.subtract(1.0, c, c)
+    np.divide(c, tmp, c)
+
+
+def _frame(q0: np.ndarray, q1: np.ndarray, radius, w: _Work) -> None:
+    """:func:`frame` into the work arrays ``w``."""
+    dx, dy, a, b = w.d, w.tmp, w.a, w.b
+    np.subtract(q1[:, 0], q0[:, 0], dx)
+    np.subtract(q1[:, 1], q0[:, 1], dy)
+    np.arctan2(dy, dx, a)  # the direction to the goal (0 if the positions coincide)
+    np.subtract(q1[:, 2], a, b)
+    np.subtract(q0[:, 2], a, a)
+    d = np.multiply(dx, dx, dx)
+    np.multiply(dy, dy, dy)
+    np.add(d, dy, d)
+    np.sqrt(d, d)
+    np.divide(d, radius, d)
+    _sincos(a, w.sa, w.ca, w.tmp)
+    _sincos(b, w.sb, w.cb, w.tmp)
+    np.multiply(w.ca, w.cb, w.cab)
+    np.multiply(w.sa, w.sb, w.tmp)
+    np.add(w.cab, w.tmp, w.cab)
+
+
 def frame(q0: np.ndarray, q1: np.ndarray, radius) -> Frame:
     """Normalise pairs of states (arrays of shape (n, 3)) into a :class:`Frame`.
 
-    Sines and cosines of alpha and beta come from those of the headings and of the direction
-    to the goal, so the only transcendental calls are four sin/cos and one atan2 per pair.
+    The only transcendental calls are one atan2 (the direction to the goal) and two tan (for
+    the sines and cosines of alpha and beta, see :func:`_sincos`) per pair.
     """
-    dx = q1[:, 0] - q0[:, 0]
-    dy = q1[:, 1] - q0[:, 1]
-    dist = np.sqrt(dx * dx + dy * dy)
-    phi = np.arctan2(dy, dx)
-    safe = np.where(dist > 0.0, dist, 1.0)
-    cphi = np.where(dist > 0.0, dx / safe, 1.0)
-    sphi = dy / safe
-    s0, c0 = np.sin(q0[:, 2]), np.cos(q0[:, 2])
-    s1, c1 = np.sin(q1[:, 2]), np.cos(q1[:, 2])
-    sa = s0 * cphi - c0 * sphi
-    ca = c0 * cphi + s0 * sphi
-    sb = s1 * cphi - c1 * sphi
-    cb = c1 * cphi + s1 * sphi
-    cab = ca * cb + sa * sb
-    return Frame(dist / radius, q0[:, 2] - phi, q1[:, 2] - phi, sa, ca, sb, cb, cab)
+    w = _Work(q0.shape[0])
+    _frame(q0, q1, radius, w)
+    return w.frame()
 
 
-def _csc_same(f: Frame, sign: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """LSL (sign = +1) or RSR (sign = -1)."""
-    dm = sign * (f.sa - f.sb)
-    p2 = 2.0 + f.d * f.d - 2.0 * f.cab + 2.0 * f.d * dm
-    theta = np.arctan2(sign * (f.cb - f.ca), f.d + dm)
-    p = np.sqrt(np.maximum(p2, 0.0))
-    t = mod2pi(sign * (theta - f.a))
-    q = mod2pi(sign * (f.b - theta))
-    return t, p, q
+def _share(w: _Work, mask: np.ndarray) -> None:
+    """The intermediates several words share, for the words in ``mask``.
+
+    LSL, RSR, RLR and LRL use 2 d (sa - sb) (``x2``); LSR and RSL use 2 d (sa + sb) (``y2``).
+    The CCC words reuse the angle of the same-side CSC word: RLR's atan2 is RSR's and LRL's is
+    minus LSL's (atan2 is odd in y), so RLR's first turn continues RSR's t before wrapping
+    (``u_r``) and LRL's continues LSL's (``u_l``).
+    """
+    left = mask[_LSL] or mask[_LRL]
+    right = mask[_RSR] or mask[_RLR]
+    d2, cab2, d_2 = w.t, w.p, w.q  # free until the words run
+    np.multiply(w.d, w.d, d2)
+    np.multiply(w.cab, 2.0, cab2)
+    np.multiply(w.d, 2.0, d_2)
+    if left or right:
+        dm = w.tmp
+        np.subtract(w.sa, w.sb, dm)
+        np.multiply(d_2, dm, w.x2)
+        if left:
+            np.add(w.d, dm, w.theta_l)
+        if right:
+            np.subtract(w.d, dm, w.theta_r)
+        y = w.p2
+        np.subtract(w.cb, w.ca, y)
+        if left:
+            np.arctan2(y, w.theta_l, w.theta_l)
+            np.subtract(w.theta_l, w.a, w.u_l)
+        if right:
+            np.negative(y, y)
+            np.arctan2(y, w.theta_r, w.theta_r)
+            np.subtract(w.a, w.theta_r, w.u_r)
+    if mask[_LSL] or mask[_RSR]:
+        np.add(d2, 2.0, w.same)
+        np.subtract(w.same, cab2, w.same)
+    if mask[_LSR] or mask[_RSL]:
+        np.add(d2, -2.0, w.mixed)
+        np.add(w.mixed, cab2, w.mixed)
+        np.add(w.sa, w.sb, w.ds)
+        np.multiply(d_2, w.ds, w.y2)
+        np.add(w.ca, w.cb, w.cs)
+    if mask[_RLR] or mask[_LRL]:
+        np.subtract(6.0, d2, w.ccc)
+        np.add(w.ccc, cab2, w.ccc)
+        np.subtract(w.a, w.b, w.ab)
 
 
-def _csc_mixed(f: Frame, sign: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """LSR (sign = +1) or RSL (sign = -1); NaN where the two circles overlap."""
-    ds = sign * (f.sa + f.sb)
-    p2 = -2.0 + f.d * f.d + 2.0 * f.cab + 2.0 * f.d * ds
-    p = np.sqrt(np.maximum(p2, 0.0))
-    theta = np.arctan2(-sign * (f.ca + f.cb), f.d + ds) - np.arctan2(-2.0 * sign, p)
-    t = mod2pi(sign * (theta - f.a))
-    q = mod2pi(sign * (theta - f.b))
-    p[p2 < -EXIST_TOL] = np.nan
-    return t, p, q
+def _csc_same(w: _Work, sign: float, t, p, q) -> None:
+    """LSL (sign = +1) or RSR (sign = -1) into t, p, q; p joins the two turning circles."""
+    if sign > 0:
+        np.add(w.same, w.x2, p)
+        np.subtract(w.b, w.theta_l, q)
+        u = w.u_l
+    else:
+        np.subtract(w.same, w.x2, p)
+        np.subtract(w.theta_r, w.b, q)
+        u = w.u_r
+    np.maximum(p, 0.0, out=p)
+    np.sqrt(p, p)
+    _wrap(u, w.tmp, t)
+    _wrap(q, w.tmp, q)
 
 
-def _ccc(f: Frame, sign: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """RLR (sign = +1) or LRL (sign = -1); NaN where the end circles are too far apart.
+def _csc_mixed(w: _Work, sign: float, t, p, q) -> None:
+    """LSR (sign = +1) or RSL (sign = -1) into t, p, q; NaN where the two circles overlap."""
+    p2, tmp = w.p2, w.tmp
+    if sign > 0:
+        np.add(w.mixed, w.y2, p2)
+        np.negative(w.cs, tmp)
+        np.add(w.d, w.ds, q)
+    else:
+        np.subtract(w.mixed, w.y2, p2)
+        np.subtract(w.d, w.ds, q)
+    np.maximum(p2, 0.0, out=p)
+    np.sqrt(p, p)
+    np.arctan2(tmp if sign > 0 else w.cs, q, t)
+    np.arctan2(w.minus2 if sign > 0 else w.plus2, p, q)
+    np.subtract(t, q, t)  # theta
+    if sign > 0:
+        np.subtract(t, w.b, q)
+        np.subtract(t, w.a, t)
+    else:
+        np.subtract(w.b, t, q)
+        np.subtract(w.a, t, t)
+    _wrap(t, tmp, t)
+    _wrap(q, tmp, q)
+    # Absent where p^2 < -EXIST_TOL, i.e. where p^2 + EXIST_TOL < 0: a rounded sum of two
+    # doubles has the sign of the exact sum, so the test is the same. Adding
+    # sqrt(min(p^2 + EXIST_TOL, 0)), which is 0 or NaN, marks p without a masked store, and
+    # after the atan2 calls, which are slow on NaN.
+    np.add(p2, EXIST_TOL, tmp)
+    np.minimum(tmp, 0.0, out=tmp)
+    np.sqrt(tmp, tmp)
+    np.add(p, tmp, p)
 
-    The middle arc is the one longer than pi (Dubins' lemma: a shorter middle arc is never
+
+def _ccc_cos(w: _Work, sign: float, out: np.ndarray) -> np.ndarray:
+    """cos of the middle arc of RLR (sign = +1) or LRL (sign = -1) into ``out``.
+
+    The word exists where |cos| <= 1 + EXIST_TOL: where its end circles are at most four
+    radii apart.
+    """
+    if sign > 0:
+        np.add(w.ccc, w.x2, out)
+    else:
+        np.subtract(w.ccc, w.x2, out)
+    return np.multiply(out, 0.125, out)
+
+
+def _ccc(c, u, ab, t, p, q, tmp) -> None:
+    """RLR or LRL into t, p, q, for pairs where the word exists.
+
+    ``c`` is :func:`_ccc_cos`, ``u`` the t before wrapping of the same-side CSC word (RSR for
+    RLR, LSL for LRL; see :func:`_share`) and ``ab`` is a - b for RLR, b - a for LRL. The
+    middle arc is the one longer than pi (Dubins' lemma: a shorter middle arc is never
     optimal), hence 2 pi - acos.
     """
-    dm = sign * (f.sa - f.sb)
-    c = (6.0 - f.d * f.d + 2.0 * f.cab + 2.0 * f.d * dm) * 0.125
-    bad = np.abs(c) > 1.0 + EXIST_TOL
-    p = mod2pi(TWO_PI - np.arccos(np.clip(c, -1.0, 1.0)))
-    theta = np.arctan2(f.ca - f.cb, f.d - dm)
-    t = mod2pi(sign * f.a - theta + 0.5 * p)
-    q = mod2pi(sign * (f.a - f.b) - t + p)
-    p[bad] = np.nan
-    return t, p, q
+    np.minimum(c, 1.0, out=p)
+    np.maximum(p, -1.0, out=p)
+    # mod2pi of 2 pi - acos, in [pi, 2 pi]: itself, except 2 pi (acos = 0: c = 1 after the
+    # clip) snaps to 0, since below that acos >= 1.5e-8 > WRAP_SNAP. min(., 1e300 (1 - c))
+    # does just that.
+    np.subtract(1.0, p, t)
+    np.multiply(t, 1e300, t)
+    np.arccos(p, tmp)
+    np.subtract(TWO_PI, tmp, p)
+    np.minimum(p, t, out=p)
+    np.multiply(p, 0.5, t)
+    np.add(u, t, t)
+    _wrap(t, tmp, t)
+    np.subtract(ab, t, q)
+    np.add(q, p, q)
+    _wrap(q, tmp, q)
 
 
-_SOLVERS = (
-    lambda f: _csc_same(f, 1.0),
-    lambda f: _csc_same(f, -1.0),
-    lambda f: _csc_mixed(f, 1.0),
-    lambda f: _csc_mixed(f, -1.0),
-    lambda f: _ccc(f, 1.0),
-    lambda f: _ccc(f, -1.0),
-)
+def _ccc_where(w: _Work, sign: float):
+    """Indices where RLR (sign = +1) or LRL exists, and its (t, p, q) there.
+
+    Solving only there is exact: elsewhere the word is absent, which neither the table nor the
+    minimum keeps. Far apart pairs (d > 6) never have one, so this skips most of the work.
+    """
+    c = _ccc_cos(w, sign, w.c)
+    np.abs(c, w.tmp)
+    idx = np.flatnonzero(w.tmp <= _CCC_MAX)
+    k = idx.shape[0]
+    c_s, u_s, ab_s = w.c_s[:k], w.u_s[:k], w.ab_s[:k]
+    c.take(idx, out=c_s)
+    (w.u_r if sign > 0 else w.u_l).take(idx, out=u_s)
+    w.ab.take(idx, out=ab_s)
+    if sign < 0:
+        np.negative(ab_s, ab_s)
+    t, p, q = w.t_s[:k], w.p_s[:k], w.q_s[:k]
+    _ccc(c_s, u_s, ab_s, t, p, q, w.tmp[:k])
+    return idx, t, p, q
 
 
-def _table_chunk(f: Frame, mask: np.ndarray) -> np.ndarray:
-    """Normalised (t, p, q) of every word, shape (n, 6, 3); NaN rows for absent words."""
-    out = np.full((f.d.shape[0], len(WORDS), 3), np.nan)
-    for i, solve in enumerate(_SOLVERS):
+_CSC = ((_LSL, 1.0, _csc_same), (_RSR, -1.0, _csc_same),
+        (_LSR, 1.0, _csc_mixed), (_RSL, -1.0, _csc_mixed))  # fmt: skip
+_CCC = ((_RLR, 1.0), (_LRL, -1.0))
+
+
+def _table_chunk(w: _Work, mask: np.ndarray, out: np.ndarray) -> None:
+    """Normalised (t, p, q) of every word into ``out``, shape (n, 6, 3); NaN rows for absent
+    words."""
+    out.fill(np.nan)
+    _share(w, mask)
+    for i, sign, solve in _CSC:
         if mask[i]:
-            t, p, q = solve(f)
-            out[:, i, 0] = t
-            out[:, i, 1] = p
-            out[:, i, 2] = q
+            solve(w, sign, w.t, w.p, w.q)
+            out[:, i, 0] = w.t
+            out[:, i, 1] = w.p
+            out[:, i, 2] = w.q
+    for i, sign in _CCC:
+        if mask[i]:
+            idx, t, p, q = _ccc_where(w, sign)
+            out[idx, i, 0] = t
+            out[idx, i, 1] = p
+            out[idx, i, 2] = q
     out[np.isnan(out).any(axis=2)] = np.nan
-    return out
 
 
-def _lengths_chunk(f: Frame, mask: np.ndarray, out: np.ndarray) -> None:
-    """Shortest normalised length over the allowed words, written into ``out`` (inf if none)."""
+def _lengths_chunk(w: _Work, mask: np.ndarray, out: np.ndarray) -> None:
+    """Shortest normalised length over the allowed words into ``out`` (inf if none)."""
     out.fill(np.inf)
-    for i, solve in enumerate(_SOLVERS):
+    _share(w, mask)
+    t, p, q = w.t, w.p, w.q
+    for i, sign, solve in _CSC:
         if mask[i]:
-            t, p, q = solve(f)
-            t += p
-            t += q
-            np.fmin(out, t, out=out)
+            solve(w, sign, t, p, q)
+            np.add(t, p, t)
+            np.add(t, q, t)
+            np.fmin(out, t, out)
+    for i, sign in _CCC:
+        if mask[i]:
+            idx, t, p, q = _ccc_where(w, sign)
+            np.add(t, p, t)
+            np.add(t, q, t)
+            best = out.take(idx, out=p)
+            np.fmin(best, t, best)
+            out[idx] = best
 
 
 def _prepare(q0, q1, radius):
@@ -156,6 +369,21 @@ def _prepare(q0, q1, radius):
     b = np.broadcast_to(q1, shape + (3,)).reshape(-1, 3)
     rr = np.broadcast_to(np.asarray(r, dtype=float), shape).reshape(-1)
     return a, b, rr, shape
+
+
+def _chunks(a: np.ndarray, b: np.ndarray, r: np.ndarray):
+    """(lo, hi, work) for each chunk, with the chunk's frame computed in ``work``.
+
+    Callers run it under ``np.errstate(invalid="ignore")``: the kernel marks absent words
+    with the NaN of sqrt(-1).
+    """
+    n = a.shape[0]
+    work = _Work(min(n, CHUNK))
+    for lo in range(0, n, CHUNK):
+        hi = min(lo + CHUNK, n)
+        w = work.head(hi - lo)
+        _frame(a[lo:hi], b[lo:hi], r[lo:hi], w)
+        yield lo, hi, w
 
 
 def segment_table(q0, q1, radius, words: WordsLike = "all") -> np.ndarray:
@@ -172,9 +400,9 @@ def segment_table(q0, q1, radius, words: WordsLike = "all") -> np.ndarray:
     a, b, r, shape = _prepare(q0, q1, radius)
     mask = word_mask(words)
     out = np.empty((a.shape[0], len(WORDS), 3))
-    for lo in range(0, a.shape[0], CHUNK):
-        hi = lo + CHUNK
-        out[lo:hi] = _table_chunk(frame(a[lo:hi], b[lo:hi], r[lo:hi]), mask)
+    with np.errstate(invalid="ignore"):
+        for lo, hi, w in _chunks(a, b, r):
+            _table_chunk(w, mask, out[lo:hi])
     return out.reshape(shape + (len(WORDS), 3))
 
 
@@ -207,11 +435,10 @@ def shortest_length(q0, q1, radius, words: WordsLike = "all"):
     """
     a, b, r, shape = _prepare(q0, q1, radius)
     mask = word_mask(words)
-    n = a.shape[0]
-    out = np.empty(n)
-    for lo in range(0, n, CHUNK):
-        hi = min(lo + CHUNK, n)
-        _lengths_chunk(frame(a[lo:hi], b[lo:hi], r[lo:hi]), mask, out[lo:hi])
+    out = np.empty(a.shape[0])
+    with np.errstate(invalid="ignore"):
+        for lo, hi, w in _chunks(a, b, r):
+            _lengths_chunk(w, mask, out[lo:hi])
     out *= r
     out = out.reshape(shape)
     return float(out) if out.ndim == 0 else out
@@ -306,3 +533,27 @@ def shortest_length_gradient(q0, q1, radius, words: WordsLike = "all"):
         [-lam[:, 0], -lam[:, 1], -lam[:, 2] + lam[:, 0] * dy - lam[:, 1] * dx], axis=-1
     )
     return g0.reshape(shape + (3,)), g1.reshape(shape + (3,))
+
+
+def word_margins(q0, q1, radius) -> np.ndarray:
+    """How far inside its existence region every word is, shape (..., 6); >= 0 where it exists.
+
+    LSL and RSR always exist (``inf``); LSR and RSL exist where p^2 >= 0 (their circles do
+    not overlap), RLR and LRL where the cosine of the middle arc is in [-1, 1] (end circles at
+    most four radii apart). The values are the kernel's own intermediates, without its rounding
+    tolerance: the touring solver uses them to locate where a word appears.
+
+    >>> word_margins([0, 0, 0], [10, 0, 0], 1.0)[[0, 2, 4]].round(3).tolist()
+    [inf, 100.0, -10.5]
+    """
+    a, b, r, shape = _prepare(q0, q1, radius)
+    n = a.shape[0]
+    out = np.full((n, len(WORDS)), np.inf)
+    mask = np.ones(len(WORDS), dtype=bool)
+    for lo, hi, w in _chunks(a, b, r):
+        _share(w, mask)
+        out[lo:hi, _LSR] = w.mixed + w.y2
+        out[lo:hi, _RSL] = w.mixed - w.y2
+        for i, sign in _CCC:
+            out[lo:hi, i] = 1.0 - np.abs(_ccc_cos(w, sign, w.c))
+    return out.reshape(shape + (len(WORDS),))

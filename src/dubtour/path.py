@@ -110,6 +110,16 @@ class DubinsPath:
                           self.radius)
         return np.stack([x, y, h], axis=-1)
 
+    def curvature_at(self, s):
+        """Signed curvature (+1/r left, 0 straight, -1/r right) at arc length ``s``.
+
+        At a junction the segment that starts there counts, except at the very end.
+        """
+        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        bounds = np.concatenate([[0.0], np.cumsum(self.segment_lengths)])
+        seg = np.clip(np.searchsorted(bounds, s, side="right") - 1, 0, 2)
+        return CURVATURE[self.index][seg] / self.radius
+
     def sample(self, step: float) -> np.ndarray:
         """States every ``step`` of arc length, shape (K, 3), always ending exactly at the end.
 

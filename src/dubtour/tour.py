@@ -26,10 +26,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .dubins import costate, segment_table
 from .errors import InvalidParameterError
 from .motion import TWO_PI
 from .path import DubinsPath, _path
+from .tour_exact import KIND_EXIST, Analysis, TourSet, analyse, solve_exact, word_changes
 from .validate import as_choice, as_length, as_point, as_radius, as_states
 from .words import WORDS, WordsLike, parse_words, word_mask
 
@@ -81,7 +81,7 @@ class TourProblem:
     approach: float = 0.0
     depart: float = 0.0
     words: tuple[str, ...] = WORDS
-    evaluations: list = field(default_factory=lambda: [0], compare=False, repr=False)
+    cache: list = field(default_factory=list, compare=False, repr=False)
 
     @classmethod
     def build(cls, start, goal, target, radius, approach=0.0, depart=0.0,
@@ -111,30 +111,34 @@ class TourProblem:
         """Length of the straight constraint segment, approach + depart."""
         return self.approach + self.depart
 
+    @property
+    def tours(self) -> TourSet:
+        """This problem as a one-problem :class:`TourSet` (built once; counts evaluations)."""
+        if not self.cache:
+            self.cache.append(TourSet.of(self.start, self.goal, self.target, self.radius,
+                                         self.approach, self.depart, word_mask(self.words)))
+        return self.cache[0]
+
+    @property
+    def evaluations(self) -> int:
+        return int(self.tours.evaluations[0])
+
+    def _items(self, alpha):
+        alpha = np.asarray(alpha, dtype=float)
+        flat = alpha.reshape(-1)
+        return alpha.shape, np.zeros(flat.shape, dtype=int), flat
+
     def constraint(self, alpha) -> tuple[np.ndarray, np.ndarray]:
         """Entry state A and exit state B of the constraint segment, each (..., 3)."""
-        alpha = np.asarray(alpha, dtype=float)
-        u = np.stack([np.cos(alpha), np.sin(alpha)], axis=-1)
-        a = self.target - self.approach * u
-        b = self.target + self.depart * u
-        return (np.concatenate([a, alpha[..., None]], axis=-1),
-                np.concatenate([b, alpha[..., None]], axis=-1))
-
-    def tables(self, alpha) -> tuple[np.ndarray, np.ndarray]:
-        """Normalised segment tables of both legs at headings ``alpha`` (1-D): (n, 6, 3) each."""
-        alpha = np.asarray(alpha, dtype=float).reshape(-1)
-        n = alpha.shape[0]
-        self.evaluations[0] += n
-        a, b = self.constraint(alpha)
-        q0 = np.concatenate([np.broadcast_to(self.start, (n, 3)), b])
-        q1 = np.concatenate([a, np.broadcast_to(self.goal, (n, 3))])
-        table = segment_table(q0, q1, self.radius, self.words)
-        return table[:n], table[n:]
+        shape, pid, flat = self._items(alpha)
+        a, b = self.tours.constraint(pid, flat)
+        return a.reshape(shape + (3,)), b.reshape(shape + (3,))
 
     def word_lengths(self, alpha) -> tuple[np.ndarray, np.ndarray]:
         """Length of every word of each leg, (n, 6) each, ``inf`` where absent."""
-        t1, t2 = self.tables(alpha)
-        return _lengths(t1, self.radius), _lengths(t2, self.radius)
+        _, pid, flat = self._items(alpha)
+        t1, t2, _, _ = self.tours.tables(pid, flat)
+        return self.tours.lengths(pid, t1), self.tours.lengths(pid, t2)
 
     def length(self, alpha):
         """L(alpha): the total tour length (legs plus constraint segment), vectorised.
@@ -144,43 +148,21 @@ class TourProblem:
         >>> round(float(p.length(0.3516)), 3)
         12.464
         """
-        shape = np.shape(alpha)
-        l1, l2 = self.word_lengths(alpha)
-        total = l1.min(axis=1) + l2.min(axis=1) + self.segment_length
+        shape, pid, flat = self._items(alpha)
+        t1, t2, _, _ = self.tours.tables(pid, flat)
+        total = self.tours.totals(pid, t1, t2)
         return total.reshape(shape) if shape else float(total[0])
 
-    def word_derivatives(self, alpha, t1, t2) -> tuple[np.ndarray, np.ndarray]:
-        """d(length)/d(alpha) of every word of each leg, (n, 6) each (NaN where absent)."""
-        alpha = np.asarray(alpha, dtype=float).reshape(-1)
-        n = alpha.shape[0]
-        a, b = self.constraint(alpha)
-        index = np.broadcast_to(np.arange(len(WORDS)), (n, len(WORDS)))
-        s = np.broadcast_to(self.start, (n, len(WORDS), 3))
-        lam1 = costate(s, index, t1, self.radius)
-        lam2 = costate(np.broadcast_to(b[:, None, :], (n, len(WORDS), 3)), index, t2,
-                       self.radius)
-        sa, ca = np.sin(alpha)[:, None], np.cos(alpha)[:, None]
-        # Inbound: the end state (A, alpha) moves by (approach * (sin, -cos), 1) per radian.
-        d1 = self.approach * (lam1[..., 0] * sa - lam1[..., 1] * ca) + lam1[..., 2]
-        # Outbound: the start state (B, alpha) moves by (depart * (-sin, cos), 1); the
-        # gradient with respect to a start state follows from rigid-motion invariance.
-        dx = self.goal[0] - b[:, 0][:, None]
-        dy = self.goal[1] - b[:, 1][:, None]
-        g0x, g0y = -lam2[..., 0], -lam2[..., 1]
-        g0h = -lam2[..., 2] + lam2[..., 0] * dy - lam2[..., 1] * dx
-        d2 = self.depart * (-g0x * sa + g0y * ca) + g0h
-        return d1, d2
-
     def derivative(self, alpha):
-        """dL/d(alpha) of the best words (one-sided at breakpoints), vectorised."""
-        shape = np.shape(alpha)
-        alpha = np.asarray(alpha, dtype=float).reshape(-1)
-        t1, t2 = self.tables(alpha)
-        d1, d2 = self.word_derivatives(alpha, t1, t2)
-        i1 = np.argmin(_lengths(t1, self.radius), axis=1)
-        i2 = np.argmin(_lengths(t2, self.radius), axis=1)
-        rows = np.arange(alpha.shape[0])
-        out = d1[rows, i1] + d2[rows, i2]
+        """dL/d(alpha) of the best words (one-sided at breakpoints), vectorised; NaN where
+        the closed form is undefined (where a word just appears, its slope is infinite)."""
+        shape, pid, flat = self._items(alpha)
+        ts = self.tours
+        t1, t2, _, _ = ts.tables(pid, flat)
+        d1, d2 = ts.derivatives(pid, flat, t1, t2)
+        rows = np.arange(flat.shape[0])
+        out = (d1[rows, np.argmin(ts.lengths(pid, t1), axis=1)]
+               + d2[rows, np.argmin(ts.lengths(pid, t2), axis=1)])
         return out.reshape(shape) if shape else float(out[0])
 
     def slope(self, alpha):
@@ -197,19 +179,16 @@ class TourProblem:
 
     def legs(self, alpha: float) -> tuple[DubinsPath | None, DubinsPath | None]:
         """The two shortest leg paths at heading ``alpha``."""
-        t1, t2 = self.tables(np.array([alpha]))
-        a, b = self.constraint(np.array([alpha]))
+        _, pid, flat = self._items(np.array([alpha]))
+        ts = self.tours
+        t1, t2, _, _ = ts.tables(pid, flat)
+        _, b = ts.constraint(pid, flat)
         out = []
         for q0, table in ((self.start, t1[0]), (b[0], t2[0])):
-            lengths = _lengths(table[None], self.radius)[0]
+            lengths = ts.lengths(pid, table[None])[0]
             i = int(np.argmin(lengths))
             out.append(_path(q0, self.radius, i, table[i]) if np.isfinite(lengths[i]) else None)
         return out[0], out[1]
-
-
-def _lengths(table: np.ndarray, radius: float) -> np.ndarray:
-    total = table.sum(axis=-1) * radius
-    return np.where(np.isnan(total), np.inf, total)
 
 
 @dataclass(frozen=True)
@@ -270,274 +249,48 @@ class TourResult:
         }
 
 
-# --------------------------------------------------------------------------------------------
-# Events: wraps and existence changes of each word of each leg, bracketed to adjacent floats.
-
-
-@dataclass
-class _Events:
-    leg: np.ndarray  # 0 inbound, 1 outbound
-    word: np.ndarray
-    kind: np.ndarray  # 0 wrap, 1 existence
-    seg: np.ndarray
-    lo: np.ndarray
-    hi: np.ndarray
-
-
-def _bisect(problem: TourProblem, lo, hi, leg, word, seg, kind) -> tuple[np.ndarray, np.ndarray]:
-    """Shrink brackets [lo, hi] of events to adjacent floating-point headings.
-
-    The predicate is the one whose change defines the event: the word exists (existence), or
-    the arc is in its upper half (a wrap, since near a wrap the arc is close to 0 or to 2 pi).
-    """
-
-    def predicate(alpha):
-        t1, t2 = problem.tables(alpha)
-        rows = np.arange(alpha.shape[0])
-        vals = np.where(leg == 0, t1[rows, word, seg], t2[rows, word, seg])
-        return np.where(kind == 1, ~np.isnan(vals), vals > np.pi)
-
-    lo = lo.copy()
-    hi = hi.copy()
-    plo = predicate(lo)
-    for _ in range(80):
-        mid = 0.5 * (lo + hi)
-        active = (mid > lo) & (mid < hi)
-        if not active.any():
-            break
-        pm = predicate(mid)
-        same = (pm == plo) & active
-        lo = np.where(same, mid, lo)
-        hi = np.where(active & ~same, mid, hi)
-    return lo, hi
-
-
-#: Offset of the knots placed just inside an existence event (radians of heading).
-_NUDGE = 1e-9
-
-_ARC = np.array([[c != "S" for c in w] for w in WORDS])
-
-
-def _detect(alpha: np.ndarray, t1, t2) -> _Events:
-    """Brackets [alpha_i, alpha_i+1] in which a word appears, disappears or wraps an arc."""
-    legs, words, kinds, segs, js = [], [], [], [], []
-    for leg, table in enumerate((t1, t2)):
-        exist = ~np.isnan(table[:, :, 0])
-        j, w = np.nonzero(exist[1:] != exist[:-1])
-        legs.append(np.full(j.shape, leg))
-        kinds.append(np.ones_like(j))
-        segs.append(np.zeros_like(j))
-        words.append(w)
-        js.append(j)
-        both = exist[1:] & exist[:-1]
-        for s in range(3):
-            jump = np.abs(table[1:, :, s] - table[:-1, :, s]) > np.pi
-            j, w = np.nonzero(jump & both & _ARC[None, :, s])
-            legs.append(np.full(j.shape, leg))
-            kinds.append(np.zeros_like(j))
-            segs.append(np.full(j.shape, s))
-            words.append(w)
-            js.append(j)
-    j = np.concatenate(js).astype(int)
-    return _Events(*(np.concatenate(x).astype(int) for x in (legs, words, kinds, segs)),
-                   alpha[j], alpha[j + 1])
-
-
-def _select(ev: _Events, keep: np.ndarray) -> _Events:
-    return _Events(ev.leg[keep], ev.word[keep], ev.kind[keep], ev.seg[keep], ev.lo[keep],
-                   ev.hi[keep])
-
-
-def _join(a: _Events, b: _Events) -> _Events:
-    return _Events(*(np.concatenate([x, y]) for x, y in zip(vars(a).values(), vars(b).values(),
-                                                             strict=True)))
-
-
-def _find_events(problem: TourProblem, alpha: np.ndarray, t1, t2) -> tuple[np.ndarray, _Events]:
-    """All events, each bracketed by adjacent floats, and the knots (grid plus event sides).
-
-    Events found in one cell split it; the pieces are searched again, since two events of a
-    word can share a grid cell (an arc wrapping right where the word appears, say).
-    """
-    knots = alpha
-    found = _detect(knots, t1, t2)
-    found = _select(found, np.zeros(found.lo.shape, dtype=bool))
-    for _ in range(6):
-        ev = _detect(knots, t1, t2)
-        fresh = ev.hi - ev.lo > 4e-16 * np.maximum(1.0, np.abs(ev.hi))
-        ev = _select(ev, fresh)
-        if ev.lo.size == 0:
-            break
-        ev.lo, ev.hi = _bisect(problem, ev.lo, ev.hi, ev.leg, ev.word, ev.seg, ev.kind)
-        # A "wrap" whose arc merely crossed pi between grid points is no event: keep true jumps.
-        t1l, t2l = problem.tables(ev.lo)
-        t1h, t2h = problem.tables(ev.hi)
-        rows = np.arange(ev.lo.size)
-        vl = np.where(ev.leg == 0, t1l[rows, ev.word, ev.seg], t2l[rows, ev.word, ev.seg])
-        vh = np.where(ev.leg == 0, t1h[rows, ev.word, ev.seg], t2h[rows, ev.word, ev.seg])
-        real = (ev.kind == 1) | (np.abs(vh - vl) > np.pi)
-        found = _join(found, _select(ev, real))
-        knots = np.unique(np.concatenate([knots, ev.lo, ev.hi]))
-        t1, t2 = problem.tables(knots)
-    return knots, found
-
-
-def _refine_roots(f, lo, hi, flo, fhi, iterations=100):
-    """Vectorised Illinois regula falsi for roots of f in [lo, hi] with f(lo) < 0 < f(hi).
-
-    ``f(alpha, mask)`` evaluates the function for the active brackets. Falls back to bisection
-    when the secant step leaves the bracket; stops at adjacent floats.
-    """
-    lo, hi, flo, fhi = (np.array(v, dtype=float) for v in (lo, hi, flo, fhi))
-    side = np.zeros(lo.shape, dtype=int)
-    for _ in range(iterations):
-        width = hi - lo
-        active = (width > 4e-16 * np.maximum(1.0, np.abs(hi))) & (flo != 0) & (fhi != 0)
-        if not active.any():
-            break
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = hi - fhi * (hi - lo) / (fhi - flo)
-        bad = ~np.isfinite(x) | (x <= lo) | (x >= hi)
-        x = np.where(bad, 0.5 * (lo + hi), x)
-        fx = f(x)
-        go_hi = active & (fx > 0)
-        go_lo = active & (fx <= 0)
-        # Illinois: halve the stale end's value when the same end is kept twice.
-        flo = np.where(go_hi & (side == 1), 0.5 * flo, flo)
-        fhi = np.where(go_lo & (side == -1), 0.5 * fhi, fhi)
-        hi = np.where(go_hi, x, hi)
-        fhi = np.where(go_hi, fx, fhi)
-        lo = np.where(go_lo, x, lo)
-        flo = np.where(go_lo, fx, flo)
-        side = np.where(go_hi, 1, np.where(go_lo, -1, side))
-    return np.where(np.abs(flo) < np.abs(fhi), lo, hi)
-
-
-def _word_change_points(problem, knots, l1, l2, bad1, bad2):
-    """Headings where a leg's best word changes continuously (not across an event)."""
+def _breakpoints(problem: TourProblem, an: Analysis) -> list[Breakpoint]:
+    """Headings where L itself is not smooth, from the analysis of a one-problem set."""
+    ts = problem.tours
+    ev = an.events
+    best = (np.argmin(an.l1, axis=1), np.argmin(an.l2, axis=1))
     out = []
-    for leg, (lengths, bad) in enumerate(((l1, bad1), (l2, bad2))):
-        best = np.argmin(lengths, axis=1)
-        finite = np.isfinite(lengths.min(axis=1))
-        rows = np.arange(len(knots) - 1)
-        change = (best[1:] != best[:-1]) & finite[1:] & finite[:-1]
-        change &= ~bad[rows, best[:-1]] & ~bad[rows, best[1:]]
-        j = np.nonzero(change)[0]
-        if j.size == 0:
-            continue
-        wa, wb = best[j], best[j + 1]
-
-        def diff(alpha, leg=leg, wa=wa, wb=wb):
-            ls = problem.word_lengths(alpha)[leg]
-            r = np.arange(alpha.shape[0])
-            return ls[r, wa] - ls[r, wb]
-
-        la = lengths[j, wa] - lengths[j, wb]
-        lb = lengths[j + 1, wa] - lengths[j + 1, wb]
-        root = _refine_roots(diff, knots[j], knots[j + 1], la, lb)
-        for k in range(j.size):
-            out.append((float(root[k]), leg, int(wb[k])))
-    return out
-
-
-def _stationary_points(problem, knots, l1, l2, d1, d2, bad1, bad2):
-    """Every stationary minimum of every word pair on its smooth pieces: (alpha, w1, w2)."""
-    f = l1[:, :, None] + l2[:, None, :]
-    df = d1[:, :, None] + d2[:, None, :]
-    smooth = ~(bad1[:, :, None] | bad2[:, None, :])
-    smooth &= np.isfinite(f[:-1]) & np.isfinite(f[1:])
-    bracket = smooth & (df[:-1] < 0) & (df[1:] >= 0)
-    j, w1, w2 = np.nonzero(bracket)
-    if j.size == 0:
-        return np.empty(0), w1, w2
-
-    def dfun(alpha):
-        t1, t2 = problem.tables(alpha)
-        e1, e2 = problem.word_derivatives(alpha, t1, t2)
-        r = np.arange(alpha.shape[0])
-        return e1[r, w1] + e2[r, w2]
-
-    root = _refine_roots(dfun, knots[j], knots[j + 1], df[j, w1, w2], df[j + 1, w1, w2])
-    return root, w1, w2
-
-
-def _interval_flags(knots: np.ndarray, ev: _Events) -> tuple[np.ndarray, np.ndarray]:
-    """Per leg, (K-1, 6) flags: does the interval between knots contain an event of the word."""
-    flags = [np.zeros((len(knots) - 1, len(WORDS)), dtype=bool) for _ in LEGS]
-    for leg, w, lo, hi in zip(ev.leg, ev.word, ev.lo, ev.hi, strict=True):
-        i0 = np.searchsorted(knots, lo, side="left")
-        i1 = np.searchsorted(knots, hi, side="left")
-        flags[leg][max(i0, 0):max(i1, i0 + 1), w] = True
-    return flags[0], flags[1]
-
-
-def _analyse(problem: TourProblem, grid: int):
-    """Knots (grid plus both sides of every event), per-word lengths and derivatives there."""
-    alpha = np.linspace(0.0, TWO_PI, grid + 1)
-    t1, t2 = problem.tables(alpha)
-    knots, ev = _find_events(problem, alpha, t1, t2)
-    # Where a word appears its length has an infinite slope (a square root), so the closed-form
-    # derivative is undefined on the event's sides; knots a hair inside carry its sign.
-    exist = ev.kind == 1
-    nudge = np.concatenate([ev.lo[exist] - _NUDGE, ev.hi[exist] + _NUDGE])
-    knots = np.unique(np.concatenate([knots, nudge[(nudge > 0) & (nudge < TWO_PI)]]))
-    t1, t2 = problem.tables(knots)
-    l1, l2 = _lengths(t1, problem.radius), _lengths(t2, problem.radius)
-    d1, d2 = problem.word_derivatives(knots, t1, t2)
-    bad1, bad2 = _interval_flags(knots, ev)
-    return knots, ev, l1, l2, d1, d2, bad1, bad2
-
-
-def _breakpoints(problem, knots, ev, l1, l2, bad1, bad2) -> list[Breakpoint]:
-    const = problem.segment_length
-    total = l1.min(axis=1) + l2.min(axis=1) + const
-    best = (np.argmin(l1, axis=1), np.argmin(l2, axis=1))
-    out = []
-    for leg, w, kind, seg, lo, hi in zip(ev.leg, ev.word, ev.kind, ev.seg, ev.lo, ev.hi,
-                                         strict=True):
-        i0 = int(np.searchsorted(knots, lo))
-        i1 = int(np.searchsorted(knots, hi))
+    for k in range(ev.lo.size):
+        i0 = int(np.searchsorted(an.alpha, ev.lo[k]))
+        i1 = int(np.searchsorted(an.alpha, ev.hi[k]))
+        leg, w = int(ev.leg[k]), int(ev.word[k])
         if best[leg][i0] != w and best[leg][i1] != w:
             continue  # an event of a word that is not the leg's best on either side
-        if kind == 1:
-            exists_after = np.isfinite((l1, l2)[leg][i1, w])
+        if ev.kind[k] == KIND_EXIST:
+            exists_after = np.isfinite((an.l1, an.l2)[leg][i1, w])
             name, detail = ("appear" if exists_after else "disappear"), ""
         else:
-            name, detail = "wrap", SEGMENT_NAMES[seg]
-        out.append(Breakpoint(float(hi % TWO_PI), LEGS[leg], name, WORDS[w],
-                              float(total[i0]), float(total[i1]), detail))
-    for alpha, leg, w in _word_change_points(problem, knots, l1, l2, bad1, bad2):
-        value = float(problem.length(alpha))
-        out.append(Breakpoint(float(alpha % TWO_PI), LEGS[leg], "word-change", WORDS[w],
-                              value, value))
-    # One event may be seen twice (at alpha = 0 and 2 pi); keep one.
-    out.sort(key=lambda b: (b.alpha, b.leg, b.kind, b.word))
+            name, detail = "wrap", SEGMENT_NAMES[int(ev.seg[k])]
+        mid = 0.5 * (ev.lo[k] + ev.hi[k])
+        out.append(Breakpoint(float(mid % TWO_PI), LEGS[leg], name, WORDS[w],
+                              float(an.total[i0]), float(an.total[i1]), detail))
+    cpid, cleg, cword, calpha = word_changes(ts, an.pid, an.alpha, an.l1, an.l2, an.flags)
+    if calpha.size:
+        values = problem.length(calpha)
+        for leg, w, alpha, value in zip(cleg, cword, calpha, values, strict=True):
+            out.append(Breakpoint(float(alpha % TWO_PI), LEGS[int(leg)], "word-change",
+                                  WORDS[int(w)], float(value), float(value)))
+    # An event at alpha = 0 is also seen at 2 pi; keep one.
+    out.sort(key=lambda b: (b.alpha, b.leg, b.kind, b.word, b.detail))
     unique: list[Breakpoint] = []
     for b in out:
-        if unique and abs(b.alpha - unique[-1].alpha) < 1e-12 and b.leg == unique[-1].leg \
-                and b.kind == unique[-1].kind and b.word == unique[-1].word:
-            continue
-        unique.append(b)
+        same = [u for u in unique[-4:] + unique[:2]
+                if (u.leg, u.kind, u.word, u.detail) == (b.leg, b.kind, b.word, b.detail)
+                and min(abs(b.alpha - u.alpha), TWO_PI - abs(b.alpha - u.alpha)) < 1e-7]
+        if not same:
+            unique.append(b)
     return unique
 
 
 def _solve_exact(problem: TourProblem, grid: int):
-    knots, ev, l1, l2, d1, d2, bad1, bad2 = _analyse(problem, grid)
-    const = problem.segment_length
-    total = l1.min(axis=1) + l2.min(axis=1) + const
-    roots, _, _ = _stationary_points(problem, knots, l1, l2, d1, d2, bad1, bad2)
-    cand_alpha = np.concatenate([knots, roots])
-    cand_total = np.concatenate([total, problem.length(roots) if roots.size else []])
-    kind = np.concatenate([
-        np.where(np.isin(knots, np.concatenate([ev.lo, ev.hi])), 1, 2),
-        np.zeros(roots.size, dtype=int),
-    ])
-    i = int(np.argmin(cand_total))
-    # Prefer a stationary point over a knot of equal length (a flat optimum).
-    optimum = "breakpoint" if kind[i] == 1 else "stationary"
-    return (float(cand_alpha[i]), optimum,
-            _breakpoints(problem, knots, ev, l1, l2, bad1, bad2))
-
+    alpha, _, at_event, an = solve_exact(problem.tours, grid)
+    return float(alpha[0]), ("breakpoint" if at_event[0] else "stationary"), \
+        _breakpoints(problem, an)
 
 def _solve_grid(problem: TourProblem, grid: int):
     alpha = np.arange(grid) * (TWO_PI / grid)
@@ -558,8 +311,7 @@ def _solve_paper(problem: TourProblem, grid: int):
     dL/dalpha, which converges to the end of the piece with the smaller length. Then the best
     piece wins.
     """
-    knots, ev, l1, l2, d1, d2, bad1, bad2 = _analyse(problem, grid)
-    bps = _breakpoints(problem, knots, ev, l1, l2, bad1, bad2)
+    bps = _breakpoints(problem, analyse(problem.tours, grid))
     edges = sorted({b.alpha for b in bps})
     eps = 1e-12
     if edges:
@@ -621,7 +373,7 @@ def solve_tour(start, goal, target, radius: float, *, approach: float = 0.0, dep
     target and of its exit after it (``depart < 0``: leave before the target; la + lb >= 0).
     ``method`` is ``"exact"`` (global optimum), ``"paper"`` (the paper's hybrid algorithm) or
     ``"grid"`` (dense sampling of ``grid`` headings, default 10,000). For ``exact`` and ``paper``
-    ``grid`` is the number of bracketing cells (default 256).
+    ``grid`` is the number of bracketing cells (default 128).
 
     >>> r = solve_tour((0, 0, 3 * np.pi / 2), (1, 0, 3 * np.pi / 2), (-0.4, 0), 1.0,
     ...                approach=1.0, depart=-0.5, words="ccc")
@@ -631,7 +383,7 @@ def solve_tour(start, goal, target, radius: float, *, approach: float = 0.0, dep
     method = as_choice(method, "method", METHODS)
     problem = TourProblem.build(start, goal, target, radius, approach, depart, words)
     if grid is None:
-        grid = 10_000 if method == "grid" else 256
+        grid = 10_000 if method == "grid" else 128
     if not isinstance(grid, int | np.integer) or grid < 8:
         raise InvalidParameterError(f"grid: expected an integer >= 8, got {grid!r}")
     if not word_mask(problem.words).any():  # pragma: no cover - parse_words refuses this
@@ -648,4 +400,4 @@ def solve_tour(start, goal, target, radius: float, *, approach: float = 0.0, dep
         )
     legs = inbound.length + outbound.length
     return TourResult(alpha, legs + problem.segment_length, legs, inbound, outbound, optimum,
-                      bps, problem.evaluations[0], method, problem)
+                      bps, problem.evaluations, method, problem)

@@ -1,0 +1,365 @@
+"""Missions: several targets in a fixed order, every free heading chosen jointly.
+
+The tour is a chain: start -> (A_1, alpha_1) -segment- (B_1, alpha_1) -> (A_2, alpha_2) ... ->
+(B_n, alpha_n) -> goal, where A_i = T_i - approach_i u(alpha_i) and B_i = T_i + depart_i u(alpha_i).
+Each leg depends on two neighbouring headings only. The solver:
+
+1. global quality: a dynamic programme over ``samples`` headings per target (every link is one
+   batch of Dubins lengths, samples x samples pairs);
+2. refinement: block coordinate descent. With its neighbours fixed, the choice of alpha_i is
+   exactly a single-target tour (from B_{i-1} to A_{i+1} through T_i), which the exact solver
+   answers globally; all even targets are solved at once, then all odd ones, and so on. Each
+   step solves its sub-problem exactly, so the length never increases.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .dubins import shortest_length
+from .errors import InvalidParameterError
+from .motion import TWO_PI, advance, wrap_heading
+from .path import DubinsPath, shortest_path
+from .tour_exact import TourSet, solve_exact
+from .validate import as_length, as_radius, as_states
+from .words import WordsLike, parse_words, word_mask
+
+
+@dataclass(frozen=True)
+class Target:
+    """A target to fly over, with its straight constraint segment and heading freedom.
+
+    ``heading`` fixes the heading along the segment (radians, counter-clockwise from +x);
+    ``window = (lo, hi)`` restricts it to the counter-clockwise arc from lo to hi; neither
+    leaves it free.
+
+    >>> Target(100.0, 50.0, approach=30.0)
+    Target(x=100.0, y=50.0, approach=30.0, depart=0.0, heading=None, window=None, name='')
+    """
+
+    x: float
+    y: float
+    approach: float = 0.0
+    depart: float = 0.0
+    heading: float | None = None
+    window: tuple[float, float] | None = None
+    name: str = ""
+
+    def check(self, where: str) -> None:
+        for key in ("x", "y", "approach", "depart"):
+            as_length(getattr(self, key), f"{where}.{key}")
+        if self.approach + self.depart < 0:
+            raise InvalidParameterError(
+                f"{where}: approach + depart must be >= 0, got {self.approach!r} + "
+                f"{self.depart!r}"
+            )
+        if self.heading is not None:
+            as_length(self.heading, f"{where}.heading")
+            if self.window is not None:
+                raise InvalidParameterError(f"{where}: give a heading or a window, not both")
+        if self.window is not None:
+            if len(self.window) != 2:
+                raise InvalidParameterError(f"{where}.window: expected (lo, hi), got "
+                                            f"{self.window!r}")
+            for v in self.window:
+                as_length(v, f"{where}.window")
+
+    def headings(self, samples: int) -> np.ndarray:
+        """The candidate headings of the dynamic programme."""
+        if self.heading is not None:
+            return np.array([float(self.heading) % TWO_PI])
+        if self.window is not None:
+            lo, span = self.span()
+            return (lo + np.linspace(0.0, span, max(samples // 4, 2))) % TWO_PI
+        return np.arange(samples) * (TWO_PI / samples)
+
+    def span(self) -> tuple[float, float]:
+        """(lo, span) of the allowed arc; span = 2 pi when the heading is free."""
+        if self.heading is not None:
+            return float(self.heading) % TWO_PI, 0.0
+        if self.window is not None:
+            lo, hi = (float(v) for v in self.window)
+            return lo % TWO_PI, (hi - lo) % TWO_PI
+        return 0.0, TWO_PI
+
+
+@dataclass
+class _Chain:
+    start: np.ndarray
+    goal: np.ndarray
+    txy: np.ndarray  # (n, 2)
+    la: np.ndarray
+    lb: np.ndarray
+    radius: float
+    words: tuple[str, ...]
+    evaluations: list = field(default_factory=lambda: [0])
+
+    def entry(self, i, alpha):
+        u = np.stack([np.cos(alpha), np.sin(alpha)], axis=-1)
+        xy = self.txy[i] - self.la[i, None] * u if np.ndim(i) else self.txy[i] - self.la[i] * u
+        return np.concatenate([xy, np.asarray(alpha)[..., None]], axis=-1)
+
+    def exit(self, i, alpha):
+        u = np.stack([np.cos(alpha), np.sin(alpha)], axis=-1)
+        xy = self.txy[i] + self.lb[i, None] * u if np.ndim(i) else self.txy[i] + self.lb[i] * u
+        return np.concatenate([xy, np.asarray(alpha)[..., None]], axis=-1)
+
+    def dist(self, q0, q1):
+        self.evaluations[0] += int(np.prod(np.broadcast_shapes(q0.shape[:-1], q1.shape[:-1])))
+        return shortest_length(q0, q1, self.radius, self.words)
+
+    def length(self, alpha):
+        n = len(alpha)
+        idx = np.arange(n)
+        a = self.entry(idx, alpha)
+        b = self.exit(idx, alpha)
+        q0 = np.concatenate([self.start[None], b])
+        q1 = np.concatenate([a, self.goal[None]])
+        return float(np.sum(self.dist(q0, q1)) + np.sum(self.la + self.lb))
+
+
+def _dynamic_programme(chain: _Chain, cands: list[np.ndarray]) -> np.ndarray:
+    """Best headings over the candidate sets (a shortest path through the layered graph)."""
+    n = len(cands)
+    cost = chain.dist(chain.start[None], chain.entry(0, cands[0]))
+    back = []
+    for i in range(1, n):
+        b = chain.exit(i - 1, cands[i - 1])  # (K, 3)
+        a = chain.entry(i, cands[i])  # (M, 3)
+        link = chain.dist(b[:, None, :], a[None, :, :])  # (K, M)
+        total = cost[:, None] + link
+        k = np.argmin(total, axis=0)
+        back.append(k)
+        cost = total[k, np.arange(total.shape[1])]
+    cost = cost + chain.dist(chain.exit(n - 1, cands[n - 1]), chain.goal[None])
+    if not np.isfinite(cost.min()):
+        raise InvalidParameterError(
+            f"words: no mission exists with words {','.join(chain.words)} through these "
+            "targets in this order"
+        )
+    k = int(np.argmin(cost))
+    choice = [k]
+    for i in range(n - 1, 0, -1):
+        k = int(back[i - 1][k])
+        choice.append(k)
+    choice.reverse()
+    return np.array([cands[i][choice[i]] for i in range(n)])
+
+
+def _refine(chain: _Chain, targets, alpha: np.ndarray, sweeps: int, grid: int) -> np.ndarray:
+    """Block coordinate descent: exact single-target solves for every other free target."""
+    n = len(targets)
+    lo_span = np.array([t.span() for t in targets])
+    free = np.flatnonzero(lo_span[:, 1] > 0)
+    mask = word_mask(chain.words)
+    best = chain.length(alpha)
+    for _ in range(sweeps):
+        before = best
+        for parity in (0, 1):
+            idx = free[free % 2 == parity]
+            if idx.size == 0:
+                continue
+            prev = np.array([chain.start if i == 0 else chain.exit(i - 1, alpha[i - 1])
+                             for i in idx])
+            nxt = np.array([chain.goal if i == n - 1 else chain.entry(i + 1, alpha[i + 1])
+                            for i in idx])
+            ts = TourSet.of(prev, nxt, chain.txy[idx], chain.radius, chain.la[idx],
+                            chain.lb[idx], mask, lo_span[idx, 0], lo_span[idx, 1])
+            new, total, _, _ = solve_exact(ts, grid)
+            chain.evaluations[0] += int(ts.evaluations.sum()) * 2
+            # Keep the old heading where the sub-problem found nothing better.
+            old_ts = TourSet.of(prev, nxt, chain.txy[idx], chain.radius, chain.la[idx],
+                                chain.lb[idx], mask)
+            pid = np.arange(idx.size)
+            o1, o2, _, _ = old_ts.tables(pid, alpha[idx])
+            old_total = old_ts.totals(pid, o1, o2)
+            better = np.isfinite(new) & (total < old_total)
+            alpha[idx[better]] = new[better]
+        best = chain.length(alpha)
+        if before - best <= 1e-13 * max(1.0, abs(best)):
+            break
+    return alpha
+
+
+@dataclass(frozen=True)
+class MissionResult:
+    """The optimal mission: headings at every target, the legs, and their lengths."""
+
+    length: float
+    """Total: every leg plus every constraint segment."""
+    headings: np.ndarray
+    """alpha_i at each target, radians in [0, 2 pi)."""
+    legs: list[DubinsPath]
+    """n + 1 legs: start -> A_1, B_1 -> A_2, ..., B_n -> goal."""
+    segments: list[tuple[np.ndarray, np.ndarray]]
+    """(A_i, B_i) states of each constraint segment."""
+    targets: list[Target]
+    radius: float
+    start: np.ndarray
+    goal: np.ndarray
+    evaluations: int
+    words: tuple[str, ...]
+
+    @property
+    def legs_length(self) -> float:
+        return float(sum(leg.length for leg in self.legs))
+
+    def pieces(self) -> list[tuple[str, object]]:
+        """The flight in order: ("leg", DubinsPath) and ("segment", (A, B)) items."""
+        out: list[tuple[str, object]] = []
+        for i, leg in enumerate(self.legs):
+            out.append(("leg", leg))
+            if i < len(self.segments):
+                out.append(("segment", self.segments[i]))
+        return out
+
+    def piece_lengths(self) -> np.ndarray:
+        return np.array([p.length if kind == "leg" else float(np.hypot(*(p[1][:2] - p[0][:2])))
+                         for kind, p in self.pieces()])
+
+    def leg_times(self, speed: float) -> np.ndarray:
+        """Duration of each leg and constraint segment, in flight order."""
+        speed = as_length(speed, "speed")
+        if speed <= 0:
+            raise InvalidParameterError(f"speed: must be positive, got {speed!r}")
+        return self.piece_lengths() / speed
+
+    def sample(self, step: float) -> dict[str, np.ndarray]:
+        """States every ``step`` of arc length along the whole mission, exact ends included.
+
+        Returns arrays ``s`` (arc length), ``x``, ``y``, ``heading`` (unwrapped, continuous)
+        and ``turn_rate_per_length`` (curvature: +1/r left, -1/r right, 0 straight).
+        """
+        step = as_length(step, "step")
+        if step <= 0:
+            raise InvalidParameterError(f"step: must be positive, got {step!r}")
+        parts = []
+        offset = 0.0
+        heading_shift = 0.0
+        last_heading = None
+        for kind, piece in self.pieces():
+            if kind == "leg":
+                length = piece.length
+                s = _stations(length, step)
+                st = piece.state_at(s)
+                k = piece.curvature_at(s)
+            else:
+                a, b = piece
+                length = float(np.hypot(*(b[:2] - a[:2])))
+                s = _stations(length, step)
+                x, y, h = advance(a[0], a[1], a[2], 0.0, s, self.radius)
+                st = np.stack([x, y, np.broadcast_to(h, s.shape)], axis=-1)
+                k = np.zeros(s.shape)
+            h = st[:, 2]
+            if last_heading is not None:
+                heading_shift = last_heading - h[0]
+                heading_shift = TWO_PI * np.round(heading_shift / TWO_PI)
+            h = h + heading_shift
+            parts.append((s + offset, st[:, 0], st[:, 1], h, k))
+            last_heading = h[-1]
+            offset += length
+        out = {key: [] for key in ("s", "x", "y", "heading", "turn_rate_per_length")}
+        for j, part in enumerate(parts):
+            keep = slice(1, None) if j else slice(None)  # drop the repeated junction
+            for key, arr in zip(out, part, strict=True):
+                out[key].append(arr[keep])
+        return {key: np.concatenate(v) for key, v in out.items()}
+
+    def timed(self, speed: float, step: float) -> dict[str, np.ndarray]:
+        """:meth:`sample` with time ``t`` = s / speed and ``turn_rate`` in rad per time unit."""
+        speed = as_length(speed, "speed")
+        if speed <= 0:
+            raise InvalidParameterError(f"speed: must be positive, got {speed!r}")
+        s = self.sample(step)
+        return {"t": s["s"] / speed, "x": s["x"], "y": s["y"], "heading": s["heading"],
+                "turn_rate": s["turn_rate_per_length"] * speed}
+
+    def to_dict(self, speed: float | None = None) -> dict:
+        doc = {
+            "length": self.length,
+            "legs_length": self.legs_length,
+            "radius": self.radius,
+            "words": list(self.words),
+            "start": self.start.tolist(),
+            "goal": self.goal.tolist(),
+            "headings": self.headings.tolist(),
+            "headings_deg": np.degrees(self.headings).tolist(),
+            "evaluations": self.evaluations,
+            "targets": [
+                {"name": t.name, "x": t.x, "y": t.y, "approach": t.approach, "depart": t.depart,
+                 "heading": float(h), "entry": a.tolist(), "exit": b.tolist()}
+                for t, h, (a, b) in zip(self.targets, self.headings, self.segments, strict=True)
+            ],
+            "legs": [leg.to_dict() for leg in self.legs],
+        }
+        if speed is not None:
+            times = self.leg_times(speed)
+            doc["speed"] = speed
+            doc["duration"] = float(times.sum())
+            doc["piece_durations"] = times.tolist()
+        return doc
+
+
+def _stations(length: float, step: float) -> np.ndarray:
+    n = int(np.floor(length / step + 1e-9))
+    s = np.arange(n + 1) * step
+    if length - s[-1] > 1e-12 * max(1.0, length):
+        s = np.append(s, length)
+    else:
+        s[-1] = length
+    return s
+
+
+def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "all",
+                  samples: int = 72, refine: bool = True, sweeps: int = 50,
+                  grid: int = 64) -> MissionResult:
+    """Shortest tour from ``start`` through ``targets`` (in this order) to ``goal``.
+
+    ``samples`` headings per free target feed the dynamic programme; ``refine`` then runs up
+    to ``sweeps`` sweeps of exact block coordinate descent (each sub-problem on ``grid``
+    bracketing cells).
+
+    >>> r = solve_mission((0, 0, 0), (10, 0, 0), [Target(3, 2), Target(6, -2, approach=1.0)],
+    ...                   1.0)
+    >>> len(r.legs), r.length > 10
+    (3, True)
+    """
+    q0 = as_states(start, "start")
+    q1 = as_states(goal, "goal")
+    for name, q in (("start", q0), ("goal", q1)):
+        if q.shape != (3,):
+            raise InvalidParameterError(f"{name}: expected one state (x, y, heading), got shape "
+                                        f"{q.shape}")
+    r = as_radius(radius)
+    if not isinstance(r, float):
+        raise InvalidParameterError(f"radius: expected one number, got shape {np.shape(r)}")
+    targets = list(targets)
+    if not targets:
+        raise InvalidParameterError("targets: at least one target is needed")
+    for i, t in enumerate(targets):
+        if not isinstance(t, Target):
+            raise InvalidParameterError(f"targets[{i}]: expected a dubtour.Target, got {t!r}")
+        t.check(f"targets[{i}]")
+    if not isinstance(samples, int | np.integer) or samples < 4:
+        raise InvalidParameterError(f"samples: expected an integer >= 4, got {samples!r}")
+    chain = _Chain(q0, q1, np.array([[t.x, t.y] for t in targets], dtype=float),
+                   np.array([t.approach for t in targets], dtype=float),
+                   np.array([t.depart for t in targets], dtype=float), r, parse_words(words))
+    alpha = _dynamic_programme(chain, [t.headings(samples) for t in targets])
+    if refine:
+        alpha = _refine(chain, targets, alpha, sweeps, grid)
+    alpha = np.asarray(wrap_heading(alpha), dtype=float)
+    n = len(targets)
+    idx = np.arange(n)
+    a = chain.entry(idx, alpha)
+    b = chain.exit(idx, alpha)
+    ends0 = [q0] + list(b)
+    ends1 = list(a) + [q1]
+    legs = [shortest_path(s, g, r, chain.words) for s, g in zip(ends0, ends1, strict=True)]
+    if any(leg is None for leg in legs):  # pragma: no cover - the programme checked this
+        raise InvalidParameterError("words: no mission exists with these words")
+    total = sum(leg.length for leg in legs) + float(np.sum(chain.la + chain.lb))
+    return MissionResult(total, alpha, legs, list(zip(a, b, strict=True)), targets, r, q0, q1,
+                         chain.evaluations[0], chain.words)

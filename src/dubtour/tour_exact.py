@@ -1,0 +1,442 @@
+"""The exact single-target solver, vectorised over many problems at once.
+
+For a fixed pair of words (one per leg) the tour length is smooth in alpha except at that pair's
+own events: an arc of a word wrapping through 0 / 2 pi (its length jumps by 2 pi r) or the word
+appearing or disappearing. L(alpha) is the minimum over word pairs, so its global minimum is the
+best of (a) the stationary points of every pair on its smooth pieces and (b) the one-sided
+limits at every event. The solver:
+
+1. samples every problem's headings on a grid (one kernel call for all problems);
+2. brackets each event between grid points and refines it by the Illinois method on a function
+   that is smooth through it (the signed arc for a wrap, the existence margin of the word for an
+   appearance), then splits the cells at the events and looks again, since two events of a word
+   can share a cell;
+3. brackets every sign change of every word pair's closed-form derivative dL/dalpha on the
+   smooth pieces and refines the roots, all problems and pairs in lockstep;
+4. takes the best of all knots and roots per problem.
+
+Every array below is flat, one row per (problem, heading) item, with ``pid`` naming the
+problem; nothing is ragged and nothing loops over problems in Python.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dubins import costate, segment_table, word_margins
+from .motion import TWO_PI
+from .words import WORDS
+
+NW = len(WORDS)
+_ARC = np.array([[c != "S" for c in w] for w in WORDS])
+_CSC_MIXED = np.array([w in ("LSR", "RSL") for w in WORDS])
+_CCC = np.array([w in ("RLR", "LRL") for w in WORDS])
+
+#: First half-width of the bracket kept around a refined event (radians of heading), widened
+#: tenfold until the two sides are on either side of the event. Wide enough that the word's
+#: existence is decided well away from rounding on both sides, so both one-sided paths close to
+#: 1e-9; narrow enough that the one-sided limits are exact to ~1e-9.
+EVENT_HALF_WIDTH = 1e-10
+#: Knots this far inside an existence event carry the sign of the (square-root) slope there.
+NUDGE = 1e-8
+
+KIND_WRAP, KIND_EXIST = 0, 1
+
+
+@dataclass
+class TourSet:
+    """P single-target problems: arrays with a leading problem axis."""
+
+    start: np.ndarray  # (P, 3)
+    goal: np.ndarray  # (P, 3)
+    target: np.ndarray  # (P, 2)
+    radius: np.ndarray  # (P,)
+    approach: np.ndarray  # (P,)
+    depart: np.ndarray  # (P,)
+    allowed: np.ndarray  # (P, 6) bool
+    evaluations: np.ndarray  # (P,) int, headings evaluated per problem
+    window_lo: np.ndarray  # (P,) allowed headings: the CCW arc from window_lo ...
+    window_span: np.ndarray  # (P,) ... of this length (2 pi: any heading)
+
+    @classmethod
+    def of(cls, start, goal, target, radius, approach, depart, allowed, window_lo=0.0,
+           window_span=TWO_PI) -> TourSet:
+        p = max(np.asarray(x, dtype=float).reshape(-1, k).shape[0]
+                for x, k in ((start, 3), (goal, 3), (target, 2)))
+
+        def arr(x, shape):
+            return np.array(np.broadcast_to(np.asarray(x, dtype=float), shape))
+
+        return cls(arr(start, (p, 3)), arr(goal, (p, 3)), arr(target, (p, 2)),
+                   arr(radius, (p,)), arr(approach, (p,)), arr(depart, (p,)),
+                   np.array(np.broadcast_to(np.asarray(allowed, dtype=bool), (p, NW))),
+                   np.zeros(p, dtype=int), arr(window_lo, (p,)) % TWO_PI,
+                   np.clip(arr(window_span, (p,)), 0.0, TWO_PI))
+
+    def inside(self, pid, alpha):
+        """Is each heading within its problem's window."""
+        span = self.window_span[pid]
+        off = (alpha - self.window_lo[pid]) % TWO_PI
+        return (span >= TWO_PI) | (off <= span + 1e-15) | (off >= TWO_PI - 1e-15)
+
+    @property
+    def size(self) -> int:
+        return self.start.shape[0]
+
+    def constraint(self, pid, alpha):
+        """Entry states A and exit states B, (n, 3) each."""
+        u = np.stack([np.cos(alpha), np.sin(alpha)], axis=-1)
+        t = self.target[pid]
+        a = t - self.approach[pid, None] * u
+        b = t + self.depart[pid, None] * u
+        return np.concatenate([a, alpha[:, None]], 1), np.concatenate([b, alpha[:, None]], 1)
+
+    def tables(self, pid, alpha):
+        """Both legs' segment tables (n, 6, 3) and existence margins (n, 6).
+
+        A word is absent (NaN) where it is not allowed, or where its margin is negative: the
+        kernel accepts a rounding error's worth of overlap, the solver asks for true existence.
+        """
+        n = alpha.shape[0]
+        np.add.at(self.evaluations, pid, 1)
+        a, b = self.constraint(pid, alpha)
+        q0 = np.concatenate([self.start[pid], b])
+        q1 = np.concatenate([a, self.goal[pid]])
+        r = np.concatenate([self.radius[pid], self.radius[pid]])
+        table = segment_table(q0, q1, r)
+        margin = word_margins(q0, q1, r)
+        allowed = np.concatenate([self.allowed[pid], self.allowed[pid]])
+        table[~allowed | (margin < 0)] = np.nan
+        return table[:n], table[n:], margin[:n], margin[n:]
+
+    def lengths(self, pid, table):
+        total = table.sum(axis=-1) * self.radius[pid, None]
+        return np.where(np.isnan(total), np.inf, total)
+
+    def derivatives(self, pid, alpha, t1, t2):
+        """d(word length)/d(alpha) of every word of both legs, (n, 6) each."""
+        n = alpha.shape[0]
+        a, b = self.constraint(pid, alpha)
+        index = np.broadcast_to(np.arange(NW), (n, NW))
+        r = self.radius[pid, None]
+        lam1 = costate(np.broadcast_to(self.start[pid][:, None, :], (n, NW, 3)), index, t1, r)
+        lam2 = costate(np.broadcast_to(b[:, None, :], (n, NW, 3)), index, t2, r)
+        sa, ca = np.sin(alpha)[:, None], np.cos(alpha)[:, None]
+        la = self.approach[pid, None]
+        lb = self.depart[pid, None]
+        # Inbound: the end state (A, alpha) moves by (la (sin, -cos), 1) per radian of alpha.
+        d1 = la * (lam1[..., 0] * sa - lam1[..., 1] * ca) + lam1[..., 2]
+        # Outbound: the start state (B, alpha) moves by (lb (-sin, cos), 1); the gradient with
+        # respect to a start state follows from invariance under rigid motions.
+        dx = self.goal[pid, 0][:, None] - b[:, 0][:, None]
+        dy = self.goal[pid, 1][:, None] - b[:, 1][:, None]
+        g0h = -lam2[..., 2] + lam2[..., 0] * dy - lam2[..., 1] * dx
+        d2 = lb * (lam2[..., 0] * sa - lam2[..., 1] * ca) + g0h
+        return d1, d2
+
+    def totals(self, pid, t1, t2):
+        const = self.approach[pid] + self.depart[pid]
+        return self.lengths(pid, t1).min(axis=1) + self.lengths(pid, t2).min(axis=1) + const
+
+
+def illinois(fun, lo, hi, flo, fhi, iterations: int = 60, xtol: float = 2e-15):
+    """Roots of f in brackets [lo, hi] (f(lo) f(hi) < 0), all brackets in lockstep.
+
+    ``fun(x, idx)`` evaluates f for the brackets ``idx`` at ``x``. Illinois-modified regula
+    falsi: superlinear, and both ends of every bracket converge. Returns (root, lo, hi).
+    """
+    lo, hi, flo, fhi = (np.array(v, dtype=float) for v in (lo, hi, flo, fhi))
+    side = np.zeros(lo.shape, dtype=np.int8)
+    for _ in range(iterations):
+        active = np.flatnonzero((hi - lo > xtol * np.maximum(1.0, np.abs(hi)))
+                                & (flo != 0) & (fhi != 0))
+        if active.size == 0:
+            break
+        a, b, fa, fb = lo[active], hi[active], flo[active], fhi[active]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = b - fb * (b - a) / (fb - fa)
+        bad = ~np.isfinite(x) | (x <= a) | (x >= b)
+        x[bad] = 0.5 * (a[bad] + b[bad])
+        fx = fun(x, active)
+        s = side[active]
+        right = np.sign(fx) == np.sign(fb)  # the root is left of x: x replaces hi
+        left = ~right
+        flo[active] = np.where(right & (s == 1), 0.5 * fa, np.where(left, fx, fa))
+        fhi[active] = np.where(left & (s == -1), 0.5 * fb, np.where(right, fx, fb))
+        lo[active] = np.where(left, x, a)
+        hi[active] = np.where(right, x, b)
+        side[active] = np.where(right, 1, -1)
+    root = np.where(np.abs(flo) <= np.abs(fhi), lo, hi)
+    return root, lo, hi
+
+
+@dataclass
+class Events:
+    """Flat list of events: problem, leg (0 in, 1 out), word, kind, segment, bracket."""
+
+    pid: np.ndarray
+    leg: np.ndarray
+    word: np.ndarray
+    kind: np.ndarray
+    seg: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+
+    def take(self, idx) -> Events:
+        return Events(*(getattr(self, k)[idx] for k in self.__dataclass_fields__))
+
+    @staticmethod
+    def join(a: Events, b: Events) -> Events:
+        return Events(*(np.concatenate([getattr(a, k), getattr(b, k)])
+                        for k in a.__dataclass_fields__))
+
+    @staticmethod
+    def empty() -> Events:
+        z = np.zeros(0, dtype=int)
+        return Events(z, z, z, z, z, np.zeros(0), np.zeros(0))
+
+
+def _detect(pid, alpha, t1, t2) -> Events:
+    """Events between consecutive items of the same problem (items sorted by pid, alpha)."""
+    same = pid[1:] == pid[:-1]
+    out = []
+    for leg, table in enumerate((t1, t2)):
+        exist = ~np.isnan(table[:, :, 0])
+        j, w = np.nonzero((exist[1:] != exist[:-1]) & same[:, None])
+        out.append((j, np.full(j.shape, leg), w, np.full(j.shape, KIND_EXIST),
+                    np.zeros_like(j)))
+        both = exist[1:] & exist[:-1] & same[:, None]
+        for s in range(3):
+            jump = np.abs(table[1:, :, s] - table[:-1, :, s]) > np.pi
+            j, w = np.nonzero(jump & both & _ARC[None, :, s])
+            out.append((j, np.full(j.shape, leg), w, np.full(j.shape, KIND_WRAP),
+                        np.full(j.shape, s)))
+    j, leg, w, kind, seg = (np.concatenate(x).astype(int) for x in zip(*out, strict=True))
+    return Events(pid[j], leg, w, kind, seg, alpha[j], alpha[j + 1])
+
+
+def _event_value(ev: Events, idx, t1, t2, m1, m2):
+    """The smooth function whose sign change is the event: signed arc, or existence margin."""
+    rows = np.arange(idx.shape[0])
+    leg, w, s = ev.leg[idx], ev.word[idx], ev.seg[idx]
+    arc = np.where(leg == 0, t1[rows, w, s], t2[rows, w, s])
+    signed = np.where(arc > np.pi, arc - TWO_PI, arc)
+    margin = np.where(leg == 0, m1[rows, w], m2[rows, w])
+    return np.where(ev.kind[idx] == KIND_EXIST, margin, signed)
+
+
+def _refine_events(ts: TourSet, ev: Events) -> Events:
+    """Shrink each event's bracket to EVENT_HALF_WIDTH around its root."""
+
+    def value(x, idx):
+        t1, t2, m1, m2 = ts.tables(ev.pid[idx], x)
+        return _event_value(ev, idx, t1, t2, m1, m2)
+
+    all_idx = np.arange(ev.lo.size)
+    flo = value(ev.lo, all_idx)
+    fhi = value(ev.hi, all_idx)
+    ok = np.isfinite(flo) & np.isfinite(fhi) & (np.sign(flo) != np.sign(fhi))
+    # A wrap bracket whose arc merely crossed pi between grid points has no sign change here.
+    ev = ev.take(ok)
+    flo, fhi = flo[ok], fhi[ok]
+    root, lo, hi = illinois(value, ev.lo, ev.hi, flo, fhi)
+    # Keep a small bracket whose two sides really are on either side of the event: the
+    # word's existence, or which half of the turn the arc is in, differs (an arc a hair below
+    # a full turn is snapped to zero by the kernel, which the sides must clear).
+    start, end = ev.lo.copy(), ev.hi.copy()
+    width = np.full(root.shape, EVENT_HALF_WIDTH)
+    todo = np.arange(root.size)
+    for _ in range(8):
+        if todo.size == 0:
+            break
+        a = np.maximum(root[todo] - width[todo], start[todo])
+        b = np.minimum(root[todo] + width[todo], end[todo])
+        ta = ts.tables(ev.pid[todo], a)
+        tb = ts.tables(ev.pid[todo], b)
+        done = _side(ev, todo, *ta) != _side(ev, todo, *tb)
+        ev.lo[todo] = a
+        ev.hi[todo] = b
+        width[todo] *= 10.0
+        todo = todo[~done]
+    return ev
+
+
+def _side(ev: Events, idx, t1, t2, m1, m2):
+    """Which side of its event an item is on: the word exists / the arc is past half a turn."""
+    rows = np.arange(idx.shape[0])
+    leg, w, s = ev.leg[idx], ev.word[idx], ev.seg[idx]
+    arc = np.where(leg == 0, t1[rows, w, s], t2[rows, w, s])
+    return np.where(ev.kind[idx] == KIND_EXIST, ~np.isnan(arc), arc > np.pi)
+
+
+def _sorted_items(pid, alpha):
+    order = np.lexsort((alpha, pid))
+    pid, alpha = pid[order], alpha[order]
+    keep = np.ones(pid.shape, dtype=bool)
+    keep[1:] = (pid[1:] != pid[:-1]) | (alpha[1:] != alpha[:-1])
+    return pid[keep], alpha[keep]
+
+
+def find_events(ts: TourSet, grid: int):
+    """Knots (grid and both sides of every event, sorted by problem then heading) and events."""
+    base = np.linspace(0.0, TWO_PI, grid + 1)
+    pid = np.repeat(np.arange(ts.size), grid + 1)
+    alpha = np.tile(base, ts.size)
+    windowed = np.flatnonzero(ts.window_span < TWO_PI)
+    if windowed.size:  # the ends of a heading window are candidates too
+        ends = np.concatenate([ts.window_lo[windowed],
+                               (ts.window_lo[windowed] + ts.window_span[windowed]) % TWO_PI])
+        pid, alpha = _sorted_items(np.concatenate([pid, windowed, windowed]),
+                                   np.concatenate([alpha, ends]))
+    events = Events.empty()
+    for _ in range(4):
+        t1, t2, _, _ = ts.tables(pid, alpha)
+        ev = _detect(pid, alpha, t1, t2)
+        # Brackets already refined are found again between their own two sides: skip them.
+        known = np.isin(ev.pid * 8.0 + ev.lo, events.pid * 8.0 + events.lo) & \
+            np.isin(ev.pid * 8.0 + ev.hi, events.pid * 8.0 + events.hi)
+        ev = ev.take(~known)
+        if ev.lo.size == 0:
+            break
+        ev = _refine_events(ts, ev)
+        events = Events.join(events, ev)
+        pid, alpha = _sorted_items(np.concatenate([pid, ev.pid, ev.pid]),
+                                   np.concatenate([alpha, ev.lo, ev.hi]))
+    exist = events.kind == KIND_EXIST
+    npid = np.concatenate([events.pid[exist]] * 2)
+    nudge = np.concatenate([events.lo[exist] - NUDGE, events.hi[exist] + NUDGE])
+    inside = (nudge > 0) & (nudge < TWO_PI)
+    pid, alpha = _sorted_items(np.concatenate([pid, npid[inside]]),
+                               np.concatenate([alpha, nudge[inside]]))
+    return pid, alpha, events
+
+
+def interval_flags(pid, alpha, ev: Events):
+    """Per leg, (K-1, 6): the interval between items k and k+1 straddles an event of the word."""
+    flags = np.zeros((2, pid.shape[0] - 1, NW), dtype=bool)
+    if ev.lo.size:
+        key = pid * 8.0 + alpha  # headings are < 2 pi < 8, so this sorts like (pid, alpha)
+        i0 = np.searchsorted(key, ev.pid * 8.0 + ev.lo, side="left")
+        i1 = np.searchsorted(key, ev.pid * 8.0 + ev.hi, side="left")
+        for k in np.flatnonzero(i1 > i0):  # events are few; each spans a handful of intervals
+            flags[ev.leg[k], i0[k]:i1[k], ev.word[k]] = True
+    return flags
+
+
+def stationary_points(ts: TourSet, pid, alpha, l1, l2, d1, d2, flags):
+    """Roots of every word pair's derivative on its smooth pieces: (pid, alpha) of minima."""
+    same = pid[1:] == pid[:-1]
+    f_ok = np.isfinite(l1[:, :, None] + l2[:, None, :])
+    df = d1[:, :, None] + d2[:, None, :]
+    smooth = ~(flags[0][:, :, None] | flags[1][:, None, :]) & same[:, None, None]
+    bracket = smooth & f_ok[:-1] & f_ok[1:] & (df[:-1] < 0) & (df[1:] >= 0)
+    j, w1, w2 = np.nonzero(bracket)
+    if j.size == 0:
+        return np.zeros(0, dtype=int), np.zeros(0)
+    bpid = pid[j]
+
+    def dfun(x, idx):
+        t1, t2, _, _ = ts.tables(bpid[idx], x)
+        e1, e2 = ts.derivatives(bpid[idx], x, t1, t2)
+        r = np.arange(idx.shape[0])
+        return e1[r, w1[idx]] + e2[r, w2[idx]]
+
+    root, _, _ = illinois(dfun, alpha[j], alpha[j + 1], df[j, w1, w2], df[j + 1, w1, w2])
+    return bpid, root
+
+
+def word_changes(ts: TourSet, pid, alpha, l1, l2, flags):
+    """Headings where a leg's best word changes without an event: (pid, leg, word, alpha)."""
+    out_pid, out_leg, out_word, out_alpha = [], [], [], []
+    same = pid[1:] == pid[:-1]
+    for leg, lengths in enumerate((l1, l2)):
+        best = np.argmin(lengths, axis=1)
+        finite = np.isfinite(lengths.min(axis=1))
+        k = np.arange(pid.shape[0] - 1)
+        change = (best[1:] != best[:-1]) & finite[1:] & finite[:-1] & same
+        change &= ~flags[leg][k, best[:-1]] & ~flags[leg][k, best[1:]]
+        j = np.flatnonzero(change)
+        if j.size == 0:
+            continue
+        wa, wb = best[j], best[j + 1]
+
+        def diff(x, idx, leg=leg, wa=wa, wb=wb, j=j):
+            t1, t2, _, _ = ts.tables(pid[j][idx], x)
+            ls = ts.lengths(pid[j][idx], (t1, t2)[leg])
+            r = np.arange(idx.shape[0])
+            return ls[r, wa[idx]] - ls[r, wb[idx]]
+
+        root, _, _ = illinois(diff, alpha[j], alpha[j + 1], lengths[j, wa] - lengths[j, wb],
+                              lengths[j + 1, wa] - lengths[j + 1, wb])
+        out_pid.append(pid[j])
+        out_leg.append(np.full(j.shape, leg))
+        out_word.append(wb)
+        out_alpha.append(root)
+    if not out_pid:
+        z = np.zeros(0, dtype=int)
+        return z, z, z, np.zeros(0)
+    return (np.concatenate(out_pid), np.concatenate(out_leg), np.concatenate(out_word),
+            np.concatenate(out_alpha))
+
+
+@dataclass
+class Analysis:
+    """Everything the solvers and the breakpoint report need, for all problems."""
+
+    pid: np.ndarray
+    alpha: np.ndarray
+    events: Events
+    t1: np.ndarray
+    t2: np.ndarray
+    l1: np.ndarray
+    l2: np.ndarray
+    d1: np.ndarray
+    d2: np.ndarray
+    flags: np.ndarray
+    total: np.ndarray
+
+
+def analyse(ts: TourSet, grid: int) -> Analysis:
+    pid, alpha, ev = find_events(ts, grid)
+    t1, t2, _, _ = ts.tables(pid, alpha)
+    l1, l2 = ts.lengths(pid, t1), ts.lengths(pid, t2)
+    d1, d2 = ts.derivatives(pid, alpha, t1, t2)
+    flags = interval_flags(pid, alpha, ev)
+    total = l1.min(axis=1) + l2.min(axis=1) + ts.approach[pid] + ts.depart[pid]
+    return Analysis(pid, alpha, ev, t1, t2, l1, l2, d1, d2, flags, total)
+
+
+def solve_exact(ts: TourSet, grid: int = 128):
+    """Best heading of every problem: (alpha, total length, is_breakpoint, analysis)."""
+    an = analyse(ts, grid)
+    rpid, roots = stationary_points(ts, an.pid, an.alpha, an.l1, an.l2, an.d1, an.d2, an.flags)
+    if roots.size:
+        t1, t2, _, _ = ts.tables(rpid, roots)
+        rtotal = ts.totals(rpid, t1, t2)
+    else:
+        rtotal = np.zeros(0)
+    is_event_side = np.zeros(an.alpha.shape, dtype=bool)
+    if an.events.lo.size:
+        key = an.pid * 8.0 + an.alpha
+        sides = np.concatenate([an.events.pid * 8.0 + an.events.lo,
+                                an.events.pid * 8.0 + an.events.hi])
+        is_event_side = np.isin(key, sides)
+    cpid = np.concatenate([an.pid, rpid])
+    calpha = np.concatenate([an.alpha, roots])
+    ctotal = np.concatenate([an.total, rtotal])
+    ckind = np.concatenate([is_event_side, np.zeros(roots.shape, dtype=bool)])
+    ctotal = np.where(ts.inside(cpid, calpha), ctotal, np.inf)
+    # Per problem, the smallest total; among equals prefer a stationary root.
+    order = np.lexsort((ckind, ctotal, cpid))
+    first = np.ones(order.shape, dtype=bool)
+    first[1:] = cpid[order][1:] != cpid[order][:-1]
+    best = order[first]
+    alpha = np.full(ts.size, np.nan)
+    total = np.full(ts.size, np.inf)
+    kind = np.zeros(ts.size, dtype=bool)
+    alpha[cpid[best]] = calpha[best] % TWO_PI
+    total[cpid[best]] = ctotal[best]
+    kind[cpid[best]] = ckind[best]
+    return alpha, total, kind, an
