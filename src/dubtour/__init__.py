@@ -24,7 +24,8 @@ from .errors import (
     UnknownWordError,
 )
 from .path import Control, DubinsPath, Segment, TurningCircle, candidates, shortest_path
-from .tour import Breakpoint, TourProblem, TourResult, solve_tour
+from .mission import MissionResult, Target, solve_mission
+from .tour import Breakpoint, TourProblem, TourResult, solve_tour, solve_tours
 from .words import FAMILIES, WORDS, parse_words
 
 __version__ = "0.1.0"
@@ -39,7 +40,9 @@ __all__ = [
     "InvalidRadiusError",
     "InvalidStateError",
     "Breakpoint",
+    "MissionResult",
     "Segment",
+    "Target",
     "TourProblem",
     "TourResult",
     "TurningCircle",
@@ -53,5 +56,7 @@ __all__ = [
     "shortest_length_gradient",
     "shortest_path",
     "shortest_table",
+    "solve_mission",
     "solve_tour",
+    "solve_tours",
 ]

@@ -401,3 +401,53 @@ def solve_tour(start, goal, target, radius: float, *, approach: float = 0.0, dep
     legs = inbound.length + outbound.length
     return TourResult(alpha, legs + problem.segment_length, legs, inbound, outbound, optimum,
                       bps, problem.evaluations, method, problem)
+
+
+def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words="all",
+                grid: int = 128) -> dict[str, np.ndarray]:
+    """The exact solver on many problems at once; the same answers as :func:`solve_tour`.
+
+    Arguments broadcast to N problems: ``start``/``goal`` (N, 3), ``target`` (N, 2),
+    ``radius``/``approach``/``depart`` (N,). ``words`` is one selection for all problems or a
+    sequence of N selections. Inputs must already be valid (``dubtour batch`` checks every row
+    and reports bad ones instead of solving them). Returns arrays: ``heading``, ``length``, ``legs_length``,
+    ``inbound_word`` and ``outbound_word`` (word strings, "" where no tour exists),
+    ``optimum`` ("stationary", "breakpoint" or "" where no tour exists).
+
+    >>> out = solve_tours([[0, 0, 3 * np.pi / 2], [0, 0, np.pi / 2]],
+    ...                   [[1, 0, 3 * np.pi / 2], [0, -1, -np.pi / 2]],
+    ...                   [[-0.4, 0], [0.5, -0.5]], 1.0, approach=1.0, depart=-0.5, words="ccc")
+    >>> out["heading"].round(4).tolist(), out["length"].round(4).tolist()
+    ([0.9843, 0.3516], [11.9603, 12.4636])
+    """
+    s = np.asarray(start, dtype=float).reshape(-1, 3)
+    n = max(s.shape[0], np.asarray(goal, dtype=float).reshape(-1, 3).shape[0],
+            np.asarray(target, dtype=float).reshape(-1, 2).shape[0])
+    if isinstance(words, str):
+        allowed = word_mask(words)
+    else:
+        allowed = np.array([word_mask(w) for w in words])
+    ts = TourSet.of(start, goal, target, radius, approach, depart, allowed)
+    alpha, _, at_event, _ = solve_exact(ts, grid)
+    ok = np.isfinite(alpha)
+    pid = np.flatnonzero(ok)
+    heading = np.where(ok, alpha, np.nan)
+    t1, t2, _, _ = ts.tables(pid, alpha[ok])
+    l1, l2 = ts.lengths(pid, t1), ts.lengths(pid, t2)
+    i1, i2 = np.argmin(l1, axis=1), np.argmin(l2, axis=1)
+    rows = np.arange(pid.size)
+    legs = np.full(n, np.inf)
+    legs[pid] = l1[rows, i1] + l2[rows, i2]
+    names = np.array(WORDS + ("",))
+    w1 = np.full(n, len(WORDS))
+    w2 = np.full(n, len(WORDS))
+    w1[pid], w2[pid] = i1, i2
+    optimum = np.where(ok, np.where(at_event, "breakpoint", "stationary"), "")
+    return {
+        "heading": heading,
+        "length": legs + ts.approach + ts.depart,
+        "legs_length": legs,
+        "inbound_word": names[w1],
+        "outbound_word": names[w2],
+        "optimum": optimum,
+    }
