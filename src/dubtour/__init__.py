@@ -23,8 +23,8 @@ from .errors import (
     InvalidStateError,
     UnknownWordError,
 )
-from .path import Control, DubinsPath, Segment, TurningCircle, candidates, shortest_path
 from .mission import MissionResult, Target, solve_mission
+from .path import Control, DubinsPath, Segment, TurningCircle, candidates, shortest_path
 from .tour import Breakpoint, TourProblem, TourResult, solve_tour, solve_tours
 from .words import FAMILIES, WORDS, parse_words
 

@@ -33,3 +33,7 @@ class InvalidQuantityError(InvalidParameterError):
 
 class MissingOriginError(DubtourError):
     """A geographic output was asked for a track that has no latitude/longitude (no origin)."""
+
+
+class MissionFileError(DubtourError):
+    """A mission file is unreadable, malformed or incomplete (the message names file and key)."""
