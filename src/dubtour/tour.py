@@ -410,8 +410,8 @@ def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words=
     Arguments broadcast to N problems: ``start``/``goal`` (N, 3), ``target`` (N, 2),
     ``radius``/``approach``/``depart`` (N,). ``words`` is one selection for all problems or a
     sequence of N selections. Inputs must already be valid (``dubtour batch`` checks every row
-    and reports bad ones instead of solving them). Returns arrays: ``heading``, ``length``, ``legs_length``,
-    ``inbound_word`` and ``outbound_word`` (word strings, "" where no tour exists),
+    and reports bad ones instead of solving them). Returns arrays: ``heading``, ``length``,
+    ``legs_length``, ``inbound_word`` and ``outbound_word`` (word strings, "" where no tour exists),
     ``optimum`` ("stationary", "breakpoint" or "" where no tour exists).
 
     >>> out = solve_tours([[0, 0, 3 * np.pi / 2], [0, 0, np.pi / 2]],
