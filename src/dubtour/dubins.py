@@ -477,36 +477,31 @@ def costate(q0: np.ndarray, index: np.ndarray, params: np.ndarray, radius) -> np
     """Gradient of a word's length with respect to its end state, shape (..., 3).
 
     Lengthening segment i by ds moves the end state rigidly with the state at the end of that
-    segment: by (u_i + w_i perp(p_end - e_i), w_i) ds, where e_i and u_i are that point and its
-    direction and w_i = k_i / r. The length grows by ds for each segment, so the gradient lambda
-    solves v_i . lambda = 1 for the three rows v_i (Pontryagin's costate at the end). NaN where the
-    rows are dependent (e.g. the empty path).
+    segment, so the gradient lambda solves H_i = lambda_xy . u_i + w_i lambda_theta(e_i) = 1 at
+    the end e_i of every segment (u_i its direction, w_i = k_i / r), where
+    lambda_theta(p) = lambda_theta(end) - lambda_xy x (p_end - p) (Pontryagin's costate). At
+    both junctions the turn rate changes and H stays 1, so lambda_theta vanishes there:
+    lambda_xy is parallel to the chord c = e_2 - e_1 between the junctions, and H = 1 at e_1
+    scales it, lambda_xy = c / (c . u_1). For CSC words that is the straight's unit direction.
+    NaN where the chord is degenerate (an empty straight between tangent circles, or a CCC
+    middle arc of exactly pi: there the length has an infinite slope).
     """
-    states = flight_states(q0, index, params, radius)
+    q0 = np.asarray(q0, dtype=float)
     r = np.asarray(radius, dtype=float)
     k = CURVATURE[np.maximum(index, 0)]
-    end = states[..., 3, :]
-    rows = []
-    for i in range(3):
-        e = states[..., i + 1, :]
-        w = k[..., i] / r
-        rows.append(
-            np.stack(
-                [
-                    np.cos(e[..., 2]) - w * (end[..., 1] - e[..., 1]),
-                    np.sin(e[..., 2]) + w * (end[..., 0] - e[..., 0]),
-                    w * np.ones_like(e[..., 0]),
-                ],
-                axis=-1,
-            )
-        )
-    v1, v2, v3 = rows
-    c23, c31, c12 = np.cross(v2, v3), np.cross(v3, v1), np.cross(v1, v2)
-    det = np.sum(v1 * c23, axis=-1)
-    ok = np.abs(det) * r > 1e-12  # det scales as 1 / r
+    x0, y0, h0 = q0[..., 0], q0[..., 1], q0[..., 2]
+    x1, y1, h1 = advance(x0, y0, h0, k[..., 0], params[..., 0] * r, r)
+    x2, y2, h2 = advance(x1, y1, h1, k[..., 1], params[..., 1] * r, r)
+    x3, y3, _ = advance(x2, y2, h2, k[..., 2], params[..., 2] * r, r)
+    cx = x2 - x1
+    cy = y2 - y1
+    dot = cx * np.cos(h1) + cy * np.sin(h1)
+    ok = np.abs(dot) > 1e-12 * r
     with np.errstate(divide="ignore", invalid="ignore"):
-        lam = (c23 + c31 + c12) / det[..., None]
-    return np.where(ok[..., None], lam, np.nan)
+        lx = np.where(ok, cx / dot, np.nan)
+        ly = np.where(ok, cy / dot, np.nan)
+    lt = lx * (y3 - y1) - ly * (x3 - x1)
+    return np.stack([lx, ly, lt], axis=-1)
 
 
 def shortest_length_gradient(q0, q1, radius, words: WordsLike = "all"):
