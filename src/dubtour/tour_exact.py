@@ -40,7 +40,9 @@ _CCC = np.array([w in ("RLR", "LRL") for w in WORDS])
 #: 1e-9; narrow enough that the one-sided limits are exact to ~1e-9.
 EVENT_HALF_WIDTH = 1e-10
 #: Knots this far inside an existence event carry the sign of the (square-root) slope there.
-NUDGE = 1e-8
+NUDGE = 1e-6
+#: Knots closer than this are one cluster when looking for a word pair's discrete minimum.
+NEIGHBOUR_GAP = 1e-7
 
 KIND_WRAP, KIND_EXIST = 0, 1
 
@@ -85,6 +87,10 @@ class TourSet:
     def size(self) -> int:
         return self.start.shape[0]
 
+    def take(self, rows) -> TourSet:
+        """The problems ``rows`` (a slice or index array) as a new set."""
+        return TourSet(*(getattr(self, k)[rows].copy() for k in self.__dataclass_fields__))
+
     def constraint(self, pid, alpha):
         """Entry states A and exit states B, (n, 3) each."""
         u = np.stack([np.cos(alpha), np.sin(alpha)], axis=-1)
@@ -115,23 +121,33 @@ class TourSet:
         total = table.sum(axis=-1) * self.radius[pid, None]
         return np.where(np.isnan(total), np.inf, total)
 
-    def derivatives(self, pid, alpha, t1, t2):
-        """d(word length)/d(alpha) of every word of both legs, (n, 6) each."""
+    def derivatives(self, pid, alpha, t1, t2, w1=None, w2=None):
+        """d(word length)/d(alpha) of both legs: of every word, (n, 6) each, or, given word
+        indices ``w1`` and ``w2`` (n,), of just those words, (n,) each."""
         n = alpha.shape[0]
         a, b = self.constraint(pid, alpha)
-        index = np.broadcast_to(np.arange(NW), (n, NW))
-        r = self.radius[pid, None]
-        lam1 = costate(np.broadcast_to(self.start[pid][:, None, :], (n, NW, 3)), index, t1, r)
-        lam2 = costate(np.broadcast_to(b[:, None, :], (n, NW, 3)), index, t2, r)
-        sa, ca = np.sin(alpha)[:, None], np.cos(alpha)[:, None]
-        la = self.approach[pid, None]
-        lb = self.depart[pid, None]
+        r = self.radius[pid]
+        if w1 is None:
+            index = np.broadcast_to(np.arange(NW), (n, NW))
+            s = np.broadcast_to(self.start[pid][:, None, :], (n, NW, 3))
+            bb = np.broadcast_to(b[:, None, :], (n, NW, 3))
+            p1, p2, r, col = t1, t2, r[:, None], (slice(None), None)
+        else:
+            rows = np.arange(n)
+            index, s, bb = (w1, w2), self.start[pid], b
+            p1, p2, col = t1[rows, w1], t2[rows, w2], (slice(None),)
+        i1, i2 = (index, index) if w1 is None else index
+        lam1 = costate(s, i1, p1, r)
+        lam2 = costate(bb, i2, p2, r)
+        sa, ca = np.sin(alpha)[col], np.cos(alpha)[col]
+        la = self.approach[pid][col]
+        lb = self.depart[pid][col]
         # Inbound: the end state (A, alpha) moves by (la (sin, -cos), 1) per radian of alpha.
         d1 = la * (lam1[..., 0] * sa - lam1[..., 1] * ca) + lam1[..., 2]
         # Outbound: the start state (B, alpha) moves by (lb (-sin, cos), 1); the gradient with
         # respect to a start state follows from invariance under rigid motions.
-        dx = self.goal[pid, 0][:, None] - b[:, 0][:, None]
-        dy = self.goal[pid, 1][:, None] - b[:, 1][:, None]
+        dx = (self.goal[pid, 0] - b[:, 0])[col]
+        dy = (self.goal[pid, 1] - b[:, 1])[col]
         g0h = -lam2[..., 2] + lam2[..., 0] * dy - lam2[..., 1] * dx
         d2 = lb * (lam2[..., 0] * sa - lam2[..., 1] * ca) + g0h
         return d1, d2
@@ -271,29 +287,55 @@ def _side(ev: Events, idx, t1, t2, m1, m2):
     return np.where(ev.kind[idx] == KIND_EXIST, ~np.isnan(arc), arc > np.pi)
 
 
-def _sorted_items(pid, alpha):
-    order = np.lexsort((alpha, pid))
-    pid, alpha = pid[order], alpha[order]
-    keep = np.ones(pid.shape, dtype=bool)
-    keep[1:] = (pid[1:] != pid[:-1]) | (alpha[1:] != alpha[:-1])
-    return pid[keep], alpha[keep]
+@dataclass
+class Knots:
+    """Headings at which both legs have been evaluated, sorted by problem then heading."""
+
+    pid: np.ndarray
+    alpha: np.ndarray
+    t1: np.ndarray
+    t2: np.ndarray
+
+    @staticmethod
+    def at(ts: TourSet, pid, alpha) -> Knots:
+        t1, t2, _, _ = ts.tables(pid, alpha)
+        return Knots(pid, alpha, t1, t2)
+
+    @property
+    def key(self) -> np.ndarray:
+        """pid * 8 + alpha: sorts like (pid, alpha) since headings are in [0, 2 pi] < 8, and
+        with at most CHUNK_PROBLEMS problems it resolves headings to ~4e-12."""
+        return self.pid * 8.0 + self.alpha
+
+    def merge(self, other: Knots) -> Knots:
+        """Both sets of knots in order, each heading once (``other`` is the small one)."""
+        order = np.lexsort((other.alpha, other.pid))
+        other = Knots(other.pid[order], other.alpha[order], other.t1[order], other.t2[order])
+        okey = other.key
+        fresh = np.ones(okey.shape, dtype=bool)
+        fresh[1:] = okey[1:] != okey[:-1]
+        key = self.key
+        at = np.searchsorted(key, okey)
+        fresh &= ~((at < key.size) & (key[np.minimum(at, key.size - 1)] == okey))
+        at, other = at[fresh], Knots(other.pid[fresh], other.alpha[fresh], other.t1[fresh],
+                                     other.t2[fresh])
+        return Knots(np.insert(self.pid, at, other.pid), np.insert(self.alpha, at, other.alpha),
+                     np.insert(self.t1, at, other.t1, axis=0),
+                     np.insert(self.t2, at, other.t2, axis=0))
 
 
-def find_events(ts: TourSet, grid: int):
-    """Knots (grid and both sides of every event, sorted by problem then heading) and events."""
+def find_events(ts: TourSet, grid: int) -> tuple[Knots, Events]:
+    """Knots (grid and both sides of every event) with their tables, and the events."""
     base = np.linspace(0.0, TWO_PI, grid + 1)
-    pid = np.repeat(np.arange(ts.size), grid + 1)
-    alpha = np.tile(base, ts.size)
+    knots = Knots.at(ts, np.repeat(np.arange(ts.size), grid + 1), np.tile(base, ts.size))
     windowed = np.flatnonzero(ts.window_span < TWO_PI)
     if windowed.size:  # the ends of a heading window are candidates too
         ends = np.concatenate([ts.window_lo[windowed],
                                (ts.window_lo[windowed] + ts.window_span[windowed]) % TWO_PI])
-        pid, alpha = _sorted_items(np.concatenate([pid, windowed, windowed]),
-                                   np.concatenate([alpha, ends]))
+        knots = knots.merge(Knots.at(ts, np.concatenate([windowed, windowed]), ends))
     events = Events.empty()
     for _ in range(4):
-        t1, t2, _, _ = ts.tables(pid, alpha)
-        ev = _detect(pid, alpha, t1, t2)
+        ev = _detect(knots.pid, knots.alpha, knots.t1, knots.t2)
         # Brackets already refined are found again between their own two sides: skip them.
         known = np.isin(ev.pid * 8.0 + ev.lo, events.pid * 8.0 + events.lo) & \
             np.isin(ev.pid * 8.0 + ev.hi, events.pid * 8.0 + events.hi)
@@ -302,22 +344,22 @@ def find_events(ts: TourSet, grid: int):
             break
         ev = _refine_events(ts, ev)
         events = Events.join(events, ev)
-        pid, alpha = _sorted_items(np.concatenate([pid, ev.pid, ev.pid]),
-                                   np.concatenate([alpha, ev.lo, ev.hi]))
+        knots = knots.merge(Knots.at(ts, np.concatenate([ev.pid, ev.pid]),
+                                     np.concatenate([ev.lo, ev.hi])))
     exist = events.kind == KIND_EXIST
     npid = np.concatenate([events.pid[exist]] * 2)
     nudge = np.concatenate([events.lo[exist] - NUDGE, events.hi[exist] + NUDGE])
     inside = (nudge > 0) & (nudge < TWO_PI)
-    pid, alpha = _sorted_items(np.concatenate([pid, npid[inside]]),
-                               np.concatenate([alpha, nudge[inside]]))
-    return pid, alpha, events
+    if inside.any():
+        knots = knots.merge(Knots.at(ts, npid[inside], nudge[inside]))
+    return knots, events
 
 
 def interval_flags(pid, alpha, ev: Events):
     """Per leg, (K-1, 6): the interval between items k and k+1 straddles an event of the word."""
     flags = np.zeros((2, pid.shape[0] - 1, NW), dtype=bool)
     if ev.lo.size:
-        key = pid * 8.0 + alpha  # headings are < 2 pi < 8, so this sorts like (pid, alpha)
+        key = pid * 8.0 + alpha  # sorts like (pid, alpha): see Knots.key
         i0 = np.searchsorted(key, ev.pid * 8.0 + ev.lo, side="left")
         i1 = np.searchsorted(key, ev.pid * 8.0 + ev.hi, side="left")
         for k in np.flatnonzero(i1 > i0):  # events are few; each spans a handful of intervals
@@ -325,25 +367,84 @@ def interval_flags(pid, alpha, ev: Events):
     return flags
 
 
-def stationary_points(ts: TourSet, pid, alpha, l1, l2, d1, d2, flags):
-    """Roots of every word pair's derivative on its smooth pieces: (pid, alpha) of minima."""
-    same = pid[1:] == pid[:-1]
-    f_ok = np.isfinite(l1[:, :, None] + l2[:, None, :])
-    df = d1[:, :, None] + d2[:, None, :]
-    smooth = ~(flags[0][:, :, None] | flags[1][:, None, :]) & same[:, None, None]
-    bracket = smooth & f_ok[:-1] & f_ok[1:] & (df[:-1] < 0) & (df[1:] >= 0)
-    j, w1, w2 = np.nonzero(bracket)
-    if j.size == 0:
+def stationary_points(ts: TourSet, pid, alpha, l1, l2, flags, total):
+    """Stationary minima of L on its smooth pieces: (pid, alpha) of each.
+
+    At any heading L is the sum of the two legs' best words, so a stationary minimum of L is
+    one of the word pair that is best around it; the pairs best at a knot or at its two
+    neighbours are tried there. Such a minimum shows on the knots as a discrete local minimum
+    of the pair (the far side of an event counts as higher than anything). Candidates that
+    cannot come near the best knot of their problem, even allowing twice the dip of the
+    parabola through the three knots, are dropped. For the rest, the closed-form derivative at
+    the knot and its neighbours gives a bracket with a sign change, refined by Illinois.
+    """
+    k_n = pid.shape[0]
+    kk = np.arange(k_n)
+    b1, b2 = np.argmin(l1, axis=1), np.argmin(l2, axis=1)
+    nb = np.stack([np.maximum(kk - 1, 0), kk, np.minimum(kk + 1, k_n - 1)], axis=1)
+    k = np.repeat(kk, 3)
+    w1, w2 = b1[nb].ravel(), b2[nb].ravel()
+    key = np.unique((k * NW + w1) * NW + w2)
+    k, w1, w2 = key // (NW * NW), (key // NW) % NW, key % NW
+    f = l1[k, w1] + l2[k, w2]
+    # Neighbours are the nearest knots at least NEIGHBOUR_GAP away: knots closer than that (the
+    # two sides of an event, say) differ by rounding only, which must not fake a minimum.
+    key = pid * 8.0 + alpha
+    kl_ = np.searchsorted(key, key[k] - NEIGHBOUR_GAP, side="right") - 1
+    kr_ = np.searchsorted(key, key[k] + NEIGHBOUR_GAP, side="left")
+    has_l = (kl_ >= 0) & (pid[np.maximum(kl_, 0)] == pid[k])
+    has_r = (kr_ < k_n) & (pid[np.minimum(kr_, k_n - 1)] == pid[k])
+    kl_, kr_ = np.clip(kl_, 0, k_n - 1), np.clip(kr_, 0, k_n - 1)
+    # Is the pair smooth all the way to the neighbour: no event of either word in between?
+    c1 = np.concatenate([np.zeros((1, NW), dtype=int), np.cumsum(flags[0], axis=0)])
+    c2 = np.concatenate([np.zeros((1, NW), dtype=int), np.cumsum(flags[1], axis=0)])
+    ok_l = has_l & (c1[k, w1] == c1[kl_, w1]) & (c2[k, w2] == c2[kl_, w2])
+    ok_r = has_r & (c1[kr_, w1] == c1[k, w1]) & (c2[kr_, w2] == c2[k, w2])
+    left = np.where(ok_l, l1[kl_, w1] + l2[kl_, w2], np.inf)
+    right = np.where(ok_r, l1[kr_, w1] + l2[kr_, w2], np.inf)
+    cand = np.isfinite(f) & (f <= left) & (f <= right) & (np.isfinite(left) | np.isfinite(right))
+    # The parabola through the three knots (where both neighbours exist) bounds the dip.
+    ha = alpha[k] - alpha[kl_]
+    hb = alpha[kr_] - alpha[k]
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        sa = (f - left) / ha  # slope on the left (<= 0)
+        sb = (right - f) / hb  # slope on the right (>= 0)
+        curv = 2.0 * (sb - sa) / (ha + hb)
+        dip = np.where(np.isfinite(curv) & (curv > 0), np.maximum(sa * sa, sb * sb) / (2 * curv),
+                       np.inf)
+    best = np.full(ts.size, np.inf)
+    np.minimum.at(best, pid, total)
+    bound = best[pid[k]]
+    with np.errstate(invalid="ignore"):
+        cand &= f - 2.0 * dip <= bound + 1e-9 * (1.0 + np.abs(bound))
+    sel = np.flatnonzero(cand)
+    k, w1, w2, left, right = k[sel], w1[sel], w2[sel], left[sel], right[sel]
+    if k.size == 0:
         return np.zeros(0, dtype=int), np.zeros(0)
-    bpid = pid[j]
+    kl = np.where(np.isfinite(left), kl_[sel], k)
+    kr = np.where(np.isfinite(right), kr_[sel], k)
+    bpid = pid[k]
 
     def dfun(x, idx):
         t1, t2, _, _ = ts.tables(bpid[idx], x)
-        e1, e2 = ts.derivatives(bpid[idx], x, t1, t2)
-        r = np.arange(idx.shape[0])
-        return e1[r, w1[idx]] + e2[r, w2[idx]]
+        e1, e2 = ts.derivatives(bpid[idx], x, t1, t2, w1[idx], w2[idx])
+        return e1 + e2
 
-    root, _, _ = illinois(dfun, alpha[j], alpha[j + 1], df[j, w1, w2], df[j + 1, w1, w2])
+    m = k.size
+    three = dfun(np.concatenate([alpha[kl], alpha[k], alpha[kr]]), np.tile(np.arange(m), 3))
+    dl, dm, dr = three[:m], three[m:2 * m], three[2 * m:]
+    go_right = (dm < 0) & (dr > 0) & (kr > k)
+    go_left = ~go_right & (dm > 0) & (dl < 0) & (kl < k)
+    lo = np.where(go_right, alpha[k], alpha[kl])
+    hi = np.where(go_right, alpha[kr], alpha[k])
+    flo = np.where(go_right, dm, dl)
+    fhi = np.where(go_right, dr, dm)
+    use = go_right | go_left
+    if not use.any():
+        return np.zeros(0, dtype=int), np.zeros(0)
+    sel = np.flatnonzero(use)
+    w1, w2, bpid = w1[sel], w2[sel], bpid[sel]
+    root, _, _ = illinois(dfun, lo[sel], hi[sel], flo[sel], fhi[sel])
     return bpid, root
 
 
@@ -392,26 +493,42 @@ class Analysis:
     t2: np.ndarray
     l1: np.ndarray
     l2: np.ndarray
-    d1: np.ndarray
-    d2: np.ndarray
     flags: np.ndarray
     total: np.ndarray
 
 
 def analyse(ts: TourSet, grid: int) -> Analysis:
-    pid, alpha, ev = find_events(ts, grid)
-    t1, t2, _, _ = ts.tables(pid, alpha)
+    knots, ev = find_events(ts, grid)
+    pid, alpha, t1, t2 = knots.pid, knots.alpha, knots.t1, knots.t2
     l1, l2 = ts.lengths(pid, t1), ts.lengths(pid, t2)
-    d1, d2 = ts.derivatives(pid, alpha, t1, t2)
     flags = interval_flags(pid, alpha, ev)
     total = l1.min(axis=1) + l2.min(axis=1) + ts.approach[pid] + ts.depart[pid]
-    return Analysis(pid, alpha, ev, t1, t2, l1, l2, d1, d2, flags, total)
+    return Analysis(pid, alpha, ev, t1, t2, l1, l2, flags, total)
+
+
+#: Problems solved together by :func:`solve_exact` (the knot keys rely on this bound).
+CHUNK_PROBLEMS = 2048
 
 
 def solve_exact(ts: TourSet, grid: int = 128):
-    """Best heading of every problem: (alpha, total length, is_breakpoint, analysis)."""
+    """Best heading of every problem: (alpha, total length, is_breakpoint, analysis).
+
+    Problems are solved CHUNK_PROBLEMS at a time (the analysis returned is the last chunk's).
+    """
+    if ts.size <= CHUNK_PROBLEMS:
+        return _solve_exact_chunk(ts, grid)
+    parts = []
+    for lo in range(0, ts.size, CHUNK_PROBLEMS):
+        sub = ts.take(slice(lo, lo + CHUNK_PROBLEMS))
+        parts.append(_solve_exact_chunk(sub, grid))
+        ts.evaluations[lo:lo + CHUNK_PROBLEMS] = sub.evaluations
+    return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
+            np.concatenate([p[2] for p in parts]), parts[-1][3])
+
+
+def _solve_exact_chunk(ts: TourSet, grid: int):
     an = analyse(ts, grid)
-    rpid, roots = stationary_points(ts, an.pid, an.alpha, an.l1, an.l2, an.d1, an.d2, an.flags)
+    rpid, roots = stationary_points(ts, an.pid, an.alpha, an.l1, an.l2, an.flags, an.total)
     if roots.size:
         t1, t2, _, _ = ts.tables(rpid, roots)
         rtotal = ts.totals(rpid, t1, t2)
