@@ -5,6 +5,7 @@ Headings on the command line are in degrees unless they end in ``rad``.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -13,6 +14,7 @@ import sys
 import click
 
 from . import __version__
+from .atomic import atomic_path
 from .dubins import candidate_lengths
 from .errors import DubtourError
 from .path import shortest_path
@@ -271,6 +273,206 @@ def demo(out, no_plots):
         plot_cost(res, os.path.join(out, f"{stem}-cost.png"), title)
         written += [f"{stem}-tour.png", f"{stem}-cost.png"]
     click.echo(f"\nwrote {len(written)} figures to {out}/: " + ", ".join(written))
+
+
+# ------------------------------------------------------------------------------------ plan
+
+PLAN_FORMATS = ("plan", "wpl", "kml", "geojson", "csv", "json")
+
+
+def _formats(ctx, param, value):
+    if value is None:
+        return None
+    names = [v.strip().lower() for v in value.split(",") if v.strip()]
+    if not names:
+        raise click.BadParameter(f"expected a comma list of {', '.join(PLAN_FORMATS)}, "
+                                 f"got {value!r}")
+    for name in names:
+        if name not in PLAN_FORMATS:
+            raise click.BadParameter(f"unknown format {name!r}; choose from "
+                                     f"{', '.join(PLAN_FORMATS)}")
+    return tuple(dict.fromkeys(names))
+
+
+def _write_all(texts: dict[str, str], plot: str | None, draw) -> None:
+    """Write every file, or none: all go to temporary files first, renamed only at the end."""
+    with contextlib.ExitStack() as stack:
+        for filename, text in texts.items():
+            tmp = stack.enter_context(atomic_path(filename))
+            with open(tmp, "w", encoding="utf-8", newline="") as f:
+                f.write(text)
+                f.flush()
+                os.fsync(f.fileno())
+        if plot:
+            draw(stack.enter_context(atomic_path(plot)))
+
+
+def _echo_plan(spec, result, rows, echo) -> None:
+    v = spec.vehicle
+    n = len(spec.targets)
+    source = "" if v.radius_from == "radius" else f" (from speed and {v.radius_from})"
+    echo(f"{spec.path}: {n} target{'s' if n != 1 else ''}, radius {v.radius:.6g} m{source}, "
+         f"words {spec.words}")
+    segments = result.length - result.legs_length
+    echo(f"length {result.length:.3f} m = legs {result.legs_length:.3f} m + constraint "
+         f"segments {segments:.3f} m")
+    if v.speed is not None:
+        echo(f"time {result.length / v.speed:.1f} s at {v.speed:.6g} m/s")
+    for label, q in (("start", spec.start), ("goal", spec.goal)):
+        course = float(spec.course_deg(q[0], q[1], q[2]))
+        echo(f"{label:5s} ({q[0]:.1f}, {q[1]:.1f}) m, heading {math.degrees(q[2]):.2f} deg, "
+             f"course {course:.2f} deg")
+    echo(f"  {'target':12s} {'x m':>10s} {'y m':>10s} {'heading':>8s} {'course':>7s}  "
+         f"{'constraint':24s} {'leg in':>14s} {'entry at':>11s}")
+    for row in rows:
+        when = "" if row["t_entry_s"] is None else f" {row['t_entry_s']:8.1f} s"
+        echo(f"  {row['name'][:12]:12s} {row['x_m']:10.1f} {row['y_m']:10.1f} "
+             f"{row['heading_deg']:8.2f} {row['course_deg']:7.2f}  {row['constraint']:24s} "
+             f"{row['leg_word']} {row['leg_m']:8.1f} m {row['s_entry_m']:9.1f} m{when}")
+    last = result.legs[-1]
+    echo(f"  {'goal':12s} {'':10s} {'':10s} {'':8s} {'':7s}  {'':24s} "
+         f"{last.word} {last.length:8.1f} m")
+    echo("  (heading: degrees counter-clockwise from east; course: compass degrees, "
+         f"clockwise from {'true' if spec.origin is not None else 'grid'} north)")
+
+
+@main.command()
+@click.argument("mission", type=click.Path(exists=True, dir_okay=False))
+@click.option("--out", type=click.Path(file_okay=False), default=".", show_default=True,
+              help="Folder for the outputs (created if missing).")
+@click.option("--format", "formats", callback=_formats, metavar="LIST",
+              help="Comma list of plan, wpl, kml, geojson, csv, json. Default: every format "
+                   "the mission has what it needs for.")
+@click.option("--spacing", default="25 m", show_default=True,
+              help="Waypoint spacing along the path, with its unit (e.g. 25m, 0.1km).")
+@click.option("--plot", type=click.Path(dir_okay=False),
+              help="Picture of the mission (.png, .svg, .pdf).")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print the JSON result (as in the .json output) instead of the summary.")
+def plan(mission, out, formats, spacing, plot, as_json):
+    """Plan the mission in MISSION (a TOML file) and write it for autopilots and maps.
+
+    Outputs are named after the mission file: mission.plan (QGroundControl), mission.waypoints
+    (QGC WPL 110), mission.kml, mission.geojson, mission.csv (timed waypoints) and
+    mission.json (dubtour's result). The schema is in docs/mission-file.md.
+
+    Example: dubtour plan examples/geographic.toml --out flight --plot flight/mission.png
+    """
+    from .export import render
+    from .mission_file import OUTPUT_SUFFIXES, load_mission, summary_rows
+    from .units import parse_length
+
+    if plot and os.path.dirname(os.path.abspath(plot)) == os.path.abspath(out):
+        check_output(os.path.basename(plot), "--plot", PLOT_SUFFIXES)  # --out is made below
+    else:
+        check_output(plot, "--plot", PLOT_SUFFIXES)
+    try:
+        step = parse_length(spacing, "--spacing", positive=True)
+    except DubtourError as exc:
+        raise click.BadParameter(str(exc).removeprefix("--spacing: "),
+                                 param_hint="--spacing") from None
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise click.BadParameter(f"{out!r} exists and is not a folder", param_hint="--out")
+    spec = load_mission(mission)
+    skipped = []
+    if formats is None:
+        chosen = spec.available_formats()
+        skipped = [f for f in PLAN_FORMATS if f not in chosen]
+    else:
+        reasons = spec.missing_for(formats)
+        if reasons:
+            raise click.UsageError("; ".join(reasons))
+        chosen = formats
+    result = spec.solve()
+    rows = summary_rows(spec, result)
+    paths = {f: os.path.join(out, spec.name + OUTPUT_SUFFIXES[f]) for f in chosen}
+    track = spec.track(result, step) if any(f != "json" for f in chosen) else None
+    doc = result.to_dict(speed=spec.vehicle.speed)
+    doc["courses_deg"] = [row["course_deg"] for row in rows]
+    doc["per_target"] = rows
+    doc["mission"] = spec.to_dict()
+    doc["outputs"] = {f: os.path.basename(p) for f, p in paths.items()}
+    if track is not None:
+        doc["waypoints"] = {"spacing_m": step, "count": len(track)}
+    texts = {}
+    for f in chosen:
+        if f == "json":
+            continue
+        texts[paths[f]] = render(spec.track_for(track, f), f)
+    if "json" in chosen:
+        texts[paths["json"]] = json.dumps(doc, indent=2, allow_nan=False) + "\n"
+    if texts or plot:
+        os.makedirs(out, exist_ok=True)
+
+    def draw(filename):
+        from .plot import plot_mission
+
+        plot_mission(result, filename)
+
+    _write_all(texts, plot, draw)
+    echo = (lambda text: click.echo(text, err=True)) if as_json else click.echo
+    if as_json:
+        click.echo(json.dumps(doc, indent=2, allow_nan=False))
+    else:
+        _echo_plan(spec, result, rows, echo)
+    if track is not None:
+        echo(f"{len(track)} waypoints every {step:g} m")
+    if paths:
+        echo(f"wrote {', '.join(os.path.basename(p) for p in paths.values())} to {out}")
+    if plot:
+        echo(f"wrote {plot}")
+    if skipped:
+        echo("not written (the mission lacks what they need): " + ", ".join(
+            f"{f} ({', '.join(spec.missing_keys(f))})" for f in skipped))
+
+
+@main.command()
+@click.argument("input_path", metavar="INPUT", type=click.Path(dir_okay=False))
+@click.option("--out", "-o", "output", required=True, type=click.Path(dir_okay=False),
+              help="Output file, .parquet or .csv (refused if it exists, unless --resume).")
+@click.option("--resume", is_flag=True,
+              help="Finish an interrupted run from OUTPUT.parts/ (no row lost or repeated).")
+@click.option("--workers", "-j", type=click.IntRange(min=1),
+              help="Local worker processes  [default: every core; 1 = in this process]")
+@click.option("--chunk-size", type=click.IntRange(min=1),
+              help="Rows solved and written together  [default: 256]")
+@click.option("--scheduler", metavar="ADDRESS",
+              help="Run the chunks on an existing Dask cluster, e.g. tcp://host:8786.")
+@click.option("--grid", type=click.IntRange(min=8),
+              help="Bracketing cells of the exact solver  [default: 128]")
+def batch(input_path, output, resume, workers, chunk_size, scheduler, grid):
+    """Solve one touring problem a row of INPUT (CSV, JSON Lines or Parquet) into OUTPUT.
+
+    Columns: start_x, start_y, start_heading, goal_x, goal_y, goal_heading, target_x,
+    target_y, radius, approach, depart, and optionally words (default all). Headings are in
+    radians; start_heading_deg / goal_heading_deg mean degrees. OUTPUT holds every input
+    column plus heading, length, legs_length, inbound_word, outbound_word, optimum and error.
+
+    Exit status: 0 every row solved, 1 some rows carry an error (the output is complete),
+    2 the job could not run.
+
+    Example: dubtour batch problems.csv --out tours.parquet
+    """
+    try:
+        from . import batch as engine
+    except ImportError as exc:
+        raise click.UsageError(f"dubtour batch needs pyarrow: pip install 'dubtour[batch]' "
+                               f"({exc})") from None
+    try:
+        summary = engine.run(input_path, output, resume=resume, workers=workers,
+                             chunk_size=chunk_size, scheduler=scheduler, grid=grid)
+    except KeyboardInterrupt:
+        click.echo(f"\ninterrupted: the rows done are kept in {output}.parts/; run the same "
+                   "command with --resume to finish", err=True)
+        sys.exit(130)
+    rate = (summary.rows - summary.resumed_rows) / max(summary.seconds, 1e-9)
+    click.echo(f"wrote {summary.output}: {summary.rows:,} rows, {summary.errors:,} with an "
+               f"error ({summary.seconds:.1f} s, {rate:,.0f} rows/s)")
+    for line in summary.examples:
+        click.echo(f"  {line}")
+    if summary.errors > len(summary.examples):
+        click.echo(f"  ... see the error column of {summary.output}")
+    sys.exit(summary.exit_status)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -138,3 +138,40 @@ def plot_cost(result, filename, title: str | None = None, samples: int = 4000) -
     _draw_cost(ax, result, samples)
     ax.set_title(title or f"L(alpha), words {','.join(result.problem.words)}", fontsize=9)
     save_figure(fig, filename)
+
+
+def _draw_mission(ax, result, title: str | None = None) -> None:
+    r = result.radius
+    xs = [result.start[0], result.goal[0]] + [t.x for t in result.targets]
+    ys = [result.start[1], result.goal[1]] + [t.y for t in result.targets]
+    extent = max(np.ptp(xs), np.ptp(ys), 2.0 * r)
+    size = max(0.5 * r, 0.03 * extent)  # arrows stay visible when the targets are far apart
+    colours = ("tab:blue", "tab:green")
+    for i, leg in enumerate(result.legs):
+        draw_path(ax, leg, colours[i % 2], "legs (turning circles dashed)" if i == 0 else "_")
+    for i, (a, b) in enumerate(result.segments):
+        ax.plot([a[0], b[0]], [a[1], b[1]], "-", color="tab:orange", lw=4, alpha=0.8,
+                label="constraint segments" if i == 0 else None)
+    for i, t in enumerate(result.targets):
+        ax.plot([t.x], [t.y], "*", color="tab:red", ms=14, label="targets" if i == 0 else None)
+        ax.annotate(t.name or f"T{i + 1}", (t.x, t.y), textcoords="offset points",
+                    xytext=(7, 7), fontsize=9, color="tab:red")
+    draw_state(ax, result.start, "black", "start", size)
+    draw_state(ax, result.goal, "tab:purple", "goal", size)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (east)")
+    ax.set_ylabel("y (north)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=7)
+    n = len(result.targets)
+    ax.set_title(title or (f"{n} target{'s' if n != 1 else ''}: L = {result.length:.6g} "
+                           f"(legs {result.legs_length:.6g}), r = {r:g}"), fontsize=9)
+
+
+def plot_mission(result, filename, title: str | None = None) -> None:
+    """Write a picture of a mission: every leg with its turning circles, the constraint
+    segments, the targets labelled with their names, start and goal."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 8))
+    _draw_mission(ax, result, title)
+    save_figure(fig, filename)

@@ -1,0 +1,591 @@
+"""Mission files: a sortie described in TOML, read into SI numbers and planner objects.
+
+A mission file names the vehicle, an optional geographic origin, the start and goal states and
+the targets in flight order; docs/mission-file.md has the schema and a full example. Every
+quantity carries its unit (``"150 m"``, ``"18 m/s"``, ``"25 deg"``); a bare number where a unit
+is needed, an unknown key, a missing key or a value of the wrong type is refused with a
+:class:`~dubtour.errors.MissionFileError` naming the file, the key path (``targets[2].approach``,
+counting targets from 0) and what was expected.
+
+Conventions at this edge:
+
+- ``heading`` is the math heading, counter-clockwise from east (local +x); ``course`` is the
+  compass heading, clockwise from north. With an ``[origin]`` a course is measured against true
+  north at the position it belongs to; without one, against the local frame's north (+y).
+- ``window = [lo, hi]`` is the counter-clockwise arc of math headings from lo to hi;
+  ``course_window = [a, b]`` is the clockwise arc of courses from a to b (a compass sweep), which
+  is the counter-clockwise math arc from the heading of b to the heading of a.
+
+>>> import pathlib, tempfile
+>>> path = pathlib.Path(tempfile.mkdtemp()) / "m.toml"
+>>> _ = path.write_text('''
+... [vehicle]
+... radius = "1 km"
+... [start]
+... x = "0 m"
+... y = "0 m"
+... course = "0 deg"
+... [goal]
+... x = "0 km"
+... y = "-1 km"
+... heading = "-90 deg"
+... [[targets]]
+... x = "0.5 km"
+... y = "-0.5 km"
+... approach = "1 km"
+... depart = "-0.5 km"
+... ''')
+>>> spec = load_mission(path)
+>>> spec.vehicle.radius, [round(v, 6) for v in spec.start], spec.targets[0].approach
+(1000.0, [0.0, 0.0, 1.570796], 1000.0)
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+import re
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, NoReturn
+
+import numpy as np
+
+from . import units
+from .errors import DubtourError, MissionFileError
+from .export import FORMATS, SUFFIXES, TargetPoint, Track
+from .geo import LocalFrame, compass_heading_deg, heading_from_compass_deg
+from .mission import Target, solve_mission
+from .words import parse_words
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+if TYPE_CHECKING:
+    from .mission import MissionResult
+
+TWO_PI = 2.0 * math.pi
+
+OUTPUT_FORMATS: tuple[str, ...] = (*FORMATS, "json")
+"""What ``dubtour plan`` writes: the export formats, and dubtour's own JSON result."""
+
+OUTPUT_SUFFIXES: dict[str, str] = {**SUFFIXES, "json": ".json"}
+"""The file name suffix of each output format."""
+
+# Keys of each table, in the order the documentation lists them (and error messages too).
+_TOP = ("vehicle", "origin", "start", "goal", "targets", "planner")
+_VEHICLE = ("radius", "speed", "turn_rate", "bank_angle", "altitude")
+_ORIGIN = ("lat", "lon", "alt")
+_STATE = ("x", "y", "lat", "lon", "heading", "course")
+_TARGET = ("name", "x", "y", "lat", "lon", "approach", "depart", "heading", "course", "window",
+           "course_window")
+_PLANNER = ("words", "samples", "refine")
+
+_NEEDS: dict[str, tuple[str, ...]] = {
+    "plan": ("origin", "vehicle.altitude", "vehicle.speed"),
+    "wpl": ("origin", "vehicle.altitude"),
+    "kml": ("origin", "vehicle.speed"),
+    "geojson": ("origin", "vehicle.speed"),
+    "csv": ("vehicle.speed",),
+    "json": (),
+}
+_WHY = {  # (singular verb..., plural verb..., the rest)
+    "origin": ("needs", "need", " latitude/longitude, but {path} has no `origin`: add an "
+               "[origin] table with lat and lon (degrees) to place the mission on the map"),
+    "vehicle.altitude": ("needs", "need", " a flight altitude: set `vehicle.altitude` (above "
+                         "home, e.g. altitude = \"120 m\") in {path}"),
+    "vehicle.speed": ("carries", "carry", " flight times, which need `vehicle.speed` (e.g. "
+                      "speed = \"18 m/s\") in {path}"),
+}
+
+_QUANTITY_EXAMPLES = {"length": "150 m", "speed": "18 m/s", "angle": "25 deg",
+                      "turn rate": "12 deg/s"}
+_EXAMPLES = {"x": '"0 m"', "y": '"0 m"', "heading": '"90 deg"', "course": '"0 deg"',
+             "radius": '"150 m"', "speed": '"18 m/s"', "altitude": '"120 m"'}
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """The vehicle in SI units: turning radius (m), cruise speed (m/s) and altitude (m)."""
+
+    radius: float
+    """Minimum turning radius, m (given, or worked out from speed and turn rate or bank)."""
+    speed: float | None = None
+    """Cruise speed, m/s; needed for times and every timed export."""
+    altitude: float | None = None
+    """Flight altitude above home, m; needed by the autopilot formats (.plan, .waypoints)."""
+    radius_from: str = "radius"
+    """Where the radius came from: ``radius``, ``turn_rate`` or ``bank_angle``."""
+
+
+@dataclass(frozen=True)
+class MissionSpec:
+    """A mission file read into SI units: metres, m/s, radians (math convention)."""
+
+    path: Path
+    """The file it was read from."""
+    vehicle: Vehicle
+    origin: LocalFrame | None
+    """The geographic origin of the local east/north frame, or None (local metres only)."""
+    start: tuple[float, float, float]
+    """(x, y, heading): local east and north in m, heading in rad counter-clockwise from east."""
+    goal: tuple[float, float, float]
+    targets: list[Target]
+    """In flight order; each has a name (``T1``, ``T2``, ... when the file gives none)."""
+    words: str = "all"
+    samples: int = 72
+    refine: bool = True
+    origin_alt: float | None = field(default=None)
+    """``origin.alt`` as the file gives it (m above sea level), None when it gives none."""
+
+    @property
+    def name(self) -> str:
+        """The mission's name: its file's stem (``mission`` for ``mission.toml``)."""
+        return self.path.stem
+
+    def solve(self) -> MissionResult:
+        """Solve the mission with its planner settings (see :func:`dubtour.solve_mission`)."""
+        return solve_mission(self.start, self.goal, self.targets, self.vehicle.radius,
+                             words=self.words, samples=self.samples, refine=self.refine)
+
+    def course_deg(self, x, y, heading):
+        """Compass course in degrees of a math heading at local (x, y).
+
+        Against true north with an origin (meridians converge away from it), against the
+        local frame's north without one.
+        """
+        if self.origin is None:
+            return compass_heading_deg(heading)
+        return self.origin.true_heading_deg(x, y, heading)
+
+    def missing_keys(self, fmt: str) -> tuple[str, ...]:
+        """The keys this mission lacks for output format ``fmt`` (empty when it has all).
+
+        ``origin`` for latitude/longitude (plan, wpl, kml, geojson), ``vehicle.altitude`` for
+        the autopilot formats (plan, wpl), ``vehicle.speed`` for anything carrying times (plan:
+        its cruise speed; kml, geojson: the duration; csv: the time column).
+        """
+        if fmt not in OUTPUT_FORMATS:
+            raise MissionFileError(
+                f"format: expected one of {', '.join(OUTPUT_FORMATS)}, got {fmt!r}"
+            )
+        have = {"origin": self.origin is not None,
+                "vehicle.altitude": self.vehicle.altitude is not None,
+                "vehicle.speed": self.vehicle.speed is not None}
+        return tuple(key for key in _NEEDS[fmt] if not have[key])
+
+    def missing_for(self, formats) -> list[str]:
+        """Why this mission cannot be written in ``formats`` (a name or several): one message
+        per missing key, naming the key and the formats that need it; empty when it can."""
+        formats = (formats,) if isinstance(formats, str) else tuple(formats)
+        need: dict[str, list[str]] = {}
+        for fmt in formats:
+            for key in self.missing_keys(fmt):
+                need.setdefault(key, []).append(fmt)
+        out = []
+        for key, fmts in need.items():
+            names = ", ".join(repr(f) for f in fmts)
+            what = f"format {names} {_WHY[key][0]}" if len(fmts) == 1 else \
+                f"formats {names} {_WHY[key][1]}"
+            out.append(what + _WHY[key][2].format(path=self.path))
+        return out
+
+    def available_formats(self) -> tuple[str, ...]:
+        """The output formats this mission has everything for."""
+        return tuple(f for f in OUTPUT_FORMATS if not self.missing_keys(f))
+
+    def track(self, result: MissionResult, spacing: float) -> Track:
+        """The flown mission as timed waypoints every ``spacing`` metres, ready for export.
+
+        The track carries latitude/longitude and true courses when the mission has an
+        origin, and the vehicle altitude (above home) when it has one. Without a speed, the
+        times are arc lengths in metres (a nominal 1 m/s): only untimed formats may use it.
+        """
+        if self.vehicle.speed is not None:
+            d = result.timed(self.vehicle.speed, spacing)
+        else:
+            s = result.sample(spacing)
+            d = {"t": s["s"], "x": s["x"], "y": s["y"], "heading": s["heading"],
+                 "turn_rate": s["turn_rate_per_length"]}
+        points = [TargetPoint(t.name, t.x, t.y) for t in result.targets]
+        return Track.from_local(d["t"], d["x"], d["y"], d["heading"], d["turn_rate"],
+                                frame=self.origin, alt=self.vehicle.altitude, targets=points,
+                                speed=self.vehicle.speed, name=self.name)
+
+    def track_for(self, track: Track, fmt: str) -> Track:
+        """``track`` as format ``fmt`` should see it.
+
+        KML altitudes are absolute (above sea level): without ``origin.alt`` the home
+        altitude is unknown, so the KML track is drawn clamped to the ground instead.
+        """
+        if fmt == "kml" and self.origin_alt is None and track.alt is not None:
+            return replace(track, alt=None)
+        return track
+
+    def to_dict(self) -> dict:
+        """A JSON-ready summary in SI units (positions in m, headings in rad and degrees)."""
+
+        def state(q):
+            x, y, h = q
+            doc = {"x_m": x, "y_m": y, "heading_rad": h, "heading_deg": math.degrees(h),
+                   "course_deg": float(self.course_deg(x, y, h))}
+            return self._with_latlon(doc, x, y)
+
+        targets = []
+        for t in self.targets:
+            doc = {"name": t.name, "x_m": t.x, "y_m": t.y, "approach_m": t.approach,
+                   "depart_m": t.depart, "heading_rad": t.heading,
+                   "window_rad": list(t.window) if t.window is not None else None}
+            targets.append(self._with_latlon(doc, t.x, t.y))
+        v = self.vehicle
+        return {
+            "file": str(self.path),
+            "name": self.name,
+            "vehicle": {"radius_m": v.radius, "radius_from": v.radius_from,
+                        "speed_m_s": v.speed, "altitude_m": v.altitude},
+            "origin": None if self.origin is None else {
+                "lat": self.origin.lat0, "lon": self.origin.lon0, "alt_m": self.origin_alt},
+            "start": state(self.start),
+            "goal": state(self.goal),
+            "targets": targets,
+            "planner": {"words": self.words, "samples": self.samples, "refine": self.refine},
+        }
+
+    def _with_latlon(self, doc: dict, x: float, y: float) -> dict:
+        if self.origin is not None:
+            lat, lon = self.origin.to_latlon(x, y)
+            doc.update(lat=lat, lon=lon)
+        return doc
+
+
+# --------------------------------------------------------------------------------------------
+# Reading
+
+
+def _kind(value: Any) -> str:
+    """What a TOML value is, in the words of the TOML specification."""
+    if isinstance(value, bool):
+        return f"a boolean ({str(value).lower()})"
+    if isinstance(value, int):
+        return f"an integer ({value!r})"
+    if isinstance(value, float):
+        return f"a float ({value!r})"
+    if isinstance(value, str):
+        return f"a string ({value!r})"
+    if isinstance(value, Mapping):
+        return "a table"
+    if isinstance(value, list):
+        return "an array"
+    return f"a date/time ({value!s})"
+
+
+class _Reader:
+    """Walks the parsed file; every error names the file and the key path."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def fail(self, key: str, message: str) -> NoReturn:
+        raise MissionFileError(f"{self.path}: {key}: {message}")
+
+    def table(self, value: Any, key: str, allowed: tuple[str, ...], what: str) -> dict:
+        if not isinstance(value, Mapping):
+            self.fail(key, f"expected {what}, got {_kind(value)}")
+        for name in value:
+            if name not in allowed:
+                close = difflib.get_close_matches(name, allowed, n=1)
+                hint = f"did you mean {close[0]!r}? " if close else ""
+                self.fail(f"{key}.{name}" if key else name,
+                          f"unknown key; {hint}expected one of {', '.join(allowed)}")
+        return dict(value)
+
+    def quantity(self, value: Any, kind: str, key: str, *, positive: bool = False) -> float:
+        if isinstance(value, bool) or not isinstance(value, str | int | float):
+            example = _QUANTITY_EXAMPLES[kind]
+            self.fail(key, f"expected a {kind} as a string with its unit, e.g. {example!r}, "
+                           f"got {_kind(value)}")
+        try:
+            return units.parse_quantity(value, kind, key, positive=positive)
+        except DubtourError as exc:
+            raise MissionFileError(f"{self.path}: {exc}") from None
+
+    def degrees(self, value: Any, key: str, limit: float) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            self.fail(key, f"expected a number of degrees (a plain number such as 47.37), "
+                           f"got {_kind(value)}")
+        v = float(value)
+        if not (math.isfinite(v) and -limit <= v <= limit):
+            self.fail(key, f"expected degrees in [-{limit:g}, {limit:g}], got {value!r}")
+        return v
+
+    def only_one(self, table: dict, key: str, names: tuple[str, ...]) -> str | None:
+        given = [n for n in names if n in table]
+        if len(given) > 1:
+            self.fail(f"{key}.{given[1]}",
+                      f"give only one of {', '.join(names)}; {key} has {' and '.join(given)}")
+        return given[0] if given else None
+
+    # ----------------------------------------------------------------------------------- parts
+
+    def vehicle(self, value: Any) -> Vehicle:
+        t = self.table(value, "vehicle", _VEHICLE, "a table [vehicle]")
+        speed = (self.quantity(t["speed"], "speed", "vehicle.speed", positive=True)
+                 if "speed" in t else None)
+        altitude = (self.quantity(t["altitude"], "length", "vehicle.altitude")
+                    if "altitude" in t else None)
+        source = self.only_one(t, "vehicle", ("radius", "turn_rate", "bank_angle"))
+        if source is None:
+            self.fail("vehicle.radius",
+                      "missing: give the minimum turning radius (e.g. radius = \"150 m\"), or "
+                      "speed with turn_rate (e.g. \"12 deg/s\") or bank_angle (e.g. \"25 deg\")")
+        if source == "radius":
+            radius = self.quantity(t["radius"], "length", "vehicle.radius", positive=True)
+            return Vehicle(radius, speed, altitude, "radius")
+        if speed is None:
+            self.fail("vehicle.speed",
+                      f"missing: the turning radius is worked out from speed and {source}, so "
+                      f"give the speed too (e.g. speed = {_EXAMPLES['speed']})")
+        if source == "turn_rate":
+            rate = self.quantity(t["turn_rate"], "turn rate", "vehicle.turn_rate",
+                                 positive=True)
+            radius = units.radius_from_turn_rate(speed, rate)
+        else:
+            bank = self.quantity(t["bank_angle"], "angle", "vehicle.bank_angle")
+            if not 0.0 < bank < 0.5 * math.pi:
+                self.fail("vehicle.bank_angle",
+                          f"expected an angle strictly between 0 and 90 deg, got "
+                          f"{t['bank_angle']!r}")
+            radius = units.radius_from_bank_angle(speed, bank)
+        return Vehicle(float(radius), speed, altitude, source)
+
+    def origin(self, value: Any) -> tuple[LocalFrame, float | None]:
+        t = self.table(value, "origin", _ORIGIN, "a table [origin] with lat and lon")
+        for k in ("lat", "lon"):
+            if k not in t:
+                self.fail(f"origin.{k}", "missing: the origin needs lat and lon in degrees, "
+                                         "e.g. lat = 47.37, lon = 8.54")
+        lat = self.degrees(t["lat"], "origin.lat", 90.0)
+        lon = self.degrees(t["lon"], "origin.lon", 180.0)
+        alt = self.quantity(t["alt"], "length", "origin.alt") if "alt" in t else None
+        return LocalFrame(lat, lon, 0.0 if alt is None else alt), alt
+
+    def position(self, t: dict, key: str, origin: LocalFrame | None) -> tuple[float, float]:
+        local = [k for k in ("x", "y") if k in t]
+        geo = [k for k in ("lat", "lon") if k in t]
+        if local and geo:
+            self.fail(f"{key}.{geo[0]}", "give the position either as x and y (local metres) "
+                                         "or as lat and lon (degrees), not both")
+        if geo:
+            for k in ("lat", "lon"):
+                if k not in t:
+                    self.fail(f"{key}.{k}", "missing: a position in degrees needs both lat and "
+                                            "lon")
+            if origin is None:
+                self.fail(f"{key}.lat", "a position in lat/lon needs a geographic `origin`: add "
+                                        "an [origin] table with lat and lon")
+            lat = self.degrees(t["lat"], f"{key}.lat", 90.0)
+            lon = self.degrees(t["lon"], f"{key}.lon", 180.0)
+            x, y = origin.from_latlon(lat, lon)
+            return float(x), float(y)
+        for k in ("x", "y"):
+            if k not in t:
+                self.fail(f"{key}.{k}", f"missing: give the position as x and y (local east "
+                                        f"and north, e.g. {k} = {_EXAMPLES[k]}) or as lat and "
+                                        f"lon (degrees, with an [origin])")
+        return (self.quantity(t["x"], "length", f"{key}.x"),
+                self.quantity(t["y"], "length", f"{key}.y"))
+
+    def heading(self, t: dict, key: str, name: str, x: float, y: float,
+                origin: LocalFrame | None) -> float:
+        """A math heading in radians from ``t[name]``, which is a heading or a course."""
+        angle = self.quantity(t[name], "angle", f"{key}.{name}")
+        if name == "heading":
+            return angle
+        return self.course(angle, x, y, origin)
+
+    @staticmethod
+    def course(angle: float, x: float, y: float, origin: LocalFrame | None) -> float:
+        if origin is None:
+            return float(heading_from_compass_deg(math.degrees(angle)))
+        return float(origin.heading_from_true_deg(x, y, math.degrees(angle)))
+
+    def state(self, value: Any, key: str, origin: LocalFrame | None) -> tuple[float, ...]:
+        t = self.table(value, key, _STATE, f"a table [{key}] with a position and a heading")
+        x, y = self.position(t, key, origin)
+        name = self.only_one(t, key, ("heading", "course"))
+        if name is None:
+            self.fail(f"{key}.heading",
+                      f"missing: give heading (math convention, counter-clockwise from east, "
+                      f"e.g. heading = {_EXAMPLES['heading']}) or course (compass, clockwise "
+                      f"from north, e.g. course = {_EXAMPLES['course']})")
+        return (x, y, self.heading(t, key, name, x, y, origin))
+
+    def window(self, t: dict, key: str, name: str, x: float, y: float,
+               origin: LocalFrame | None) -> tuple[float, float]:
+        """(lo, hi) of the counter-clockwise math arc, lo in [0, 2 pi), lo < hi < lo + 2 pi."""
+        value = t[name]
+        if not isinstance(value, list) or len(value) != 2:
+            got = f"{len(value)} values" if isinstance(value, list) else _kind(value)
+            self.fail(f"{key}.{name}", f"expected two angles [from, to], e.g. "
+                                       f"[\"10 deg\", \"80 deg\"], got {got}")
+        a, b = (self.quantity(v, "angle", f"{key}.{name}[{i}]") for i, v in enumerate(value))
+        width = (b - a) % TWO_PI
+        # "0 deg" to "360 deg" is a full turn whose width rounds to a hair above 0 or below 2 pi.
+        if not 1e-9 < width < TWO_PI - 1e-9:
+            self.fail(f"{key}.{name}",
+                      f"the window from {value[0]!r} to {value[1]!r} is "
+                      f"{'a full turn' if width > 1.0 else 'empty'}; a window must be wider "
+                      f"than nothing and narrower than a full turn (fix the heading with "
+                      f"heading or course, or leave the heading free by giving neither)")
+        if name == "window":
+            lo = a % TWO_PI
+            return (lo, lo + width)
+        # A course window sweeps clockwise from a to b: in math headings that is the
+        # counter-clockwise arc from the heading of b to the heading of a.
+        lo = self.course(b, x, y, origin)
+        hi = self.course(a, x, y, origin)
+        return (lo, lo + (hi - lo) % TWO_PI)
+
+    def target(self, value: Any, k: int, origin: LocalFrame | None) -> Target:
+        key = f"targets[{k}]"
+        t = self.table(value, key, _TARGET, "a [[targets]] table")
+        name = t.get("name", f"T{k + 1}")
+        if not isinstance(name, str) or not name.strip():
+            self.fail(f"{key}.name", f"expected a non-empty string, got {_kind(name)}")
+        x, y = self.position(t, key, origin)
+        approach = (self.quantity(t["approach"], "length", f"{key}.approach")
+                    if "approach" in t else 0.0)
+        depart = (self.quantity(t["depart"], "length", f"{key}.depart")
+                  if "depart" in t else 0.0)
+        if approach + depart < 0.0:
+            self.fail(f"{key}.approach",
+                      f"{key}.approach + {key}.depart must be >= 0 (the constraint segment "
+                      f"runs from approach before the target to depart after it), got "
+                      f"{t.get('approach', '0 m')!r} + {t.get('depart', '0 m')!r} = "
+                      f"{approach + depart:g} m")
+        how = self.only_one(t, key, ("heading", "course", "window", "course_window"))
+        heading = window = None
+        if how in ("heading", "course"):
+            heading = self.heading(t, key, how, x, y, origin)
+        elif how is not None:
+            window = self.window(t, key, how, x, y, origin)
+        try:
+            target = Target(x, y, approach=approach, depart=depart, heading=heading,
+                            window=window, name=name)
+            target.check(key)
+        except DubtourError as exc:
+            raise MissionFileError(f"{self.path}: {exc}") from None
+        return target
+
+    def planner(self, value: Any) -> tuple[str, int, bool]:
+        t = self.table(value, "planner", _PLANNER, "a table [planner]")
+        words = t.get("words", "all")
+        if isinstance(words, list) and all(isinstance(w, str) for w in words):
+            words = ",".join(words)
+        if not isinstance(words, str):
+            self.fail("planner.words", f"expected a string such as \"all\", \"csc\", \"ccc\" "
+                                       f"or \"LSL,RSR\" (or an array of words), got "
+                                       f"{_kind(words)}")
+        try:
+            parse_words(words)
+        except DubtourError as exc:
+            raise MissionFileError(f"{self.path}: planner.{exc}") from None
+        samples = t.get("samples", 72)
+        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 4:
+            self.fail("planner.samples", f"expected an integer >= 4 (headings per target in "
+                                         f"the dynamic programme), got {_kind(samples)}")
+        refine = t.get("refine", True)
+        if not isinstance(refine, bool):
+            self.fail("planner.refine", f"expected true or false, got {_kind(refine)}")
+        return words, samples, refine
+
+    def mission(self, doc: dict) -> MissionSpec:
+        top = self.table(doc, "", _TOP, "a mission")
+        for key in ("vehicle", "start", "goal", "targets"):
+            if key not in top:
+                what = "[[targets]] tables" if key == "targets" else f"a [{key}] table"
+                self.fail(key, f"missing: the mission needs {what} (see docs/mission-file.md)")
+        vehicle = self.vehicle(top["vehicle"])
+        origin, origin_alt = (self.origin(top["origin"]) if "origin" in top else (None, None))
+        start = self.state(top["start"], "start", origin)
+        goal = self.state(top["goal"], "goal", origin)
+        raw = top["targets"]
+        if not isinstance(raw, list) or not raw:
+            got = "an empty array" if isinstance(raw, list) else _kind(raw)
+            self.fail("targets", f"expected one or more [[targets]] tables, got {got}")
+        targets = [self.target(v, k, origin) for k, v in enumerate(raw)]
+        seen: dict[str, int] = {}
+        for k, t in enumerate(targets):
+            if t.name in seen:
+                self.fail(f"targets[{k}].name", f"{t.name!r} is already the name of "
+                                                f"targets[{seen[t.name]}]; names must differ")
+            seen[t.name] = k
+        words, samples, refine = (self.planner(top["planner"]) if "planner" in top
+                                  else ("all", 72, True))
+        return MissionSpec(self.path, vehicle, origin, start, goal, targets, words, samples,
+                           refine, origin_alt)
+
+
+_LINE = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
+
+
+def load_mission(path: str | os.PathLike) -> MissionSpec:
+    """Read the mission file at ``path`` (TOML) into a :class:`MissionSpec`.
+
+    Raises :class:`~dubtour.errors.MissionFileError` for an unreadable file, a TOML syntax
+    error (with its line and column) and every schema error (with the key path).
+    """
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            doc = tomllib.load(f)
+    except OSError as exc:
+        raise MissionFileError(f"{path}: cannot read the mission file: "
+                               f"{exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise MissionFileError(f"{path}: not UTF-8 text (byte {exc.start}): a mission file "
+                               f"is TOML, which is UTF-8") from None
+    except tomllib.TOMLDecodeError as exc:
+        message = str(exc)
+        where = _LINE.search(message)
+        if where is None:
+            raise MissionFileError(f"{path}: invalid TOML: {message}") from None
+        raise MissionFileError(
+            f"{path}: line {where[1]}, column {where[2]}: invalid TOML: "
+            f"{message[:where.start()]}"
+        ) from None
+    return _Reader(path).mission(doc)
+
+
+def summary_rows(spec: MissionSpec, result: MissionResult) -> list[dict]:
+    """One row per target: heading (math and compass), constraint, where and when it is flown.
+
+    ``s_entry_m`` is the distance flown when the vehicle reaches the entry point A of the
+    target's constraint segment; ``t_entry_s`` the time then (None without a speed).
+    """
+    lengths = result.piece_lengths()
+    rows = []
+    for k, (t, h) in enumerate(zip(result.targets, result.headings, strict=True)):
+        s_entry = float(np.sum(lengths[:2 * k + 1]))
+        if t.heading is not None:
+            kind = "fixed"
+        elif t.window is not None:
+            lo, hi = t.window
+            kind = f"window {math.degrees(lo):.6g}..{math.degrees(hi):.6g} deg"
+        else:
+            kind = "free"
+        rows.append({
+            "name": t.name, "x_m": t.x, "y_m": t.y, "heading_rad": float(h),
+            "heading_deg": math.degrees(float(h)),
+            "course_deg": float(spec.course_deg(t.x, t.y, float(h))),
+            "constraint": kind, "approach_m": t.approach, "depart_m": t.depart,
+            "leg_word": result.legs[k].word, "leg_m": result.legs[k].length,
+            "s_entry_m": s_entry,
+            "t_entry_s": None if spec.vehicle.speed is None else s_entry / spec.vehicle.speed,
+        })
+    return rows
