@@ -30,27 +30,41 @@ WRAP_SNAP = 1e-10
 EXIST_TOL = 1e-10
 
 #: Chunk size of the batch kernel: large enough to amortise the cost of a NumPy call (about
-#: 0.3 us, some 200 calls a chunk), small enough that the work arrays stay in the L2 cache.
-CHUNK = 8192
+#: 0.3 us, some 200 calls a chunk), small enough that its ~20 work arrays stay near the L2
+#: cache; the best of 4096 to 32768 measured in docs/benchmarks.md.
+CHUNK = 16384
 
 _LSL, _RSR, _LSR, _RSL, _RLR, _LRL = range(6)
 _CCC_MAX = 1.0 + EXIST_TOL  # a CCC word exists where |cos of its middle arc| <= this
 
 
-def _wrap(x: np.ndarray, tmp: np.ndarray, out: np.ndarray) -> np.ndarray:
+def _const(x: float) -> np.ndarray:
+    a = np.array(x)
+    a.flags.writeable = False
+    return a
+
+
+# Numbers as 0-d arrays: NumPy converts a Python float on every call (~0.1 us, and the kernel
+# makes ~100 such calls a chunk).
+_0, _HALF, _1, _M1, _2, _M2, _6, _EIGHTH = map(_const, (0.0, 0.5, 1.0, -1.0, 2.0, -2.0, 6.0, 0.125))
+_TAU, _INV_TAU, _SNAP, _TOL, _HUGE = map(_const, (TWO_PI, _INV_TWO_PI, WRAP_SNAP, EXIST_TOL, 1e300))
+
+
+def _wrap(x: np.ndarray, tmp: np.ndarray, out: np.ndarray, low=_0) -> np.ndarray:
     """:func:`mod2pi` of ``x`` into ``out`` (which may be ``x``), with the scratch ``tmp``.
 
     Counting the turns of x + WRAP_SNAP instead of x does the snap without a masked store,
     the slowest NumPy step here: a value within WRAP_SNAP below a full turn gets one turn
     more, its remainder falls in [-WRAP_SNAP, 0) and the clamp sends it to 0. Every other
     value gets the same turn count, hence the same bits, as x - 2 pi floor(x / 2 pi).
+    A ``low`` of NaN (instead of 0) marks an absent word on the way.
     """
-    np.add(x, WRAP_SNAP, tmp)
-    np.multiply(tmp, _INV_TWO_PI, tmp)
+    np.add(x, _SNAP, tmp)
+    np.multiply(tmp, _INV_TAU, tmp)
     np.floor(tmp, tmp)
-    np.multiply(tmp, TWO_PI, tmp)
+    np.multiply(tmp, _TAU, tmp)
     np.subtract(x, tmp, out)
-    return np.maximum(out, 0.0, out=out)
+    return np.maximum(out, low, out=out)
 
 
 def mod2pi(x: np.ndarray) -> np.ndarray:
@@ -84,10 +98,10 @@ class _Work:
         # the frame (see Frame)
         "d", "a", "b", "sa", "ca", "sb", "cb", "cab",
         # shared by several words, see _share
-        "ab", "x2", "same", "mixed", "ccc", "ds", "y2", "cs",
+        "ab", "x2", "y2",
         "theta_l", "u_l", "theta_r", "u_r",
         # scratch
-        "t", "p", "q", "p2", "tmp", "c", "c_s", "u_s", "ab_s", "t_s", "p_s", "q_s",
+        "t", "p", "q", "p2", "tmp",
     )  # fmt: skip
 
     def __init__(self, n: int, arrays: dict[str, np.ndarray] | None = None) -> None:
@@ -95,8 +109,14 @@ class _Work:
         if arrays is None:
             arrays = {name: np.empty(n) for name in self._FIELDS}
             # atan2 is twice as fast on two arrays as on a number and an array
-            arrays["minus2"] = np.full(n, -2.0)
-            arrays["plus2"] = np.full(n, 2.0)
+            arrays["two"] = np.full(n, 2.0)
+            # _share writes its sums in the place of the sines and cosines it used up, and a
+            # CCC word runs in the arrays the CSC words no longer need: fewer arrays, so a
+            # larger chunk stays in cache
+            arrays.update(ds=arrays["sa"], cs=arrays["ca"], same=arrays["sb"],
+                          mixed=arrays["cb"], ccc=arrays["cab"])
+            arrays.update(c=arrays["p2"], c_s=arrays["same"], u_s=arrays["mixed"],
+                          ab_s=arrays["ds"], t_s=arrays["t"], p_s=arrays["p"], q_s=arrays["q"])
         self.__dict__.update(arrays)
         self._arrays = arrays
 
@@ -118,13 +138,13 @@ def _sincos(theta: np.ndarray, s: np.ndarray, c: np.ndarray, tmp: np.ndarray) ->
     them for every heading, including theta = pi, where t is about 1e16 and t^2 does not
     overflow.
     """
-    np.multiply(theta, 0.5, tmp)
+    np.multiply(theta, _HALF, tmp)
     np.tan(tmp, tmp)
     np.multiply(tmp, tmp, c)
     np.add(tmp, tmp, s)
-    np.add(c, 1.0, tmp)
+    np.add(c, _1, tmp)
     np.divide(s, tmp, s)
-    np.subtract(1.0, c, c)
+    np.subtract(_1, c, c)
     np.divide(c, tmp, c)
 
 
@@ -171,8 +191,8 @@ def _share(w: _Work, mask: np.ndarray) -> None:
     right = mask[_RSR] or mask[_RLR]
     d2, cab2, d_2 = w.t, w.p, w.q  # free until the words run
     np.multiply(w.d, w.d, d2)
-    np.multiply(w.cab, 2.0, cab2)
-    np.multiply(w.d, 2.0, d_2)
+    np.multiply(w.cab, _2, cab2)
+    np.multiply(w.d, _2, d_2)
     if left or right:
         dm = w.tmp
         np.subtract(w.sa, w.sb, dm)
@@ -190,17 +210,19 @@ def _share(w: _Work, mask: np.ndarray) -> None:
             np.negative(y, y)
             np.arctan2(y, w.theta_r, w.theta_r)
             np.subtract(w.a, w.theta_r, w.u_r)
-    if mask[_LSL] or mask[_RSR]:
-        np.add(d2, 2.0, w.same)
-        np.subtract(w.same, cab2, w.same)
+    # from here on sa, ca, sb, cb and cab make way for ds, cs, same, mixed and ccc (see _Work)
     if mask[_LSR] or mask[_RSL]:
-        np.add(d2, -2.0, w.mixed)
-        np.add(w.mixed, cab2, w.mixed)
         np.add(w.sa, w.sb, w.ds)
         np.multiply(d_2, w.ds, w.y2)
         np.add(w.ca, w.cb, w.cs)
+    if mask[_LSL] or mask[_RSR]:
+        np.add(d2, _2, w.same)
+        np.subtract(w.same, cab2, w.same)
+    if mask[_LSR] or mask[_RSL]:
+        np.add(d2, _M2, w.mixed)
+        np.add(w.mixed, cab2, w.mixed)
     if mask[_RLR] or mask[_LRL]:
-        np.subtract(6.0, d2, w.ccc)
+        np.subtract(_6, d2, w.ccc)
         np.add(w.ccc, cab2, w.ccc)
         np.subtract(w.a, w.b, w.ab)
 
@@ -215,7 +237,7 @@ def _csc_same(w: _Work, sign: float, t, p, q) -> None:
         np.subtract(w.same, w.x2, p)
         np.subtract(w.theta_r, w.b, q)
         u = w.u_r
-    np.maximum(p, 0.0, out=p)
+    np.maximum(p, _0, out=p)
     np.sqrt(p, p)
     _wrap(u, w.tmp, t)
     _wrap(q, w.tmp, q)
@@ -231,27 +253,29 @@ def _csc_mixed(w: _Work, sign: float, t, p, q) -> None:
     else:
         np.subtract(w.mixed, w.y2, p2)
         np.subtract(w.d, w.ds, q)
-    np.maximum(p2, 0.0, out=p)
+    np.maximum(p2, _0, out=p)
     np.sqrt(p, p)
+    # Absent where p^2 < -EXIST_TOL, i.e. where p^2 + EXIST_TOL < 0 (a rounded sum of two
+    # doubles has the sign of the exact sum, so the test is the same): there
+    # sqrt(min(p^2 + EXIST_TOL, 0)) is NaN, elsewhere 0, and it becomes the clamp of q's
+    # wrap. This marks the word without a masked store, and after the atan2 calls, which
+    # are slow on NaN.
+    absent = p2
+    np.add(p2, _TOL, absent)
+    np.minimum(absent, _0, out=absent)
+    np.sqrt(absent, absent)
     np.arctan2(tmp if sign > 0 else w.cs, q, t)
-    np.arctan2(w.minus2 if sign > 0 else w.plus2, p, q)
-    np.subtract(t, q, t)  # theta
+    np.arctan2(w.two, p, q)  # atan2(-2 sign, p) = -sign atan2(2, p): atan2 is odd in y
     if sign > 0:
+        np.add(t, q, t)  # theta
         np.subtract(t, w.b, q)
         np.subtract(t, w.a, t)
     else:
+        np.subtract(t, q, t)
         np.subtract(w.b, t, q)
         np.subtract(w.a, t, t)
     _wrap(t, tmp, t)
-    _wrap(q, tmp, q)
-    # Absent where p^2 < -EXIST_TOL, i.e. where p^2 + EXIST_TOL < 0: a rounded sum of two
-    # doubles has the sign of the exact sum, so the test is the same. Adding
-    # sqrt(min(p^2 + EXIST_TOL, 0)), which is 0 or NaN, marks p without a masked store, and
-    # after the atan2 calls, which are slow on NaN.
-    np.add(p2, EXIST_TOL, tmp)
-    np.minimum(tmp, 0.0, out=tmp)
-    np.sqrt(tmp, tmp)
-    np.add(p, tmp, p)
+    _wrap(q, tmp, q, absent)
 
 
 def _ccc_cos(w: _Work, sign: float, out: np.ndarray) -> np.ndarray:
@@ -264,7 +288,7 @@ def _ccc_cos(w: _Work, sign: float, out: np.ndarray) -> np.ndarray:
         np.add(w.ccc, w.x2, out)
     else:
         np.subtract(w.ccc, w.x2, out)
-    return np.multiply(out, 0.125, out)
+    return np.multiply(out, _EIGHTH, out)
 
 
 def _ccc(c, u, ab, t, p, q, tmp) -> None:
@@ -275,17 +299,17 @@ def _ccc(c, u, ab, t, p, q, tmp) -> None:
     middle arc is the one longer than pi (Dubins' lemma: a shorter middle arc is never
     optimal), hence 2 pi - acos.
     """
-    np.minimum(c, 1.0, out=p)
-    np.maximum(p, -1.0, out=p)
+    np.minimum(c, _1, out=p)
+    np.maximum(p, _M1, out=p)
     # mod2pi of 2 pi - acos, in [pi, 2 pi]: itself, except 2 pi (acos = 0: c = 1 after the
     # clip) snaps to 0, since below that acos >= 1.5e-8 > WRAP_SNAP. min(., 1e300 (1 - c))
     # does just that.
-    np.subtract(1.0, p, t)
-    np.multiply(t, 1e300, t)
+    np.subtract(_1, p, t)
+    np.multiply(t, _HUGE, t)
     np.arccos(p, tmp)
-    np.subtract(TWO_PI, tmp, p)
+    np.subtract(_TAU, tmp, p)
     np.minimum(p, t, out=p)
-    np.multiply(p, 0.5, t)
+    np.multiply(p, _HALF, t)
     np.add(u, t, t)
     _wrap(t, tmp, t)
     np.subtract(ab, t, q)
