@@ -257,7 +257,8 @@ def _refine_events(ts: TourSet, ev: Events) -> Events:
     # A wrap bracket whose arc merely crossed pi between grid points has no sign change here.
     ev = ev.take(ok)
     flo, fhi = flo[ok], fhi[ok]
-    root, lo, hi = illinois(value, ev.lo, ev.hi, flo, fhi)
+    # The sides end up EVENT_HALF_WIDTH away, so the root is needed to well below that.
+    root, lo, hi = illinois(value, ev.lo, ev.hi, flo, fhi, xtol=1e-12)
     # Keep a small bracket whose two sides really are on either side of the event: the
     # word's existence, or which half of the turn the arc is in, differs (an arc a hair below
     # a full turn is snapped to zero by the kernel, which the sides must clear).
@@ -324,6 +325,30 @@ class Knots:
                      np.insert(self.t2, at, other.t2, axis=0))
 
 
+def coincidence_headings(ts: TourSet):
+    """Headings where a leg's two turning circles of one side come closest (both knots).
+
+    The fixed end's circle (around S, or around G) and the moving end's circle (around A or
+    B, whose centre turns with alpha on a circle about the target) coincide at most at one
+    heading per side and leg: there the leg collapses to a single arc (the paper's "collapse
+    to C") and its length jumps. It is found in closed form, with a knot on either side.
+    """
+    p = ts.size
+    out_pid, out_alpha = [], []
+    for side in (1.0, -1.0):  # left circles, right circles
+        for fixed, lever in ((ts.start, -ts.approach), (ts.goal, ts.depart)):
+            h = fixed[:, 2]
+            centre = fixed[:, :2] + side * ts.radius[:, None] * np.stack([-np.sin(h), np.cos(h)],
+                                                                         axis=1)
+            w = centre - ts.target
+            # moving centre - T = rot(alpha) (lever, side r)
+            alpha = (np.arctan2(w[:, 1], w[:, 0]) - np.arctan2(side * ts.radius, lever)) % TWO_PI
+            for off in (-10 * NEIGHBOUR_GAP, 0.0, 10 * NEIGHBOUR_GAP):
+                out_pid.append(np.arange(p))
+                out_alpha.append((alpha + off) % TWO_PI)
+    return np.concatenate(out_pid), np.concatenate(out_alpha)
+
+
 def find_events(ts: TourSet, grid: int) -> tuple[Knots, Events]:
     """Knots (grid and both sides of every event) with their tables, and the events."""
     base = np.linspace(0.0, TWO_PI, grid + 1)
@@ -333,6 +358,8 @@ def find_events(ts: TourSet, grid: int) -> tuple[Knots, Events]:
         ends = np.concatenate([ts.window_lo[windowed],
                                (ts.window_lo[windowed] + ts.window_span[windowed]) % TWO_PI])
         knots = knots.merge(Knots.at(ts, np.concatenate([windowed, windowed]), ends))
+    pid_c, alpha_c = coincidence_headings(ts)
+    knots = knots.merge(Knots.at(ts, pid_c, alpha_c))
     events = Events.empty()
     for _ in range(4):
         ev = _detect(knots.pid, knots.alpha, knots.t1, knots.t2)
@@ -444,7 +471,8 @@ def stationary_points(ts: TourSet, pid, alpha, l1, l2, flags, total):
         return np.zeros(0, dtype=int), np.zeros(0)
     sel = np.flatnonzero(use)
     w1, w2, bpid = w1[sel], w2[sel], bpid[sel]
-    root, _, _ = illinois(dfun, lo[sel], hi[sel], flo[sel], fhi[sel])
+    # A heading error e costs ~L'' e^2 / 2 in length: 1e-12 is far below the last digit.
+    root, _, _ = illinois(dfun, lo[sel], hi[sel], flo[sel], fhi[sel], xtol=1e-12)
     return bpid, root
 
 
@@ -470,7 +498,7 @@ def word_changes(ts: TourSet, pid, alpha, l1, l2, flags):
             return ls[r, wa[idx]] - ls[r, wb[idx]]
 
         root, _, _ = illinois(diff, alpha[j], alpha[j + 1], lengths[j, wa] - lengths[j, wb],
-                              lengths[j + 1, wa] - lengths[j + 1, wb])
+                              lengths[j + 1, wa] - lengths[j + 1, wb], xtol=1e-12)
         out_pid.append(pid[j])
         out_leg.append(np.full(j.shape, leg))
         out_word.append(wb)
