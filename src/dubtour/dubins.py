@@ -160,9 +160,18 @@ def _frame(q0: np.ndarray, q1: np.ndarray, radius, w: _Work) -> None:
     np.multiply(dy, dy, dy)
     np.add(d, dy, d)
     np.sqrt(d, d)
-    np.divide(d, radius, d)
     _sincos(a, w.sa, w.ca, w.tmp)
     _sincos(b, w.sb, w.cb, w.tmp)
+    if not d.all():
+        # Coincident positions: there p^2 is a difference of terms near 2, and whether the
+        # empty path comes out as 0 or as a full turn (a known weakness, pinned by the tests)
+        # hangs on sa^2 + ca^2 rounding to 1. NumPy's sin and cos do so more often than the
+        # tan form, so these rare pairs keep them and the results they always had.
+        z = np.flatnonzero(d == 0.0)
+        for angle, s, c in ((a, w.sa, w.ca), (b, w.sb, w.cb)):
+            s[z] = np.sin(angle[z])
+            c[z] = np.cos(angle[z])
+    np.divide(d, radius, d)
     np.multiply(w.ca, w.cb, w.cab)
     np.multiply(w.sa, w.sb, w.tmp)
     np.add(w.cab, w.tmp, w.cab)
