@@ -17,11 +17,14 @@ always); headings uniform in [-pi, pi).
 Measured:
   a. dubtour.shortest_length on --n pairs, ns per pair;
   b. OMPL's DubinsStateSpace.distance called from Python on --ompl-n pairs, two states allocated
-     once and reused (set x, y, yaw of both, then distance); the loop with the six setters only
-     is timed too, so the distance call alone is the difference;
+     once and reused (setXY and setYaw of both, then distance; the pairs are Python floats
+     made beforehand); the loop with the setters only is timed too, and the distance call
+     alone is the difference;
   c. a plain all-words NumPy version written here (`plain_numpy_lengths`): the six closed forms
      of Shkel & Lumelsky / Walker over the whole arrays, np.mod, np.hypot, np.where, no chunks;
+     and the same function on chunks of 16k pairs, which is how SPEC section 5 measured it;
   d. one dubtour.shortest_length call on one pair, in microseconds;
+  (and the kernel of git 5071f33, before the speed work, when run from a checkout);
   e. cold start: `dubtour path ...` and `python -c "import dubtour"` in a fresh process, best
      of 5 wall times;
   f. peak memory of shortest_length (and of the plain version) beyond its input and output
@@ -118,6 +121,15 @@ def plain_numpy_lengths(q0: np.ndarray, q1: np.ndarray, radius: float) -> np.nda
     return radius * np.minimum.reduce(lengths)
 
 
+def plain_numpy_chunked(q0: np.ndarray, q1: np.ndarray, radius: float,
+                        chunk: int = 16384) -> np.ndarray:
+    """:func:`plain_numpy_lengths` on chunks of 16k pairs (SPEC section 5's "plain NumPy")."""
+    out = np.empty(q0.shape[0])
+    for lo in range(0, q0.shape[0], chunk):
+        out[lo:lo + chunk] = plain_numpy_lengths(q0[lo:lo + chunk], q1[lo:lo + chunk], radius)
+    return out
+
+
 def best_of(fn, repeats: int) -> tuple[float, float]:
     """(best CPU seconds, best wall seconds) of ``repeats`` calls of ``fn``."""
     cpu = wall = float("inf")
@@ -137,19 +149,24 @@ def ompl_space():
     return ob.DubinsStateSpace(RADIUS, False)
 
 
-def ompl_lengths(space, q0: np.ndarray, q1: np.ndarray, setters_only: bool = False) -> list:
-    """OMPL distance for each pair, two states allocated once (never freed: freeState on
-    allocState states crashes the 2.0.1 bindings)."""
+def ompl_rows(q0: np.ndarray, q1: np.ndarray) -> list:
+    """Pairs as Python floats, made before the timing (converting is not OMPL's cost)."""
+    return np.hstack([q0, q1]).tolist()
+
+
+def ompl_lengths(space, rows: list, setters_only: bool = False) -> list:
+    """OMPL distance for each pair of ``rows``, two states allocated once and reused (never
+    freed: freeState on allocState states crashes the 2.0.1 bindings)."""
     s0, s1 = space.allocState(), space.allocState()
-    x0, y0, h0, x1, y1, h1 = s0.setX, s0.setY, s0.setYaw, s1.setX, s1.setY, s1.setYaw
+    xy0, h0, xy1, h1 = s0.setXY, s0.setYaw, s1.setXY, s1.setYaw
     distance = space.distance
-    out = []
     if setters_only:
-        for (a, b, c), (d, e, f) in zip(q0.tolist(), q1.tolist(), strict=True):
-            x0(a), y0(b), h0(c), x1(d), y1(e), h1(f)
-        return out
-    for (a, b, c), (d, e, f) in zip(q0.tolist(), q1.tolist(), strict=True):
-        x0(a), y0(b), h0(c), x1(d), y1(e), h1(f)
+        for x0, y0, a0, x1, y1, a1 in rows:
+            xy0(x0, y0), h0(a0), xy1(x1, y1), h1(a1)
+        return []
+    out = []
+    for x0, y0, a0, x1, y1, a1 in rows:
+        xy0(x0, y0), h0(a0), xy1(x1, y1), h1(a1)
         out.append(distance(s0, s1))
     return out
 
@@ -218,7 +235,7 @@ def machine() -> dict:
             "load_average": os.getloadavg()}
 
 
-def measure(q0: np.ndarray, q1: np.ndarray, args, space) -> dict:
+def measure(q0: np.ndarray, q1: np.ndarray, args, space, old) -> dict:
     """Timings (ns per pair: CPU, wall) of the three implementations and the OMPL check."""
     n = q0.shape[0]
     row: dict = {}
@@ -227,19 +244,28 @@ def measure(q0: np.ndarray, q1: np.ndarray, args, space) -> dict:
     row["dubtour"] = (cpu / n * 1e9, wall / n * 1e9)
     cpu, wall = best_of(lambda: plain_numpy_lengths(q0, q1, RADIUS), max(3, args.repeats // 2))
     row["plain_numpy"] = (cpu / n * 1e9, wall / n * 1e9)
+    cpu, wall = best_of(lambda: plain_numpy_chunked(q0, q1, RADIUS), max(3, args.repeats // 2))
+    row["plain_numpy_16k"] = (cpu / n * 1e9, wall / n * 1e9)
+    if old is not None:
+        cpu, wall = best_of(lambda: old.shortest_length(q0, q1, RADIUS), max(3, args.repeats // 2))
+        row["dubtour_5071f33"] = (cpu / n * 1e9, wall / n * 1e9)
     fast = dubtour.shortest_length(q0, q1, RADIUS)
     plain = plain_numpy_lengths(q0, q1, RADIUS)
     row["plain_vs_dubtour_max_rel"] = float(np.max(np.abs(plain - fast) / (1 + fast)))
     if space is None:
         return row
     k = min(args.ompl_n, n)
-    a, b = q0[:k], q1[:k]
-    cpu, wall = best_of(lambda: ompl_lengths(space, a, b), 3)
+    rows = ompl_rows(q0[:k], q1[:k])
+    cpu = wall = cpu_set = wall_set = float("inf")
+    for _ in range(5):  # interleaved, so both loops see the same machine
+        c, w = best_of(lambda: ompl_lengths(space, rows), 1)
+        cpu, wall = min(cpu, c), min(wall, w)
+        c, w = best_of(lambda: ompl_lengths(space, rows, setters_only=True), 1)
+        cpu_set, wall_set = min(cpu_set, c), min(wall_set, w)
     row["ompl"] = (cpu / k * 1e9, wall / k * 1e9)
-    cpu_set, wall_set = best_of(lambda: ompl_lengths(space, a, b, setters_only=True), 3)
     row["ompl_distance_only"] = ((cpu - cpu_set) / k * 1e9, (wall - wall_set) / k * 1e9)
     c = min(args.check, n)
-    peer = np.array(ompl_lengths(space, q0[:c], q1[:c]))
+    peer = np.array(ompl_lengths(space, ompl_rows(q0[:c], q1[:c])))
     err = np.abs(fast[:c] - peer) / (1 + peer)
     row["ompl_check"] = {"pairs": c, "max_rel": float(err.max()),
                          "over_1e-9": int((err > 1e-9).sum())}
@@ -261,6 +287,9 @@ def main(argv=None) -> int:
     memory_sizes = [10**6] if args.quick else [10**6, 10**7]
 
     space = ompl_space()
+    from check_kernel import old_kernel  # next to this file, on sys.path when run as a script
+
+    old = old_kernel()  # the kernel before the speed work, from git, if this is a checkout
     res = {"machine": machine(), "n": args.n, "ompl_n": args.ompl_n, "repeats": args.repeats,
            "radius": RADIUS, "distributions": {}}
     m = res["machine"]
@@ -269,7 +298,7 @@ def main(argv=None) -> int:
     print(f"{args.n} pairs, best of {args.repeats}; ns per pair, CPU time (wall time)\n")
     for name, half_width in DISTRIBUTIONS.items():
         q0, q1 = pairs(args.n, half_width, seed=1 if name == "near" else 2)
-        res["distributions"][name] = measure(q0, q1, args, space)
+        res["distributions"][name] = measure(q0, q1, args, space, old)
 
     res["scalar_us"] = scalar_call_us(5)
     res["cold_start_s"] = cold_start()
@@ -291,13 +320,17 @@ def report(res: dict) -> None:
     head = f"{'':24s}" + "".join(f"{name:>20s}" for name in res["distributions"])
     print(head)
     rows = [("dubtour.shortest_length", "dubtour"), ("plain NumPy (all words)", "plain_numpy"),
+            ("plain NumPy, 16k chunks", "plain_numpy_16k"),
+            ("dubtour before (5071f33)", "dubtour_5071f33"),
             ("OMPL set + distance", "ompl"), ("OMPL distance alone", "ompl_distance_only")]
     for label, key in rows:
         vals = [r.get(key) for r in res["distributions"].values()]
         if any(v is None for v in vals):
             continue
         print(f"{label:24s}" + "".join(f"{cell(v):>20s}" for v in vals))
-    for label, key in (("plain NumPy / dubtour", "plain_numpy"), ("OMPL / dubtour", "ompl"),
+    for label, key in (("plain NumPy / dubtour", "plain_numpy"),
+                       ("plain 16k / dubtour", "plain_numpy_16k"),
+                       ("5071f33 / dubtour", "dubtour_5071f33"), ("OMPL / dubtour", "ompl"),
                        ("OMPL distance / dubtour", "ompl_distance_only")):
         vals = [(r[key][0] / r["dubtour"][0]) if key in r else None
                 for r in res["distributions"].values()]
