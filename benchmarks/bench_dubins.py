@@ -214,11 +214,10 @@ def cold_start(repeats: int = 5) -> dict:
     return out
 
 
-def scalar_call_us(repeats: int) -> float:
+def scalar_call_us(fn, repeats: int) -> float:
     q0, q1 = (0.3, -1.2, 0.4), (2.0, 1.5, -2.1)
     loops = 2000
-    cpu, _ = best_of(lambda: [dubtour.shortest_length(q0, q1, RADIUS) for _ in range(loops)],
-                     repeats)
+    cpu, _ = best_of(lambda: [fn(q0, q1, RADIUS) for _ in range(loops)], repeats)
     return cpu / loops * 1e6
 
 
@@ -300,7 +299,9 @@ def main(argv=None) -> int:
         q0, q1 = pairs(args.n, half_width, seed=1 if name == "near" else 2)
         res["distributions"][name] = measure(q0, q1, args, space, old)
 
-    res["scalar_us"] = scalar_call_us(5)
+    res["scalar_us"] = scalar_call_us(dubtour.shortest_length, 5)
+    if old is not None:
+        res["scalar_us_5071f33"] = scalar_call_us(old.shortest_length, 5)
     res["cold_start_s"] = cold_start()
     res["memory"] = {str(n): {w: peak_memory(n, w) for w in ("dubtour", "plain_numpy")
                               if w == "dubtour" or n <= 10**6}
@@ -342,7 +343,9 @@ def report(res: dict) -> None:
             print(f"check {name}: {c['pairs']} pairs vs OMPL, max |L - L_ompl| / (1 + L) = "
                   f"{c['max_rel']:.1e}, {c['over_1e-9']} over 1e-9; plain NumPy vs dubtour "
                   f"max {r['plain_vs_dubtour_max_rel']:.1e}")
-    print(f"\nscalar call (one pair): {res['scalar_us']:.1f} us")
+    print(f"\nscalar call (one pair): {res['scalar_us']:.1f} us"
+          + (f" (5071f33: {res['scalar_us_5071f33']:.1f} us)" if "scalar_us_5071f33" in res
+             else ""))
     for name, s in res["cold_start_s"].items():
         print(f"cold start, {name}: {s * 1e3:.0f} ms (best of 5, wall)")
     for n, by in res["memory"].items():

@@ -53,11 +53,13 @@ _TAU, _INV_TAU, _SNAP, _TOL, _HUGE = map(_const, (TWO_PI, _INV_TWO_PI, WRAP_SNAP
 def _wrap(x: np.ndarray, tmp: np.ndarray, out: np.ndarray, low=_0) -> np.ndarray:
     """:func:`mod2pi` of ``x`` into ``out`` (which may be ``x``), with the scratch ``tmp``.
 
-    Counting the turns of x + WRAP_SNAP instead of x does the snap without a masked store,
-    the slowest NumPy step here: a value within WRAP_SNAP below a full turn gets one turn
-    more, its remainder falls in [-WRAP_SNAP, 0) and the clamp sends it to 0. Every other
-    value gets the same turn count, hence the same bits, as x - 2 pi floor(x / 2 pi).
-    A ``low`` of NaN (instead of 0) marks an absent word on the way.
+    Counting the turns of x + WRAP_SNAP instead of x does the snap with a clamp instead of a
+    masked store: a value within WRAP_SNAP below a full turn gets one turn more, its
+    remainder falls in [-WRAP_SNAP, 0) and the clamp sends it to 0. Every other value gets the
+    same turn count, hence the same bits, as x - 2 pi floor(x / 2 pi), except that nothing
+    comes out negative (x / 2 pi of a tiny negative x rounds to -0, whose floor is -0). It
+    costs what the masked store did; its use is that the clamp can carry a mark: a ``low``
+    of NaN (instead of 0) marks an absent word on the way.
     """
     np.add(x, _SNAP, tmp)
     np.multiply(tmp, _INV_TAU, tmp)
