@@ -43,7 +43,8 @@ class Breakpoint:
     """A heading where L(alpha) is not smooth."""
 
     alpha: float
-    """The heading, radians in [0, 2 pi)."""
+    """The heading, radians in [0, 2 pi); for a jump, on the side where L is lower (within
+    ~1e-10 of the event), so that L(alpha) is the lower one-sided limit."""
     leg: str
     """``"inbound"`` (start to the segment) or ``"outbound"`` (segment to goal)."""
     kind: str
@@ -255,9 +256,16 @@ def _breakpoints(problem: TourProblem, an: Analysis) -> list[Breakpoint]:
     ev = an.events
     best = (np.argmin(an.l1, axis=1), np.argmin(an.l2, axis=1))
     out = []
+    # Events at one heading (two words wrapping together, say) share the widest pair of sides,
+    # so that every one of them reports the limits of L itself.
+    mid = 0.5 * (ev.lo + ev.hi)
+    lo_side, hi_side = ev.lo.copy(), ev.hi.copy()
     for k in range(ev.lo.size):
-        i0 = int(np.searchsorted(an.alpha, ev.lo[k]))
-        i1 = int(np.searchsorted(an.alpha, ev.hi[k]))
+        together = np.abs(mid - mid[k]) < 1e-7
+        lo_side[k], hi_side[k] = ev.lo[together].min(), ev.hi[together].max()
+    for k in range(ev.lo.size):
+        i0 = int(np.searchsorted(an.alpha, lo_side[k]))
+        i1 = int(np.searchsorted(an.alpha, hi_side[k]))
         leg, w = int(ev.leg[k]), int(ev.word[k])
         if best[leg][i0] != w and best[leg][i1] != w:
             continue  # an event of a word that is not the leg's best on either side
@@ -266,8 +274,9 @@ def _breakpoints(problem: TourProblem, an: Analysis) -> list[Breakpoint]:
             name, detail = ("appear" if exists_after else "disappear"), ""
         else:
             name, detail = "wrap", SEGMENT_NAMES[int(ev.seg[k])]
-        mid = 0.5 * (ev.lo[k] + ev.hi[k])
-        out.append(Breakpoint(float(mid % TWO_PI), LEGS[leg], name, WORDS[w],
+        # Located on the side where L is lower: that one-sided limit is attained there.
+        at = ev.lo[k] if an.total[i0] <= an.total[i1] else ev.hi[k]
+        out.append(Breakpoint(float(at % TWO_PI), LEGS[leg], name, WORDS[w],
                               float(an.total[i0]), float(an.total[i1]), detail))
     cpid, cleg, cword, calpha = word_changes(ts, an.pid, an.alpha, an.l1, an.l2, an.flags)
     if calpha.size:

@@ -44,6 +44,10 @@ NUDGE = 1e-6
 #: Knots closer than this are one cluster when looking for a word pair's discrete minimum.
 NEIGHBOUR_GAP = 1e-7
 
+#: Existence margin (normalised p^2, or 1 - |cos| of a CCC middle arc) at which the side of an
+#: appearing word is placed.
+EXIST_MARGIN = 1e-14
+
 KIND_WRAP, KIND_EXIST = 0, 1
 
 
@@ -161,7 +165,8 @@ def illinois(fun, lo, hi, flo, fhi, iterations: int = 60, xtol: float = 2e-15):
     """Roots of f in brackets [lo, hi] (f(lo) f(hi) < 0), all brackets in lockstep.
 
     ``fun(x, idx)`` evaluates f for the brackets ``idx`` at ``x``. Illinois-modified regula
-    falsi: superlinear, and both ends of every bracket converge. Returns (root, lo, hi).
+    falsi: superlinear, and both ends of every bracket converge. Returns (root, lo, hi, f(lo),
+    f(hi)) (the f values of an end kept twice are the halved Illinois ones).
     """
     lo, hi, flo, fhi = (np.array(v, dtype=float) for v in (lo, hi, flo, fhi))
     side = np.zeros(lo.shape, dtype=np.int8)
@@ -185,7 +190,7 @@ def illinois(fun, lo, hi, flo, fhi, iterations: int = 60, xtol: float = 2e-15):
         hi[active] = np.where(right, x, b)
         side[active] = np.where(right, 1, -1)
     root = np.where(np.abs(flo) <= np.abs(fhi), lo, hi)
-    return root, lo, hi
+    return root, lo, hi, flo, fhi
 
 
 @dataclass
@@ -258,24 +263,36 @@ def _refine_events(ts: TourSet, ev: Events) -> Events:
     ev = ev.take(ok)
     flo, fhi = flo[ok], fhi[ok]
     # The sides end up EVENT_HALF_WIDTH away, so the root is needed to well below that.
-    root, lo, hi = illinois(value, ev.lo, ev.hi, flo, fhi, xtol=1e-12)
+    root, lo, hi, _, _ = illinois(value, ev.lo, ev.hi, flo, fhi, xtol=1e-12)
     # Keep a small bracket whose two sides really are on either side of the event: the
     # word's existence, or which half of the turn the arc is in, differs (an arc a hair below
     # a full turn is snapped to zero by the kernel, which the sides must clear).
     start, end = ev.lo.copy(), ev.hi.copy()
-    width = np.full(root.shape, EVENT_HALF_WIDTH)
+    # Where a word appears its length grows like the square root of the margin, so its side
+    # is put where the margin is EXIST_MARGIN (the straight is ~1e-7 r: the path still closes
+    # to 1e-9 r), not a fixed heading offset away.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = np.abs((fhi - flo) / (ev.hi - ev.lo))
+    exist = ev.kind == KIND_EXIST
+    near = np.where(exist, np.clip(EXIST_MARGIN / slope, 1e-15, EVENT_HALF_WIDTH),
+                    EVENT_HALF_WIDTH)
+    near = np.where(np.isfinite(near), near, EVENT_HALF_WIDTH)
+    feasible_right = fhi > 0
+    width_l = np.where(exist & ~feasible_right, near, EVENT_HALF_WIDTH)
+    width_r = np.where(exist & feasible_right, near, EVENT_HALF_WIDTH)
     todo = np.arange(root.size)
     for _ in range(8):
         if todo.size == 0:
             break
-        a = np.maximum(root[todo] - width[todo], start[todo])
-        b = np.minimum(root[todo] + width[todo], end[todo])
+        a = np.maximum(root[todo] - width_l[todo], start[todo])
+        b = np.minimum(root[todo] + width_r[todo], end[todo])
         ta = ts.tables(ev.pid[todo], a)
         tb = ts.tables(ev.pid[todo], b)
         done = _side(ev, todo, *ta) != _side(ev, todo, *tb)
         ev.lo[todo] = a
         ev.hi[todo] = b
-        width[todo] *= 10.0
+        width_l[todo] *= 10.0
+        width_r[todo] *= 10.0
         todo = todo[~done]
     return ev
 
@@ -472,7 +489,7 @@ def stationary_points(ts: TourSet, pid, alpha, l1, l2, flags, total):
     sel = np.flatnonzero(use)
     w1, w2, bpid = w1[sel], w2[sel], bpid[sel]
     # A heading error e costs ~L'' e^2 / 2 in length: 1e-12 is far below the last digit.
-    root, _, _ = illinois(dfun, lo[sel], hi[sel], flo[sel], fhi[sel], xtol=1e-12)
+    root = illinois(dfun, lo[sel], hi[sel], flo[sel], fhi[sel], xtol=1e-12)[0]
     return bpid, root
 
 
@@ -497,8 +514,8 @@ def word_changes(ts: TourSet, pid, alpha, l1, l2, flags):
             r = np.arange(idx.shape[0])
             return ls[r, wa[idx]] - ls[r, wb[idx]]
 
-        root, _, _ = illinois(diff, alpha[j], alpha[j + 1], lengths[j, wa] - lengths[j, wb],
-                              lengths[j + 1, wa] - lengths[j + 1, wb], xtol=1e-12)
+        root = illinois(diff, alpha[j], alpha[j + 1], lengths[j, wa] - lengths[j, wb],
+                        lengths[j + 1, wa] - lengths[j + 1, wb], xtol=1e-12)[0]
         out_pid.append(pid[j])
         out_leg.append(np.full(j.shape, leg))
         out_word.append(wb)
