@@ -87,7 +87,7 @@ def _lengths_without_skip(k):
         t, p, q = w.t, w.p, w.q
         for i, sign, solve in k._CSC:
             if mask[i]:
-                solve(w, sign, t, p, q)
+                solve(w, sign)
                 np.add(t, p, t)
                 np.add(t, q, t)
                 np.fmin(out, t, out)
@@ -112,9 +112,9 @@ def _lengths_without_skip(k):
 def _scalar_two(k):
     original = k._csc_mixed
 
-    def solve(w, sign, t, p, q):
+    def solve(w, sign):
         w.two = 2.0  # a Python number: atan2's slow (non-SIMD) broadcast path
-        return original(w, sign, t, p, q)
+        return original(w, sign)
 
     return solve
 

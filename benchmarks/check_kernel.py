@@ -49,7 +49,7 @@ def unskipped_lengths(q0, q1, radius, words="all"):
             K._share(w, mask)
             for i, sign, solve in K._CSC:
                 if mask[i]:
-                    solve(w, sign, w.t, w.p, w.q)
+                    solve(w, sign)
                     np.fmin(best, w.t + w.p + w.q, out=best)
             for i, sign in K._CCC:
                 if mask[i]:
@@ -77,7 +77,7 @@ def unskipped_table(q0, q1, radius, words="all"):
             K._share(w, mask)
             for i, sign, solve in K._CSC:
                 if mask[i]:
-                    solve(w, sign, w.t, w.p, w.q)
+                    solve(w, sign)
                     out[lo:hi, i] = np.column_stack([w.t, w.p, w.q])
             for i, sign in K._CCC:
                 if mask[i]:

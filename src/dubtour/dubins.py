@@ -92,26 +92,32 @@ class _Work:
     """The kernel's work arrays for one chunk: the frame, the shared intermediates, scratch.
 
     Allocated once per call and reused for every chunk (:meth:`head` gives views for a
-    shorter last chunk), so the kernel's memory is a constant number of chunks. A CCC word is
-    solved on the pairs where it exists, in the first k entries of the ``*_s`` arrays.
+    shorter last chunk), so the kernel's memory is a constant number of chunks. Arrays that
+    go through the same steps are the two rows of one block (alpha and beta, the two turns
+    of a CSC word, ...), so each step is one NumPy call, not two: the kernel is ~200 calls a
+    chunk, and on a single pair their fixed cost is all there is. A CCC word is solved on the
+    pairs where it exists, in the first k entries of the ``*_s`` arrays.
     """
 
-    _FIELDS = (
-        # the frame (see Frame)
-        "d", "a", "b", "sa", "ca", "sb", "cb", "cab",
-        # shared by several words, see _share
-        "ab", "x2", "y2",
-        "theta_l", "u_l", "theta_r", "u_r",
-        # scratch
-        "t", "p", "q", "p2", "tmp",
-    )  # fmt: skip
+    _FIELDS = ("d", "cab", "ab", "x2", "y2", "p", "two")
+    _BLOCKS = {  # name: (first row, second row)
+        "angles": ("a", "b"), "sines": ("sa", "sb"), "cosines": ("ca", "cb"),
+        "left": ("u_l", "v_l"),  # LSL's t and q before wrapping
+        "right": ("u_r", "v_r"),  # RSR's
+        "turns": ("t", "q"),  # a CSC word's t and q
+        "scratch": ("tmp", "p2"),
+        "low": ("zero", "absent"),  # clamps of the wraps of t and q
+    }
 
     def __init__(self, n: int, arrays: dict[str, np.ndarray] | None = None) -> None:
         self.n = n
         if arrays is None:
             arrays = {name: np.empty(n) for name in self._FIELDS}
-            # atan2 is twice as fast on two arrays as on a number and an array
-            arrays["two"] = np.full(n, 2.0)
+            arrays["two"].fill(2.0)  # atan2 is twice as fast on two arrays as on a number
+            for name, rows in self._BLOCKS.items():
+                block = arrays[name] = np.empty((2, n))
+                arrays.update(zip(rows, block, strict=True))
+            arrays["zero"].fill(0.0)
             # _share writes its sums in the place of the sines and cosines it used up, and a
             # CCC word runs in the arrays the CSC words no longer need: fewer arrays, so a
             # larger chunk stays in cache
@@ -126,7 +132,7 @@ class _Work:
         """The same arrays cut to their first ``k`` entries."""
         if k == self.n:
             return self
-        return _Work(k, {name: arr[:k] for name, arr in self._arrays.items()})
+        return _Work(k, {name: arr[..., :k] for name, arr in self._arrays.items()})
 
     def frame(self) -> Frame:
         return Frame(self.d, self.a, self.b, self.sa, self.ca, self.sb, self.cb, self.cab)
@@ -152,7 +158,7 @@ def _sincos(theta: np.ndarray, s: np.ndarray, c: np.ndarray, tmp: np.ndarray) ->
 
 def _frame(q0: np.ndarray, q1: np.ndarray, radius, w: _Work) -> None:
     """:func:`frame` into the work arrays ``w``."""
-    dx, dy, a, b = w.d, w.tmp, w.a, w.b
+    dx, dy, a, b = w.d, w.tmp, w.a, w.b  # dy in the scratch, free until the sines are done
     np.subtract(q1[:, 0], q0[:, 0], dx)
     np.subtract(q1[:, 1], q0[:, 1], dy)
     np.arctan2(dy, dx, a)  # the direction to the goal (0 if the positions coincide)
@@ -162,8 +168,7 @@ def _frame(q0: np.ndarray, q1: np.ndarray, radius, w: _Work) -> None:
     np.multiply(dy, dy, dy)
     np.add(d, dy, d)
     np.sqrt(d, d)
-    _sincos(a, w.sa, w.ca, w.tmp)
-    _sincos(b, w.sb, w.cb, w.tmp)
+    _sincos(w.angles, w.sines, w.cosines, w.scratch)
     if not d.all():
         # Coincident positions: there p^2 is a difference of terms near 2, and whether the
         # empty path comes out as 0 or as a full turn (a known weakness, pinned by the tests)
@@ -208,19 +213,22 @@ def _share(w: _Work, mask: np.ndarray) -> None:
         dm = w.tmp
         np.subtract(w.sa, w.sb, dm)
         np.multiply(d_2, dm, w.x2)
+        theta_l, theta_r = w.v_l, w.v_r  # the angles of LSL and RSR, until v_l and v_r
         if left:
-            np.add(w.d, dm, w.theta_l)
+            np.add(w.d, dm, theta_l)
         if right:
-            np.subtract(w.d, dm, w.theta_r)
+            np.subtract(w.d, dm, theta_r)
         y = w.p2
         np.subtract(w.cb, w.ca, y)
         if left:
-            np.arctan2(y, w.theta_l, w.theta_l)
-            np.subtract(w.theta_l, w.a, w.u_l)
+            np.arctan2(y, theta_l, theta_l)
+            np.subtract(theta_l, w.a, w.u_l)
+            np.subtract(w.b, theta_l, w.v_l)
         if right:
             np.negative(y, y)
-            np.arctan2(y, w.theta_r, w.theta_r)
-            np.subtract(w.a, w.theta_r, w.u_r)
+            np.arctan2(y, theta_r, theta_r)
+            np.subtract(w.a, theta_r, w.u_r)
+            np.subtract(theta_r, w.b, w.v_r)
     # from here on sa, ca, sb, cb and cab make way for ds, cs, same, mixed and ccc (see _Work)
     if mask[_LSR] or mask[_RSL]:
         np.add(w.sa, w.sb, w.ds)
@@ -238,25 +246,20 @@ def _share(w: _Work, mask: np.ndarray) -> None:
         np.subtract(w.a, w.b, w.ab)
 
 
-def _csc_same(w: _Work, sign: float, t, p, q) -> None:
-    """LSL (sign = +1) or RSR (sign = -1) into t, p, q; p joins the two turning circles."""
+def _csc_same(w: _Work, sign: float) -> None:
+    """LSL (sign = +1) or RSR (sign = -1) into w.t, w.p, w.q; p joins the turning circles."""
     if sign > 0:
-        np.add(w.same, w.x2, p)
-        np.subtract(w.b, w.theta_l, q)
-        u = w.u_l
+        np.add(w.same, w.x2, w.p)
     else:
-        np.subtract(w.same, w.x2, p)
-        np.subtract(w.theta_r, w.b, q)
-        u = w.u_r
-    np.maximum(p, _0, out=p)
-    np.sqrt(p, p)
-    _wrap(u, w.tmp, t)
-    _wrap(q, w.tmp, q)
+        np.subtract(w.same, w.x2, w.p)
+    np.maximum(w.p, _0, out=w.p)
+    np.sqrt(w.p, w.p)
+    _wrap(w.left if sign > 0 else w.right, w.scratch, w.turns)
 
 
-def _csc_mixed(w: _Work, sign: float, t, p, q) -> None:
-    """LSR (sign = +1) or RSL (sign = -1) into t, p, q; NaN where the two circles overlap."""
-    p2, tmp = w.p2, w.tmp
+def _csc_mixed(w: _Work, sign: float) -> None:
+    """LSR (sign = +1) or RSL (sign = -1) into w.t, w.p, w.q; NaN where the circles overlap."""
+    p2, tmp, t, p, q = w.p2, w.tmp, w.t, w.p, w.q
     if sign > 0:
         np.add(w.mixed, w.y2, p2)
         np.negative(w.cs, tmp)
@@ -271,7 +274,7 @@ def _csc_mixed(w: _Work, sign: float, t, p, q) -> None:
     # sqrt(min(p^2 + EXIST_TOL, 0)) is NaN, elsewhere 0, and it becomes the clamp of q's
     # wrap. This marks the word without a masked store, and after the atan2 calls, which
     # are slow on NaN.
-    absent = p2
+    absent = w.absent
     np.add(p2, _TOL, absent)
     np.minimum(absent, _0, out=absent)
     np.sqrt(absent, absent)
@@ -285,8 +288,7 @@ def _csc_mixed(w: _Work, sign: float, t, p, q) -> None:
         np.subtract(t, q, t)
         np.subtract(w.b, t, q)
         np.subtract(w.a, t, t)
-    _wrap(t, tmp, t)
-    _wrap(q, tmp, q, absent)
+    _wrap(w.turns, w.scratch, w.turns, w.low)
 
 
 def _ccc_cos(w: _Work, sign: float, out: np.ndarray) -> np.ndarray:
@@ -361,7 +363,7 @@ def _table_chunk(w: _Work, mask: np.ndarray, out: np.ndarray) -> None:
     _share(w, mask)
     for i, sign, solve in _CSC:
         if mask[i]:
-            solve(w, sign, w.t, w.p, w.q)
+            solve(w, sign)
             out[:, i, 0] = w.t
             out[:, i, 1] = w.p
             out[:, i, 2] = w.q
@@ -381,7 +383,7 @@ def _lengths_chunk(w: _Work, mask: np.ndarray, out: np.ndarray) -> None:
     t, p, q = w.t, w.p, w.q
     for i, sign, solve in _CSC:
         if mask[i]:
-            solve(w, sign, t, p, q)
+            solve(w, sign)
             np.add(t, p, t)
             np.add(t, q, t)
             np.fmin(out, t, out)
