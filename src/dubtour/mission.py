@@ -302,6 +302,18 @@ class MissionResult:
         return doc
 
 
+def _with_neighbours(cands: np.ndarray, alpha: float, target: Target, samples: int):
+    """The sampled headings plus ``alpha`` and its neighbours a fraction of a sample away."""
+    lo, span = target.span()
+    if span == 0.0:
+        return cands
+    step = TWO_PI / samples
+    near = alpha + step * np.array([-0.5, -0.25, 0.0, 0.25, 0.5])
+    if span < TWO_PI:
+        near = near[(near - lo) % TWO_PI <= span]
+    return np.concatenate([cands, near % TWO_PI])
+
+
 def _stations(length: float, step: float) -> np.ndarray:
     n = int(np.floor(length / step + 1e-9))
     s = np.arange(n + 1) * step
@@ -313,13 +325,15 @@ def _stations(length: float, step: float) -> np.ndarray:
 
 
 def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "all",
-                  samples: int = 72, refine: bool = True, sweeps: int = 50,
-                  grid: int = 64) -> MissionResult:
+                  samples: int | None = None, refine: bool = True, sweeps: int = 50,
+                  grid: int = 64, rounds: int = 3) -> MissionResult:
     """Shortest tour from ``start`` through ``targets`` (in this order) to ``goal``.
 
-    ``samples`` headings per free target feed the dynamic programme; ``refine`` then runs up
-    to ``sweeps`` sweeps of exact block coordinate descent (each sub-problem on ``grid``
-    bracketing cells).
+    ``samples`` headings per free target feed the dynamic programme (default 360 up to 150
+    targets, 72 beyond, where the programme's cost, samples^2 per link, would dominate);
+    ``refine`` then runs up to ``sweeps`` sweeps of exact block coordinate descent (each
+    sub-problem on ``grid`` bracketing cells), and up to ``rounds`` more programmes over the
+    samples plus the refined headings, each refined in turn, while they improve.
 
     >>> r = solve_mission((0, 0, 0), (10, 0, 0), [Target(3, 2), Target(6, -2, approach=1.0)],
     ...                   1.0)
@@ -342,14 +356,29 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
         if not isinstance(t, Target):
             raise InvalidParameterError(f"targets[{i}]: expected a dubtour.Target, got {t!r}")
         t.check(f"targets[{i}]")
+    if samples is None:
+        samples = 360 if len(targets) <= 150 else 72
     if not isinstance(samples, int | np.integer) or samples < 4:
         raise InvalidParameterError(f"samples: expected an integer >= 4, got {samples!r}")
     chain = _Chain(q0, q1, np.array([[t.x, t.y] for t in targets], dtype=float),
                    np.array([t.approach for t in targets], dtype=float),
                    np.array([t.depart for t in targets], dtype=float), r, parse_words(words))
-    alpha = _dynamic_programme(chain, [t.headings(samples) for t in targets])
+    base = [t.headings(samples) for t in targets]
+    alpha = _dynamic_programme(chain, base)
     if refine:
         alpha = _refine(chain, targets, alpha, sweeps, grid)
+        # Block descent can settle in a local minimum. A programme over the samples plus the
+        # refined headings (and their neighbours) is global over that set and contains the
+        # current tour, so it can only find a better basin, which is then refined again.
+        best = chain.length(alpha)
+        for _ in range(rounds):
+            cands = [_with_neighbours(c, a, t, samples) for c, a, t in
+                     zip(base, alpha, targets, strict=True)]
+            trial = _refine(chain, targets, _dynamic_programme(chain, cands), sweeps, grid)
+            length = chain.length(trial)
+            if length >= best - 1e-12 * max(1.0, best):
+                break
+            alpha, best = trial, length
     alpha = np.asarray(wrap_heading(alpha), dtype=float)
     n = len(targets)
     idx = np.arange(n)
