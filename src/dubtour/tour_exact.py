@@ -219,23 +219,23 @@ class Events:
         return Events(z, z, z, z, z, np.zeros(0), np.zeros(0))
 
 
-def _detect(pid, alpha, t1, t2) -> Events:
-    """Events between consecutive items of the same problem (items sorted by pid, alpha)."""
-    same = pid[1:] == pid[:-1]
-    out = []
-    for leg, table in enumerate((t1, t2)):
-        exist = ~np.isnan(table[:, :, 0])
-        j, w = np.nonzero((exist[1:] != exist[:-1]) & same[:, None])
-        out.append((j, np.full(j.shape, leg), w, np.full(j.shape, KIND_EXIST),
-                    np.zeros_like(j)))
-        both = exist[1:] & exist[:-1] & same[:, None]
-        for s in range(3):
-            jump = np.abs(table[1:, :, s] - table[:-1, :, s]) > np.pi
-            j, w = np.nonzero(jump & both & _ARC[None, :, s])
-            out.append((j, np.full(j.shape, leg), w, np.full(j.shape, KIND_WRAP),
-                        np.full(j.shape, s)))
-    j, leg, w, kind, seg = (np.concatenate(x).astype(int) for x in zip(*out, strict=True))
-    return Events(pid[j], leg, w, kind, seg, alpha[j], alpha[j + 1])
+def _detect(pid, alpha, tab) -> Events:
+    """Events between consecutive knots of the same problem (knots sorted by pid, alpha).
+
+    ``tab`` is both legs' tables, (K, 2, 6, 3). A word appears or disappears where its
+    existence changes; one of its arcs wraps where the arc jumps by more than half a turn.
+    """
+    same = (pid[1:] == pid[:-1])[:, None, None]
+    exist = ~np.isnan(tab[..., 0])  # (K, 2, 6)
+    j, leg, w = np.nonzero((exist[1:] != exist[:-1]) & same)
+    both = exist[1:] & exist[:-1] & same
+    # NaN rows compare False, so only words existing at both knots can jump
+    jump = (np.abs(np.diff(tab, axis=0)) > np.pi) & both[..., None] & _ARC[None, None]
+    jw, lw, ww, sw = np.nonzero(jump)
+    j = np.concatenate([j, jw])
+    return Events(pid[j], np.concatenate([leg, lw]), np.concatenate([w, ww]),
+                  np.concatenate([np.full(leg.shape, KIND_EXIST), np.full(lw.shape, KIND_WRAP)]),
+                  np.concatenate([np.zeros_like(leg), sw]), alpha[j], alpha[j + 1])
 
 
 def _event_value(ev: Events, idx, t1, t2, m1, m2):
@@ -307,17 +307,33 @@ def _side(ev: Events, idx, t1, t2, m1, m2):
 
 @dataclass
 class Knots:
-    """Headings at which both legs have been evaluated, sorted by problem then heading."""
+    """Headings at which both legs have been evaluated, sorted by problem then heading.
+
+    ``tab`` holds both legs' segment tables, (K, 2, 6, 3), so that a merge moves one array.
+    """
 
     pid: np.ndarray
     alpha: np.ndarray
-    t1: np.ndarray
-    t2: np.ndarray
+    tab: np.ndarray
+
+    @property
+    def t1(self) -> np.ndarray:
+        return self.tab[:, 0]
+
+    @property
+    def t2(self) -> np.ndarray:
+        return self.tab[:, 1]
 
     @staticmethod
     def at(ts: TourSet, pid, alpha) -> Knots:
+        """Evaluate at (pid, alpha), sorted and each heading once."""
+        order = np.lexsort((alpha, pid))
+        pid, alpha = pid[order], alpha[order]
+        keep = np.ones(pid.shape, dtype=bool)
+        keep[1:] = (pid[1:] != pid[:-1]) | (alpha[1:] != alpha[:-1])
+        pid, alpha = pid[keep], alpha[keep]
         t1, t2, _, _ = ts.tables(pid, alpha)
-        return Knots(pid, alpha, t1, t2)
+        return Knots(pid, alpha, np.stack([t1, t2], axis=1))
 
     @property
     def key(self) -> np.ndarray:
@@ -325,21 +341,20 @@ class Knots:
         with at most CHUNK_PROBLEMS problems it resolves headings to ~4e-12."""
         return self.pid * 8.0 + self.alpha
 
-    def merge(self, other: Knots) -> Knots:
-        """Both sets of knots in order, each heading once (``other`` is the small one)."""
-        order = np.lexsort((other.alpha, other.pid))
-        other = Knots(other.pid[order], other.alpha[order], other.t1[order], other.t2[order])
-        okey = other.key
+    def merge(self, ts: TourSet, pid, alpha) -> Knots:
+        """These knots and new ones at (pid, alpha), in order, each heading once."""
+        order = np.lexsort((alpha, pid))
+        pid, alpha = pid[order], alpha[order]
+        okey = pid * 8.0 + alpha
         fresh = np.ones(okey.shape, dtype=bool)
         fresh[1:] = okey[1:] != okey[:-1]
         key = self.key
         at = np.searchsorted(key, okey)
         fresh &= ~((at < key.size) & (key[np.minimum(at, key.size - 1)] == okey))
-        at, other = at[fresh], Knots(other.pid[fresh], other.alpha[fresh], other.t1[fresh],
-                                     other.t2[fresh])
-        return Knots(np.insert(self.pid, at, other.pid), np.insert(self.alpha, at, other.alpha),
-                     np.insert(self.t1, at, other.t1, axis=0),
-                     np.insert(self.t2, at, other.t2, axis=0))
+        at, pid, alpha = at[fresh], pid[fresh], alpha[fresh]
+        t1, t2, _, _ = ts.tables(pid, alpha)
+        return Knots(np.insert(self.pid, at, pid), np.insert(self.alpha, at, alpha),
+                     np.insert(self.tab, at, np.stack([t1, t2], axis=1), axis=0))
 
 
 def coincidence_headings(ts: TourSet):
@@ -369,17 +384,18 @@ def coincidence_headings(ts: TourSet):
 def find_events(ts: TourSet, grid: int) -> tuple[Knots, Events]:
     """Knots (grid and both sides of every event) with their tables, and the events."""
     base = np.linspace(0.0, TWO_PI, grid + 1)
-    knots = Knots.at(ts, np.repeat(np.arange(ts.size), grid + 1), np.tile(base, ts.size))
+    pids = [np.repeat(np.arange(ts.size), grid + 1)]
+    alphas = [np.tile(base, ts.size)]
     windowed = np.flatnonzero(ts.window_span < TWO_PI)
     if windowed.size:  # the ends of a heading window are candidates too
-        ends = np.concatenate([ts.window_lo[windowed],
-                               (ts.window_lo[windowed] + ts.window_span[windowed]) % TWO_PI])
-        knots = knots.merge(Knots.at(ts, np.concatenate([windowed, windowed]), ends))
+        pids.append(np.concatenate([windowed, windowed]))
+        alphas.append(np.concatenate([ts.window_lo[windowed], (ts.window_lo[windowed]
+                                      + ts.window_span[windowed]) % TWO_PI]))
     pid_c, alpha_c = coincidence_headings(ts)
-    knots = knots.merge(Knots.at(ts, pid_c, alpha_c))
+    knots = Knots.at(ts, np.concatenate(pids + [pid_c]), np.concatenate(alphas + [alpha_c]))
     events = Events.empty()
     for _ in range(4):
-        ev = _detect(knots.pid, knots.alpha, knots.t1, knots.t2)
+        ev = _detect(knots.pid, knots.alpha, knots.tab)
         # Brackets already refined are found again between their own two sides: skip them.
         known = np.isin(ev.pid * 8.0 + ev.lo, events.pid * 8.0 + events.lo) & \
             np.isin(ev.pid * 8.0 + ev.hi, events.pid * 8.0 + events.hi)
@@ -388,14 +404,13 @@ def find_events(ts: TourSet, grid: int) -> tuple[Knots, Events]:
             break
         ev = _refine_events(ts, ev)
         events = Events.join(events, ev)
-        knots = knots.merge(Knots.at(ts, np.concatenate([ev.pid, ev.pid]),
-                                     np.concatenate([ev.lo, ev.hi])))
+        knots = knots.merge(ts, np.concatenate([ev.pid, ev.pid]), np.concatenate([ev.lo, ev.hi]))
     exist = events.kind == KIND_EXIST
     npid = np.concatenate([events.pid[exist]] * 2)
     nudge = np.concatenate([events.lo[exist] - NUDGE, events.hi[exist] + NUDGE])
     inside = (nudge > 0) & (nudge < TWO_PI)
     if inside.any():
-        knots = knots.merge(Knots.at(ts, npid[inside], nudge[inside]))
+        knots = knots.merge(ts, npid[inside], nudge[inside])
     return knots, events
 
 
@@ -552,7 +567,7 @@ def analyse(ts: TourSet, grid: int) -> Analysis:
 
 
 #: Problems solved together by :func:`solve_exact` (the knot keys rely on this bound).
-CHUNK_PROBLEMS = 2048
+CHUNK_PROBLEMS = 256
 
 
 def solve_exact(ts: TourSet, grid: int = 128):
