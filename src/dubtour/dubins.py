@@ -30,7 +30,7 @@ WRAP_SNAP = 1e-10
 EXIST_TOL = 1e-10
 
 #: Chunk size of the batch kernel: large enough to amortise the cost of a NumPy call (about
-#: 0.3 us, some 200 calls a chunk), small enough that its ~20 work arrays stay near the L2
+#: 0.3 us, some 200 calls a chunk), small enough that its 23 work arrays stay near the L2
 #: cache; the best of 4096 to 32768 measured in docs/benchmarks.md.
 CHUNK = 16384
 
@@ -188,7 +188,8 @@ def frame(q0: np.ndarray, q1: np.ndarray, radius) -> Frame:
     """Normalise pairs of states (arrays of shape (n, 3)) into a :class:`Frame`.
 
     The only transcendental calls are one atan2 (the direction to the goal) and two tan (for
-    the sines and cosines of alpha and beta, see :func:`_sincos`) per pair.
+    the sines and cosines of alpha and beta, see :func:`_sincos`) per pair, and sin and cos
+    where the two positions coincide.
     """
     w = _Work(q0.shape[0])
     _frame(q0, q1, radius, w)
