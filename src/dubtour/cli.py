@@ -426,6 +426,12 @@ def plan(mission, out, formats, spacing, plot, as_json):
             f"{f} ({', '.join(spec.missing_keys(f))})" for f in skipped))
 
 
+class _JobError(click.ClickException):
+    """The batch job could not run (no usage line: the command was well formed)."""
+
+    exit_code = 2
+
+
 @main.command()
 @click.argument("input_path", metavar="INPUT", type=click.Path(dir_okay=False))
 @click.option("--out", "-o", "output", required=True, type=click.Path(dir_okay=False),
@@ -461,6 +467,8 @@ def batch(input_path, output, resume, workers, chunk_size, scheduler, grid):
     try:
         summary = engine.run(input_path, output, resume=resume, workers=workers,
                              chunk_size=chunk_size, scheduler=scheduler, grid=grid)
+    except engine.BatchError as exc:
+        raise _JobError(str(exc)) from None
     except KeyboardInterrupt:
         click.echo(f"\ninterrupted: the rows done are kept in {output}.parts/; run the same "
                    "command with --resume to finish", err=True)
