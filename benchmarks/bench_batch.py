@@ -7,7 +7,7 @@ Random problems: start, goal and target in a box of +-3 radii (radius 1), headin
 la in [0, 1], lb in [-0.3, 1] with la + lb >= 0, all six words. Each size is written to a
 Parquet file and solved by ``dubtour batch`` in a subprocess (all cores unless --workers);
 the peak memory is the largest sum of the resident sets of that process and its workers,
-sampled every 0.1 s (psutil), and ru_maxrss of the largest single process. A size whose
+sampled every 0.25 s (psutil), and ru_maxrss of the largest single process. A size whose
 estimated time (from the previous size's rate) exceeds --budget seconds is run for --partial
 seconds, killed, and its rate taken from the rows on disk (the batch output is resumable, so
 this is an honest sample of the same job). The per-problem solver is ``dubtour.solve_tour`` in
@@ -86,7 +86,7 @@ class TreeMemory:
                 self.peak = max(self.peak, total)
             except self.psutil.Error:
                 return
-            time.sleep(0.1)
+            time.sleep(0.25)
 
     def close(self) -> float | None:
         if self.psutil is None:
@@ -170,8 +170,14 @@ def machine() -> dict:
                      if line.startswith("Model name"))
     except (OSError, StopIteration):
         pass
-    return {"cpu": model, "nproc": os.cpu_count(), "python": platform.python_version(),
-            "numpy": np.__version__, "pyarrow": pa.__version__,
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, cwd=os.path.dirname(os.path.abspath(__file__))
+                                ).stdout.strip()
+    except OSError:
+        commit = ""
+    return {"cpu": model, "nproc": os.cpu_count(), "commit": commit,
+            "python": platform.python_version(), "numpy": np.__version__, "pyarrow": pa.__version__,
             "dubtour": dubtour.__version__, "load_average": os.getloadavg()}
 
 
