@@ -71,12 +71,6 @@ def test_start_equal_to_goal_is_the_empty_path(state):
     assert_path_lands(path, state)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG: start == goal gives 2 pi r for many headings (e.g. (0, 0, 8 deg)): LSL/RSR "
-    "take the tangent direction from atan2(~0, ~0), and LSR/RSL get p = sqrt(rounding) ~ 1e-8, "
-    "which pushes t or q to 2 pi - 1e-8, far beyond the 1e-10 WRAP_SNAP",
-)
 def test_start_equal_to_goal_is_the_empty_path_for_every_heading():
     h = np.linspace(-7.0, 7.0, 1401)
     q = np.column_stack([np.full_like(h, 3.0), np.full_like(h, -2.0), h])
@@ -120,12 +114,6 @@ def test_goal_on_a_turning_circle_paths_land_roughly():
         assert angle_gap(end[2], b[2]) <= 1e-6
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="PRECISION: for a goal on a turning circle the shortest path often comes back as LSL "
-    "(or RSR) with a spurious straight of ~sqrt(eps) ~ 1.5e-8 (from sqrt of a rounding-level "
-    "p^2 between coincident circles), so it misses the goal by ~2e-8 r, not 1e-9",
-)
 def test_goal_on_a_turning_circle_paths_land():
     q0, goals, r, _t = arc_goals(3, 300)
     for a, b, rad in zip(q0, goals, r, strict=True):
@@ -140,12 +128,6 @@ def test_quarter_circle_from_heading_zero():
         assert_path_lands(path, (r, r, PI / 2))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG: for a goal exactly on a turning circle of the start (a pure arc of r t), the "
-    "shortest length comes out as r t + 2 pi r (or more) for ~4-6% of start states (same cause "
-    "as start == goal: coincident or tangent circles); OMPL gives r t",
-)
 def test_goal_on_a_turning_circle_is_the_arc_length():
     q0, goals, r, t = arc_goals(4, 2000)
     lengths = dubtour.shortest_length(q0, goals, r)
@@ -153,12 +135,6 @@ def test_goal_on_a_turning_circle_is_the_arc_length():
     assert err.max() <= 1e-6, (int((err > 1e-6).sum()), err.max())
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="PRECISION: an empty straight between coincident or tangent circles is computed as "
-    "sqrt(p^2) of a rounding-level p^2, so the length is off by up to ~sqrt(eps) r ~ 1.5e-8 r "
-    "(OMPL shares this); computing p from the distance between the centres would avoid it",
-)
 def test_goal_on_a_turning_circle_length_to_1e_9():
     q0, goals, r, t = arc_goals(5, 2000)
     lengths = dubtour.shortest_length(q0, goals, r)
@@ -178,11 +154,6 @@ def test_tiny_step_straight_ahead_from_heading_zero(d):
     assert_path_lands(path, (d, 0, 0))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG: a goal 1e-12 r straight ahead costs a full turn (2 pi r or more) for ~15% of "
-    "headings (same cause as start == goal)",
-)
 def test_tiny_step_straight_ahead_any_heading():
     q0, r = random_starts(6, 2000)
     d = 1e-12
@@ -351,11 +322,6 @@ def test_per_pair_radius_is_used_pair_by_pair():
         np.testing.assert_allclose(rows * r[i], one, rtol=1e-13)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG: batches that do not broadcast raise numpy's plain ValueError from "
-    "np.broadcast_shapes, not a DubtourError naming the fields and shapes",
-)
 @pytest.mark.parametrize(
     ("q0", "q1", "r"),
     [(np.zeros((5, 3)), np.zeros((4, 3)), 1.0), (np.zeros((5, 3)), np.zeros((5, 3)), np.ones(4))],

@@ -206,11 +206,6 @@ def test_the_hand_built_arc_tour_is_real():
         assert math.dist(path.end[:2], a[:2]) <= 1e-7 * c["r"]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG: with the target on a turning circle of the start (approach 0), the exact solver misses "
-    "the tour that flies the arc to T (an isolated heading: L is higher on both sides), by up to "
-    "~15 here; at that heading its own tables (TourProblem.word_lengths) drop LSR with p = 0, "
-    "which dubtour.shortest_length / segment_table keep, and price the arc as LSL + 2 pi r"))
 def test_exact_finds_the_arc_tour_on_a_turning_circle():
     worse = []
     for i, c in enumerate(CIRCLE):
@@ -236,9 +231,6 @@ def test_circle_reproducer_the_arc_tour_exists():
     assert tour_length(s, g, t, 1.0, 0.0, 0.0, h)[0] == pytest.approx(8.5829, abs=1e-4)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG: exact returns 12.3307 (alpha 3.0115) though flying the start's left circle to T "
-    "(alpha 5.7518) gives 8.5829; TourProblem.word_lengths has LSR = inf there"))
 def test_circle_reproducer_exact_finds_it():
     s, g, t, h = (CIRCLE_REPRO[k] for k in ("start", "goal", "target", "heading"))
     res = solve_tour(s, g, t, 1.0)
@@ -283,12 +275,6 @@ AT_START = [((0.5, -0.2, 0.3), (2.0, 1.0, 1.0), 1.0)] + [
     (tuple(s), tuple(g), r) for s, g, r in at_start_cases()]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG: target at the start position (approach = depart = 0): exact misses L* = D(S, G) for "
-    "4 of these 14 starts, e.g. S = (-0.8310, -0.4638, 2.9415), r = 2.5: 26.3202 vs 16.7401. "
-    "TourProblem.length(start heading) is 32.4480 there (the empty inbound leg priced as a 2 pi r "
-    "loop) while dubtour.shortest_length gives D(S, S) = 0; for S heading 0.3 the kernel itself "
-    "gives D(S, S) = 2 pi (pinned in test_degenerate_and_errors.py)"))
 def test_target_at_the_start_costs_the_direct_path_for_any_start():
     worse = []
     for start, goal, r in AT_START:
@@ -299,11 +285,6 @@ def test_target_at_the_start_costs_the_direct_path_for_any_start():
     assert not worse
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG: at the degenerate headings (alpha = start heading with T at the start; the arc's "
-    "heading with T on a turning circle) the solver's own L, TourProblem.length, differs from L "
-    "built on dubtour.shortest_length: an empty leg priced as a 2 pi r loop, LSR with p = 0 "
-    "dropped"))
 def test_solver_L_is_the_kernel_L_at_degenerate_headings():
     bad = []
     cases = [(s, g, s[:2], r, s[2]) for s, g, r in AT_START]

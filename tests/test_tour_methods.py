@@ -184,11 +184,6 @@ def test_paper_method_against_exact(paper_results):
     assert rate >= 0.85, (rate, findings)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "exact solver: at an 'appear'/'disappear' optimum it keeps the one-sided limit "
-    "EVENT_HALF_WIDTH = 1e-10 rad (or 10x wider) from the event, and a word's length grows like "
-    "the square root of that distance, so its length exceeds the infimum by ~c sqrt(1e-10)"
-    " (1.2e-5 here); method='paper' gets closer and wins"))
 def test_paper_never_beats_exact(paper_results):
     beaten = [(p["id"], paper.length - p["exact"].length)
               for p, paper in zip(PROBLEMS, paper_results, strict=True)
@@ -215,16 +210,13 @@ def _closure_error(res):
 def test_appear_reproducer_paper_tour_is_genuine():
     """The paper's shorter tour on APPEAR is a real one: it closes and its length is L."""
     paper = _solve(APPEAR, "paper")
-    assert _closure_error(paper) <= 1e-12
+    assert _closure_error(paper) <= 1e-9 * max(1.0, APPEAR["radius"])
     assert abs(paper.length - tour_length(APPEAR, paper.heading)[0]) <= 1e-12
     outbound = [b for b in paper.breakpoints if b.kind == "appear" and b.leg == "outbound"
                 and abs(b.alpha - paper.heading) < 1e-9]
     assert outbound and outbound[0].word == "RLR"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "exact stops 1e-10 rad past the appearance of RLR where L ~ sqrt: 6.27855056 vs 6.27853858 "
-    "reached by method='paper' and by L sampled independently closer to the event"))
 def test_appear_reproducer_exact_is_the_infimum():
     exact = _solve(APPEAR)
     paper = _solve(APPEAR, "paper")
@@ -294,11 +286,6 @@ TWIN = dict(start=(1.4966962290932013, -2.4875849390233107, 4.989428217813926),
             approach=2.696634159800333, depart=3.1017462980595143, words="ccc")
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "coincident wraps: the breakpoint listed last (LRL first arc, alpha0 + 3e-11) reports "
-    "left = right = 46.338, its sides sampled 1e-10 from the event, inside the kernel's 1e-10 "
-    "snap band of the twin RLR arc; L is 62.046 just above alpha0 + 3e-10. The list is "
-    "inconsistent: right of the first (62.046) != left of the next (46.338) 3e-11 later"))
 def test_twin_wrap_reproducer_limits_are_consistent():
     res = _solve(TWIN)
     scale = max(1.0, TWIN["radius"])
@@ -306,7 +293,9 @@ def test_twin_wrap_reproducer_limits_are_consistent():
     twins = [b for b in bps if abs(b.alpha - 3.83994947770) < 1e-9]
     assert {b.word for b in twins} == {"RLR", "LRL"}  # the situation is still the same
     for b, c in zip(bps, bps[1:], strict=False):
-        if c.alpha - b.alpha < 1e-8:  # L is continuous in between, and has no room to move
+        if c.alpha == b.alpha:  # simultaneous events: both report the limits of L itself
+            assert (c.left, c.right) == (b.left, b.right), (b, c)
+        elif c.alpha - b.alpha < 1e-8:  # L is continuous in between, and has no room to move
             assert _same_limit(c.left, b.right, 1e-3 * scale), (b, c)
     for b in bps:
         assert _same_limit(tour_length(TWIN, b.alpha + H)[0], b.right, 1e-4 * scale) or any(
@@ -321,6 +310,10 @@ def test_breakpoint_kinds_are_what_they_claim(p):
     for b in res.breakpoints:
         leg = ("inbound", "outbound").index(b.leg)
         w = WORDS.index(b.word)
+        if b.kind != "wrap" and np.sum(gap(by_leg[b.leg], b.alpha) < CLUSTER) > 1:
+            # coincides with another event of this leg (events within 1e-7 share their sides,
+            # the widest of them): the sides are those of the group, not of this word
+            continue
         tables = leg_tables(p, [b.alpha - H, b.alpha + H])[leg][:, w, :]
         exists = ~np.isnan(tables).any(axis=1)
         if b.kind == "appear":

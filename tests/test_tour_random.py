@@ -223,11 +223,6 @@ def test_target_on_the_shortest_path_costs_nothing_extra(p):
     assert abs(res.length - p["direct"]) <= 1e-8 * (1 + p["direct"]), (res.length, p["direct"])
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG: target inside an arc of the shortest path (on a turning circle of the start or the "
-    "goal), approach = depart = 0: the shortest path is a tour, L* = D(S, G), but the exact "
-    "solver returns far more (e.g. 5.3989 vs 2.8872, on-arc-4-RSR): that heading is isolated and, "
-    "where the dubtour kernel prices the arc as r t + 2 pi r, L itself is wrong there"))
 def test_target_on_an_arc_of_the_shortest_path_costs_nothing_extra():
     worse = []
     for p in _on_path_problems("arc"):

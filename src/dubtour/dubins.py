@@ -18,6 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .errors import InvalidStateError
 from .motion import TWO_PI, advance
 from .validate import as_radius, as_states
 from .words import CURVATURE, WORDS, WordsLike, word_mask
@@ -28,6 +29,11 @@ _INV_TWO_PI = 1.0 / TWO_PI
 WRAP_SNAP = 1e-10
 #: Tolerance on the existence tests (p^2 >= 0 for LSR/RSL, |cos| <= 1 for CCC).
 EXIST_TOL = 1e-10
+#: Same-side turning circles closer than this many radii coincide: the path is one arc.
+COINCIDE = 1e-10
+#: Below this p^2 (LSR/RSL), or this close to -1 for the cosine of a CCC middle arc, the
+#: straight is empty (the middle arc exactly pi); see _csc_mixed.
+TANGENT_CLAMP = 1e-11
 
 #: Chunk size of the batch kernel: large enough to amortise the cost of a NumPy call (about
 #: 0.3 us, some 200 calls a chunk), small enough that its 23 work arrays stay near the L2
@@ -106,6 +112,7 @@ class _Work:
         "right": ("u_r", "v_r"),  # RSR's
         "turns": ("t", "q"),  # a CSC word's t and q
         "scratch": ("tmp", "p2"),
+        "straights": ("pl", "pr"),  # LSL's and RSR's straights, from the centre distance
         "low": ("zero", "absent"),  # clamps of the wraps of t and q
     }
 
@@ -196,6 +203,23 @@ def frame(q0: np.ndarray, q1: np.ndarray, radius) -> Frame:
     return w.frame()
 
 
+def _hypot(x: np.ndarray, y: np.ndarray, out: np.ndarray, tmp: np.ndarray) -> None:
+    """sqrt(x^2 + y^2) into ``out`` (np.hypot is ten times slower here)."""
+    np.multiply(x, x, out)
+    np.multiply(y, y, tmp)
+    np.add(out, tmp, out)
+    np.sqrt(out, out)
+
+
+def _coincide(p: np.ndarray, theta: np.ndarray, a: np.ndarray) -> None:
+    """Where two same-side circles coincide (their distance ``p`` < COINCIDE radii) the
+    direction ``theta`` between them is rounding noise: take the start heading instead, so
+    that the path is the one arc from the start heading to the goal heading (t = 0)."""
+    same = p < COINCIDE
+    if same.any():
+        np.copyto(theta, a, where=same)
+
+
 def _share(w: _Work, mask: np.ndarray) -> None:
     """The intermediates several words share, for the words in ``mask``.
 
@@ -221,13 +245,22 @@ def _share(w: _Work, mask: np.ndarray) -> None:
             np.subtract(w.d, dm, theta_r)
         y = w.p2
         np.subtract(w.cb, w.ca, y)
+        # (theta_l or theta_r, +-y) joins the two left (right) turning circles, in radii: its
+        # length is LSL's (RSR's) straight, exact to rounding even where the circles coincide
+        # (the p^2 formula leaves sqrt(rounding) ~ 1e-8 there).
+        if left:
+            _hypot(theta_l, y, w.pl, w.tmp)
+        if right:
+            _hypot(theta_r, y, w.pr, w.tmp)
         if left:
             np.arctan2(y, theta_l, theta_l)
+            _coincide(w.pl, theta_l, w.a)
             np.subtract(theta_l, w.a, w.u_l)
             np.subtract(w.b, theta_l, w.v_l)
         if right:
             np.negative(y, y)
             np.arctan2(y, theta_r, theta_r)
+            _coincide(w.pr, theta_r, w.a)
             np.subtract(w.a, theta_r, w.u_r)
             np.subtract(theta_r, w.b, w.v_r)
     # from here on sa, ca, sb, cb and cab make way for ds, cs, same, mixed and ccc (see _Work)
@@ -235,9 +268,6 @@ def _share(w: _Work, mask: np.ndarray) -> None:
         np.add(w.sa, w.sb, w.ds)
         np.multiply(d_2, w.ds, w.y2)
         np.add(w.ca, w.cb, w.cs)
-    if mask[_LSL] or mask[_RSR]:
-        np.add(d2, _2, w.same)
-        np.subtract(w.same, cab2, w.same)
     if mask[_LSR] or mask[_RSL]:
         np.add(d2, _M2, w.mixed)
         np.add(w.mixed, cab2, w.mixed)
@@ -249,12 +279,7 @@ def _share(w: _Work, mask: np.ndarray) -> None:
 
 def _csc_same(w: _Work, sign: float) -> None:
     """LSL (sign = +1) or RSR (sign = -1) into w.t, w.p, w.q; p joins the turning circles."""
-    if sign > 0:
-        np.add(w.same, w.x2, w.p)
-    else:
-        np.subtract(w.same, w.x2, w.p)
-    np.maximum(w.p, _0, out=w.p)
-    np.sqrt(w.p, w.p)
+    np.copyto(w.p, w.pl if sign > 0 else w.pr)
     _wrap(w.left if sign > 0 else w.right, w.scratch, w.turns)
 
 
@@ -269,6 +294,10 @@ def _csc_mixed(w: _Work, sign: float) -> None:
         np.subtract(w.mixed, w.y2, p2)
         np.subtract(w.d, w.ds, q)
     np.maximum(p2, _0, out=p)
+    # Near tangency the straight is sqrt(p^2), and a rounding error e in p^2 moves it by
+    # e / (2 p), while an empty straight misses the goal by only ~p^2 / 4 radii: below
+    # TANGENT_CLAMP the straight is empty, and the path closes to ~3e-12 r either way.
+    np.copyto(p, _0, where=p < TANGENT_CLAMP)
     np.sqrt(p, p)
     # Absent where p^2 < -EXIST_TOL, i.e. where p^2 + EXIST_TOL < 0 (a rounded sum of two
     # doubles has the sign of the exact sum, so the test is the same): there
@@ -315,6 +344,9 @@ def _ccc(c, u, ab, t, p, q, tmp) -> None:
     """
     np.minimum(c, _1, out=p)
     np.maximum(p, _M1, out=p)
+    # As for LSR/RSL near tangency: a middle arc of exactly pi (end circles four radii apart)
+    # rather than acos of a rounding error away from -1.
+    np.copyto(p, _M1, where=p < TANGENT_CLAMP - 1.0)
     # mod2pi of 2 pi - acos, in [pi, 2 pi]: itself, except 2 pi (acos = 0: c = 1 after the
     # clip) snaps to 0, since below that acos >= 1.5e-8 > WRAP_SNAP. min(., 1e300 (1 - c))
     # does just that.
@@ -402,7 +434,13 @@ def _prepare(q0, q1, radius):
     q0 = as_states(q0, "start")
     q1 = as_states(q1, "goal")
     r = as_radius(radius)
-    shape = np.broadcast_shapes(q0.shape[:-1], q1.shape[:-1], np.shape(r))
+    try:
+        shape = np.broadcast_shapes(q0.shape[:-1], q1.shape[:-1], np.shape(r))
+    except ValueError:
+        raise InvalidStateError(
+            f"start, goal, radius: batches of shapes {q0.shape}, {q1.shape} and "
+            f"{np.shape(r)} do not broadcast against each other"
+        ) from None
     a = np.broadcast_to(q0, shape + (3,)).reshape(-1, 3)
     b = np.broadcast_to(q1, shape + (3,)).reshape(-1, 3)
     rr = np.broadcast_to(np.asarray(r, dtype=float), shape).reshape(-1)

@@ -275,7 +275,7 @@ def _breakpoints(problem: TourProblem, an: Analysis) -> list[Breakpoint]:
         else:
             name, detail = "wrap", SEGMENT_NAMES[int(ev.seg[k])]
         # Located on the side where L is lower: that one-sided limit is attained there.
-        at = ev.lo[k] if an.total[i0] <= an.total[i1] else ev.hi[k]
+        at = lo_side[k] if an.total[i0] <= an.total[i1] else hi_side[k]
         out.append(Breakpoint(float(at % TWO_PI), LEGS[leg], name, WORDS[w],
                               float(an.total[i0]), float(an.total[i1]), detail))
     cpid, cleg, cword, calpha = word_changes(ts, an.pid, an.alpha, an.l1, an.l2, an.flags)

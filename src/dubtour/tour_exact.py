@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dubins import costate, segment_table, word_margins
+from .dubins import EXIST_TOL, costate, segment_table, word_margins
 from .motion import TWO_PI
 from .words import WORDS
 
@@ -38,7 +38,7 @@ _CCC = np.array([w in ("RLR", "LRL") for w in WORDS])
 #: tenfold until the two sides are on either side of the event. Wide enough that the word's
 #: existence is decided well away from rounding on both sides, so both one-sided paths close to
 #: 1e-9; narrow enough that the one-sided limits are exact to ~1e-9.
-EVENT_HALF_WIDTH = 1e-10
+EVENT_HALF_WIDTH = 1e-11
 #: Knots this far inside an existence event carry the sign of the (square-root) slope there.
 NUDGE = 1e-6
 #: Knots closer than this are one cluster when looking for a word pair's discrete minimum.
@@ -106,8 +106,9 @@ class TourSet:
     def tables(self, pid, alpha):
         """Both legs' segment tables (n, 6, 3) and existence margins (n, 6).
 
-        A word is absent (NaN) where it is not allowed, or where its margin is negative: the
-        kernel accepts a rounding error's worth of overlap, the solver asks for true existence.
+        A word is absent (NaN) where it is not allowed or where the kernel finds it absent:
+        where its margin is below -EXIST_TOL (the kernel accepts a rounding error's worth of
+        overlap, as an empty straight; such a path still closes to ~EXIST_TOL / 4 radii).
         """
         n = alpha.shape[0]
         np.add.at(self.evaluations, pid, 1)
@@ -118,7 +119,7 @@ class TourSet:
         table = segment_table(q0, q1, r)
         margin = word_margins(q0, q1, r)
         allowed = np.concatenate([self.allowed[pid], self.allowed[pid]])
-        table[~allowed | (margin < 0)] = np.nan
+        table[~allowed] = np.nan
         return table[:n], table[n:], margin[:n], margin[n:]
 
     def lengths(self, pid, table):
@@ -245,7 +246,8 @@ def _event_value(ev: Events, idx, t1, t2, m1, m2):
     arc = np.where(leg == 0, t1[rows, w, s], t2[rows, w, s])
     signed = np.where(arc > np.pi, arc - TWO_PI, arc)
     margin = np.where(leg == 0, m1[rows, w], m2[rows, w])
-    return np.where(ev.kind[idx] == KIND_EXIST, margin, signed)
+    # The kernel's existence test is margin >= -EXIST_TOL: the event is where that changes.
+    return np.where(ev.kind[idx] == KIND_EXIST, margin + EXIST_TOL, signed)
 
 
 def _refine_events(ts: TourSet, ev: Events) -> Events:
@@ -263,7 +265,7 @@ def _refine_events(ts: TourSet, ev: Events) -> Events:
     ev = ev.take(ok)
     flo, fhi = flo[ok], fhi[ok]
     # The sides end up EVENT_HALF_WIDTH away, so the root is needed to well below that.
-    root, lo, hi, _, _ = illinois(value, ev.lo, ev.hi, flo, fhi, xtol=1e-12)
+    root, lo, hi, _, _ = illinois(value, ev.lo, ev.hi, flo, fhi, xtol=1e-13)
     # Keep a small bracket whose two sides really are on either side of the event: the
     # word's existence, or which half of the turn the arc is in, differs (an arc a hair below
     # a full turn is snapped to zero by the kernel, which the sides must clear).
@@ -280,20 +282,23 @@ def _refine_events(ts: TourSet, ev: Events) -> Events:
     feasible_right = fhi > 0
     width_l = np.where(exist & ~feasible_right, near, EVENT_HALF_WIDTH)
     width_r = np.where(exist & feasible_right, near, EVENT_HALF_WIDTH)
-    todo = np.arange(root.size)
-    for _ in range(8):
-        if todo.size == 0:
-            break
-        a = np.maximum(root[todo] - width_l[todo], start[todo])
-        b = np.minimum(root[todo] + width_r[todo], end[todo])
-        ta = ts.tables(ev.pid[todo], a)
-        tb = ts.tables(ev.pid[todo], b)
-        done = _side(ev, todo, *ta) != _side(ev, todo, *tb)
-        ev.lo[todo] = a
-        ev.hi[todo] = b
-        width_l[todo] *= 10.0
-        width_r[todo] *= 10.0
-        todo = todo[~done]
+    # Each side must show the state of its own end of the original bracket; a side that does
+    # not (it fell in the snap band, or the root is a little off) moves out tenfold alone.
+    idx = np.arange(root.size)
+    want_l = _side(ev, idx, *ts.tables(ev.pid, start))
+    want_r = _side(ev, idx, *ts.tables(ev.pid, end))
+    for width, edge, want, sign, out in ((width_l, start, want_l, -1.0, ev.lo),
+                                         (width_r, end, want_r, 1.0, ev.hi)):
+        todo = idx
+        for _ in range(10):
+            if todo.size == 0:
+                break
+            x = root[todo] + sign * width[todo]
+            x = np.maximum(x, edge[todo]) if sign < 0 else np.minimum(x, edge[todo])
+            out[todo] = x
+            good = _side(ev, todo, *ts.tables(ev.pid[todo], x)) == want[todo]
+            width[todo] *= 10.0
+            todo = todo[~good]
     return ev
 
 
