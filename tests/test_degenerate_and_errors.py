@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from oracle import angle_gap, fly
 
 import dubtour
 from dubtour import WORDS, DubtourError
@@ -19,29 +20,6 @@ from dubtour.cli import main
 
 PI = math.pi
 TAU = 2 * math.pi
-SIGN = {"L": 1.0, "S": 0.0, "R": -1.0}
-
-
-def fly(start, word: str, params, radius: float):
-    """Closed-form flight of a word (rotation about the turning centres; independent of dubtour)."""
-    x, y, h = (float(v) for v in start)
-    for letter, s in zip(word, params, strict=True):
-        k = SIGN[letter]
-        if k == 0.0:
-            x += radius * s * math.cos(h)
-            y += radius * s * math.sin(h)
-            continue
-        cx, cy = x - k * radius * math.sin(h), y + k * radius * math.cos(h)
-        h += k * s
-        x, y = cx + k * radius * math.sin(h), cy - k * radius * math.cos(h)
-    return (x, y, h)
-
-
-def angle_gap(a: float, b: float) -> float:
-    d = (a - b) % TAU
-    return min(d, TAU - d)
-
-
 def assert_path_lands(path, goal):
     end = fly(path.start, path.word, path.params, path.radius)
     scale = 1.0 + path.length

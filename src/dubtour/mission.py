@@ -23,7 +23,7 @@ from .errors import InvalidParameterError
 from .motion import TWO_PI, advance, wrap_heading
 from .path import DubinsPath, shortest_path
 from .tour_exact import TourSet, solve_exact
-from .validate import as_length, as_radius, as_states
+from .validate import as_length, as_radius, as_state
 from .words import WordsLike, parse_words, word_mask
 
 
@@ -340,12 +340,8 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     >>> len(r.legs), r.length > 10
     (3, True)
     """
-    q0 = as_states(start, "start")
-    q1 = as_states(goal, "goal")
-    for name, q in (("start", q0), ("goal", q1)):
-        if q.shape != (3,):
-            raise InvalidParameterError(f"{name}: expected one state (x, y, heading), got shape "
-                                        f"{q.shape}")
+    q0 = as_state(start, "start")
+    q1 = as_state(goal, "goal")
     r = as_radius(radius)
     if not isinstance(r, float):
         raise InvalidParameterError(f"radius: expected one number, got shape {np.shape(r)}")

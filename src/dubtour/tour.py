@@ -30,7 +30,7 @@ from .errors import InvalidParameterError
 from .motion import TWO_PI
 from .path import DubinsPath, _path
 from .tour_exact import KIND_EXIST, Analysis, TourSet, analyse, solve_exact, word_changes
-from .validate import as_choice, as_length, as_point, as_radius, as_states
+from .validate import as_choice, as_length, as_point, as_radius, as_state
 from .words import WORDS, WordsLike, parse_words, word_mask
 
 METHODS = ("exact", "paper", "grid")
@@ -88,12 +88,8 @@ class TourProblem:
     def build(cls, start, goal, target, radius, approach=0.0, depart=0.0,
               words: WordsLike = "all") -> TourProblem:
         """Validate the inputs and build the problem."""
-        s = as_states(start, "start")
-        g = as_states(goal, "goal")
-        for name, q in (("start", s), ("goal", g)):
-            if q.shape != (3,):
-                raise InvalidParameterError(f"{name}: expected one state (x, y, heading), "
-                                            f"got shape {q.shape}")
+        s = as_state(start, "start")
+        g = as_state(goal, "goal")
         t = as_point(target, "target")
         r = as_radius(radius)
         if not isinstance(r, float):

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InvalidParameterError, InvalidQuantityError
+from .validate import as_positive
 
 STANDARD_GRAVITY = 9.80665
 """Standard acceleration of gravity, m/s² (the CGPM's conventional value)."""
@@ -132,18 +133,6 @@ def parse_turn_rate(value: Any, field: str = "turn_rate", *, positive: bool = Fa
     return parse_quantity(value, "turn rate", field, positive=positive)
 
 
-def _positive_array(value: Any, name: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidParameterError(f"{name}: expected a positive number, got {value!r}") from None
-    bad = ~(np.isfinite(arr) & (arr > 0.0))
-    if np.any(bad):
-        shown = arr if arr.ndim == 0 else arr[bad].ravel()[0]
-        raise InvalidParameterError(f"{name}: must be positive and finite, got {float(shown)!r}")
-    return arr
-
-
 def _answer(arr: np.ndarray):
     return float(arr) if arr.ndim == 0 else arr
 
@@ -156,8 +145,8 @@ def radius_from_turn_rate(speed, turn_rate):
     >>> radius_from_turn_rate(18.0, 0.2)
     90.0
     """
-    v = _positive_array(speed, "speed")
-    w = _positive_array(turn_rate, "turn_rate")
+    v = as_positive(speed, "speed")
+    w = as_positive(turn_rate, "turn_rate")
     return _answer(v / w)
 
 
@@ -170,8 +159,8 @@ def radius_from_bank_angle(speed, bank, g: float = STANDARD_GRAVITY):
     >>> round(radius_from_bank_angle(18.0, math.radians(45.0)), 6)
     33.038805
     """
-    v = _positive_array(speed, "speed")
-    gg = _positive_array(g, "g")
+    v = as_positive(speed, "speed")
+    gg = as_positive(g, "g")
     try:
         phi = np.asarray(bank, dtype=float)
     except (TypeError, ValueError):

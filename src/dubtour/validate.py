@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InvalidParameterError, InvalidRadiusError, InvalidStateError
+from .errors import DubtourError, InvalidParameterError, InvalidRadiusError, InvalidStateError
 
 
 def _shape_text(a: np.ndarray) -> str:
@@ -44,17 +44,33 @@ def as_point(value: Any, name: str) -> np.ndarray:
     return arr
 
 
-def as_radius(value: Any, name: str = "radius") -> np.ndarray | float:
-    """Return a positive finite radius (a float, or an array for per-pair radii)."""
+def as_positive(value: Any, name: str, error: type[DubtourError] = InvalidParameterError
+                ) -> np.ndarray:
+    """Return ``value`` as a float array of positive finite numbers, or raise naming ``name``."""
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise InvalidRadiusError(f"{name}: expected a positive number, got {value!r}") from None
+        raise error(f"{name}: expected a positive number, got {value!r}") from None
     bad = ~(np.isfinite(arr) & (arr > 0))
     if np.any(bad):
         shown = arr if arr.ndim == 0 else arr[bad].ravel()[0]
-        raise InvalidRadiusError(f"{name}: must be positive and finite, got {float(shown)!r}")
+        raise error(f"{name}: must be positive and finite, got {float(shown)!r}")
+    return arr
+
+
+def as_radius(value: Any, name: str = "radius") -> np.ndarray | float:
+    """Return a positive finite radius (a float, or an array for per-pair radii)."""
+    arr = as_positive(value, name, InvalidRadiusError)
     return float(arr) if arr.ndim == 0 else arr
+
+
+def as_state(value: Any, name: str) -> np.ndarray:
+    """Return one state (x, y, heading) as a float array of shape (3,), or raise."""
+    q = as_states(value, name)
+    if q.shape != (3,):
+        raise InvalidStateError(f"{name}: expected one state (x, y, heading), got shape "
+                                f"{q.shape}")
+    return q
 
 
 def as_length(value: Any, name: str) -> float:

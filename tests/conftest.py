@@ -1,0 +1,6 @@
+"""Make the tests' own helper modules (oracle.py) importable under --import-mode=importlib."""
+
+import pathlib
+import sys
+
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
