@@ -257,9 +257,9 @@ def _refine_events(ts: TourSet, ev: Events) -> Events:
         t1, t2, m1, m2 = ts.tables(ev.pid[idx], x)
         return _event_value(ev, idx, t1, t2, m1, m2)
 
-    all_idx = np.arange(ev.lo.size)
-    flo = value(ev.lo, all_idx)
-    fhi = value(ev.hi, all_idx)
+    n = ev.lo.size
+    ends = value(np.concatenate([ev.lo, ev.hi]), np.tile(np.arange(n), 2))
+    flo, fhi = ends[:n], ends[n:]
     ok = np.isfinite(flo) & np.isfinite(fhi) & (np.sign(flo) != np.sign(fhi))
     # A wrap bracket whose arc merely crossed pi between grid points has no sign change here.
     ev = ev.take(ok)
@@ -282,23 +282,28 @@ def _refine_events(ts: TourSet, ev: Events) -> Events:
     feasible_right = fhi > 0
     width_l = np.where(exist & ~feasible_right, near, EVENT_HALF_WIDTH)
     width_r = np.where(exist & feasible_right, near, EVENT_HALF_WIDTH)
-    # Each side must show the state of its own end of the original bracket; a side that does
-    # not (it fell in the snap band, or the root is a little off) moves out tenfold alone.
-    idx = np.arange(root.size)
-    want_l = _side(ev, idx, *ts.tables(ev.pid, start))
-    want_r = _side(ev, idx, *ts.tables(ev.pid, end))
-    for width, edge, want, sign, out in ((width_l, start, want_l, -1.0, ev.lo),
-                                         (width_r, end, want_r, 1.0, ev.hi)):
-        todo = idx
-        for _ in range(10):
-            if todo.size == 0:
-                break
-            x = root[todo] + sign * width[todo]
-            x = np.maximum(x, edge[todo]) if sign < 0 else np.minimum(x, edge[todo])
-            out[todo] = x
-            good = _side(ev, todo, *ts.tables(ev.pid[todo], x)) == want[todo]
-            width[todo] *= 10.0
-            todo = todo[~good]
+    # Each side must show the state of its own end of the original bracket (read off the sign
+    # of the event function there: margin >= 0 where the word exists, signed arc < 0 past half
+    # a turn); a side that does not (it fell in the snap band, or the root is a little off)
+    # moves out tenfold on its own. Both sides of every event go in one kernel call a round.
+    exist = ev.kind == KIND_EXIST
+    want_l = np.where(exist, flo >= 0, flo < 0)
+    want_r = np.where(exist, fhi >= 0, fhi < 0)
+    todo_l = todo_r = np.arange(root.size)
+    for _ in range(10):
+        if todo_l.size == 0 and todo_r.size == 0:
+            break
+        xl = np.maximum(root[todo_l] - width_l[todo_l], start[todo_l])
+        xr = np.minimum(root[todo_r] + width_r[todo_r], end[todo_r])
+        ev.lo[todo_l] = xl
+        ev.hi[todo_r] = xr
+        both = np.concatenate([todo_l, todo_r])
+        side = _side(ev, both, *ts.tables(ev.pid[both], np.concatenate([xl, xr])))
+        good_l = side[:todo_l.size] == want_l[todo_l]
+        good_r = side[todo_l.size:] == want_r[todo_r]
+        width_l[todo_l] *= 10.0
+        width_r[todo_r] *= 10.0
+        todo_l, todo_r = todo_l[~good_l], todo_r[~good_r]
     return ev
 
 
@@ -514,37 +519,39 @@ def stationary_points(ts: TourSet, pid, alpha, l1, l2, flags, total):
 
 
 def word_changes(ts: TourSet, pid, alpha, l1, l2, flags):
-    """Headings where a leg's best word changes without an event: (pid, leg, word, alpha)."""
-    out_pid, out_leg, out_word, out_alpha = [], [], [], []
+    """Headings where a leg's best word changes without an event: (pid, leg, word, alpha).
+
+    Both legs' crossings are refined together, in one lockstep Illinois.
+    """
     same = pid[1:] == pid[:-1]
+    k = np.arange(pid.shape[0] - 1)
+    js, legs, was, wbs = [], [], [], []
     for leg, lengths in enumerate((l1, l2)):
         best = np.argmin(lengths, axis=1)
         finite = np.isfinite(lengths.min(axis=1))
-        k = np.arange(pid.shape[0] - 1)
         change = (best[1:] != best[:-1]) & finite[1:] & finite[:-1] & same
         change &= ~flags[leg][k, best[:-1]] & ~flags[leg][k, best[1:]]
         j = np.flatnonzero(change)
-        if j.size == 0:
-            continue
-        wa, wb = best[j], best[j + 1]
-
-        def diff(x, idx, leg=leg, wa=wa, wb=wb, j=j):
-            t1, t2, _, _ = ts.tables(pid[j][idx], x)
-            ls = ts.lengths(pid[j][idx], (t1, t2)[leg])
-            r = np.arange(idx.shape[0])
-            return ls[r, wa[idx]] - ls[r, wb[idx]]
-
-        root = illinois(diff, alpha[j], alpha[j + 1], lengths[j, wa] - lengths[j, wb],
-                        lengths[j + 1, wa] - lengths[j + 1, wb], xtol=1e-12)[0]
-        out_pid.append(pid[j])
-        out_leg.append(np.full(j.shape, leg))
-        out_word.append(wb)
-        out_alpha.append(root)
-    if not out_pid:
+        js.append(j)
+        legs.append(np.full(j.shape, leg))
+        was.append(best[j])
+        wbs.append(best[j + 1])
+    j, leg, wa, wb = (np.concatenate(x) for x in (js, legs, was, wbs))
+    if j.size == 0:
         z = np.zeros(0, dtype=int)
         return z, z, z, np.zeros(0)
-    return (np.concatenate(out_pid), np.concatenate(out_leg), np.concatenate(out_word),
-            np.concatenate(out_alpha))
+    lengths = np.stack([l1, l2], axis=1)  # (K, 2, 6)
+
+    def diff(x, idx):
+        t1, t2, _, _ = ts.tables(pid[j][idx], x)
+        ls = np.stack([ts.lengths(pid[j][idx], t1), ts.lengths(pid[j][idx], t2)], axis=1)
+        r = np.arange(idx.shape[0])
+        return ls[r, leg[idx], wa[idx]] - ls[r, leg[idx], wb[idx]]
+
+    root = illinois(diff, alpha[j], alpha[j + 1],
+                    lengths[j, leg, wa] - lengths[j, leg, wb],
+                    lengths[j + 1, leg, wa] - lengths[j + 1, leg, wb], xtol=1e-12)[0]
+    return pid[j], leg, wb, root
 
 
 @dataclass
