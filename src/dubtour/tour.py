@@ -171,7 +171,8 @@ class TourProblem:
             h = 1e-7
             a = alpha[bad]
             g = g.copy()
-            g[bad] = (self.length(a + h) - self.length(a - h)) / (2 * h)
+            with np.errstate(invalid="ignore"):  # inf - inf where no word exists nearby
+                g[bad] = (self.length(a + h) - self.length(a - h)) / (2 * h)
         return np.nan_to_num(g, nan=0.0, posinf=0.0, neginf=0.0)
 
     def legs(self, alpha: float) -> tuple[DubinsPath | None, DubinsPath | None]:
