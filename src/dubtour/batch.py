@@ -806,6 +806,9 @@ def run(input_path: str, output: str, *, resume: bool = False, workers: int | No
     ``scheduler``: a Dask scheduler address instead. ``progress``: a bar (True), plain lines
     (False) or a bar only when ``stream`` (default stderr) is a terminal (None).
     Raises :class:`BatchError` when the job cannot run; bad rows are reported in the output.
+    Local workers are started with the ``spawn`` method (safe beside threads), so a script
+    that calls ``run`` with more than one worker needs the ``if __name__ == "__main__":``
+    guard.
     """
     t0 = time.monotonic()
     stream = sys.stderr if stream is None else stream
