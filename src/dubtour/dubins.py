@@ -390,23 +390,29 @@ _CCC = ((_RLR, 1.0), (_LRL, -1.0))
 
 
 def _table_chunk(w: _Work, mask: np.ndarray, out: np.ndarray) -> None:
-    """Normalised (t, p, q) of every word into ``out``, shape (n, 6, 3); NaN rows for absent
-    words."""
-    out.fill(np.nan)
+    """Normalised (t, p, q) of every word into ``out``, shape (6, 3, n), word-major so that
+    every store is contiguous; NaN rows for absent words."""
     _share(w, mask)
     for i, sign, solve in _CSC:
-        if mask[i]:
-            solve(w, sign)
-            out[:, i, 0] = w.t
-            out[:, i, 1] = w.p
-            out[:, i, 2] = w.q
+        if not mask[i]:
+            out[i].fill(np.nan)
+            continue
+        solve(w, sign)
+        out[i, 0] = w.t
+        out[i, 1] = w.p
+        out[i, 2] = w.q
+        if solve is _csc_mixed:
+            # an absent LSR/RSL has q = NaN (see _csc_mixed): q - q carries it to t and p
+            np.subtract(w.q, w.q, w.tmp)
+            out[i, 0] += w.tmp
+            out[i, 1] += w.tmp
     for i, sign in _CCC:
+        out[i].fill(np.nan)
         if mask[i]:
             idx, t, p, q = _ccc_where(w, sign)
-            out[idx, i, 0] = t
-            out[idx, i, 1] = p
-            out[idx, i, 2] = q
-    out[np.isnan(out).any(axis=2)] = np.nan
+            out[i, 0, idx] = t
+            out[i, 1, idx] = p
+            out[i, 2, idx] = q
 
 
 def _lengths_chunk(w: _Work, mask: np.ndarray, out: np.ndarray) -> None:
@@ -475,10 +481,14 @@ def segment_table(q0, q1, radius, words: WordsLike = "all") -> np.ndarray:
     """
     a, b, r, shape = _prepare(q0, q1, radius)
     mask = word_mask(words)
-    out = np.empty((a.shape[0], len(WORDS), 3))
+    n = a.shape[0]
+    out = np.empty((n, len(WORDS), 3))
+    buf = np.empty((len(WORDS), 3, min(n, CHUNK)))
     with np.errstate(invalid="ignore"):
         for lo, hi, w in _chunks(a, b, r):
-            _table_chunk(w, mask, out[lo:hi])
+            chunk = buf[:, :, : hi - lo]
+            _table_chunk(w, mask, chunk)
+            out[lo:hi] = chunk.transpose(2, 0, 1)
     return out.reshape(shape + (len(WORDS), 3))
 
 
