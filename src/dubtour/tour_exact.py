@@ -103,8 +103,9 @@ class TourSet:
         b = t + self.depart[pid, None] * u
         return np.concatenate([a, alpha[:, None]], 1), np.concatenate([b, alpha[:, None]], 1)
 
-    def tables(self, pid, alpha):
-        """Both legs' segment tables (n, 6, 3) and existence margins (n, 6).
+    def tables(self, pid, alpha, margins: bool = False):
+        """Both legs' segment tables (n, 6, 3) and, if asked, existence margins (n, 6) (else
+        None: only the refinement of an appearance needs them).
 
         A word is absent (NaN) where it is not allowed or where the kernel finds it absent:
         where its margin is below -EXIST_TOL (the kernel accepts a rounding error's worth of
@@ -117,9 +118,11 @@ class TourSet:
         q1 = np.concatenate([a, self.goal[pid]])
         r = np.concatenate([self.radius[pid], self.radius[pid]])
         table = segment_table(q0, q1, r)
-        margin = word_margins(q0, q1, r)
         allowed = np.concatenate([self.allowed[pid], self.allowed[pid]])
         table[~allowed] = np.nan
+        if not margins:
+            return table[:n], table[n:], None, None
+        margin = word_margins(q0, q1, r)
         return table[:n], table[n:], margin[:n], margin[n:]
 
     def lengths(self, pid, table):
@@ -245,6 +248,8 @@ def _event_value(ev: Events, idx, t1, t2, m1, m2):
     leg, w, s = ev.leg[idx], ev.word[idx], ev.seg[idx]
     arc = np.where(leg == 0, t1[rows, w, s], t2[rows, w, s])
     signed = np.where(arc > np.pi, arc - TWO_PI, arc)
+    if m1 is None:  # no appearance among these events
+        return signed
     margin = np.where(leg == 0, m1[rows, w], m2[rows, w])
     # The kernel's existence test is margin >= -EXIST_TOL: the event is where that changes.
     return np.where(ev.kind[idx] == KIND_EXIST, margin + EXIST_TOL, signed)
@@ -254,7 +259,8 @@ def _refine_events(ts: TourSet, ev: Events) -> Events:
     """Shrink each event's bracket to EVENT_HALF_WIDTH around its root."""
 
     def value(x, idx):
-        t1, t2, m1, m2 = ts.tables(ev.pid[idx], x)
+        need = bool(np.any(ev.kind[idx] == KIND_EXIST))
+        t1, t2, m1, m2 = ts.tables(ev.pid[idx], x, margins=need)
         return _event_value(ev, idx, t1, t2, m1, m2)
 
     n = ev.lo.size
