@@ -48,6 +48,7 @@ import sys  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
+from _common import cpu_model, random_pairs  # noqa: E402
 
 import dubtour  # noqa: E402
 
@@ -58,14 +59,7 @@ DISTRIBUTIONS = {"near": 3.0, "far": 50.0}  # half-width of the position box, in
 
 def pairs(n: int, half_width: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """n random (start, goal) pairs, shape (n, 3) each."""
-    rng = np.random.default_rng(seed)
-    w = half_width * RADIUS
-
-    def states():
-        return np.column_stack([rng.uniform(-w, w, n), rng.uniform(-w, w, n),
-                                rng.uniform(-np.pi, np.pi, n)])
-
-    return states(), states()
+    return random_pairs(n, half_width, seed, RADIUS)
 
 
 def plain_numpy_lengths(q0: np.ndarray, q1: np.ndarray, radius: float) -> np.ndarray:
@@ -222,13 +216,7 @@ def scalar_call_us(fn, repeats: int) -> float:
 
 
 def machine() -> dict:
-    model = platform.processor()
-    try:
-        lscpu = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
-        model = next(line.split(":", 1)[1].strip() for line in lscpu.splitlines()
-                     if line.startswith("Model name"))
-    except (OSError, StopIteration):
-        pass
+    model = cpu_model()
     return {"cpu": model, "cores": os.cpu_count(), "python": platform.python_version(),
             "numpy": np.__version__, "dubtour": dubtour.__version__,
             "load_average": os.getloadavg()}

@@ -27,6 +27,7 @@ import sys
 import tempfile
 
 import numpy as np
+from _common import random_pairs
 
 import dubtour
 from dubtour import dubins as K
@@ -91,17 +92,6 @@ def unskipped_table(q0, q1, radius, words="all"):
                     out[lo:hi, i] = rows
     out[np.isnan(out).any(axis=-1)] = np.nan
     return out.reshape(shape + (6, 3))
-
-
-def random_pairs(n, half_width, seed):
-    rng = np.random.default_rng(seed)
-    w = half_width * RADIUS
-
-    def states():
-        return np.column_stack([rng.uniform(-w, w, n), rng.uniform(-w, w, n),
-                                rng.uniform(-np.pi, np.pi, n)])
-
-    return states(), states()
 
 
 def adversarial_pairs(seed=3):
@@ -271,7 +261,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     sets = {}
     for name, half_width, seed in (("near", 3.0, 11), ("far", 50.0, 12)):
-        q0, q1 = random_pairs(args.n, half_width, seed)
+        q0, q1 = random_pairs(args.n, half_width, seed, RADIUS)
         sets[name] = (q0, q1, None)
     sets["adversarial"] = adversarial_pairs()
     ok = check_skip(sets)
