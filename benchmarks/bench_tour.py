@@ -2,8 +2,9 @@
 
     python benchmarks/bench_tour.py [--problems 200] [--seed 0] [--paper 40]
 
-Methods: exact (default grid of 128 bracketing cells), the paper's hybrid algorithm, and a
-dense grid of 10^4 headings using the same vectorised kernel. Also the vectorised batch
+Methods: exact (default grid of 128 bracketing cells; "exact+bps" also asks for the breakpoint
+report, which is worked out on first access), the paper's hybrid algorithm, and a dense grid of
+10^4 headings using the same kernel. Also the vectorised batch
 solver (solve_tours) on the same problems, per tour. Reports the median and the quartiles of
 the wall time per problem, the median number of L evaluations, how often each method's
 length exceeds exact's, and the exact/grid speed ratio measured in the same run. Run on one
@@ -45,11 +46,15 @@ def problems(n: int, seed: int):
     return out
 
 
-def run(method: str, probs, grid=None):
+def run(method: str, probs, grid=None, report=False):
+    """Time solve_tour on each problem; with ``report``, the breakpoint report too (it is
+    worked out on first access to ``result.breakpoints``)."""
     times, evals, lengths = [], [], []
     for s, g, t, la, lb in probs:
         t0 = time.perf_counter()
         r = dubtour.solve_tour(s, g, t, 1.0, approach=la, depart=lb, method=method, grid=grid)
+        if report:
+            r.breakpoints  # noqa: B018 - the access is what is timed
         times.append(time.perf_counter() - t0)
         evals.append(r.evaluations)
         lengths.append(r.length)
@@ -66,6 +71,7 @@ def main() -> None:
     run("exact", probs[:5])  # warm up imports and caches
     rows = {}
     rows["exact"] = run("exact", probs)
+    rows["exact+bps"] = run("exact", probs, report=True)
     rows["grid 10^4"] = run("grid", probs, 10_000)
     rows["paper"] = run("paper", probs[: args.paper])
     s = np.array([p[0] for p in probs])

@@ -22,7 +22,9 @@ is the best of all stationary points and all one-sided event limits.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property, partial
 
 import numpy as np
 
@@ -205,11 +207,20 @@ class TourResult:
     """Exit point B of the constraint segment to the goal."""
     optimum: str
     """``"stationary"`` (dL/dalpha = 0 inside a smooth piece) or ``"breakpoint"``."""
-    breakpoints: list[Breakpoint]
+    report: Callable[[], list[Breakpoint]] = field(repr=False, compare=False)
     evaluations: int
-    """How many headings L(alpha) was evaluated at (both legs each time)."""
+    """How many headings L(alpha) was evaluated at (both legs each time) to find the optimum."""
     method: str
     problem: TourProblem
+
+    @cached_property
+    def breakpoints(self) -> list[Breakpoint]:
+        """Headings where L is not smooth, with their kind and both one-sided limits of L.
+
+        Worked out on first access from the solver's knots and events (the word changes are
+        refined then), so a caller that only wants the optimum does not pay for the report.
+        """
+        return self.report()
 
     @property
     def heading_deg(self) -> float:
@@ -247,8 +258,11 @@ class TourResult:
         }
 
 
-def _breakpoints(problem: TourProblem, an: Analysis) -> list[Breakpoint]:
+def _breakpoints(problem: TourProblem, an: Analysis | Callable[[], Analysis]
+                 ) -> list[Breakpoint]:
     """Headings where L itself is not smooth, from the analysis of a one-problem set."""
+    if callable(an):
+        an = an()
     ts = problem.tours
     ev = an.events
     best = (np.argmin(an.l1, axis=1), np.argmin(an.l2, axis=1))
@@ -294,15 +308,15 @@ def _breakpoints(problem: TourProblem, an: Analysis) -> list[Breakpoint]:
 
 
 def _solve_exact(problem: TourProblem, grid: int):
-    alpha, _, at_event, an = solve_exact(problem.tours, grid)
+    alpha, _, at_event, an = solve_exact(problem.tours, grid, analysis=True)
     return float(alpha[0]), ("breakpoint" if at_event[0] else "stationary"), \
-        _breakpoints(problem, an)
+        partial(_breakpoints, problem, an)
 
 def _solve_grid(problem: TourProblem, grid: int):
     alpha = np.arange(grid) * (TWO_PI / grid)
     total = problem.length(alpha)
     i = int(np.argmin(total))
-    return float(alpha[i]), "grid", []
+    return float(alpha[i]), "grid", list
 
 
 def _solve_paper(problem: TourProblem, grid: int):
@@ -364,7 +378,7 @@ def _solve_paper(problem: TourProblem, grid: int):
     i = int(np.argmin(values))
     # Bisection on the slope's sign also lands on an interior stationary point when there is one.
     at_end = min(x[i] - lo[i], hi[i] - x[i]) < 1e-9
-    return float(x[i] % TWO_PI), ("breakpoint" if at_end else "stationary"), bps
+    return float(x[i] % TWO_PI), ("breakpoint" if at_end else "stationary"), lambda: bps
 
 
 _SOLVERS = {"exact": _solve_exact, "paper": _solve_paper, "grid": _solve_grid}
@@ -394,7 +408,7 @@ def solve_tour(start, goal, target, radius: float, *, approach: float = 0.0, dep
         raise InvalidParameterError(f"grid: expected an integer >= 8, got {grid!r}")
     if not word_mask(problem.words).any():  # pragma: no cover - parse_words refuses this
         raise InvalidParameterError("words: empty")
-    alpha, optimum, bps = _SOLVERS[method](problem, int(grid))
+    alpha, optimum, report = _SOLVERS[method](problem, int(grid))
     alpha = alpha % TWO_PI
     if alpha >= TWO_PI:
         alpha = 0.0
@@ -406,7 +420,7 @@ def solve_tour(start, goal, target, radius: float, *, approach: float = 0.0, dep
         )
     legs = inbound.length + outbound.length
     return TourResult(alpha, legs + problem.segment_length, legs, inbound, outbound, optimum,
-                      bps, problem.evaluations, method, problem)
+                      report, problem.evaluations, method, problem)
 
 
 def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words="all",

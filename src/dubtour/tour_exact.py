@@ -1,38 +1,45 @@
-"""The exact single-target solver, vectorised over many problems at once.
+"""The exact single-target solver, compiled, one problem at a time.
 
 For a fixed pair of words (one per leg) the tour length is smooth in alpha except at that pair's
 own events: an arc of a word wrapping through 0 / 2 pi (its length jumps by 2 pi r) or the word
 appearing or disappearing. L(alpha) is the minimum over word pairs, so its global minimum is the
 best of (a) the stationary points of every pair on its smooth pieces and (b) the one-sided
-limits at every event. The solver:
+limits at every event. For each problem the solver:
 
-1. samples every problem's headings on a grid (one kernel call for all problems);
-2. brackets each event between grid points and refines it by the Illinois method on a function
-   that is smooth through it (the signed arc for a wrap, the existence margin of the word for an
-   appearance), then splits the cells at the events and looks again, since two events of a word
-   can share a cell;
-3. brackets every sign change of every word pair's closed-form derivative dL/dalpha on the
-   smooth pieces and refines the roots, all problems and pairs in lockstep;
-4. takes the best of all knots and roots per problem.
+1. evaluates both legs on a grid of headings, plus the closed-form headings where a leg's two
+   same-side turning circles come closest (there it collapses to one arc) and the ends of a
+   heading window: these are the knots;
+2. brackets each event between neighbouring knots and refines it by the Illinois method on a
+   function that is smooth through it (the signed arc for a wrap, the existence margin of the
+   word for an appearance), puts a knot on either side of it, and looks again between the new
+   knots, since two events of a word can share a cell;
+3. brackets every sign change of the closed-form derivative dL/dalpha of each word pair that is
+   best at a knot and at a discrete local minimum there, on a smooth piece, and refines the
+   root;
+4. takes the best of all knots and roots.
 
-Every array below is flat, one row per (problem, heading) item, with ``pid`` naming the
-problem; nothing is ragged and nothing loops over problems in Python.
+It is compiled (Numba) because a problem needs a few hundred evaluations at headings that are
+known only one refinement step at a time: through NumPy each would be a call of ~0.2 ms.
+:class:`TourSet` is the NumPy-facing side: many problems as arrays, the evaluation of L and its
+derivative at given headings (the paper's method and the breakpoint report use those), and the
+drivers that run the compiled solver over every problem.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
+from numba import njit
 
-from .dubins import EXIST_TOL, costate, segment_table, word_margins
+from .kernel import CURVATURE, EXIST_TOL, NWORDS, costate, pair_table_sc
 from .motion import TWO_PI
 from .words import WORDS
 
 NW = len(WORDS)
-_ARC = np.array([[c != "S" for c in w] for w in WORDS])
-_CSC_MIXED = np.array([w in ("LSR", "RSL") for w in WORDS])
-_CCC = np.array([w in ("RLR", "LRL") for w in WORDS])
+assert NW == NWORDS
 
 #: First half-width of the bracket kept around a refined event (radians of heading), widened
 #: tenfold until the two sides are on either side of the event. Wide enough that the word's
@@ -43,13 +50,528 @@ EVENT_HALF_WIDTH = 1e-11
 NUDGE = 1e-6
 #: Knots closer than this are one cluster when looking for a word pair's discrete minimum.
 NEIGHBOUR_GAP = 1e-7
-
 #: Existence margin (normalised p^2, or 1 - |cos| of a CCC middle arc) at which the side of an
 #: appearing word is placed.
 EXIST_MARGIN = 1e-14
+#: Rounds of event search (each looks between the knots the previous one added).
+EVENT_ROUNDS = 4
 
 KIND_WRAP, KIND_EXIST = 0, 1
 
+# Columns of a packed problem row (see TourSet.packed).
+_XS, _YS, _HS, _XG, _YG, _HG, _TX, _TY, _R, _LA, _LB, _WLO, _WSPAN, _CS, _SS, _CG, _SG = range(17)
+_NCOL = 17
+
+_OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
+
+
+# ---- one problem: evaluation of both legs and of the slopes ----
+
+@njit(**_OPTS)
+def _evaluate_leg(pr, allowed, alpha, c, s, leg, tab, marg, row):
+    """One leg's segment table and existence margins at heading alpha (c, s its cosine and
+    sine) into ``tab[row, leg]`` (6, 3) and ``marg[row, leg]`` (6,), for the ``allowed`` words
+    only (the others' rows are NaN).
+
+    Arrays go in whole with a row index, here and below: a view made in the caller and passed
+    to a compiled function costs two atomic reference-count updates, which were a fifth of
+    the solver's time.
+    """
+    if leg == 0:
+        la = pr[_LA]
+        pair_table_sc(pr[_XS], pr[_YS], pr[_HS], pr[_CS], pr[_SS], pr[_TX] - la * c,
+                      pr[_TY] - la * s, alpha, c, s, pr[_R], allowed, tab[row, 0],
+                      marg[row, 0])
+    else:
+        lb = pr[_LB]
+        pair_table_sc(pr[_TX] + lb * c, pr[_TY] + lb * s, alpha, c, s, pr[_XG], pr[_YG],
+                      pr[_HG], pr[_CG], pr[_SG], pr[_R], allowed, tab[row, 1], marg[row, 1])
+
+
+@njit(**_OPTS)
+def _evaluate(pr, allowed, alpha, tab, marg, row):
+    """Both legs' segment tables ``tab[row]`` (2, 6, 3) and existence margins ``marg[row]``
+    (2, 6) at heading alpha."""
+    c = math.cos(alpha)
+    s = math.sin(alpha)
+    _evaluate_leg(pr, allowed, alpha, c, s, 0, tab, marg, row)
+    _evaluate_leg(pr, allowed, alpha, c, s, 1, tab, marg, row)
+
+
+#: Row w: only word w allowed. A refinement follows one word of one leg (an event) or one
+#: word of each leg (a stationary point), so it evaluates just those.
+_ONE_WORD = np.eye(NW, dtype=np.bool_)
+
+
+@njit(**_OPTS)
+def _leg_slope(pr, alpha, tab, row, leg, w):
+    """d(length of word w of leg)/d(alpha), from the costate (NaN where it is undefined)."""
+    c = math.cos(alpha)
+    s = math.sin(alpha)
+    r = pr[_R]
+    if leg == 0:
+        # the end state (A, alpha) moves by (la (sin, -cos), 1) per radian of alpha
+        lx, ly, lh = costate(pr[_XS], pr[_YS], pr[_HS], w, tab[row, 0, w, 0],
+                             tab[row, 0, w, 1], tab[row, 0, w, 2], r)
+        return pr[_LA] * (lx * s - ly * c) + lh
+    # the start state (B, alpha) moves by (lb (-sin, cos), 1); the gradient with respect to a
+    # start state follows from invariance under rigid motions
+    bx = pr[_TX] + pr[_LB] * c
+    by = pr[_TY] + pr[_LB] * s
+    lx, ly, lh = costate(bx, by, alpha, w, tab[row, 1, w, 0], tab[row, 1, w, 1],
+                         tab[row, 1, w, 2], r)
+    g0h = -lh + lx * (pr[_YG] - by) - ly * (pr[_XG] - bx)
+    return pr[_LB] * (lx * s - ly * c) + g0h
+
+
+@njit(**_OPTS)
+def _total(pr, tab, row, lens, lrow):
+    """L at knot ``row`` of ``tab``; every word's length into ``lens[lrow]`` (2, 6), inf
+    where absent. Returns (L, best inbound word, best outbound word)."""
+    b0 = b1 = math.inf
+    a0 = a1 = 0
+    for leg in range(2):
+        for w in range(NW):
+            v = (tab[row, leg, w, 0] + tab[row, leg, w, 1] + tab[row, leg, w, 2]) * pr[_R]
+            if v != v:
+                v = math.inf
+            lens[lrow, leg, w] = v
+            if leg == 0 and v < b0:
+                b0, a0 = v, w
+            elif leg == 1 and v < b1:
+                b1, a1 = v, w
+    return b0 + b1 + (pr[_LA] + pr[_LB]), a0, a1
+
+
+@njit(**_OPTS)
+def _inside(pr, alpha):
+    span = pr[_WSPAN]
+    if span >= TWO_PI:
+        return True
+    off = (alpha - pr[_WLO]) % TWO_PI
+    return off <= span + 1e-15 or off >= TWO_PI - 1e-15
+
+
+# ---- events ----
+
+@njit(**_OPTS)
+def _event_value(kind, leg, w, seg, tab, marg, row):
+    """The smooth function whose sign change is the event: signed arc, or existence margin.
+
+    The kernel's existence test is margin >= -EXIST_TOL: the event is where that changes.
+    """
+    if kind == KIND_EXIST:
+        return marg[row, leg, w] + EXIST_TOL
+    arc = tab[row, leg, w, seg]
+    return arc - TWO_PI if arc > math.pi else arc
+
+
+@njit(**_OPTS)
+def _event_side(kind, leg, w, seg, tab, row):
+    """Which side of its event a heading is on: the word exists / the arc is past half a turn."""
+    arc = tab[row, leg, w, seg]
+    if kind == KIND_EXIST:
+        return arc == arc
+    return arc > math.pi
+
+
+@njit(**_OPTS)
+def _same_sign(a, b):
+    return (a > 0.0 and b > 0.0) or (a < 0.0 and b < 0.0) or (a == 0.0 and b == 0.0)
+
+
+@njit(**_OPTS)
+def _illinois(pr, allowed, mode, i0, i1, i2, i3, lo, hi, flo, fhi, xtol, tab, marg, count):
+    """Root of f in [lo, hi] (f(lo) f(hi) < 0) by Illinois-modified regula falsi.
+
+    ``mode`` 0: f is the event function of (kind i0, leg i1, word i2, segment i3); mode 1: the
+    slope of the word pair (i0 inbound, i1 outbound). Each step evaluates just the words
+    involved (counted in ``count[0]``). Returns the end with the smaller |f|.
+    """
+    side = 0
+    for _ in range(60):
+        if not (hi - lo > xtol * max(1.0, abs(hi)) and flo != 0.0 and fhi != 0.0):
+            break
+        x = hi - fhi * (hi - lo) / (fhi - flo)
+        if not (x > lo and x < hi):  # also NaN
+            x = 0.5 * (lo + hi)
+        c = math.cos(x)
+        s = math.sin(x)
+        count[0] += 1
+        if mode == 0:
+            _evaluate_leg(pr, _ONE_WORD[i2], x, c, s, i1, tab, marg, 0)
+            fx = _event_value(i0, i1, i2, i3, tab, marg, 0)
+        else:
+            _evaluate_leg(pr, _ONE_WORD[i0], x, c, s, 0, tab, marg, 0)
+            _evaluate_leg(pr, _ONE_WORD[i1], x, c, s, 1, tab, marg, 0)
+            fx = _leg_slope(pr, x, tab, 0, 0, i0) + _leg_slope(pr, x, tab, 0, 1, i1)
+        if _same_sign(fx, fhi):  # the root is left of x: x replaces hi
+            if side == 1:
+                flo *= 0.5
+            fhi = fx
+            hi = x
+            side = 1
+        else:
+            if side == -1:
+                fhi *= 0.5
+            flo = fx
+            lo = x
+            side = -1
+    return lo if abs(flo) <= abs(fhi) else hi
+
+
+@njit(**_OPTS)
+def _grow(alpha, tab, marg):
+    cap = 2 * alpha.shape[0]
+    a2 = np.empty(cap)
+    t2 = np.empty((cap, 2, NW, 3))
+    m2 = np.empty((cap, 2, NW))
+    n = alpha.shape[0]
+    a2[:n] = alpha
+    t2[:n] = tab
+    m2[:n] = marg
+    return a2, t2, m2
+
+
+@njit(**_OPTS)
+def _order(alpha, k):
+    """Indices of the first k knots sorted by heading, each heading once (the knots stay where
+    they were stored: sorting their tables would cost more than evaluating them)."""
+    idx = np.argsort(alpha[:k])
+    n = 0
+    for i in range(k):
+        if n > 0 and alpha[idx[i]] == alpha[idx[n - 1]]:
+            continue
+        idx[n] = idx[i]
+        n += 1
+    return idx[:n]
+
+
+@njit(**_OPTS)
+def _put(pr, allowed, x, kal, ktab, kmarg, nk, count):
+    """Evaluate at x into knot slot nk (the caller makes room: returning the arrays from
+    here would cost more than the evaluation's bookkeeping)."""
+    _evaluate(pr, allowed, x, ktab, kmarg, nk)
+    count[0] += 1
+    kal[nk] = x
+
+
+@njit(**_OPTS)
+def _solve(pr, allowed, grid, keep):
+    """Solve one problem (a packed row). Returns (alpha, total, at_event, evaluations, and if
+    ``keep``: the knots' headings (K,) and tables (K, 2, 6, 3) in heading order, the events
+    (E, 6): kind, leg, word, segment, lo side, hi side)."""
+    count = np.zeros(1, dtype=np.int64)
+    cap = 4 * grid + 64  # room for the knots of ~100 events before the store grows
+    kal = np.empty(cap)
+    ktab = np.empty((cap, 2, NW, 3))
+    kmarg = np.empty((cap, 2, NW))
+    tab = np.empty((1, 2, NW, 3))  # scratch row for refinements
+    marg = np.empty((1, 2, NW))
+    lens = np.empty((1, 2, NW))
+    nk = 0
+    # 1. grid, window ends, closest approaches of same-side circles
+    for i in range(grid + 1):
+        if nk == kal.shape[0]:
+            kal, ktab, kmarg = _grow(kal, ktab, kmarg)
+        _put(pr, allowed, TWO_PI * i / grid, kal, ktab, kmarg, nk, count)
+        nk += 1
+    if pr[_WSPAN] < TWO_PI:
+        for x in (pr[_WLO], (pr[_WLO] + pr[_WSPAN]) % TWO_PI):
+            if nk == kal.shape[0]:
+                kal, ktab, kmarg = _grow(kal, ktab, kmarg)
+            _put(pr, allowed, x, kal, ktab, kmarg, nk, count)
+            nk += 1
+    r = pr[_R]
+    for side in (1.0, -1.0):  # left circles, right circles
+        for end in range(2):
+            if end == 0:
+                fx, fy, h, lever = pr[_XS], pr[_YS], pr[_HS], -pr[_LA]
+            else:
+                fx, fy, h, lever = pr[_XG], pr[_YG], pr[_HG], pr[_LB]
+            # fixed centre - T = rot(alpha) (lever, side r) at the closest approach
+            wx = fx - side * r * math.sin(h) - pr[_TX]
+            wy = fy + side * r * math.cos(h) - pr[_TY]
+            a0 = (math.atan2(wy, wx) - math.atan2(side * r, lever)) % TWO_PI
+            for off in (-10 * NEIGHBOUR_GAP, 0.0, 10 * NEIGHBOUR_GAP):
+                if nk == kal.shape[0]:
+                    kal, ktab, kmarg = _grow(kal, ktab, kmarg)
+                _put(pr, allowed, (a0 + off) % TWO_PI, kal, ktab, kmarg, nk, count)
+                nk += 1
+    order = _order(kal, nk)
+    # 2. events, in rounds
+    ev = np.empty((64, 6))
+    ne = 0
+    fresh = 0  # knots stored from here on are new since the last search
+    for _ in range(EVENT_ROUNDS):
+        known = ne
+        since = fresh
+        fresh = nk
+        for j in range(order.shape[0] - 1):
+            i0 = order[j]
+            i1 = order[j + 1]
+            if i0 < since and i1 < since:
+                continue  # searched in an earlier round, and nothing new came between
+            for leg in range(2):
+                for w in range(NW):
+                    e0 = ktab[i0, leg, w, 0] == ktab[i0, leg, w, 0]
+                    e1 = ktab[i1, leg, w, 0] == ktab[i1, leg, w, 0]
+                    for seg in range(3):
+                        if e0 != e1:
+                            if seg > 0:
+                                break
+                            kind = KIND_EXIST
+                        elif e0 and CURVATURE[w, seg] != 0.0 and \
+                                abs(ktab[i1, leg, w, seg] - ktab[i0, leg, w, seg]) > math.pi:
+                            kind = KIND_WRAP
+                        else:
+                            continue
+                        lo = kal[i0]
+                        hi = kal[i1]
+                        # brackets already refined are found again between their two sides
+                        seen_lo = False
+                        seen_hi = False
+                        for e in range(known):
+                            seen_lo = seen_lo or ev[e, 4] == lo
+                            seen_hi = seen_hi or ev[e, 5] == hi
+                        if seen_lo and seen_hi:
+                            continue
+                        flo = _event_value(kind, leg, w, seg, ktab, kmarg, i0)
+                        fhi = _event_value(kind, leg, w, seg, ktab, kmarg, i1)
+                        # a wrap bracket whose arc merely crossed pi has no sign change here
+                        if not (math.isfinite(flo) and math.isfinite(fhi)) or \
+                                (flo > 0) == (fhi > 0) and (flo < 0) == (fhi < 0):
+                            continue
+                        root = _illinois(pr, allowed, 0, kind, leg, w, seg, lo, hi, flo, fhi,
+                                         1e-13, tab, marg, count)
+                        # Sides: where a word appears its length grows like the square root
+                        # of the margin, so its side goes where the margin is EXIST_MARGIN,
+                        # not a fixed heading offset away. Each side must show the state of
+                        # its own end of the bracket; one that does not (it fell in the snap
+                        # band, or the root is a little off) moves out tenfold.
+                        near = EVENT_HALF_WIDTH
+                        if kind == KIND_EXIST:
+                            slope = abs((fhi - flo) / (hi - lo))
+                            near = min(max(EXIST_MARGIN / slope, 1e-15), EVENT_HALF_WIDTH)
+                            if not math.isfinite(near):
+                                near = EVENT_HALF_WIDTH
+                        side_lo = lo
+                        side_hi = hi
+                        for which in range(2):
+                            fend = flo if which == 0 else fhi
+                            if kind == KIND_EXIST:
+                                want = fend >= 0
+                                width = near if (fhi > 0) == (which == 1) else EVENT_HALF_WIDTH
+                            else:
+                                want = fend < 0
+                                width = EVENT_HALF_WIDTH
+                            for _try in range(10):
+                                x = max(root - width, lo) if which == 0 else \
+                                    min(root + width, hi)
+                                if nk == kal.shape[0]:
+                                    kal, ktab, kmarg = _grow(kal, ktab, kmarg)
+                                _put(pr, allowed, x, kal, ktab, kmarg, nk, count)
+                                if _event_side(kind, leg, w, seg, ktab, nk) == want:
+                                    break
+                                width *= 10.0
+                            nk += 1  # the last side tried is the knot kept
+                            if which == 0:
+                                side_lo = x
+                            else:
+                                side_hi = x
+                        if ne == ev.shape[0]:  # more events than room: double it
+                            ev2 = np.empty((2 * ne, 6))
+                            ev2[:ne] = ev
+                            ev = ev2
+                        ev[ne, 0] = kind
+                        ev[ne, 1] = leg
+                        ev[ne, 2] = w
+                        ev[ne, 3] = seg
+                        ev[ne, 4] = side_lo
+                        ev[ne, 5] = side_hi
+                        ne += 1
+        order = _order(kal, nk)
+        if ne == known:
+            break
+    # knots just inside every existence event
+    for e in range(ne):
+        if ev[e, 0] != KIND_EXIST:
+            continue
+        for x in (ev[e, 4] - NUDGE, ev[e, 5] + NUDGE):
+            if 0.0 < x < TWO_PI:
+                if nk == kal.shape[0]:
+                    kal, ktab, kmarg = _grow(kal, ktab, kmarg)
+                _put(pr, allowed, x, kal, ktab, kmarg, nk, count)
+                nk += 1
+    order = _order(kal, nk)
+    # 3. stationary points; from here on knots are addressed by rank
+    m = order.shape[0]
+    ka = kal[order]
+    l_all = np.empty((m, 2, NW))
+    total = np.empty(m)
+    b1 = np.empty(m, dtype=np.int64)
+    b2 = np.empty(m, dtype=np.int64)
+    best = math.inf
+    for k in range(m):
+        total[k], b1[k], b2[k] = _total(pr, ktab, order[k], l_all, k)
+        if total[k] < best:
+            best = total[k]
+    # Per leg and word, cum[k] counts the (interval, event) pairs before knot k where the
+    # interval between two knots lies within an event's sides: a pair of words is smooth
+    # between knots k0 < k1 where neither word's count changes.
+    cover = np.zeros((2, m + 1, NW), dtype=np.int64)
+    sides = np.empty(2 * ne)
+    for e in range(ne):
+        leg = int(ev[e, 1])
+        w = int(ev[e, 2])
+        cover[leg, np.searchsorted(ka, ev[e, 4]), w] += 1
+        cover[leg, np.searchsorted(ka, ev[e, 5]), w] -= 1
+        sides[2 * e] = ev[e, 4]
+        sides[2 * e + 1] = ev[e, 5]
+    sides.sort()
+    cum = np.zeros((2, m + 1, NW), dtype=np.int64)
+    for leg in range(2):
+        for w in range(NW):
+            run = 0
+            for k in range(m):
+                run += cover[leg, k, w]
+                cum[leg, k + 1, w] = cum[leg, k, w] + run
+    bound = best + 1e-9 * (1.0 + abs(best))
+    roots = np.empty(16)
+    nr = 0
+    pw1 = np.empty(3, dtype=np.int64)
+    pw2 = np.empty(3, dtype=np.int64)
+    for k in range(m):
+        # the word pairs best at this knot and its two neighbours
+        npair = 0
+        for n in (max(k - 1, 0), k, min(k + 1, m - 1)):
+            new = True
+            for q in range(npair):
+                new = new and not (pw1[q] == b1[n] and pw2[q] == b2[n])
+            if new:
+                pw1[npair] = b1[n]
+                pw2[npair] = b2[n]
+                npair += 1
+        # neighbours: the nearest knots at least NEIGHBOUR_GAP away (closer ones, such as
+        # the two sides of an event, differ by rounding only, which must not fake a minimum)
+        kl = np.searchsorted(ka, ka[k] - NEIGHBOUR_GAP, side="right") - 1
+        kr = np.searchsorted(ka, ka[k] + NEIGHBOUR_GAP, side="left")
+        for q in range(npair):
+            w1 = pw1[q]
+            w2 = pw2[q]
+            f = l_all[k, 0, w1] + l_all[k, 1, w2]
+            if not math.isfinite(f):
+                continue
+            left = math.inf
+            right = math.inf
+            # is the pair smooth all the way to the neighbour: no event of either word?
+            if kl >= 0 and cum[0, k, w1] == cum[0, kl, w1] and cum[1, k, w2] == cum[1, kl, w2]:
+                left = l_all[kl, 0, w1] + l_all[kl, 1, w2]
+            if kr < m and cum[0, kr, w1] == cum[0, k, w1] and cum[1, kr, w2] == cum[1, k, w2]:
+                right = l_all[kr, 0, w1] + l_all[kr, 1, w2]
+            if not (f <= left and f <= right and (left < math.inf or right < math.inf)):
+                continue
+            # the parabola through the three knots bounds the dip: drop pairs that cannot
+            # come near the best knot even allowing twice that dip
+            if left < math.inf and right < math.inf:
+                ha = ka[k] - ka[kl]
+                hb = ka[kr] - ka[k]
+                sa = (f - left) / ha
+                sb = (right - f) / hb
+                curv = 2.0 * (sb - sa) / (ha + hb)
+                if math.isfinite(curv) and curv > 0 and \
+                        f - max(sa * sa, sb * sb) / curv > bound:
+                    continue
+            kl2 = kl if left < math.inf else k
+            kr2 = kr if right < math.inf else k
+            o_k = order[k]
+            dm = _leg_slope(pr, ka[k], ktab, o_k, 0, w1) + _leg_slope(pr, ka[k], ktab, o_k, 1, w2)
+            o_r = order[kr2]
+            dr = _leg_slope(pr, ka[kr2], ktab, o_r, 0, w1) + \
+                _leg_slope(pr, ka[kr2], ktab, o_r, 1, w2)
+            if dm < 0 and dr > 0 and kr2 > k:
+                lo, hi, flo, fhi = ka[k], ka[kr2], dm, dr
+            else:
+                o_l = order[kl2]
+                dl = _leg_slope(pr, ka[kl2], ktab, o_l, 0, w1) + \
+                    _leg_slope(pr, ka[kl2], ktab, o_l, 1, w2)
+                if dm > 0 and dl < 0 and kl2 < k:
+                    lo, hi, flo, fhi = ka[kl2], ka[k], dl, dm
+                else:
+                    continue
+            if nr == roots.shape[0]:
+                roots2 = np.empty(2 * nr)
+                roots2[:nr] = roots
+                roots = roots2
+            # a heading error e costs ~L'' e^2 / 2 in length: 1e-12 is far below the last digit
+            roots[nr] = _illinois(pr, allowed, 1, w1, w2, 0, 0, lo, hi, flo, fhi, 1e-12, tab,
+                                  marg, count)
+            nr += 1
+    # 4. the best knot or root; among equals a stationary root
+    best_alpha = math.nan
+    best_total = math.inf
+    best_event = False
+    for k in range(m):
+        if not _inside(pr, ka[k]):
+            continue
+        at = np.searchsorted(sides, ka[k])
+        side = at < sides.shape[0] and sides[at] == ka[k]
+        if total[k] < best_total or (total[k] == best_total and best_event and not side):
+            best_alpha, best_total, best_event = ka[k], total[k], side
+    for i in range(nr):
+        x = roots[i]
+        _evaluate(pr, allowed, x, tab, marg, 0)
+        count[0] += 1
+        v = _total(pr, tab, 0, lens, 0)[0]
+        if not _inside(pr, x):
+            continue
+        if v < best_total or (v == best_total and best_event):
+            best_alpha, best_total, best_event = x, v, False
+    if keep:
+        return (best_alpha % TWO_PI, best_total, best_event, count[0], ka, ktab[order],
+                ev[:ne].copy())
+    return (best_alpha % TWO_PI, best_total, best_event, count[0], ka[:0], ktab[:0],
+            ev[:0])
+
+
+@njit(**_OPTS)
+def _solve_many(rows, allowed, grid, alpha, total, at_event, evals):
+    for i in range(rows.shape[0]):
+        a, t, e, n, _, _, _ = _solve(rows[i], allowed[i], grid, False)
+        alpha[i] = a
+        total[i] = t
+        at_event[i] = e
+        evals[i] += n
+
+
+@njit(**_OPTS)
+def _evaluate_many(rows, allowed, pid, alpha, tab, marg):
+    for i in range(alpha.shape[0]):
+        _evaluate(rows[pid[i]], allowed[pid[i]], alpha[i], tab, marg, i)
+
+
+@njit(**_OPTS)
+def _slopes_many(rows, pid, alpha, tab, out):
+    for i in range(alpha.shape[0]):
+        for leg in range(2):
+            for w in range(NW):
+                out[i, leg, w] = _leg_slope(rows[pid[i]], alpha[i], tab, i, leg, w)
+
+
+@njit(**_OPTS)
+def _ends_many(rows, pid, alpha, a, b):
+    for i in range(alpha.shape[0]):
+        pr = rows[pid[i]]
+        c = math.cos(alpha[i])
+        s = math.sin(alpha[i])
+        a[i, 0] = pr[_TX] - pr[_LA] * c
+        a[i, 1] = pr[_TY] - pr[_LA] * s
+        b[i, 0] = pr[_TX] + pr[_LB] * c
+        b[i, 1] = pr[_TY] + pr[_LB] * s
+        a[i, 2] = b[i, 2] = alpha[i]
+
+
+# ---- the NumPy-facing side ----
 
 @dataclass
 class TourSet:
@@ -78,14 +600,8 @@ class TourSet:
         return cls(arr(start, (p, 3)), arr(goal, (p, 3)), arr(target, (p, 2)),
                    arr(radius, (p,)), arr(approach, (p,)), arr(depart, (p,)),
                    np.array(np.broadcast_to(np.asarray(allowed, dtype=bool), (p, NW))),
-                   np.zeros(p, dtype=int), arr(window_lo, (p,)) % TWO_PI,
+                   np.zeros(p, dtype=np.int64), arr(window_lo, (p,)) % TWO_PI,
                    np.clip(arr(window_span, (p,)), 0.0, TWO_PI))
-
-    def inside(self, pid, alpha):
-        """Is each heading within its problem's window."""
-        span = self.window_span[pid]
-        off = (alpha - self.window_lo[pid]) % TWO_PI
-        return (span >= TWO_PI) | (off <= span + 1e-15) | (off >= TWO_PI - 1e-15)
 
     @property
     def size(self) -> int:
@@ -95,70 +611,69 @@ class TourSet:
         """The problems ``rows`` (a slice or index array) as a new set."""
         return TourSet(*(getattr(self, k)[rows].copy() for k in self.__dataclass_fields__))
 
+    def packed(self) -> np.ndarray:
+        """One row of floats per problem, the compiled solver's input (columns ``_XS``...)."""
+        rows = np.empty((self.size, _NCOL))
+        rows[:, _XS:_HS + 1] = self.start
+        rows[:, _XG:_HG + 1] = self.goal
+        rows[:, _TX:_TY + 1] = self.target
+        rows[:, _R] = self.radius
+        rows[:, _LA] = self.approach
+        rows[:, _LB] = self.depart
+        rows[:, _WLO] = self.window_lo
+        rows[:, _WSPAN] = self.window_span
+        rows[:, _CS] = np.cos(self.start[:, 2])
+        rows[:, _SS] = np.sin(self.start[:, 2])
+        rows[:, _CG] = np.cos(self.goal[:, 2])
+        rows[:, _SG] = np.sin(self.goal[:, 2])
+        return rows
+
+    def _rows(self) -> np.ndarray:
+        if getattr(self, "_packed", None) is None or self._packed.shape[0] != self.size:
+            self._packed = self.packed()
+        return self._packed
+
+    def inside(self, pid, alpha):
+        """Is each heading within its problem's window."""
+        span = self.window_span[pid]
+        off = (alpha - self.window_lo[pid]) % TWO_PI
+        return (span >= TWO_PI) | (off <= span + 1e-15) | (off >= TWO_PI - 1e-15)
+
     def constraint(self, pid, alpha):
         """Entry states A and exit states B, (n, 3) each."""
-        u = np.stack([np.cos(alpha), np.sin(alpha)], axis=-1)
-        t = self.target[pid]
-        a = t - self.approach[pid, None] * u
-        b = t + self.depart[pid, None] * u
-        return np.concatenate([a, alpha[:, None]], 1), np.concatenate([b, alpha[:, None]], 1)
+        alpha = np.ascontiguousarray(alpha, dtype=float)
+        a = np.empty(alpha.shape + (3,))
+        b = np.empty(alpha.shape + (3,))
+        _ends_many(self._rows(), np.asarray(pid, dtype=np.int64), alpha, a, b)
+        return a, b
 
     def tables(self, pid, alpha, margins: bool = False):
         """Both legs' segment tables (n, 6, 3) and, if asked, existence margins (n, 6) (else
-        None: only the refinement of an appearance needs them).
-
-        A word is absent (NaN) where it is not allowed or where the kernel finds it absent:
-        where its margin is below -EXIST_TOL (the kernel accepts a rounding error's worth of
-        overlap, as an empty straight; such a path still closes to ~EXIST_TOL / 4 radii).
-        """
+        None). A word is absent (NaN) where it is not allowed or where the kernel finds it
+        absent (margin below -EXIST_TOL)."""
+        pid = np.asarray(pid, dtype=np.int64)
+        alpha = np.ascontiguousarray(alpha, dtype=float)
         n = alpha.shape[0]
         np.add.at(self.evaluations, pid, 1)
-        a, b = self.constraint(pid, alpha)
-        q0 = np.concatenate([self.start[pid], b])
-        q1 = np.concatenate([a, self.goal[pid]])
-        r = np.concatenate([self.radius[pid], self.radius[pid]])
-        table = segment_table(q0, q1, r)
-        allowed = np.concatenate([self.allowed[pid], self.allowed[pid]])
-        table[~allowed] = np.nan
+        tab = np.empty((n, 2, NW, 3))
+        marg = np.empty((n, 2, NW))
+        _evaluate_many(self._rows(), self.allowed, pid, alpha, tab, marg)
         if not margins:
-            return table[:n], table[n:], None, None
-        margin = word_margins(q0, q1, r)
-        return table[:n], table[n:], margin[:n], margin[n:]
+            return tab[:, 0], tab[:, 1], None, None
+        return tab[:, 0], tab[:, 1], marg[:, 0], marg[:, 1]
 
     def lengths(self, pid, table):
         total = table.sum(axis=-1) * self.radius[pid, None]
         return np.where(np.isnan(total), np.inf, total)
 
-    def derivatives(self, pid, alpha, t1, t2, w1=None, w2=None):
-        """d(word length)/d(alpha) of both legs: of every word, (n, 6) each, or, given word
-        indices ``w1`` and ``w2`` (n,), of just those words, (n,) each."""
-        n = alpha.shape[0]
-        a, b = self.constraint(pid, alpha)
-        r = self.radius[pid]
-        if w1 is None:
-            index = np.broadcast_to(np.arange(NW), (n, NW))
-            s = np.broadcast_to(self.start[pid][:, None, :], (n, NW, 3))
-            bb = np.broadcast_to(b[:, None, :], (n, NW, 3))
-            p1, p2, r, col = t1, t2, r[:, None], (slice(None), None)
-        else:
-            rows = np.arange(n)
-            index, s, bb = (w1, w2), self.start[pid], b
-            p1, p2, col = t1[rows, w1], t2[rows, w2], (slice(None),)
-        i1, i2 = (index, index) if w1 is None else index
-        lam1 = costate(s, i1, p1, r)
-        lam2 = costate(bb, i2, p2, r)
-        sa, ca = np.sin(alpha)[col], np.cos(alpha)[col]
-        la = self.approach[pid][col]
-        lb = self.depart[pid][col]
-        # Inbound: the end state (A, alpha) moves by (la (sin, -cos), 1) per radian of alpha.
-        d1 = la * (lam1[..., 0] * sa - lam1[..., 1] * ca) + lam1[..., 2]
-        # Outbound: the start state (B, alpha) moves by (lb (-sin, cos), 1); the gradient with
-        # respect to a start state follows from invariance under rigid motions.
-        dx = (self.goal[pid, 0] - b[:, 0])[col]
-        dy = (self.goal[pid, 1] - b[:, 1])[col]
-        g0h = -lam2[..., 2] + lam2[..., 0] * dy - lam2[..., 1] * dx
-        d2 = lb * (lam2[..., 0] * sa - lam2[..., 1] * ca) + g0h
-        return d1, d2
+    def derivatives(self, pid, alpha, t1, t2):
+        """d(word length)/d(alpha) of every word of both legs, (n, 6) each (NaN where the
+        closed form is undefined)."""
+        pid = np.asarray(pid, dtype=np.int64)
+        alpha = np.ascontiguousarray(alpha, dtype=float)
+        out = np.empty((alpha.shape[0], 2, NW))
+        _slopes_many(self._rows(), pid, alpha, np.ascontiguousarray(np.stack([t1, t2], 1)), out)
+        return out[:, 0], out[:, 1]
 
     def totals(self, pid, t1, t2):
         const = self.approach[pid] + self.depart[pid]
@@ -197,9 +712,11 @@ def illinois(fun, lo, hi, flo, fhi, iterations: int = 60, xtol: float = 2e-15):
     return root, lo, hi, flo, fhi
 
 
+
 @dataclass
 class Events:
-    """Flat list of events: problem, leg (0 in, 1 out), word, kind, segment, bracket."""
+    """Events of one problem: problem, leg (0 in, 1 out), word, kind, segment, and the two
+    sides of each (headings just before and just after it)."""
 
     pid: np.ndarray
     leg: np.ndarray
@@ -208,226 +725,6 @@ class Events:
     seg: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
-
-    def take(self, idx) -> Events:
-        return Events(*(getattr(self, k)[idx] for k in self.__dataclass_fields__))
-
-    @staticmethod
-    def join(a: Events, b: Events) -> Events:
-        return Events(*(np.concatenate([getattr(a, k), getattr(b, k)])
-                        for k in a.__dataclass_fields__))
-
-    @staticmethod
-    def empty() -> Events:
-        z = np.zeros(0, dtype=int)
-        return Events(z, z, z, z, z, np.zeros(0), np.zeros(0))
-
-
-def _detect(pid, alpha, tab) -> Events:
-    """Events between consecutive knots of the same problem (knots sorted by pid, alpha).
-
-    ``tab`` is both legs' tables, (K, 2, 6, 3). A word appears or disappears where its
-    existence changes; one of its arcs wraps where the arc jumps by more than half a turn.
-    """
-    same = (pid[1:] == pid[:-1])[:, None, None]
-    exist = ~np.isnan(tab[..., 0])  # (K, 2, 6)
-    j, leg, w = np.nonzero((exist[1:] != exist[:-1]) & same)
-    both = exist[1:] & exist[:-1] & same
-    # NaN rows compare False, so only words existing at both knots can jump
-    jump = (np.abs(np.diff(tab, axis=0)) > np.pi) & both[..., None] & _ARC[None, None]
-    jw, lw, ww, sw = np.nonzero(jump)
-    j = np.concatenate([j, jw])
-    return Events(pid[j], np.concatenate([leg, lw]), np.concatenate([w, ww]),
-                  np.concatenate([np.full(leg.shape, KIND_EXIST), np.full(lw.shape, KIND_WRAP)]),
-                  np.concatenate([np.zeros_like(leg), sw]), alpha[j], alpha[j + 1])
-
-
-def _event_value(ev: Events, idx, t1, t2, m1, m2):
-    """The smooth function whose sign change is the event: signed arc, or existence margin."""
-    rows = np.arange(idx.shape[0])
-    leg, w, s = ev.leg[idx], ev.word[idx], ev.seg[idx]
-    arc = np.where(leg == 0, t1[rows, w, s], t2[rows, w, s])
-    signed = np.where(arc > np.pi, arc - TWO_PI, arc)
-    if m1 is None:  # no appearance among these events
-        return signed
-    margin = np.where(leg == 0, m1[rows, w], m2[rows, w])
-    # The kernel's existence test is margin >= -EXIST_TOL: the event is where that changes.
-    return np.where(ev.kind[idx] == KIND_EXIST, margin + EXIST_TOL, signed)
-
-
-def _refine_events(ts: TourSet, ev: Events) -> Events:
-    """Shrink each event's bracket to EVENT_HALF_WIDTH around its root."""
-
-    def value(x, idx):
-        need = bool(np.any(ev.kind[idx] == KIND_EXIST))
-        t1, t2, m1, m2 = ts.tables(ev.pid[idx], x, margins=need)
-        return _event_value(ev, idx, t1, t2, m1, m2)
-
-    n = ev.lo.size
-    ends = value(np.concatenate([ev.lo, ev.hi]), np.tile(np.arange(n), 2))
-    flo, fhi = ends[:n], ends[n:]
-    ok = np.isfinite(flo) & np.isfinite(fhi) & (np.sign(flo) != np.sign(fhi))
-    # A wrap bracket whose arc merely crossed pi between grid points has no sign change here.
-    ev = ev.take(ok)
-    flo, fhi = flo[ok], fhi[ok]
-    # The sides end up EVENT_HALF_WIDTH away, so the root is needed to well below that.
-    root, lo, hi, _, _ = illinois(value, ev.lo, ev.hi, flo, fhi, xtol=1e-13)
-    # Keep a small bracket whose two sides really are on either side of the event: the
-    # word's existence, or which half of the turn the arc is in, differs (an arc a hair below
-    # a full turn is snapped to zero by the kernel, which the sides must clear).
-    start, end = ev.lo.copy(), ev.hi.copy()
-    # Where a word appears its length grows like the square root of the margin, so its side
-    # is put where the margin is EXIST_MARGIN (the straight is ~1e-7 r: the path still closes
-    # to 1e-9 r), not a fixed heading offset away.
-    with np.errstate(divide="ignore", invalid="ignore"):
-        slope = np.abs((fhi - flo) / (ev.hi - ev.lo))
-    exist = ev.kind == KIND_EXIST
-    near = np.where(exist, np.clip(EXIST_MARGIN / slope, 1e-15, EVENT_HALF_WIDTH),
-                    EVENT_HALF_WIDTH)
-    near = np.where(np.isfinite(near), near, EVENT_HALF_WIDTH)
-    feasible_right = fhi > 0
-    width_l = np.where(exist & ~feasible_right, near, EVENT_HALF_WIDTH)
-    width_r = np.where(exist & feasible_right, near, EVENT_HALF_WIDTH)
-    # Each side must show the state of its own end of the original bracket (read off the sign
-    # of the event function there: margin >= 0 where the word exists, signed arc < 0 past half
-    # a turn); a side that does not (it fell in the snap band, or the root is a little off)
-    # moves out tenfold on its own. Both sides of every event go in one kernel call a round.
-    exist = ev.kind == KIND_EXIST
-    want_l = np.where(exist, flo >= 0, flo < 0)
-    want_r = np.where(exist, fhi >= 0, fhi < 0)
-    todo_l = todo_r = np.arange(root.size)
-    for _ in range(10):
-        if todo_l.size == 0 and todo_r.size == 0:
-            break
-        xl = np.maximum(root[todo_l] - width_l[todo_l], start[todo_l])
-        xr = np.minimum(root[todo_r] + width_r[todo_r], end[todo_r])
-        ev.lo[todo_l] = xl
-        ev.hi[todo_r] = xr
-        both = np.concatenate([todo_l, todo_r])
-        side = _side(ev, both, *ts.tables(ev.pid[both], np.concatenate([xl, xr])))
-        good_l = side[:todo_l.size] == want_l[todo_l]
-        good_r = side[todo_l.size:] == want_r[todo_r]
-        width_l[todo_l] *= 10.0
-        width_r[todo_r] *= 10.0
-        todo_l, todo_r = todo_l[~good_l], todo_r[~good_r]
-    return ev
-
-
-def _side(ev: Events, idx, t1, t2, m1, m2):
-    """Which side of its event an item is on: the word exists / the arc is past half a turn."""
-    rows = np.arange(idx.shape[0])
-    leg, w, s = ev.leg[idx], ev.word[idx], ev.seg[idx]
-    arc = np.where(leg == 0, t1[rows, w, s], t2[rows, w, s])
-    return np.where(ev.kind[idx] == KIND_EXIST, ~np.isnan(arc), arc > np.pi)
-
-
-@dataclass
-class Knots:
-    """Headings at which both legs have been evaluated, sorted by problem then heading.
-
-    ``tab`` holds both legs' segment tables, (K, 2, 6, 3), so that a merge moves one array.
-    """
-
-    pid: np.ndarray
-    alpha: np.ndarray
-    tab: np.ndarray
-
-    @property
-    def t1(self) -> np.ndarray:
-        return self.tab[:, 0]
-
-    @property
-    def t2(self) -> np.ndarray:
-        return self.tab[:, 1]
-
-    @staticmethod
-    def at(ts: TourSet, pid, alpha) -> Knots:
-        """Evaluate at (pid, alpha), sorted and each heading once."""
-        order = np.lexsort((alpha, pid))
-        pid, alpha = pid[order], alpha[order]
-        keep = np.ones(pid.shape, dtype=bool)
-        keep[1:] = (pid[1:] != pid[:-1]) | (alpha[1:] != alpha[:-1])
-        pid, alpha = pid[keep], alpha[keep]
-        t1, t2, _, _ = ts.tables(pid, alpha)
-        return Knots(pid, alpha, np.stack([t1, t2], axis=1))
-
-    @property
-    def key(self) -> np.ndarray:
-        """pid * 8 + alpha: sorts like (pid, alpha) since headings are in [0, 2 pi] < 8, and
-        with at most CHUNK_PROBLEMS problems it resolves headings to ~4e-12."""
-        return self.pid * 8.0 + self.alpha
-
-    def merge(self, ts: TourSet, pid, alpha) -> Knots:
-        """These knots and new ones at (pid, alpha), in order, each heading once."""
-        order = np.lexsort((alpha, pid))
-        pid, alpha = pid[order], alpha[order]
-        okey = pid * 8.0 + alpha
-        fresh = np.ones(okey.shape, dtype=bool)
-        fresh[1:] = okey[1:] != okey[:-1]
-        key = self.key
-        at = np.searchsorted(key, okey)
-        fresh &= ~((at < key.size) & (key[np.minimum(at, key.size - 1)] == okey))
-        at, pid, alpha = at[fresh], pid[fresh], alpha[fresh]
-        t1, t2, _, _ = ts.tables(pid, alpha)
-        return Knots(np.insert(self.pid, at, pid), np.insert(self.alpha, at, alpha),
-                     np.insert(self.tab, at, np.stack([t1, t2], axis=1), axis=0))
-
-
-def coincidence_headings(ts: TourSet):
-    """Headings where a leg's two turning circles of one side come closest (both knots).
-
-    The fixed end's circle (around S, or around G) and the moving end's circle (around A or
-    B, whose centre turns with alpha on a circle about the target) coincide at most at one
-    heading per side and leg: there the leg collapses to a single arc (the paper's "collapse
-    to C") and its length jumps. It is found in closed form, with a knot on either side.
-    """
-    p = ts.size
-    out_pid, out_alpha = [], []
-    for side in (1.0, -1.0):  # left circles, right circles
-        for fixed, lever in ((ts.start, -ts.approach), (ts.goal, ts.depart)):
-            h = fixed[:, 2]
-            centre = fixed[:, :2] + side * ts.radius[:, None] * np.stack([-np.sin(h), np.cos(h)],
-                                                                         axis=1)
-            w = centre - ts.target
-            # moving centre - T = rot(alpha) (lever, side r)
-            alpha = (np.arctan2(w[:, 1], w[:, 0]) - np.arctan2(side * ts.radius, lever)) % TWO_PI
-            for off in (-10 * NEIGHBOUR_GAP, 0.0, 10 * NEIGHBOUR_GAP):
-                out_pid.append(np.arange(p))
-                out_alpha.append((alpha + off) % TWO_PI)
-    return np.concatenate(out_pid), np.concatenate(out_alpha)
-
-
-def find_events(ts: TourSet, grid: int) -> tuple[Knots, Events]:
-    """Knots (grid and both sides of every event) with their tables, and the events."""
-    base = np.linspace(0.0, TWO_PI, grid + 1)
-    pids = [np.repeat(np.arange(ts.size), grid + 1)]
-    alphas = [np.tile(base, ts.size)]
-    windowed = np.flatnonzero(ts.window_span < TWO_PI)
-    if windowed.size:  # the ends of a heading window are candidates too
-        pids.append(np.concatenate([windowed, windowed]))
-        alphas.append(np.concatenate([ts.window_lo[windowed], (ts.window_lo[windowed]
-                                      + ts.window_span[windowed]) % TWO_PI]))
-    pid_c, alpha_c = coincidence_headings(ts)
-    knots = Knots.at(ts, np.concatenate(pids + [pid_c]), np.concatenate(alphas + [alpha_c]))
-    events = Events.empty()
-    for _ in range(4):
-        ev = _detect(knots.pid, knots.alpha, knots.tab)
-        # Brackets already refined are found again between their own two sides: skip them.
-        known = np.isin(ev.pid * 8.0 + ev.lo, events.pid * 8.0 + events.lo) & \
-            np.isin(ev.pid * 8.0 + ev.hi, events.pid * 8.0 + events.hi)
-        ev = ev.take(~known)
-        if ev.lo.size == 0:
-            break
-        ev = _refine_events(ts, ev)
-        events = Events.join(events, ev)
-        knots = knots.merge(ts, np.concatenate([ev.pid, ev.pid]), np.concatenate([ev.lo, ev.hi]))
-    exist = events.kind == KIND_EXIST
-    npid = np.concatenate([events.pid[exist]] * 2)
-    nudge = np.concatenate([events.lo[exist] - NUDGE, events.hi[exist] + NUDGE])
-    inside = (nudge > 0) & (nudge < TWO_PI)
-    if inside.any():
-        knots = knots.merge(ts, npid[inside], nudge[inside])
-    return knots, events
 
 
 def interval_flags(pid, alpha, ev: Events):
@@ -441,87 +738,6 @@ def interval_flags(pid, alpha, ev: Events):
             flags[ev.leg[k], i0[k]:i1[k], ev.word[k]] = True
     return flags
 
-
-def stationary_points(ts: TourSet, pid, alpha, l1, l2, flags, total):
-    """Stationary minima of L on its smooth pieces: (pid, alpha) of each.
-
-    At any heading L is the sum of the two legs' best words, so a stationary minimum of L is
-    one of the word pair that is best around it; the pairs best at a knot or at its two
-    neighbours are tried there. Such a minimum shows on the knots as a discrete local minimum
-    of the pair (the far side of an event counts as higher than anything). Candidates that
-    cannot come near the best knot of their problem, even allowing twice the dip of the
-    parabola through the three knots, are dropped. For the rest, the closed-form derivative at
-    the knot and its neighbours gives a bracket with a sign change, refined by Illinois.
-    """
-    k_n = pid.shape[0]
-    kk = np.arange(k_n)
-    b1, b2 = np.argmin(l1, axis=1), np.argmin(l2, axis=1)
-    nb = np.stack([np.maximum(kk - 1, 0), kk, np.minimum(kk + 1, k_n - 1)], axis=1)
-    k = np.repeat(kk, 3)
-    w1, w2 = b1[nb].ravel(), b2[nb].ravel()
-    key = np.unique((k * NW + w1) * NW + w2)
-    k, w1, w2 = key // (NW * NW), (key // NW) % NW, key % NW
-    f = l1[k, w1] + l2[k, w2]
-    # Neighbours are the nearest knots at least NEIGHBOUR_GAP away: knots closer than that (the
-    # two sides of an event, say) differ by rounding only, which must not fake a minimum.
-    key = pid * 8.0 + alpha
-    kl_ = np.searchsorted(key, key[k] - NEIGHBOUR_GAP, side="right") - 1
-    kr_ = np.searchsorted(key, key[k] + NEIGHBOUR_GAP, side="left")
-    has_l = (kl_ >= 0) & (pid[np.maximum(kl_, 0)] == pid[k])
-    has_r = (kr_ < k_n) & (pid[np.minimum(kr_, k_n - 1)] == pid[k])
-    kl_, kr_ = np.clip(kl_, 0, k_n - 1), np.clip(kr_, 0, k_n - 1)
-    # Is the pair smooth all the way to the neighbour: no event of either word in between?
-    c1 = np.concatenate([np.zeros((1, NW), dtype=int), np.cumsum(flags[0], axis=0)])
-    c2 = np.concatenate([np.zeros((1, NW), dtype=int), np.cumsum(flags[1], axis=0)])
-    ok_l = has_l & (c1[k, w1] == c1[kl_, w1]) & (c2[k, w2] == c2[kl_, w2])
-    ok_r = has_r & (c1[kr_, w1] == c1[k, w1]) & (c2[kr_, w2] == c2[k, w2])
-    left = np.where(ok_l, l1[kl_, w1] + l2[kl_, w2], np.inf)
-    right = np.where(ok_r, l1[kr_, w1] + l2[kr_, w2], np.inf)
-    cand = np.isfinite(f) & (f <= left) & (f <= right) & (np.isfinite(left) | np.isfinite(right))
-    # The parabola through the three knots (where both neighbours exist) bounds the dip.
-    ha = alpha[k] - alpha[kl_]
-    hb = alpha[kr_] - alpha[k]
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        sa = (f - left) / ha  # slope on the left (<= 0)
-        sb = (right - f) / hb  # slope on the right (>= 0)
-        curv = 2.0 * (sb - sa) / (ha + hb)
-        dip = np.where(np.isfinite(curv) & (curv > 0), np.maximum(sa * sa, sb * sb) / (2 * curv),
-                       np.inf)
-    best = np.full(ts.size, np.inf)
-    np.minimum.at(best, pid, total)
-    bound = best[pid[k]]
-    with np.errstate(invalid="ignore"):
-        cand &= f - 2.0 * dip <= bound + 1e-9 * (1.0 + np.abs(bound))
-    sel = np.flatnonzero(cand)
-    k, w1, w2, left, right = k[sel], w1[sel], w2[sel], left[sel], right[sel]
-    if k.size == 0:
-        return np.zeros(0, dtype=int), np.zeros(0)
-    kl = np.where(np.isfinite(left), kl_[sel], k)
-    kr = np.where(np.isfinite(right), kr_[sel], k)
-    bpid = pid[k]
-
-    def dfun(x, idx):
-        t1, t2, _, _ = ts.tables(bpid[idx], x)
-        e1, e2 = ts.derivatives(bpid[idx], x, t1, t2, w1[idx], w2[idx])
-        return e1 + e2
-
-    m = k.size
-    three = dfun(np.concatenate([alpha[kl], alpha[k], alpha[kr]]), np.tile(np.arange(m), 3))
-    dl, dm, dr = three[:m], three[m:2 * m], three[2 * m:]
-    go_right = (dm < 0) & (dr > 0) & (kr > k)
-    go_left = ~go_right & (dm > 0) & (dl < 0) & (kl < k)
-    lo = np.where(go_right, alpha[k], alpha[kl])
-    hi = np.where(go_right, alpha[kr], alpha[k])
-    flo = np.where(go_right, dm, dl)
-    fhi = np.where(go_right, dr, dm)
-    use = go_right | go_left
-    if not use.any():
-        return np.zeros(0, dtype=int), np.zeros(0)
-    sel = np.flatnonzero(use)
-    w1, w2, bpid = w1[sel], w2[sel], bpid[sel]
-    # A heading error e costs ~L'' e^2 / 2 in length: 1e-12 is far below the last digit.
-    root = illinois(dfun, lo[sel], hi[sel], flo[sel], fhi[sel], xtol=1e-12)[0]
-    return bpid, root
 
 
 def word_changes(ts: TourSet, pid, alpha, l1, l2, flags):
@@ -560,9 +776,11 @@ def word_changes(ts: TourSet, pid, alpha, l1, l2, flags):
     return pid[j], leg, wb, root
 
 
+
 @dataclass
 class Analysis:
-    """Everything the solvers and the breakpoint report need, for all problems."""
+    """Everything the breakpoint report needs, for one problem: the knots with both legs'
+    tables and lengths, the events, and which knot intervals straddle an event of a word."""
 
     pid: np.ndarray
     alpha: np.ndarray
@@ -575,63 +793,40 @@ class Analysis:
     total: np.ndarray
 
 
-def analyse(ts: TourSet, grid: int) -> Analysis:
-    knots, ev = find_events(ts, grid)
-    pid, alpha, t1, t2 = knots.pid, knots.alpha, knots.t1, knots.t2
+def _analysis(ts: TourSet, kal, ktab, ev) -> Analysis:
+    pid = np.zeros(kal.shape[0], dtype=np.int64)
+    t1, t2 = ktab[:, 0], ktab[:, 1]
     l1, l2 = ts.lengths(pid, t1), ts.lengths(pid, t2)
-    flags = interval_flags(pid, alpha, ev)
-    total = l1.min(axis=1) + l2.min(axis=1) + ts.approach[pid] + ts.depart[pid]
-    return Analysis(pid, alpha, ev, t1, t2, l1, l2, flags, total)
+    events = Events(np.zeros(ev.shape[0], dtype=np.int64), *(ev[:, i].astype(np.int64)
+                    for i in (1, 2, 0, 3)), ev[:, 4].copy(), ev[:, 5].copy())
+    flags = interval_flags(pid, kal, events)
+    total = l1.min(axis=1) + l2.min(axis=1) + (ts.approach[0] + ts.depart[0])
+    return Analysis(pid, kal, events, t1, t2, l1, l2, flags, total)
 
 
-#: Problems solved together by :func:`solve_exact` (the knot keys rely on this bound).
-CHUNK_PROBLEMS = 256
-
-
-def solve_exact(ts: TourSet, grid: int = 128):
+def solve_exact(ts: TourSet, grid: int = 128, analysis: bool = False):
     """Best heading of every problem: (alpha, total length, is_breakpoint, analysis).
 
-    Problems are solved CHUNK_PROBLEMS at a time (the analysis returned is the last chunk's).
+    ``alpha`` is NaN (and the total inf) where no tour exists. For a one-problem set, when
+    asked, ``analysis`` is a function giving the :class:`Analysis` (knots and events, for the
+    breakpoint report), else None.
     """
-    if ts.size <= CHUNK_PROBLEMS:
-        return _solve_exact_chunk(ts, grid)
-    parts = []
-    for lo in range(0, ts.size, CHUNK_PROBLEMS):
-        sub = ts.take(slice(lo, lo + CHUNK_PROBLEMS))
-        parts.append(_solve_exact_chunk(sub, grid))
-        ts.evaluations[lo:lo + CHUNK_PROBLEMS] = sub.evaluations
-    return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
-            np.concatenate([p[2] for p in parts]), parts[-1][3])
+    rows = ts._rows()
+    if analysis:
+        if ts.size != 1:
+            raise ValueError("analysis is for a one-problem set")
+        a, t, e, n, kal, ktab, ev = _solve(rows[0], ts.allowed[0], int(grid), True)
+        ts.evaluations[0] += n
+        return (np.array([a]), np.array([t]), np.array([e]),
+                partial(_analysis, ts, kal, ktab, ev))
+    alpha = np.empty(ts.size)
+    total = np.empty(ts.size)
+    at_event = np.zeros(ts.size, dtype=np.bool_)
+    _solve_many(rows, np.ascontiguousarray(ts.allowed), int(grid), alpha, total, at_event,
+                ts.evaluations)
+    return alpha, total, at_event, None
 
 
-def _solve_exact_chunk(ts: TourSet, grid: int):
-    an = analyse(ts, grid)
-    rpid, roots = stationary_points(ts, an.pid, an.alpha, an.l1, an.l2, an.flags, an.total)
-    if roots.size:
-        t1, t2, _, _ = ts.tables(rpid, roots)
-        rtotal = ts.totals(rpid, t1, t2)
-    else:
-        rtotal = np.zeros(0)
-    is_event_side = np.zeros(an.alpha.shape, dtype=bool)
-    if an.events.lo.size:
-        key = an.pid * 8.0 + an.alpha
-        sides = np.concatenate([an.events.pid * 8.0 + an.events.lo,
-                                an.events.pid * 8.0 + an.events.hi])
-        is_event_side = np.isin(key, sides)
-    cpid = np.concatenate([an.pid, rpid])
-    calpha = np.concatenate([an.alpha, roots])
-    ctotal = np.concatenate([an.total, rtotal])
-    ckind = np.concatenate([is_event_side, np.zeros(roots.shape, dtype=bool)])
-    ctotal = np.where(ts.inside(cpid, calpha), ctotal, np.inf)
-    # Per problem, the smallest total; among equals prefer a stationary root.
-    order = np.lexsort((ckind, ctotal, cpid))
-    first = np.ones(order.shape, dtype=bool)
-    first[1:] = cpid[order][1:] != cpid[order][:-1]
-    best = order[first]
-    alpha = np.full(ts.size, np.nan)
-    total = np.full(ts.size, np.inf)
-    kind = np.zeros(ts.size, dtype=bool)
-    alpha[cpid[best]] = calpha[best] % TWO_PI
-    total[cpid[best]] = ctotal[best]
-    kind[cpid[best]] = ckind[best]
-    return alpha, total, kind, an
+def analyse(ts: TourSet, grid: int) -> Analysis:
+    """Knots and events of a one-problem set (see :func:`solve_exact`)."""
+    return solve_exact(ts, grid, analysis=True)[3]()
