@@ -1,15 +1,18 @@
 """The compiled kernel: every word of one pair of states, and the flight of one segment.
 
 This is the one implementation of the geometry. The scalar functions (``pair_table``,
-``advance``, ``costate``) are compiled by Numba and called per pair, either from the array
-drivers below (which :mod:`dubtour.dubins` and :mod:`dubtour.motion` wrap for NumPy users) or
-directly from the compiled touring solver (:mod:`dubtour.tour_exact`), which evaluates a few
+``pair_shortest``, ``advance``, ``costate``) are compiled by Numba and called per pair, either
+from the array drivers below (which :mod:`dubtour.dubins` and :mod:`dubtour.motion` wrap for
+NumPy users) or directly from compiled code such as the touring solver, which evaluates a few
 hundred headings per problem and cannot afford a NumPy call for each.
 
 Each word is solved in the normalised frame of Shkel & Lumelsky / Walker: the start is moved
 to the origin, the line to the goal is the x axis and lengths are divided by the radius, so a
 pair of states becomes (d, a, b), and each word has a closed form for its three normalised
-segment lengths (t, p, q); the path length is r (t + p + q).
+segment lengths (t, p, q); the path length is r (t + p + q). Every step of those closed forms
+is one small function below (the frame, the straights, the existence margins, each word's
+direction and segments), which the full table (:func:`pair_table_sc`) and the pruned shortest
+length (:func:`pair_shortest_sc`) both call, so the two give the same bits.
 
 Numba compiles each function on its first call and caches the machine code on disk
 (``cache=True``), so only the first run after an install pays for the compilation.
@@ -21,6 +24,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from .words import CURVATURE
 
 TWO_PI = 2.0 * math.pi
 _INV_TWO_PI = 1.0 / TWO_PI
@@ -39,11 +44,20 @@ TANGENT_CLAMP = 1e-11
 
 LSL, RSR, LSR, RSL, RLR, LRL = range(6)
 NWORDS = 6
-#: Curvature sign of each segment of each word (+1 left, 0 straight, -1 right).
-CURVATURE = np.array([[1, 0, 1], [-1, 0, -1], [1, 0, -1], [-1, 0, 1], [-1, 1, -1], [1, -1, 1]],
-                     dtype=np.float64)
+
+# Lower bounds on a word's normalised length (pair_shortest_sc) are made safe against the
+# kernel's own rounding and snapping: a turn sum is bounded by its residue mod 2 pi less
+# _SLACK radians (more than the two WRAP_SNAP snaps of t and q plus the rounding of headings
+# up to ~1e5 rad), and the bound is shrunk by _SHRINK (more than the rounding of t + p + q).
+_SLACK = 1e-9
+_SLACK_PER_RAD = 4e-15
+_SHRINK = 1.0 - 1e-15
+_PI_LOW = math.pi - 1e-9  # a CCC middle arc is 2 pi - acos(c) >= pi (or empty: c = 1)
 
 _OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
+# Functions that take arrays are inlined by Numba into their callers: a compiled call that
+# passes an array costs two atomic reference-count updates per array.
+_INLINE = dict(_OPTS, inline="always")
 
 
 @njit(**_OPTS)
@@ -53,79 +67,19 @@ def mod2pi(x: float) -> float:
     The turns are counted on x + WRAP_SNAP, so a value a hair below a full turn gets one turn
     more and its (tiny negative) remainder is clamped to 0. NaN stays NaN.
     """
-    out = x - math.floor((x + WRAP_SNAP) * _INV_TWO_PI) * TWO_PI
+    out = x - np.floor((x + WRAP_SNAP) * _INV_TWO_PI) * TWO_PI
     if out < 0.0:
         out = 0.0
     return out
 
 
-@njit(**_OPTS)
-def _nan_row(tab, w):
-    tab[w, 0] = tab[w, 1] = tab[w, 2] = math.nan
-
+# ---- the pieces of the closed forms, shared by the table and the pruned minimum ----
 
 @njit(**_OPTS)
-def _mixed(sign, p2, h0, h1, x, y, ux, uy, tab, w):
-    """LSR (sign = +1) or RSL (sign = -1) from its p^2 into row ``w`` of ``tab``.
-
-    In the frame, the straight's direction is atan2(y, x) + sign atan2(2, p) with
-    (x, y) = (d + sign ds, -sign cs); the two angles are added as vectors, and the frame's
-    rotation (ux, uy) too, so that it costs one atan2 (the slow call here), not three.
-    """
-    if p2 + EXIST_TOL < 0.0:  # the circles overlap: no common tangent of this kind
-        _nan_row(tab, w)
-        return
-    pp = p2 if p2 > 0.0 else 0.0
-    if pp < TANGENT_CLAMP:
-        pp = 0.0
-    p = math.sqrt(pp)
-    fx = x * p - sign * 2.0 * y
-    fy = y * p + sign * 2.0 * x
-    theta = math.atan2(fx * uy + fy * ux, fx * ux - fy * uy)
-    if sign > 0:
-        tab[w, 0] = mod2pi(theta - h0)
-        tab[w, 2] = mod2pi(theta - h1)
-    else:
-        tab[w, 0] = mod2pi(h0 - theta)
-        tab[w, 2] = mod2pi(h1 - theta)
-    tab[w, 1] = p
-
-
-@njit(**_OPTS)
-def _ccc(c, u, ab, tab, w):
-    """RLR or LRL into row ``w`` of ``tab`` from the cosine ``c`` of its middle arc.
-
-    ``u`` is the first turn before wrapping of the same-side CSC word (RSR for RLR, LSL for
-    LRL: they share the angle), ``ab`` is h0 - h1 for RLR and h1 - h0 for LRL. The middle arc
-    is the one longer than pi (Dubins: a shorter middle arc is never optimal), 2 pi - acos(c).
-    """
-    if abs(c) > 1.0 + EXIST_TOL:  # end circles more than four radii apart
-        _nan_row(tab, w)
-        return
-    pc = min(max(c, -1.0), 1.0)
-    if pc < TANGENT_CLAMP - 1.0:
-        pc = -1.0  # a middle arc of exactly pi, not acos of a rounding error
-    # 2 pi - acos lies in [pi, 2 pi]; a full turn (c = 1) is the empty arc
-    p = 0.0 if pc >= 1.0 else TWO_PI - math.acos(pc)
-    t = mod2pi(u + 0.5 * p)
-    tab[w, 0] = t
-    tab[w, 1] = p
-    tab[w, 2] = mod2pi(ab - t + p)
-
-
-@njit(**_OPTS)
-def pair_table_sc(x0, y0, h0, c0, s0, x1, y1, h1, c1, s1, r, allowed, tab, margin):
-    """Normalised (t, p, q) of the six words into ``tab`` (6, 3), NaN rows for absent words
-    or words not ``allowed`` (6 booleans), and each word's existence margin into ``margin``
-    (6,): >= 0 where it exists (inf for LSL and RSR, p^2 for LSR and RSL, 1 - |cos| of the
-    middle arc for RLR and LRL; the kernel accepts down to -EXIST_TOL).
-
-    ``c0, s0`` and ``c1, s1`` are the cosines and sines of the headings ``h0`` and ``h1``:
-    a caller that keeps one end fixed (the touring solver) computes them once. The frame's
-    angles a = h0 - th and b = h1 - th (th the direction to the goal) are never formed:
-    their sines and cosines come from products, and every direction is found directly in
-    the world, so no atan2 is spent on th.
-    """
+def _frame(x0, y0, c0, s0, x1, y1, c1, s1, r):
+    """(d, ux, uy, ca, sa, cb, sb): distance in radii, unit vector to the goal, and the
+    cosines and sines of the frame's angles a = h0 - th and b = h1 - th (th the direction to
+    the goal), from products: no atan2 is spent on th."""
     dx = x1 - x0
     dy = y1 - y0
     dist = math.sqrt(dx * dx + dy * dy)
@@ -135,74 +89,363 @@ def pair_table_sc(x0, y0, h0, c0, s0, x1, y1, h1, c1, s1, r, allowed, tab, margi
     else:  # coincident positions: any frame will do, take th = 0
         ux = 1.0
         uy = 0.0
-    d = dist / r
-    ca = c0 * ux + s0 * uy
-    sa = s0 * ux - c0 * uy
-    cb = c1 * ux + s1 * uy
-    sb = s1 * ux - c1 * uy
-    cab = ca * cb + sa * sb
-    d2 = d * d
-    dm = sa - sb
-    y = cb - ca
-    # LSL and RSR: (d +- dm, +-y) joins the two left (right) circles, in radii; its length is
-    # the straight, exact to rounding even where the circles coincide. Coincident circles
-    # leave the direction to rounding noise: take the start heading (one arc, t = 0).
-    tl = d + dm
-    pl = math.sqrt(tl * tl + y * y)
-    thl = h0 if pl < COINCIDE else math.atan2(tl * uy + y * ux, tl * ux - y * uy)
-    tr = d - dm
-    pr = math.sqrt(tr * tr + y * y)
-    thr = h0 if pr < COINCIDE else math.atan2(tr * uy - y * ux, tr * ux + y * uy)
-    u_l = thl - h0
-    u_r = h0 - thr
-    if allowed[LSL]:
-        tab[LSL, 0] = mod2pi(u_l)
-        tab[LSL, 1] = pl
-        tab[LSL, 2] = mod2pi(h1 - thl)
-    else:
-        _nan_row(tab, LSL)
-    if allowed[RSR]:
-        tab[RSR, 0] = mod2pi(u_r)
-        tab[RSR, 1] = pr
-        tab[RSR, 2] = mod2pi(thr - h1)
-    else:
-        _nan_row(tab, RSR)
-    ds = sa + sb
-    cs = ca + cb
-    y2 = 2.0 * d * ds
-    mixed = d2 - 2.0 + 2.0 * cab
-    margin[LSL] = margin[RSR] = math.inf
-    margin[LSR] = mixed + y2
-    margin[RSL] = mixed - y2
-    if allowed[LSR]:
-        _mixed(1.0, margin[LSR], h0, h1, d + ds, -cs, ux, uy, tab, LSR)
-    else:
-        _nan_row(tab, LSR)
-    if allowed[RSL]:
-        _mixed(-1.0, margin[RSL], h0, h1, d - ds, cs, ux, uy, tab, RSL)
-    else:
-        _nan_row(tab, RSL)
-    ccc = 6.0 - d2 + 2.0 * cab
-    x2 = 2.0 * d * dm
-    c_rlr = (ccc + x2) * 0.125
-    c_lrl = (ccc - x2) * 0.125
-    margin[RLR] = 1.0 - abs(c_rlr)
-    margin[LRL] = 1.0 - abs(c_lrl)
-    if allowed[RLR]:
-        _ccc(c_rlr, u_r, h0 - h1, tab, RLR)
-    else:
-        _nan_row(tab, RLR)
-    if allowed[LRL]:
-        _ccc(c_lrl, u_l, h1 - h0, tab, LRL)
-    else:
-        _nan_row(tab, LRL)
+    return (dist / r, ux, uy, c0 * ux + s0 * uy, s0 * ux - c0 * uy, c1 * ux + s1 * uy,
+            s1 * ux - c1 * uy)
 
 
 @njit(**_OPTS)
+def _straights(d, ca, sa, cb, sb):
+    """(tl, tr, y, pl, pr): (tl, y) joins the two left turning circles, (tr, -y) the two right
+    ones, in radii; their lengths pl and pr are LSL's and RSR's straights, exact to rounding
+    even where the circles coincide."""
+    dm = sa - sb
+    y = cb - ca
+    tl = d + dm
+    tr = d - dm
+    return tl, tr, y, math.sqrt(tl * tl + y * y), math.sqrt(tr * tr + y * y)
+
+
+@njit(**_OPTS)
+def _exist(d, ca, sa, cb, sb):
+    """(p^2 of LSR, p^2 of RSL, cos of RLR's middle arc, cos of LRL's): the existence
+    quantities, which cost no transcendental call."""
+    cab = ca * cb + sa * sb
+    d2 = d * d
+    y2 = 2.0 * d * (sa + sb)
+    mixed = d2 - 2.0 + 2.0 * cab
+    ccc = 6.0 - d2 + 2.0 * cab
+    x2 = 2.0 * d * (sa - sb)
+    return mixed + y2, mixed - y2, (ccc + x2) * 0.125, (ccc - x2) * 0.125
+
+
+@njit(**_OPTS)
+def _rotate(fx, fy, ux, uy):
+    """(y, x) of the frame's vector (fx, fy) in the world, for atan2."""
+    return fx * uy + fy * ux, fx * ux - fy * uy
+
+
+@njit(**_OPTS)
+def _same_dir(tx, ty, p, h0, ux, uy, atan2):
+    """World direction of the straight of LSL ((tx, ty) = (tl, y), p = pl) or RSR ((tr, -y),
+    pr), by ``atan2`` (math.atan2, or _atan2_low for a bound). Coincident circles leave it to
+    rounding noise: take the start heading (one arc, t = 0)."""
+    if p < COINCIDE:
+        return h0
+    vy, vx = _rotate(tx, ty, ux, uy)
+    return atan2(vy, vx)
+
+
+@njit(**_OPTS)
+def _same(sign, theta, p, h0, h1):
+    """(t, p, q) of LSL (sign = +1) or RSR (sign = -1) from its straight's direction."""
+    if sign > 0:
+        return mod2pi(theta - h0), p, mod2pi(h1 - theta)
+    return mod2pi(h0 - theta), p, mod2pi(theta - h1)
+
+
+@njit(**_OPTS)
+def _mixed_p(p2):
+    """The straight of LSR or RSL from its p^2; NaN where the word is absent (the circles
+    overlap: no common tangent of this kind)."""
+    if p2 + EXIST_TOL < 0.0:
+        return math.nan
+    pp = p2 if p2 > 0.0 else 0.0
+    if pp < TANGENT_CLAMP:
+        pp = 0.0
+    return math.sqrt(pp)
+
+
+@njit(**_OPTS)
+def _mixed_dir(sign, p, d, ca, sa, cb, sb, ux, uy, atan2):
+    """World direction of the straight of LSR (sign = +1) or RSL (sign = -1), whose length
+    is ``p`` (not NaN), by ``atan2`` (as in _same_dir).
+
+    In the frame, the direction is atan2(y, x) + sign atan2(2, p) with
+    (x, y) = (d + sign (sa + sb), -sign (ca + cb)); the two angles are added as vectors, and
+    the frame's rotation (ux, uy) too, so that it costs one atan2 (the slow call here).
+    """
+    x = d + sign * (sa + sb)
+    y = -sign * (ca + cb)
+    vy, vx = _rotate(x * p - sign * 2.0 * y, y * p + sign * 2.0 * x, ux, uy)
+    return atan2(vy, vx)
+
+
+@njit(**_OPTS)
+def _mixed(sign, theta, p, h0, h1):
+    """(t, p, q) of LSR (sign = +1) or RSL (sign = -1) from its straight's direction."""
+    if sign > 0:
+        return mod2pi(theta - h0), p, mod2pi(theta - h1)
+    return mod2pi(h0 - theta), p, mod2pi(h1 - theta)
+
+
+@njit(**_OPTS)
+def _ccc_p(c):
+    """The middle arc of RLR or LRL from its cosine ``c``; NaN where the word is absent (end
+    circles more than four radii apart).
+
+    It is the arc longer than pi (Dubins: a shorter middle arc is never optimal),
+    2 pi - acos(c), in [pi, 2 pi]; a full turn (c = 1) is the empty arc.
+    """
+    if abs(c) > 1.0 + EXIST_TOL:
+        return math.nan
+    pc = min(max(c, -1.0), 1.0)
+    if pc < TANGENT_CLAMP - 1.0:
+        pc = -1.0  # a middle arc of exactly pi, not acos of a rounding error
+    return 0.0 if pc >= 1.0 else TWO_PI - math.acos(pc)
+
+
+@njit(**_OPTS)
+def _ccc(p, u, ab):
+    """(t, p, q) of RLR or LRL from its middle arc ``p``. ``u`` is the first turn before
+    wrapping of the same-side CSC word (RSR for RLR, LSL for LRL: they share the angle),
+    ``ab`` is h0 - h1 for RLR and h1 - h0 for LRL."""
+    t = mod2pi(u + 0.5 * p)
+    return t, p, mod2pi(ab - t + p)
+
+
+@njit(**_INLINE)
+def _row(tab, w, t, p, q):
+    tab[w, 0] = t
+    tab[w, 1] = p
+    tab[w, 2] = q
+
+
+@njit(**_INLINE)
+def _nan_row(tab, w):
+    tab[w, 0] = tab[w, 1] = tab[w, 2] = math.nan
+
+
+# ---- one pair ----
+
+@njit(**_INLINE)
+def pair_margins_sc(x0, y0, c0, s0, x1, y1, c1, s1, r, margin):
+    """Each word's existence margin into ``margin`` (6,): >= 0 where it exists (inf for LSL
+    and RSR, p^2 for LSR and RSL, 1 - |cos| of the middle arc for RLR and LRL; the kernel
+    accepts down to -EXIST_TOL)."""
+    d, ux, uy, ca, sa, cb, sb = _frame(x0, y0, c0, s0, x1, y1, c1, s1, r)
+    m_lsr, m_rsl, c_rlr, c_lrl = _exist(d, ca, sa, cb, sb)
+    margin[LSL] = margin[RSR] = math.inf
+    margin[LSR] = m_lsr
+    margin[RSL] = m_rsl
+    margin[RLR] = 1.0 - abs(c_rlr)
+    margin[LRL] = 1.0 - abs(c_lrl)
+
+
+@njit(**_INLINE)
+def pair_table_sc(x0, y0, h0, c0, s0, x1, y1, h1, c1, s1, r, allowed, tab, margin):
+    """Normalised (t, p, q) of the six words into ``tab`` (6, 3), NaN rows for absent words
+    or words not ``allowed`` (6 booleans), and each word's existence margin into ``margin``
+    (6,), as :func:`pair_margins_sc`.
+
+    ``c0, s0`` and ``c1, s1`` are the cosines and sines of the headings ``h0`` and ``h1``:
+    a caller that keeps one end fixed (the touring solver) computes them once.
+    """
+    d, ux, uy, ca, sa, cb, sb = _frame(x0, y0, c0, s0, x1, y1, c1, s1, r)
+    tl, tr, y, pl, pr = _straights(d, ca, sa, cb, sb)
+    m_lsr, m_rsl, c_rlr, c_lrl = _exist(d, ca, sa, cb, sb)
+    margin[LSL] = margin[RSR] = math.inf
+    margin[LSR] = m_lsr
+    margin[RSL] = m_rsl
+    margin[RLR] = 1.0 - abs(c_rlr)
+    margin[LRL] = 1.0 - abs(c_lrl)
+    if allowed[LSL] or allowed[LRL]:
+        thl = _same_dir(tl, y, pl, h0, ux, uy, math.atan2)
+        if allowed[LSL]:
+            t, p, q = _same(1.0, thl, pl, h0, h1)
+            _row(tab, LSL, t, p, q)
+        else:
+            _nan_row(tab, LSL)
+        p = _ccc_p(c_lrl) if allowed[LRL] else math.nan
+        if math.isnan(p):
+            _nan_row(tab, LRL)
+        else:
+            t, p, q = _ccc(p, thl - h0, h1 - h0)
+            _row(tab, LRL, t, p, q)
+    else:
+        _nan_row(tab, LSL)
+        _nan_row(tab, LRL)
+    if allowed[RSR] or allowed[RLR]:
+        thr = _same_dir(tr, -y, pr, h0, ux, uy, math.atan2)
+        if allowed[RSR]:
+            t, p, q = _same(-1.0, thr, pr, h0, h1)
+            _row(tab, RSR, t, p, q)
+        else:
+            _nan_row(tab, RSR)
+        p = _ccc_p(c_rlr) if allowed[RLR] else math.nan
+        if math.isnan(p):
+            _nan_row(tab, RLR)
+        else:
+            t, p, q = _ccc(p, h0 - thr, h0 - h1)
+            _row(tab, RLR, t, p, q)
+    else:
+        _nan_row(tab, RSR)
+        _nan_row(tab, RLR)
+    p = _mixed_p(m_lsr) if allowed[LSR] else math.nan
+    if math.isnan(p):
+        _nan_row(tab, LSR)
+    else:
+        theta = _mixed_dir(1.0, p, d, ca, sa, cb, sb, ux, uy, math.atan2)
+        t, p, q = _mixed(1.0, theta, p, h0, h1)
+        _row(tab, LSR, t, p, q)
+    p = _mixed_p(m_rsl) if allowed[RSL] else math.nan
+    if math.isnan(p):
+        _nan_row(tab, RSL)
+    else:
+        theta = _mixed_dir(-1.0, p, d, ca, sa, cb, sb, ux, uy, math.atan2)
+        t, p, q = _mixed(-1.0, theta, p, h0, h1)
+        _row(tab, RSL, t, p, q)
+
+
+@njit(**_INLINE)
 def pair_table(x0, y0, h0, x1, y1, h1, r, allowed, tab, margin):
     """:func:`pair_table_sc` for headings given as angles only."""
     pair_table_sc(x0, y0, h0, math.cos(h0), math.sin(h0), x1, y1, h1, math.cos(h1),
                   math.sin(h1), r, allowed, tab, margin)
+
+
+# ---- lower bounds for the pruned minimum ----
+# pair_shortest_sc bounds every word from below by its t + p + q with each angle replaced by a
+# cheap approximation less its error bound, solves the word of least bound exactly, and stops
+# when no other bound is below the best length: the approximations decide only what is solved,
+# never what is returned. Their coefficients are least-squares fits made for this file; the
+# errors below are bounds with a margin of five or more over the largest error measured on
+# 10^7 points (atan on [0, 1]: 1.7e-6; acos on [0, 1]: 6.4e-7).
+_ATAN_ERR = 1e-5
+_ACOS_ERR = 5e-6
+_HALF_PI = 0.5 * math.pi
+
+
+@njit(**_OPTS)
+def _atan2_low(y, x):
+    """atan2(y, x) to within _ATAN_ERR (NaN for the zero vector): odd polynomial of degree 11
+    in min/max of |x|, |y|, then the octant."""
+    ax = abs(x)
+    ay = abs(y)
+    a = min(ax, ay) / max(ax, ay)
+    s = a * a
+    r = a * (0.9999772208550559 + s * (-0.3326228445215216 + s * (0.19354041774325845 + s * (
+        -0.11642650559588 + s * (0.05264732635668964 + s * -0.01171911368149939)))))
+    r = _HALF_PI - r if ay > ax else r
+    r = math.pi - r if x < 0.0 else r
+    return -r if y < 0.0 else r
+
+
+@njit(**_OPTS)
+def _acos_low(x):
+    """acos(x) to within _ACOS_ERR for x in [-1, 1]: sqrt(1 - |x|) times a quintic."""
+    ax = abs(x)
+    r = math.sqrt(1.0 - ax) * (1.5707956893999624 + ax * (-0.21454280952951105 + ax * (
+        0.08817098356870674 + ax * (-0.04592699918030524 + ax * (0.02061976099289839
+                                                                 + ax * -0.004911038860985685)))))
+    return math.pi - r if x < 0.0 else r
+
+
+@njit(**_OPTS)
+def _turn_low(x, err):
+    """A lower bound on mod2pi(z) for any z within ``err`` of ``x``: 0 where that could wrap
+    or snap (or x is NaN), else mod2pi(x) - err."""
+    m = mod2pi(x)
+    ok = (m >= err) & (m <= TWO_PI - 2.0 * err)  # a select, not a branch
+    return m - err if ok else 0.0
+
+
+@njit(**_OPTS)
+def _csc_low(p, theta, sign_t, sign_q, h0, h1, err):
+    """Lower bound on t + p + q of a CSC word whose straight has direction ~``theta``: t is
+    mod2pi(sign_t (theta - h0)), q is mod2pi(sign_q (theta - h1))."""
+    return (p + _turn_low(sign_t * (theta - h0), err)
+            + _turn_low(sign_q * (theta - h1), err)) * _SHRINK
+
+
+@njit(**_INLINE)
+def _ccc_low(c, u, ab, err):
+    """Lower bound on t + p + q of a CCC word from the cosine ``c`` of its middle arc (inf
+    where the word is absent, as in _ccc_p) and ``u``, its first turn before wrapping, to
+    within ``err``."""
+    if abs(c) > 1.0 + EXIST_TOL:
+        return math.inf
+    pc = min(max(c, -1.0), 1.0)
+    if pc < TANGENT_CLAMP - 1.0:
+        pc = -1.0
+    p = 0.0 if pc >= 1.0 else TWO_PI - _acos_low(pc)
+    e = err + 0.5 * _ACOS_ERR
+    return (p - _ACOS_ERR + _turn_low(u + 0.5 * p, e) + _turn_low(ab - u + 0.5 * p, e)) * _SHRINK
+
+
+@njit(**_INLINE)
+def pair_shortest_sc(x0, y0, h0, c0, s0, x1, y1, h1, c1, s1, r, allowed, bound):
+    """Shortest normalised length over the ``allowed`` words (inf if none): the minimum of the
+    sums t + p + q of :func:`pair_table_sc`, bit for bit, at a fraction of its cost.
+
+    Each word first gets a lower bound (into ``bound``, 6 floats of scratch), its t + p + q
+    with the atan2 and acos replaced by cheap approximations (_atan2_low, _acos_low) less
+    their error bounds, and less the slack of the kernel's rounding and snapping (_SLACK).
+    The words are then solved exactly in increasing order of their bounds, until the next
+    bound is no less than the best length found: the words left cannot be shorter. So a
+    skipped word is never shorter than the result, which is the table's minimum exactly;
+    since the bounds are within ~1e-5 of the lengths, nearly always one word is solved.
+    """
+    d, ux, uy, ca, sa, cb, sb = _frame(x0, y0, c0, s0, x1, y1, c1, s1, r)
+    tl, tr, y, pl, pr = _straights(d, ca, sa, cb, sb)
+    m_lsr, m_rsl, c_rlr, c_lrl = _exist(d, ca, sa, cb, sb)
+    err = _ATAN_ERR + _SLACK + _SLACK_PER_RAD * (abs(h0) + abs(h1))
+    inf = math.inf
+    # the straights' directions, approximately (the same vectors as in _same_dir, _mixed)
+    al = _same_dir(tl, y, pl, h0, ux, uy, _atan2_low)
+    ar = _same_dir(tr, -y, pr, h0, ux, uy, _atan2_low)
+    bound[LSL] = _csc_low(pl, al, 1.0, -1.0, h0, h1, err) if allowed[LSL] else inf
+    bound[RSR] = _csc_low(pr, ar, -1.0, 1.0, h0, h1, err) if allowed[RSR] else inf
+    p_lsr = _mixed_p(m_lsr) if allowed[LSR] else math.nan
+    if math.isnan(p_lsr):
+        bound[LSR] = inf
+    else:
+        theta = _mixed_dir(1.0, p_lsr, d, ca, sa, cb, sb, ux, uy, _atan2_low)
+        bound[LSR] = _csc_low(p_lsr, theta, 1.0, 1.0, h0, h1, err)
+    p_rsl = _mixed_p(m_rsl) if allowed[RSL] else math.nan
+    if math.isnan(p_rsl):
+        bound[RSL] = inf
+    else:
+        theta = _mixed_dir(-1.0, p_rsl, d, ca, sa, cb, sb, ux, uy, _atan2_low)
+        bound[RSL] = _csc_low(p_rsl, theta, -1.0, -1.0, h0, h1, err)
+    bound[RLR] = _ccc_low(c_rlr, h0 - ar, h0 - h1, err) if allowed[RLR] else inf
+    bound[LRL] = _ccc_low(c_lrl, al - h0, h1 - h0, err) if allowed[LRL] else inf
+    best = inf
+    while True:
+        w = 0
+        low = bound[0]
+        for i in range(1, NWORDS):  # selects, not branches
+            less = bound[i] < low
+            w = i if less else w
+            low = bound[i] if less else low
+        if not low < best:  # the words left cannot win (inf: none left)
+            break
+        bound[w] = inf
+        if w == LSL:
+            t, p, q = _same(1.0, _same_dir(tl, y, pl, h0, ux, uy, math.atan2), pl, h0, h1)
+        elif w == RSR:
+            t, p, q = _same(-1.0, _same_dir(tr, -y, pr, h0, ux, uy, math.atan2), pr, h0, h1)
+        elif w == LSR:
+            theta = _mixed_dir(1.0, p_lsr, d, ca, sa, cb, sb, ux, uy, math.atan2)
+            t, p, q = _mixed(1.0, theta, p_lsr, h0, h1)
+        elif w == RSL:
+            theta = _mixed_dir(-1.0, p_rsl, d, ca, sa, cb, sb, ux, uy, math.atan2)
+            t, p, q = _mixed(-1.0, theta, p_rsl, h0, h1)
+        elif w == RLR:
+            thr = _same_dir(tr, -y, pr, h0, ux, uy, math.atan2)
+            t, p, q = _ccc(_ccc_p(c_rlr), h0 - thr, h0 - h1)
+        else:
+            thl = _same_dir(tl, y, pl, h0, ux, uy, math.atan2)
+            t, p, q = _ccc(_ccc_p(c_lrl), thl - h0, h1 - h0)
+        s = t + p + q
+        best = s if s < best else best
+    return best
+
+
+@njit(**_INLINE)
+def pair_shortest(x0, y0, h0, x1, y1, h1, r, allowed, bound):
+    """:func:`pair_shortest_sc` for headings given as angles only."""
+    return pair_shortest_sc(x0, y0, h0, math.cos(h0), math.sin(h0), x1, y1, h1, math.cos(h1),
+                            math.sin(h1), r, allowed, bound)
 
 
 @njit(**_OPTS)
@@ -247,30 +490,53 @@ def costate(x0, y0, h0, w, t, p, q, r):
 
 
 # ---- array drivers: one loop over the pairs, for the NumPy-facing API ----
+# q0 and q1 are (n, 3) or (1, 3), r is (n,) or (1,): an array of one row is used for every
+# pair (broadcasting without a copy). Results go straight into the caller's arrays.
+
+@njit(**_OPTS)
+def _step(a):
+    return 0 if a.shape[0] == 1 else 1
+
 
 @njit(**_OPTS)
 def tables(q0, q1, r, allowed, out, margins):
-    """:func:`pair_table` of every pair: q0, q1 (n, 3), r (n,), allowed (6,); out (n, 6, 3),
-    margins (n, 6)."""
-    for i in range(q0.shape[0]):
-        pair_table(q0[i, 0], q0[i, 1], q0[i, 2], q1[i, 0], q1[i, 1], q1[i, 2], r[i], allowed,
-                   out[i], margins[i])
+    """:func:`pair_table` of every pair into out (n, 6, 3) and margins (n, 6)."""
+    a, b, c = _step(q0), _step(q1), _step(r)
+    for i in range(out.shape[0]):
+        j, k = a * i, b * i
+        pair_table(q0[j, 0], q0[j, 1], q0[j, 2], q1[k, 0], q1[k, 1], q1[k, 2], r[c * i],
+                   allowed, out[i], margins[i])
 
 
 @njit(**_OPTS)
 def shortest(q0, q1, r, allowed, out):
-    """Shortest length over the allowed words of every pair into ``out`` (inf if none)."""
-    tab = np.empty((NWORDS, 3))
-    margin = np.empty(NWORDS)
-    for i in range(q0.shape[0]):
-        pair_table(q0[i, 0], q0[i, 1], q0[i, 2], q1[i, 0], q1[i, 1], q1[i, 2], r[i], allowed,
-                   tab, margin)
-        best = math.inf
-        for w in range(NWORDS):
-            s = tab[w, 0] + tab[w, 1] + tab[w, 2]
-            if s < best:  # NaN never is
-                best = s
-        out[i] = best * r[i]
+    """Shortest length over the allowed words of every pair into ``out`` (n,) (inf if none):
+    :func:`pair_shortest` times the radius."""
+    a, b, c = _step(q0), _step(q1), _step(r)
+    bound = np.empty(NWORDS)
+    for i in range(out.shape[0]):
+        j, k = a * i, b * i
+        ri = r[c * i]
+        out[i] = pair_shortest(q0[j, 0], q0[j, 1], q0[j, 2], q1[k, 0], q1[k, 1], q1[k, 2], ri,
+                               allowed, bound) * ri
+
+
+@njit(**_OPTS)
+def margins_many(q0, q1, r, out):
+    """:func:`pair_margins_sc` of every pair into out (n, 6)."""
+    a, b, c = _step(q0), _step(q1), _step(r)
+    for i in range(out.shape[0]):
+        j, k = a * i, b * i
+        h0, h1 = q0[j, 2], q1[k, 2]
+        pair_margins_sc(q0[j, 0], q0[j, 1], math.cos(h0), math.sin(h0), q1[k, 0], q1[k, 1],
+                        math.cos(h1), math.sin(h1), r[c * i], out[i])
+
+
+@njit(**_OPTS)
+def mod2pi_many(x, out):
+    """:func:`mod2pi` of every element of the flat array ``x`` into ``out``."""
+    for i in range(x.shape[0]):
+        out[i] = mod2pi(x[i])
 
 
 @njit(**_OPTS)
