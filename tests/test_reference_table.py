@@ -131,8 +131,9 @@ HAND = [
     # turning back on the spot: R by pi/3, L by 5 pi/3, R by pi/3 (or its mirror LRL)
     ((0.0, 0.0, 0.0), (0.0, 0.0, PI), 1.0, {"RLR", "LRL"}, 7 * PI / 3),
     ((5.0, 5.0, PI / 2), (5.0, 5.0, -PI / 2), 2.0, {"RLR", "LRL"}, 2 * 7 * PI / 3),
-    # a quarter circle to the left, and a half circle to the right
-    ((0.0, 0.0, 0.0), (1.0, 1.0, PI / 2), 1.0, {"LSL", "LSR"}, PI / 2),
+    # a quarter circle to the left, and a half circle to the right; the left quarter is also
+    # RSL and LRL with empty first segments, which tie with LSL and LSR to the last bit
+    ((0.0, 0.0, 0.0), (1.0, 1.0, PI / 2), 1.0, {"LSL", "LSR", "RSL", "LRL"}, PI / 2),
     ((0.0, 0.0, PI / 2), (4.0, 0.0, -PI / 2), 2.0, {"RSR", "RSL"}, 2 * PI),
     # the CLI's example: right quarter, 2 straight, right quarter
     ((0.0, 0.0, PI / 2), (4.0, 0.0, -PI / 2), 1.0, {"RSR"}, PI + 2),

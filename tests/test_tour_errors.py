@@ -226,7 +226,12 @@ CIRCLE_REPRO = dict(start=(-0.5366258832779316, -1.7663102015047936, 4.021304936
 def test_circle_reproducer_the_arc_tour_exists():
     s, g, t, h = (CIRCLE_REPRO[k] for k in ("start", "goal", "target", "heading"))
     inbound = dubtour.shortest_path(s, (*t, h), 1.0)
-    assert inbound.word == "LSR" and inbound.params[1] == 0.0 and inbound.params[2] == 0.0
+    # T is on the start's left turning circle, so the path is that one arc: LSR with empty
+    # S and R, or LSL (an empty straight), RSL and LRL (empty first segments), which all tie
+    # to the last bit; which of them is returned is rounding.
+    arcs = [i for i, c in enumerate(inbound.word) if c == "L" and inbound.params[i] > 1e-9]
+    assert len(arcs) == 1 and sum(inbound.params) - inbound.params[arcs[0]] <= 1e-15
+    assert inbound.params[arcs[0]] == pytest.approx(1.7305, abs=1e-4)
     assert math.dist(inbound.end[:2], t) <= 1e-12
     assert tour_length(s, g, t, 1.0, 0.0, 0.0, h)[0] == pytest.approx(8.5829, abs=1e-4)
 
