@@ -1,11 +1,21 @@
-"""What each of the kernel's speed-ups is worth: the kernel with one of them undone, timed in
-the same process, interleaved with the kernel itself.
+"""What the compiled kernel's pruning is worth: ``kernel.shortest`` against the same kernel
+solving every word, timed in the same process, interleaved.
 
-    python benchmarks/ablate_dubins.py [--n 1000000] [--repeats 9]
+    python benchmarks/ablate_dubins.py [--n 1000000] [--repeats 7]
 
-Each variant is a fresh copy of dubtour.dubins with one piece swapped back for the plain NumPy
-way of writing it; CPU time per pair, best of --repeats, 10^6 "near" and "far" pairs as in
-bench_dubins.py. The variants give the same lengths (checked here to 1e-12 (1 + L)).
+Variants (all compiled, one core, CPU ns per pair, best of --repeats, 10^6 "near" and "far"
+pairs as in bench_dubins.py):
+  - pruned: ``kernel.shortest`` as committed (lower bounds, the word of least bound solved
+    first, stop when no bound is below the best);
+  - every word: ``kernel.pair_table`` of each pair and the minimum of its six sums, the way
+    the kernel worked before the pruning;
+  - frame only: the frame and the existence quantities, no word solved (a floor: what every
+    variant pays before its first atan2).
+The variants give the same lengths (checked here bit for bit).
+
+The NumPy kernel's own speed-ups (sin and cos through tan(theta/2), work arrays, chunk
+size, ...) were measured by the earlier version of this script; that kernel is gone (see
+docs/benchmarks.md), so they are not repeated.
 """
 
 from __future__ import annotations
@@ -16,133 +26,75 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_var] = "1"
 
 import argparse  # noqa: E402
-import importlib.util  # noqa: E402
+import math  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
+from numba import njit  # noqa: E402
 
-import dubtour.dubins  # noqa: E402
+from dubtour import kernel  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_dubins import DISTRIBUTIONS, RADIUS, pairs  # noqa: E402
 
 
-def fresh_kernel():
-    spec = importlib.util.find_spec("dubtour.dubins")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+@njit(cache=True)
+def every_word(q0, q1, r, allowed, out):
+    tab = np.empty((6, 3))
+    margin = np.empty(6)
+    for i in range(q0.shape[0]):
+        kernel.pair_table(q0[i, 0], q0[i, 1], q0[i, 2], q1[i, 0], q1[i, 1], q1[i, 2], r[i],
+                          allowed, tab, margin)
+        best = math.inf
+        for w in range(6):
+            s = tab[w, 0] + tab[w, 1] + tab[w, 2]
+            if s < best:
+                best = s
+        out[i] = best * r[i]
 
 
-def libm_sincos(theta, s, c, tmp):
-    np.sin(theta, s)
-    np.cos(theta, c)
+@njit(cache=True)
+def frame_only(q0, q1, r, allowed, out):
+    for i in range(q0.shape[0]):
+        h0, h1 = q0[i, 2], q1[i, 2]
+        d, ux, uy, ca, sa, cb, sb = kernel._frame(q0[i, 0], q0[i, 1], math.cos(h0),
+                                                  math.sin(h0), q1[i, 0], q1[i, 1],
+                                                  math.cos(h1), math.sin(h1), r[i])
+        a, b, c, e = kernel._exist(d, ca, sa, cb, sb)
+        out[i] = a + b + c + e + ux + uy
 
 
-def masked_wrap(x, tmp, out, low=None):
-    """The first kernel's mod2pi: x - 2 pi floor(x / 2 pi), snap by a masked store."""
-    np.multiply(x, 1.0 / (2 * np.pi), tmp)
-    np.floor(tmp, tmp)
-    np.multiply(tmp, 2 * np.pi, tmp)
-    np.subtract(x, tmp, out)
-    out[out >= 2 * np.pi - 1e-10] = 0.0
-    if low is not None:
-        np.maximum(out, low, out=out)  # the absent-word mark rides on the clamp
-    return out
-
-
-def variants():
-    yield "kernel as committed", fresh_kernel()
-    k = fresh_kernel()
-    k._sincos = libm_sincos
-    yield "np.sin / np.cos instead of tan(theta/2)", k
-    k = fresh_kernel()
-    k._wrap = masked_wrap
-    yield "mod2pi with a masked store", k
-    k = fresh_kernel()
-    k._csc_mixed = _scalar_two(k)
-    yield "atan2(+-2, p) with a Python number", k
-    k = fresh_kernel()
-    for name in ("_0", "_HALF", "_1", "_M1", "_2", "_M2", "_6", "_EIGHTH", "_TAU", "_INV_TAU",
-                 "_SNAP", "_TOL", "_HUGE"):
-        setattr(k, name, float(getattr(k, name)))
-    k._wrap.__defaults__ = (0.0,)
-    yield "Python floats instead of 0-d arrays", k
-    k = fresh_kernel()
-    k._lengths_chunk = _lengths_without_skip(k)
-    yield "RLR and LRL on every pair (no skip)", k
-    for chunk in (4096, 8192, 32768):
-        k = fresh_kernel()
-        k.CHUNK = chunk
-        yield f"CHUNK = {chunk}", k
-
-
-def _lengths_without_skip(k):
-    """_lengths_chunk with RLR and LRL solved on every pair, absent ones marked NaN."""
-
-    def lengths(w, mask, out):
-        out.fill(np.inf)
-        k._share(w, mask)
-        t, p, q = w.t, w.p, w.q
-        for i, sign, solve in k._CSC:
-            if mask[i]:
-                solve(w, sign)
-                np.add(t, p, t)
-                np.add(t, q, t)
-                np.fmin(out, t, out)
-        for i, sign in k._CCC:
-            if mask[i]:
-                c = k._ccc_cos(w, sign, w.c)
-                ab = w.ab_s
-                np.negative(w.ab, ab) if sign < 0 else np.copyto(ab, w.ab)
-                k._ccc(c, w.u_r if sign > 0 else w.u_l, ab, t, p, q, w.tmp)
-                np.add(t, p, t)
-                np.add(t, q, t)
-                np.abs(c, w.tmp)  # absent where |c| > 1 + EXIST_TOL: add sqrt(-) = NaN
-                np.subtract(k._CCC_MAX, w.tmp, w.tmp)
-                np.minimum(w.tmp, 0.0, out=w.tmp)
-                np.sqrt(w.tmp, w.tmp)
-                np.add(t, w.tmp, t)
-                np.fmin(out, t, out)
-
-    return lengths
-
-
-def _scalar_two(k):
-    original = k._csc_mixed
-
-    def solve(w, sign):
-        w.two = 2.0  # a Python number: atan2's slow (non-SIMD) broadcast path
-        return original(w, sign)
-
-    return solve
+VARIANTS = (("pruned (kernel.shortest)", kernel.shortest), ("every word", every_word),
+            ("frame only (no word)", frame_only))
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--n", type=int, default=1_000_000)
-    ap.add_argument("--repeats", type=int, default=9)
+    ap.add_argument("--repeats", type=int, default=7)
     args = ap.parse_args(argv)
-    runs = list(variants())
+    allowed = np.ones(6, dtype=np.bool_)
+    ok = True
     for name, half_width in DISTRIBUTIONS.items():
         q0, q1 = pairs(args.n, half_width, seed=1 if name == "near" else 2)
-        truth = dubtour.dubins.shortest_length(q0, q1, RADIUS)
-        best = [float("inf")] * len(runs)
+        r = np.full(args.n, RADIUS)
+        outs = [np.empty(args.n) for _ in VARIANTS]
+        for (_label, fn), out in zip(VARIANTS, outs, strict=True):
+            fn(q0[:100], q1[:100], r[:100], allowed, out[:100])  # compile / load the cache
+        best = [float("inf")] * len(VARIANTS)
         for _ in range(args.repeats):
-            for i, (_label, k) in enumerate(runs):
+            for i, (_label, fn) in enumerate(VARIANTS):
                 t0 = time.process_time()
-                k.shortest_length(q0, q1, RADIUS)
+                fn(q0, q1, r, allowed, outs[i])
                 best[i] = min(best[i], time.process_time() - t0)
-        print(f"{name} ({args.n} pairs, CPU ns per pair, best of {args.repeats})")
-        for (label, k), t in zip(runs, best, strict=True):
-            got = k.shortest_length(q0[:100_000], q1[:100_000], RADIUS)
-            ref = truth[:100_000]
-            fin = np.isfinite(ref)
-            same = np.array_equal(np.isfinite(got), fin) and np.all(
-                np.abs(got[fin] - ref[fin]) <= 1e-12 * (1 + ref[fin]))
-            print(f"  {label:42s} {t / args.n * 1e9:7.1f}" + ("" if same else "  DIFFERS"))
-    return 0
+        same = np.array_equal(outs[0], outs[1])
+        ok &= same
+        print(f"{name} ({args.n} pairs, CPU ns per pair, best of {args.repeats}); pruned and "
+              f"every word bit-identical: {same}")
+        for (label, _fn), t in zip(VARIANTS, best, strict=True):
+            print(f"  {label:28s} {t / args.n * 1e9:7.1f}")
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

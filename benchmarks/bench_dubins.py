@@ -6,6 +6,9 @@
 
 One core: the thread pools of NumPy's BLAS are set to one thread before NumPy is imported (the
 kernel uses none, but a benchmark should not depend on that), and nothing here is parallel.
+The kernel is compiled by Numba on its first call and cached on disk; every timing below is
+taken after a warm-up call, so compilation (or loading the cache) is never timed, except in
+the cold-start row, which is a fresh process by design.
 The machine this runs on is shared and noisy, so every timing is the best of several repeats,
 both as CPU time of this process (what the code costs: time spent waiting for the CPU is not
 counted) and as wall time. Ratios use the CPU times of the same run.
@@ -15,7 +18,7 @@ two thirds of the pairs and win 16% of them) and in [-50r, 50r]^2 ("far": CSC wo
 always); headings uniform in [-pi, pi).
 
 Measured:
-  a. dubtour.shortest_length on --n pairs, ns per pair;
+  a. dubtour.shortest_length (the compiled kernel, kernel.shortest) on --n pairs, ns per pair;
   b. OMPL's DubinsStateSpace.distance called from Python on --ompl-n pairs, two states allocated
      once and reused (setXY and setYaw of both, then distance; the pairs are Python floats
      made beforehand); the loop with the setters only is timed too, and the distance call
@@ -24,7 +27,8 @@ Measured:
      of Shkel & Lumelsky / Walker over the whole arrays, np.mod, np.hypot, np.where, no chunks;
      and the same function on chunks of 16k pairs, which is how SPEC section 5 measured it;
   d. one dubtour.shortest_length call on one pair, in microseconds;
-  (and the kernel of git 5071f33, before the speed work, when run from a checkout);
+  (and, when run from a checkout, the NumPy kernel this one replaced, git 6bc4556, and the
+  first kernel, git 5071f33, before any speed work);
   e. cold start: `dubtour path ...` and `python -c "import dubtour"` in a fresh process, best
      of 5 wall times;
   f. peak memory of shortest_length (and of the plain version) beyond its input and output
@@ -217,22 +221,28 @@ def scalar_call_us(fn, repeats: int) -> float:
 
 def machine() -> dict:
     model = cpu_model()
+    import numba
+
     return {"cpu": model, "cores": os.cpu_count(), "python": platform.python_version(),
-            "numpy": np.__version__, "dubtour": dubtour.__version__,
+            "numpy": np.__version__, "numba": numba.__version__, "dubtour": dubtour.__version__,
             "load_average": os.getloadavg()}
 
 
-def measure(q0: np.ndarray, q1: np.ndarray, args, space, old) -> dict:
+def measure(q0: np.ndarray, q1: np.ndarray, args, space, old, numpy_kernel) -> dict:
     """Timings (ns per pair: CPU, wall) of the three implementations and the OMPL check."""
     n = q0.shape[0]
     row: dict = {}
-    dubtour.shortest_length(q0[:1000], q1[:1000], RADIUS)  # warm up
+    dubtour.shortest_length(q0[:1000], q1[:1000], RADIUS)  # warm up (compile or load cache)
     cpu, wall = best_of(lambda: dubtour.shortest_length(q0, q1, RADIUS), args.repeats)
     row["dubtour"] = (cpu / n * 1e9, wall / n * 1e9)
     cpu, wall = best_of(lambda: plain_numpy_lengths(q0, q1, RADIUS), max(3, args.repeats // 2))
     row["plain_numpy"] = (cpu / n * 1e9, wall / n * 1e9)
     cpu, wall = best_of(lambda: plain_numpy_chunked(q0, q1, RADIUS), max(3, args.repeats // 2))
     row["plain_numpy_16k"] = (cpu / n * 1e9, wall / n * 1e9)
+    if numpy_kernel is not None:
+        cpu, wall = best_of(lambda: numpy_kernel.shortest_length(q0, q1, RADIUS),
+                            max(3, args.repeats // 2))
+        row["dubtour_numpy_6bc4556"] = (cpu / n * 1e9, wall / n * 1e9)
     if old is not None:
         cpu, wall = best_of(lambda: old.shortest_length(q0, q1, RADIUS), max(3, args.repeats // 2))
         row["dubtour_5071f33"] = (cpu / n * 1e9, wall / n * 1e9)
@@ -277,15 +287,17 @@ def main(argv=None) -> int:
     from check_kernel import old_kernel  # next to this file, on sys.path when run as a script
 
     old = old_kernel()  # the kernel before the speed work, from git, if this is a checkout
+    numpy_kernel = old_kernel("6bc4556")  # the last NumPy kernel, replaced by kernel.py
     res = {"machine": machine(), "n": args.n, "ompl_n": args.ompl_n, "repeats": args.repeats,
            "radius": RADIUS, "distributions": {}}
     m = res["machine"]
     print(f"{m['cpu']}, {m['cores']} cores, Python {m['python']}, NumPy {m['numpy']}, "
+          f"Numba {m['numba']}, "
           f"load average {m['load_average'][0]:.2f}")
     print(f"{args.n} pairs, best of {args.repeats}; ns per pair, CPU time (wall time)\n")
     for name, half_width in DISTRIBUTIONS.items():
         q0, q1 = pairs(args.n, half_width, seed=1 if name == "near" else 2)
-        res["distributions"][name] = measure(q0, q1, args, space, old)
+        res["distributions"][name] = measure(q0, q1, args, space, old, numpy_kernel)
 
     res["scalar_us"] = scalar_call_us(dubtour.shortest_length, 5)
     if old is not None:
@@ -310,6 +322,7 @@ def report(res: dict) -> None:
     print(head)
     rows = [("dubtour.shortest_length", "dubtour"), ("plain NumPy (all words)", "plain_numpy"),
             ("plain NumPy, 16k chunks", "plain_numpy_16k"),
+            ("NumPy kernel (6bc4556)", "dubtour_numpy_6bc4556"),
             ("dubtour before (5071f33)", "dubtour_5071f33"),
             ("OMPL set + distance", "ompl"), ("OMPL distance alone", "ompl_distance_only")]
     for label, key in rows:
@@ -319,6 +332,7 @@ def report(res: dict) -> None:
         print(f"{label:24s}" + "".join(f"{cell(v):>20s}" for v in vals))
     for label, key in (("plain NumPy / dubtour", "plain_numpy"),
                        ("plain 16k / dubtour", "plain_numpy_16k"),
+                       ("NumPy kernel / dubtour", "dubtour_numpy_6bc4556"),
                        ("5071f33 / dubtour", "dubtour_5071f33"), ("OMPL / dubtour", "ompl"),
                        ("OMPL distance / dubtour", "ompl_distance_only")):
         vals = [(r[key][0] / r["dubtour"][0]) if key in r else None

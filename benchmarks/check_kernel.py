@@ -1,20 +1,20 @@
-"""Checks behind the kernel's speed-ups: the skip rule is exact, and the answers did not move.
+"""Checks behind the kernel's speed-ups: the pruning is exact, and the answers did not move.
 
     python benchmarks/check_kernel.py            # 10^6 random pairs of each distribution
     python benchmarks/check_kernel.py --n 100000
 
-1. Skip rule. ``shortest_length`` and ``segment_table`` solve RLR and LRL only on the pairs
-   where the word exists (|cos of the middle arc| <= 1 + EXIST_TOL). Here the same solvers are
-   run on every pair, absent words marked NaN afterwards, and the results must be bit for bit
-   the same, for every word selection: on random pairs ("near": positions in [-3r, 3r]^2,
-   "far": [-50r, 50r]^2) and on adversarial pairs built on the existence boundaries.
+1. Pruning. ``shortest_length`` (``kernel.shortest``) solves only the words whose lower bound
+   is below the best length found so far. Here every word is solved (``segment_table``, the
+   kernel's full table) and the minimum taken, and the results must be bit for bit the same,
+   for every word selection: on random pairs ("near": positions in [-3r, 3r]^2, "far":
+   [-50r, 50r]^2) and on adversarial pairs built on the existence boundaries.
 2. Against the kernel before the speed work (git 5071f33, the first commit): every word
-   selection, lengths and segment tables, on the same pairs. The new frame takes sines and
-   cosines through tan(theta / 2) and no longer rotates by the goal direction, so results
-   differ in the last bits; they must agree to 1e-12 (1 + L) on random pairs. On adversarial
-   pairs (tangent or coincident circles, the existence and wrap boundaries, start == goal) a
-   last-bit change can move a result by sqrt(eps) or flip a word across its tolerance; those
-   pairs are counted, and OMPL says which kernel is nearer the truth.
+   selection, lengths and segment tables, on the same pairs. The compiled kernel works in the
+   world frame (no atan2 for the direction to the goal), so results differ in the last bits;
+   they must agree to 1e-12 (1 + L) on random pairs. On adversarial pairs (tangent or
+   coincident circles, the existence and wrap boundaries, start == goal) a last-bit change
+   can move a result by sqrt(eps) or flip a word across its tolerance; those pairs are
+   counted, and OMPL says which kernel is nearer the truth.
 """
 
 from __future__ import annotations
@@ -30,7 +30,6 @@ import numpy as np
 from _common import random_pairs
 
 import dubtour
-from dubtour import dubins as K
 
 SELECTIONS = ["all", "csc", "ccc", "LSL", "RSR", "LSR", "RSL", "RLR", "LRL",
               "LSL,LRL", "RSR,RLR", "LSR,RSL", "LSR,RLR", "RSL,LRL", "LSL,RSR,RLR"]
@@ -38,60 +37,11 @@ TWO_PI = 2 * np.pi
 RADIUS = 1.7
 
 
-def unskipped_lengths(q0, q1, radius, words="all"):
-    """shortest_length with RLR and LRL solved on every pair (the same solvers as the kernel)."""
-    a, b, r, shape = K._prepare(q0, q1, radius)
-    mask = K.word_mask(words)
-    out = np.empty(a.shape[0])
-    with np.errstate(invalid="ignore"):
-        for lo, hi, w in K._chunks(a, b, r):
-            best = out[lo:hi]
-            best.fill(np.inf)
-            K._share(w, mask)
-            for i, sign, solve in K._CSC:
-                if mask[i]:
-                    solve(w, sign)
-                    np.fmin(best, w.t + w.p + w.q, out=best)
-            for i, sign in K._CCC:
-                if mask[i]:
-                    total = _ccc_everywhere(w, sign)
-                    np.fmin(best, total, out=best)
-    return (out * r).reshape(shape)
-
-
-def _ccc_everywhere(w, sign):
-    c = K._ccc_cos(w, sign, np.empty(w.n))
-    ab = w.ab.copy() if sign > 0 else -w.ab
-    t, p, q = np.empty(w.n), np.empty(w.n), np.empty(w.n)
-    K._ccc(c, (w.u_r if sign > 0 else w.u_l).copy(), ab, t, p, q, np.empty(w.n))
-    total = t + p + q
-    total[np.abs(c) > K._CCC_MAX] = np.nan
-    return total
-
-
-def unskipped_table(q0, q1, radius, words="all"):
-    a, b, r, shape = K._prepare(q0, q1, radius)
-    mask = K.word_mask(words)
-    out = np.full((a.shape[0], 6, 3), np.nan)
-    with np.errstate(invalid="ignore"):
-        for lo, hi, w in K._chunks(a, b, r):
-            K._share(w, mask)
-            for i, sign, solve in K._CSC:
-                if mask[i]:
-                    solve(w, sign)
-                    out[lo:hi, i] = np.column_stack([w.t, w.p, w.q])
-            for i, sign in K._CCC:
-                if mask[i]:
-                    c = K._ccc_cos(w, sign, np.empty(w.n))
-                    ab = w.ab.copy() if sign > 0 else -w.ab
-                    t, p, q = np.empty(w.n), np.empty(w.n), np.empty(w.n)
-                    K._ccc(c, (w.u_r if sign > 0 else w.u_l).copy(), ab, t, p, q,
-                           np.empty(w.n))
-                    rows = np.column_stack([t, p, q])
-                    rows[np.abs(c) > K._CCC_MAX] = np.nan
-                    out[lo:hi, i] = rows
-    out[np.isnan(out).any(axis=-1)] = np.nan
-    return out.reshape(shape + (6, 3))
+def unpruned_lengths(q0, q1, radius, words="all"):
+    """shortest_length with every allowed word solved: the minimum of the full table."""
+    total = dubtour.segment_table(q0, q1, radius, words).sum(axis=-1)
+    total[np.isnan(total)] = np.inf
+    return total.min(axis=-1) * radius
 
 
 def adversarial_pairs(seed=3):
@@ -150,18 +100,19 @@ def adversarial_pairs(seed=3):
     return np.concatenate(out0), np.concatenate(out1), np.array(kinds)
 
 
-def old_kernel():
-    """The kernel of git 5071f33, loaded as a module (None outside a git checkout)."""
+def old_kernel(commit: str = "5071f33"):
+    """dubins.py of git ``commit`` (by default 5071f33, the first kernel), loaded as a module
+    (None outside a git checkout)."""
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     try:
-        text = subprocess.run(["git", "-C", root, "show", "5071f33:src/dubtour/dubins.py"],
+        text = subprocess.run(["git", "-C", root, "show", f"{commit}:src/dubtour/dubins.py"],
                               capture_output=True, text=True, check=True).stdout
     except (OSError, subprocess.CalledProcessError):
         return None
     text = text.replace("from .", "from dubtour.")
     with tempfile.NamedTemporaryFile("w", suffix=".py", delete=False) as fh:
         fh.write(text)
-    spec = importlib.util.spec_from_file_location("dubtour_5071f33", fh.name)
+    spec = importlib.util.spec_from_file_location(f"dubtour_{commit}", fh.name)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     os.unlink(fh.name)
@@ -172,21 +123,15 @@ def same_bits(x, y):
     return np.array_equal(x, y, equal_nan=True)
 
 
-def check_skip(sets) -> bool:
+def check_pruning(sets) -> bool:
     ok = True
     for name, (q0, q1, _kinds) in sets.items():
-        bad = []
-        for words in SELECTIONS:
-            if not same_bits(dubtour.shortest_length(q0, q1, RADIUS, words),
-                             unskipped_lengths(q0, q1, RADIUS, words)):
-                bad.append(f"lengths {words}")
-        k = min(len(q0), 200_000)
-        for words in ("all", "ccc", "RLR", "LRL,LSL"):
-            if not same_bits(dubtour.segment_table(q0[:k], q1[:k], RADIUS, words),
-                             unskipped_table(q0[:k], q1[:k], RADIUS, words)):
-                bad.append(f"table {words}")
-        print(f"skip rule, {name:11s} {len(q0):8d} pairs: "
-              + ("bit-identical for all selections" if not bad else f"DIFFER: {bad}"))
+        bad = [words for words in SELECTIONS
+               if not same_bits(dubtour.shortest_length(q0, q1, RADIUS, words),
+                                unpruned_lengths(q0, q1, RADIUS, words))]
+        print(f"pruning, {name:11s} {len(q0):8d} pairs: "
+              + ("bit-identical to the full table's minimum for all selections" if not bad
+                 else f"DIFFER: {bad}"))
         ok &= not bad
     return ok
 
@@ -264,7 +209,7 @@ def main(argv=None) -> int:
         q0, q1 = random_pairs(args.n, half_width, seed, RADIUS)
         sets[name] = (q0, q1, None)
     sets["adversarial"] = adversarial_pairs()
-    ok = check_skip(sets)
+    ok = check_pruning(sets)
     old = old_kernel()
     if old is None:
         print("git 5071f33 not available: comparison with the old kernel skipped")
