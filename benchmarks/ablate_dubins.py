@@ -41,14 +41,15 @@ from bench_dubins import DISTRIBUTIONS, RADIUS, pairs  # noqa: E402
 
 @njit(cache=True)
 def every_word(q0, q1, r, allowed, out):
-    tab = np.empty((6, 3))
-    margin = np.empty(6)
+    flags = kernel.as_flags(allowed)
     for i in range(q0.shape[0]):
-        kernel.pair_table(q0[i, 0], q0[i, 1], q0[i, 2], q1[i, 0], q1[i, 1], q1[i, 2], r[i],
-                          allowed, tab, margin)
+        h0, h1 = q0[i, 2], q1[i, 2]
+        tab, _ = kernel.pair_words_sc(q0[i, 0], q0[i, 1], h0, math.cos(h0), math.sin(h0),
+                                      q1[i, 0], q1[i, 1], h1, math.cos(h1), math.sin(h1), r[i],
+                                      flags)
         best = math.inf
         for w in range(6):
-            s = tab[w, 0] + tab[w, 1] + tab[w, 2]
+            s = tab[3 * w] + tab[3 * w + 1] + tab[3 * w + 2]
             if s < best:
                 best = s
         out[i] = best * r[i]

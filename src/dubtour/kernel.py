@@ -1,6 +1,6 @@
 """The compiled kernel: every word of one pair of states, and the flight of one segment.
 
-This is the one implementation of the geometry. The scalar functions (``pair_table``,
+This is the one implementation of the geometry. The scalar functions (``pair_words_sc``,
 ``pair_shortest``, ``advance``, ``costate``) are compiled by Numba and called per pair, either
 from the array drivers below (which :mod:`dubtour.dubins` and :mod:`dubtour.motion` wrap for
 NumPy users) or directly from compiled code such as the touring solver, which evaluates a few
@@ -11,7 +11,7 @@ to the origin, the line to the goal is the x axis and lengths are divided by the
 pair of states becomes (d, a, b), and each word has a closed form for its three normalised
 segment lengths (t, p, q); the path length is r (t + p + q). Every step of those closed forms
 is one small function below (the frame, the straights, the existence margins, each word's
-direction and segments), which the full table (:func:`pair_table_sc`) and the pruned shortest
+direction and segments), which the full table (:func:`pair_words_sc`) and the pruned shortest
 length (:func:`pair_shortest_sc`) both call, so the two give the same bits.
 
 Numba compiles each function on its first call and caches the machine code on disk
@@ -203,104 +203,77 @@ def _ccc(p, u, ab):
     return t, p, mod2pi(ab - t + p)
 
 
-@njit(**_INLINE)
-def _row(tab, w, t, p, q):
-    tab[w, 0] = t
-    tab[w, 1] = p
-    tab[w, 2] = q
-
-
-@njit(**_INLINE)
-def _nan_row(tab, w):
-    tab[w, 0] = tab[w, 1] = tab[w, 2] = math.nan
-
-
 # ---- one pair ----
 
-@njit(**_INLINE)
-def pair_margins_sc(x0, y0, c0, s0, x1, y1, c1, s1, r, margin):
-    """Each word's existence margin into ``margin`` (6,): >= 0 where it exists (inf for LSL
-    and RSR, p^2 for LSR and RSL, 1 - |cos| of the middle arc for RLR and LRL; the kernel
-    accepts down to -EXIST_TOL)."""
+@njit(**_OPTS)
+def pair_margins_sc(x0, y0, c0, s0, x1, y1, c1, s1, r):
+    """Each word's existence margin, a 6-tuple in WORDS order: >= 0 where it exists (inf for
+    LSL and RSR, p^2 for LSR and RSL, 1 - |cos| of the middle arc for RLR and LRL; the
+    kernel accepts down to -EXIST_TOL)."""
     d, ux, uy, ca, sa, cb, sb = _frame(x0, y0, c0, s0, x1, y1, c1, s1, r)
     m_lsr, m_rsl, c_rlr, c_lrl = _exist(d, ca, sa, cb, sb)
-    margin[LSL] = margin[RSR] = math.inf
-    margin[LSR] = m_lsr
-    margin[RSL] = m_rsl
-    margin[RLR] = 1.0 - abs(c_rlr)
-    margin[LRL] = 1.0 - abs(c_lrl)
+    return (math.inf, math.inf, m_lsr, m_rsl, 1.0 - abs(c_rlr), 1.0 - abs(c_lrl))
 
 
-@njit(**_INLINE)
-def pair_table_sc(x0, y0, h0, c0, s0, x1, y1, h1, c1, s1, r, allowed, tab, margin):
-    """Normalised (t, p, q) of the six words into ``tab`` (6, 3), NaN rows for absent words
-    or words not ``allowed`` (6 booleans), and each word's existence margin into ``margin``
-    (6,), as :func:`pair_margins_sc`.
+@njit(**_OPTS)
+def pair_words_sc(x0, y0, h0, c0, s0, x1, y1, h1, c1, s1, r, allowed):
+    """Normalised (t, p, q) of the six words and their existence margins, for one pair.
+
+    Returns (table, margins): table is an 18-tuple, (t, p, q) of each word in WORDS order,
+    NaN for a word that is absent or not ``allowed`` (a 6-tuple of booleans); margins as
+    :func:`pair_margins_sc`. Tuples in and out: a compiled call that takes or returns an array
+    pays atomic reference-count updates, which cost as much as the geometry in the touring
+    solver's loops.
 
     ``c0, s0`` and ``c1, s1`` are the cosines and sines of the headings ``h0`` and ``h1``:
     a caller that keeps one end fixed (the touring solver) computes them once.
     """
+    nan = math.nan
     d, ux, uy, ca, sa, cb, sb = _frame(x0, y0, c0, s0, x1, y1, c1, s1, r)
     tl, tr, y, pl, pr = _straights(d, ca, sa, cb, sb)
     m_lsr, m_rsl, c_rlr, c_lrl = _exist(d, ca, sa, cb, sb)
-    margin[LSL] = margin[RSR] = math.inf
-    margin[LSR] = m_lsr
-    margin[RSL] = m_rsl
-    margin[RLR] = 1.0 - abs(c_rlr)
-    margin[LRL] = 1.0 - abs(c_lrl)
+    lsl = rsr = lsr = rsl = rlr = lrl = (nan, nan, nan)
     if allowed[LSL] or allowed[LRL]:
         thl = _same_dir(tl, y, pl, h0, ux, uy, math.atan2)
         if allowed[LSL]:
-            t, p, q = _same(1.0, thl, pl, h0, h1)
-            _row(tab, LSL, t, p, q)
-        else:
-            _nan_row(tab, LSL)
-        p = _ccc_p(c_lrl) if allowed[LRL] else math.nan
-        if math.isnan(p):
-            _nan_row(tab, LRL)
-        else:
-            t, p, q = _ccc(p, thl - h0, h1 - h0)
-            _row(tab, LRL, t, p, q)
-    else:
-        _nan_row(tab, LSL)
-        _nan_row(tab, LRL)
+            lsl = _same(1.0, thl, pl, h0, h1)
+        p = _ccc_p(c_lrl) if allowed[LRL] else nan
+        if not math.isnan(p):
+            lrl = _ccc(p, thl - h0, h1 - h0)
     if allowed[RSR] or allowed[RLR]:
         thr = _same_dir(tr, -y, pr, h0, ux, uy, math.atan2)
         if allowed[RSR]:
-            t, p, q = _same(-1.0, thr, pr, h0, h1)
-            _row(tab, RSR, t, p, q)
-        else:
-            _nan_row(tab, RSR)
-        p = _ccc_p(c_rlr) if allowed[RLR] else math.nan
-        if math.isnan(p):
-            _nan_row(tab, RLR)
-        else:
-            t, p, q = _ccc(p, h0 - thr, h0 - h1)
-            _row(tab, RLR, t, p, q)
-    else:
-        _nan_row(tab, RSR)
-        _nan_row(tab, RLR)
-    p = _mixed_p(m_lsr) if allowed[LSR] else math.nan
-    if math.isnan(p):
-        _nan_row(tab, LSR)
-    else:
+            rsr = _same(-1.0, thr, pr, h0, h1)
+        p = _ccc_p(c_rlr) if allowed[RLR] else nan
+        if not math.isnan(p):
+            rlr = _ccc(p, h0 - thr, h0 - h1)
+    p = _mixed_p(m_lsr) if allowed[LSR] else nan
+    if not math.isnan(p):
         theta = _mixed_dir(1.0, p, d, ca, sa, cb, sb, ux, uy, math.atan2)
-        t, p, q = _mixed(1.0, theta, p, h0, h1)
-        _row(tab, LSR, t, p, q)
-    p = _mixed_p(m_rsl) if allowed[RSL] else math.nan
-    if math.isnan(p):
-        _nan_row(tab, RSL)
-    else:
+        lsr = _mixed(1.0, theta, p, h0, h1)
+    p = _mixed_p(m_rsl) if allowed[RSL] else nan
+    if not math.isnan(p):
         theta = _mixed_dir(-1.0, p, d, ca, sa, cb, sb, ux, uy, math.atan2)
-        t, p, q = _mixed(-1.0, theta, p, h0, h1)
-        _row(tab, RSL, t, p, q)
+        rsl = _mixed(-1.0, theta, p, h0, h1)
+    margins = (math.inf, math.inf, m_lsr, m_rsl, 1.0 - abs(c_rlr), 1.0 - abs(c_lrl))
+    return lsl + rsr + lsr + rsl + rlr + lrl, margins
 
 
 @njit(**_INLINE)
-def pair_table(x0, y0, h0, x1, y1, h1, r, allowed, tab, margin):
-    """:func:`pair_table_sc` for headings given as angles only."""
-    pair_table_sc(x0, y0, h0, math.cos(h0), math.sin(h0), x1, y1, h1, math.cos(h1),
-                  math.sin(h1), r, allowed, tab, margin)
+def store_words(words, tab, margin, i, j):
+    """Write :func:`pair_words_sc`'s result into ``tab[i, j]`` (6, 3) and ``margin[i, j]``
+    (6,) (whole arrays and indices: a view would cost reference counting too)."""
+    table, margins = words
+    for w in range(NWORDS):
+        margin[i, j, w] = margins[w]
+        for k in range(3):
+            tab[i, j, w, k] = table[3 * w + k]
+
+
+@njit(**_INLINE)
+def as_flags(allowed):
+    """Six booleans (an array of allowed words) as a tuple, the form the kernel takes."""
+    return (allowed[0], allowed[1], allowed[2], allowed[3], allowed[4], allowed[5])
 
 
 # ---- lower bounds for the pruned minimum ----
@@ -375,7 +348,7 @@ def _ccc_low(c, u, ab, err):
 @njit(**_INLINE)
 def pair_shortest_sc(x0, y0, h0, c0, s0, x1, y1, h1, c1, s1, r, allowed, bound):
     """Shortest normalised length over the ``allowed`` words (inf if none): the minimum of the
-    sums t + p + q of :func:`pair_table_sc`, bit for bit, at a fraction of its cost.
+    sums t + p + q of :func:`pair_words_sc`, bit for bit, at a fraction of its cost.
 
     Each word first gets a lower bound (into ``bound``, 6 floats of scratch), its t + p + q
     with the atan2 and acos replaced by cheap approximations (_atan2_low, _acos_low) less
@@ -500,12 +473,18 @@ def _step(a):
 
 @njit(**_OPTS)
 def tables(q0, q1, r, allowed, out, margins):
-    """:func:`pair_table` of every pair into out (n, 6, 3) and margins (n, 6)."""
+    """:func:`pair_words_sc` of every pair into out (n, 6, 3) and margins (n, 6)."""
     a, b, c = _step(q0), _step(q1), _step(r)
-    for i in range(out.shape[0]):
+    n = out.shape[0]
+    out4 = out.reshape((n, 1, NWORDS, 3))
+    marg3 = margins.reshape((n, 1, NWORDS))
+    flags = as_flags(allowed)
+    for i in range(n):
         j, k = a * i, b * i
-        pair_table(q0[j, 0], q0[j, 1], q0[j, 2], q1[k, 0], q1[k, 1], q1[k, 2], r[c * i],
-                   allowed, out[i], margins[i])
+        h0, h1 = q0[j, 2], q1[k, 2]
+        store_words(pair_words_sc(q0[j, 0], q0[j, 1], h0, math.cos(h0), math.sin(h0),
+                                  q1[k, 0], q1[k, 1], h1, math.cos(h1), math.sin(h1),
+                                  r[c * i], flags), out4, marg3, i, 0)
 
 
 @njit(**_OPTS)
@@ -528,8 +507,10 @@ def margins_many(q0, q1, r, out):
     for i in range(out.shape[0]):
         j, k = a * i, b * i
         h0, h1 = q0[j, 2], q1[k, 2]
-        pair_margins_sc(q0[j, 0], q0[j, 1], math.cos(h0), math.sin(h0), q1[k, 0], q1[k, 1],
-                        math.cos(h1), math.sin(h1), r[c * i], out[i])
+        m = pair_margins_sc(q0[j, 0], q0[j, 1], math.cos(h0), math.sin(h0), q1[k, 0],
+                            q1[k, 1], math.cos(h1), math.sin(h1), r[c * i])
+        for w in range(NWORDS):
+            out[i, w] = m[w]
 
 
 @njit(**_OPTS)

@@ -34,7 +34,7 @@ from functools import partial
 import numpy as np
 from numba import njit
 
-from .kernel import CURVATURE, EXIST_TOL, NWORDS, costate, pair_table_sc
+from .kernel import CURVATURE, EXIST_TOL, NWORDS, as_flags, costate, pair_words_sc, store_words
 from .motion import TWO_PI
 from .words import WORDS
 
@@ -63,32 +63,41 @@ _XS, _YS, _HS, _XG, _YG, _HG, _TX, _TY, _R, _LA, _LB, _WLO, _WSPAN, _CS, _SS, _C
 _NCOL = 17
 
 _OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
+# Functions that take arrays are inlined: a compiled call increments and decrements the
+# reference count of every array it is given (atomic operations), which cost as much as the
+# geometry. The problem row and the word selection travel as tuples, which are free to pass,
+# and the kernel returns its tables as tuples.
+_INLINE = dict(_OPTS, inline="always")
+
+
+@njit(**_INLINE)
+def _problem(row):
+    """A packed problem row as a tuple (see TourSet.packed)."""
+    return (row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7], row[8], row[9],
+            row[10], row[11], row[12], row[13], row[14], row[15], row[16])
+
+
 
 
 # ---- one problem: evaluation of both legs and of the slopes ----
 
-@njit(**_OPTS)
+@njit(**_INLINE)
 def _evaluate_leg(pr, allowed, alpha, c, s, leg, tab, marg, row):
     """One leg's segment table and existence margins at heading alpha (c, s its cosine and
     sine) into ``tab[row, leg]`` (6, 3) and ``marg[row, leg]`` (6,), for the ``allowed`` words
-    only (the others' rows are NaN).
-
-    Arrays go in whole with a row index, here and below: a view made in the caller and passed
-    to a compiled function costs two atomic reference-count updates, which were a fifth of
-    the solver's time.
-    """
+    only (the others' rows are NaN)."""
     if leg == 0:
         la = pr[_LA]
-        pair_table_sc(pr[_XS], pr[_YS], pr[_HS], pr[_CS], pr[_SS], pr[_TX] - la * c,
-                      pr[_TY] - la * s, alpha, c, s, pr[_R], allowed, tab[row, 0],
-                      marg[row, 0])
+        words = pair_words_sc(pr[_XS], pr[_YS], pr[_HS], pr[_CS], pr[_SS], pr[_TX] - la * c,
+                              pr[_TY] - la * s, alpha, c, s, pr[_R], allowed)
     else:
         lb = pr[_LB]
-        pair_table_sc(pr[_TX] + lb * c, pr[_TY] + lb * s, alpha, c, s, pr[_XG], pr[_YG],
-                      pr[_HG], pr[_CG], pr[_SG], pr[_R], allowed, tab[row, 1], marg[row, 1])
+        words = pair_words_sc(pr[_TX] + lb * c, pr[_TY] + lb * s, alpha, c, s, pr[_XG],
+                              pr[_YG], pr[_HG], pr[_CG], pr[_SG], pr[_R], allowed)
+    store_words(words, tab, marg, row, leg)
 
 
-@njit(**_OPTS)
+@njit(**_INLINE)
 def _evaluate(pr, allowed, alpha, tab, marg, row):
     """Both legs' segment tables ``tab[row]`` (2, 6, 3) and existence margins ``marg[row]``
     (2, 6) at heading alpha."""
@@ -98,12 +107,12 @@ def _evaluate(pr, allowed, alpha, tab, marg, row):
     _evaluate_leg(pr, allowed, alpha, c, s, 1, tab, marg, row)
 
 
-#: Row w: only word w allowed. A refinement follows one word of one leg (an event) or one
+#: Item w: only word w allowed. A refinement follows one word of one leg (an event) or one
 #: word of each leg (a stationary point), so it evaluates just those.
-_ONE_WORD = np.eye(NW, dtype=np.bool_)
+_ONE_WORD = tuple(tuple(bool(i == j) for j in range(NW)) for i in range(NW))
 
 
-@njit(**_OPTS)
+@njit(**_INLINE)
 def _leg_slope(pr, alpha, tab, row, leg, w):
     """d(length of word w of leg)/d(alpha), from the costate (NaN where it is undefined)."""
     c = math.cos(alpha)
@@ -124,7 +133,7 @@ def _leg_slope(pr, alpha, tab, row, leg, w):
     return pr[_LB] * (lx * s - ly * c) + g0h
 
 
-@njit(**_OPTS)
+@njit(**_INLINE)
 def _total(pr, tab, row, lens, lrow):
     """L at knot ``row`` of ``tab``; every word's length into ``lens[lrow]`` (2, 6), inf
     where absent. Returns (L, best inbound word, best outbound word)."""
@@ -143,7 +152,7 @@ def _total(pr, tab, row, lens, lrow):
     return b0 + b1 + (pr[_LA] + pr[_LB]), a0, a1
 
 
-@njit(**_OPTS)
+@njit(**_INLINE)
 def _inside(pr, alpha):
     span = pr[_WSPAN]
     if span >= TWO_PI:
@@ -154,7 +163,7 @@ def _inside(pr, alpha):
 
 # ---- events ----
 
-@njit(**_OPTS)
+@njit(**_INLINE)
 def _event_value(kind, leg, w, seg, tab, marg, row):
     """The smooth function whose sign change is the event: signed arc, or existence margin.
 
@@ -166,7 +175,7 @@ def _event_value(kind, leg, w, seg, tab, marg, row):
     return arc - TWO_PI if arc > math.pi else arc
 
 
-@njit(**_OPTS)
+@njit(**_INLINE)
 def _event_side(kind, leg, w, seg, tab, row):
     """Which side of its event a heading is on: the word exists / the arc is past half a turn."""
     arc = tab[row, leg, w, seg]
@@ -247,7 +256,7 @@ def _order(alpha, k):
     return idx[:n]
 
 
-@njit(**_OPTS)
+@njit(**_INLINE)
 def _put(pr, allowed, x, kal, ktab, kmarg, nk, count):
     """Evaluate at x into knot slot nk (the caller makes room: returning the arrays from
     here would cost more than the evaluation's bookkeeping)."""
@@ -257,10 +266,12 @@ def _put(pr, allowed, x, kal, ktab, kmarg, nk, count):
 
 
 @njit(**_OPTS)
-def _solve(pr, allowed, grid, keep):
-    """Solve one problem (a packed row). Returns (alpha, total, at_event, evaluations, and if
-    ``keep``: the knots' headings (K,) and tables (K, 2, 6, 3) in heading order, the events
-    (E, 6): kind, leg, word, segment, lo side, hi side)."""
+def _solve(row, allowed_row, grid, keep):
+    """Solve one problem (a packed row, its allowed words). Returns (alpha, total, at_event,
+    evaluations, and if ``keep``: the knots' headings (K,) and tables (K, 2, 6, 3) in heading
+    order, the events (E, 6): kind, leg, word, segment, lo side, hi side)."""
+    pr = _problem(row)
+    allowed = as_flags(allowed_row)
     count = np.zeros(1, dtype=np.int64)
     cap = 4 * grid + 64  # room for the knots of ~100 events before the store grows
     kal = np.empty(cap)
@@ -547,7 +558,7 @@ def _solve_many(rows, allowed, grid, alpha, total, at_event, evals):
 @njit(**_OPTS)
 def _evaluate_many(rows, allowed, pid, alpha, tab, marg):
     for i in range(alpha.shape[0]):
-        _evaluate(rows[pid[i]], allowed[pid[i]], alpha[i], tab, marg, i)
+        _evaluate(_problem(rows[pid[i]]), as_flags(allowed[pid[i]]), alpha[i], tab, marg, i)
 
 
 @njit(**_OPTS)
@@ -555,7 +566,7 @@ def _slopes_many(rows, pid, alpha, tab, out):
     for i in range(alpha.shape[0]):
         for leg in range(2):
             for w in range(NW):
-                out[i, leg, w] = _leg_slope(rows[pid[i]], alpha[i], tab, i, leg, w)
+                out[i, leg, w] = _leg_slope(_problem(rows[pid[i]]), alpha[i], tab, i, leg, w)
 
 
 @njit(**_OPTS)
