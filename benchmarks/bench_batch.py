@@ -148,6 +148,8 @@ def one_chunk(n: int, profile: bool) -> tuple[float, str]:
                 goal=np.c_[p["goal_x"], p["goal_y"], p["goal_heading"]],
                 target=np.c_[p["target_x"], p["target_y"]], radius=p["radius"])
     kw = dict(approach=p["approach"], depart=p["depart"])
+    dubtour.solve_tours(*(v[:2] for v in call.values()), approach=kw["approach"][:2],
+                        depart=kw["depart"][:2])  # warm up (loads the compiled solver)
     t0 = time.perf_counter()
     dubtour.solve_tours(*call.values(), **kw)
     rate = n / (time.perf_counter() - t0)

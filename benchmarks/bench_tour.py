@@ -79,6 +79,7 @@ def main() -> None:
     t = np.array([p[2] for p in probs])
     la = np.array([p[3] for p in probs])
     lb = np.array([p[4] for p in probs])
+    dubtour.solve_tours(s[:2], g[:2], t[:2], 1.0, approach=la[:2], depart=lb[:2])  # warm up
     t0 = time.perf_counter()
     batch = dubtour.solve_tours(s, g, t, 1.0, approach=la, depart=lb)
     batch_time = (time.perf_counter() - t0) / len(probs)

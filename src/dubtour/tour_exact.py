@@ -110,6 +110,7 @@ def _evaluate(pr, allowed, alpha, tab, marg, row):
 #: Item w: only word w allowed. A refinement follows one word of one leg (an event) or one
 #: word of each leg (a stationary point), so it evaluates just those.
 _ONE_WORD = tuple(tuple(bool(i == j) for j in range(NW)) for i in range(NW))
+_NO_WORD = (False,) * NW
 
 
 @njit(**_INLINE)
@@ -208,7 +209,9 @@ def _illinois(pr, allowed, mode, i0, i1, i2, i3, lo, hi, flo, fhi, xtol, tab, ma
         s = math.sin(x)
         count[0] += 1
         if mode == 0:
-            _evaluate_leg(pr, _ONE_WORD[i2], x, c, s, i1, tab, marg, 0)
+            # an appearance needs only the margins, which cost no transcendental call
+            words = _NO_WORD if i0 == KIND_EXIST else _ONE_WORD[i2]
+            _evaluate_leg(pr, words, x, c, s, i1, tab, marg, 0)
             fx = _event_value(i0, i1, i2, i3, tab, marg, 0)
         else:
             _evaluate_leg(pr, _ONE_WORD[i0], x, c, s, 0, tab, marg, 0)
@@ -254,6 +257,27 @@ def _order(alpha, k):
         idx[n] = idx[i]
         n += 1
     return idx[:n]
+
+
+@njit(**_OPTS)
+def _merge(alpha, order, start, k):
+    """``order`` (sorted indices of knots stored before ``start``) with the knots stored from
+    ``start`` to ``k`` merged in; a heading already there keeps its first knot."""
+    new = start + np.argsort(alpha[start:k])
+    out = np.empty(order.shape[0] + new.shape[0], dtype=np.int64)
+    i = j = n = 0
+    while i < order.shape[0] or j < new.shape[0]:
+        if j == new.shape[0] or (i < order.shape[0] and alpha[order[i]] <= alpha[new[j]]):
+            nxt = order[i]
+            i += 1
+        else:
+            nxt = new[j]
+            j += 1
+        if n > 0 and alpha[nxt] == alpha[out[n - 1]]:
+            continue
+        out[n] = nxt
+        n += 1
+    return out[:n]
 
 
 @njit(**_INLINE)
@@ -401,10 +425,11 @@ def _solve(row, allowed_row, grid, keep):
                         ev[ne, 4] = side_lo
                         ev[ne, 5] = side_hi
                         ne += 1
-        order = _order(kal, nk)
+        order = _merge(kal, order, fresh, nk)
         if ne == known:
             break
     # knots just inside every existence event
+    start = nk
     for e in range(ne):
         if ev[e, 0] != KIND_EXIST:
             continue
@@ -414,7 +439,7 @@ def _solve(row, allowed_row, grid, keep):
                     kal, ktab, kmarg = _grow(kal, ktab, kmarg)
                 _put(pr, allowed, x, kal, ktab, kmarg, nk, count)
                 nk += 1
-    order = _order(kal, nk)
+    order = _merge(kal, order, start, nk)
     # 3. stationary points; from here on knots are addressed by rank
     m = order.shape[0]
     ka = kal[order]
