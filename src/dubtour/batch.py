@@ -75,6 +75,7 @@ import pyarrow.parquet as pq
 from .atomic import atomic_path
 from .errors import DubtourError
 from .tour import solve_tours
+from .tour_exact import compiled_on_disk
 from .words import parse_words
 
 PROBLEM_COLUMNS = ("start_x", "start_y", "start_heading", "goal_x", "goal_y", "goal_heading",
@@ -753,6 +754,13 @@ class _Progress:
             self.last = now
             self.line()
 
+    def note(self, text: str) -> None:
+        """A one-off message beside the progress (tqdm's write keeps the bar intact)."""
+        if self.bar is not None:
+            self.bar.write(f"dubtour batch: {text}", file=self.stream)
+        else:
+            print(f"dubtour batch: {text}", file=self.stream, flush=True)
+
     def line(self) -> None:
         elapsed = max(time.monotonic() - self.t0, 1e-9)
         rate = (self.n - self.initial) / elapsed
@@ -898,6 +906,12 @@ def _solve_all(source: _Source, layout: _Layout, schema: pa.Schema, store: _Stor
         executor = _Dask(scheduler)
     else:
         n = workers or len(os.sched_getaffinity(0))
+        if n > 1 and not compiled_on_disk():
+            # compile once here, so that the workers load the solver instead of each
+            # compiling it (and racing to write the same cache)
+            progress.note("compiling the solver for this machine (first run only, about "
+                          "half a minute)...")
+            solve_tours([0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [2.0, 1.0], 1.0)
         executor = _Inline() if n == 1 else _Local(n)
     window = 2 * executor.capacity
     try:

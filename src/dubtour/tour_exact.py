@@ -28,6 +28,7 @@ drivers that run the compiled solver over every problem.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from functools import partial
 
@@ -572,8 +573,11 @@ def _solve(row, allowed_row, grid, keep):
 
 @njit(**_OPTS)
 def _solve_many(rows, allowed, grid, alpha, total, at_event, evals):
+    # a run-time False (not the literal), so that this calls the very overload of _solve that
+    # a single problem uses: one compilation (and one cache entry) serves both
+    keep = rows.shape[0] < 0
     for i in range(rows.shape[0]):
-        a, t, e, n, _, _, _ = _solve(rows[i], allowed[i], grid, False)
+        a, t, e, n, _, _, _ = _solve(rows[i], allowed[i], grid, keep)
         alpha[i] = a
         total[i] = t
         at_event[i] = e
@@ -866,3 +870,12 @@ def solve_exact(ts: TourSet, grid: int = 128, analysis: bool = False):
 def analyse(ts: TourSet, grid: int) -> Analysis:
     """Knots and events of a one-problem set (see :func:`solve_exact`)."""
     return solve_exact(ts, grid, analysis=True)[3]()
+
+
+def compiled_on_disk() -> bool:
+    """Is the compiled solver cached on this machine? If not, its first call compiles it
+    (about half a minute; later runs load it in a fraction of a second)."""
+    try:
+        return os.path.exists(_solve._cache._cache_file._index_path)
+    except AttributeError:  # a Numba whose cache is laid out otherwise: say nothing
+        return True
