@@ -22,6 +22,7 @@ is the best of all stationary points and all one-sided event limits.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property, partial
@@ -114,8 +115,8 @@ class TourProblem:
     def tours(self) -> TourSet:
         """This problem as a one-problem :class:`TourSet` (built once; counts evaluations)."""
         if not self.cache:
-            self.cache.append(TourSet.of(self.start, self.goal, self.target, self.radius,
-                                         self.approach, self.depart, word_mask(self.words)))
+            self.cache.append(TourSet.one(self.start, self.goal, self.target, self.radius,
+                                          self.approach, self.depart, word_mask(self.words)))
         return self.cache[0]
 
     @property
@@ -182,12 +183,13 @@ class TourProblem:
         _, pid, flat = self._items(np.array([alpha]))
         ts = self.tours
         t1, t2, _, _ = ts.tables(pid, flat)
-        _, b = ts.constraint(pid, flat)
+        b = self.target + self.depart * np.array([math.cos(alpha), math.sin(alpha)])
         out = []
-        for q0, table in ((self.start, t1[0]), (b[0], t2[0])):
-            lengths = ts.lengths(pid, table[None])[0]
-            i = int(np.argmin(lengths))
-            out.append(_path(q0, self.radius, i, table[i]) if np.isfinite(lengths[i]) else None)
+        for q0, table in ((self.start, t1[0]), ((b[0], b[1], alpha), t2[0])):
+            sums = table.sum(axis=1)  # NaN where absent, which argmin would pick: mask it
+            sums[np.isnan(sums)] = np.inf
+            i = int(np.argmin(sums))
+            out.append(_path(q0, self.radius, i, table[i]) if sums[i] < np.inf else None)
         return out[0], out[1]
 
 

@@ -643,6 +643,16 @@ class TourSet:
                    np.zeros(p, dtype=np.int64), arr(window_lo, (p,)) % TWO_PI,
                    np.clip(arr(window_span, (p,)), 0.0, TWO_PI))
 
+    @classmethod
+    def one(cls, start, goal, target, radius: float, approach: float, depart: float,
+            allowed) -> TourSet:
+        """One problem from checked values (:meth:`of` without the broadcasting)."""
+        return cls(np.array([start], dtype=float), np.array([goal], dtype=float),
+                   np.array([target], dtype=float), np.array([radius], dtype=float),
+                   np.array([approach], dtype=float), np.array([depart], dtype=float),
+                   np.array([allowed], dtype=bool), np.zeros(1, dtype=np.int64),
+                   np.zeros(1), np.full(1, TWO_PI))
+
     @property
     def size(self) -> int:
         return self.start.shape[0]
