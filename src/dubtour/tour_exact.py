@@ -35,7 +35,16 @@ from functools import partial
 import numpy as np
 from numba import njit
 
-from .kernel import CURVATURE, EXIST_TOL, NWORDS, as_flags, costate, pair_words_sc, store_words
+from .kernel import (
+    CURVATURE,
+    EXIST_TOL,
+    NWORDS,
+    WRAP_SNAP,
+    as_flags,
+    costate,
+    pair_words_sc,
+    store_words,
+)
 from .motion import TWO_PI
 from .words import WORDS
 
@@ -386,11 +395,15 @@ def _solve(row, allowed_row, grid, keep):
                         # its own end of the bracket; one that does not (it fell in the snap
                         # band, or the root is a little off) moves out tenfold.
                         near = EVENT_HALF_WIDTH
+                        slope = abs((fhi - flo) / (hi - lo))
                         if kind == KIND_EXIST:
-                            slope = abs((fhi - flo) / (hi - lo))
                             near = min(max(EXIST_MARGIN / slope, 1e-15), EVENT_HALF_WIDTH)
-                            if not math.isfinite(near):
-                                near = EVENT_HALF_WIDTH
+                        else:
+                            # an arc within WRAP_SNAP below a full turn is snapped to 0:
+                            # the side below the wrap starts out of that band
+                            near = max(EVENT_HALF_WIDTH, 2.0 * WRAP_SNAP / slope)
+                        if not math.isfinite(near):
+                            near = EVENT_HALF_WIDTH
                         side_lo = lo
                         side_hi = hi
                         for which in range(2):
@@ -400,7 +413,7 @@ def _solve(row, allowed_row, grid, keep):
                                 width = near if (fhi > 0) == (which == 1) else EVENT_HALF_WIDTH
                             else:
                                 want = fend < 0
-                                width = EVENT_HALF_WIDTH
+                                width = near if want else EVENT_HALF_WIDTH
                             for _try in range(10):
                                 x = max(root - width, lo) if which == 0 else \
                                     min(root + width, hi)
