@@ -15,7 +15,10 @@ direction and segments), which the full table (:func:`pair_words_sc`) and the pr
 length (:func:`pair_shortest_sc`) both call, so the two give the same bits.
 
 Numba compiles each function on its first call and caches the machine code on disk
-(``cache=True``), so only the first run after an install pays for the compilation.
+(``cache=True``), so only the first run after an install pays for the compilation. Numba
+checks only a function's own source file against its cache: after editing this file, delete
+the ``*.nbi`` / ``*.nbc`` files in ``__pycache__`` (or the touring solver, which inlines this
+code, keeps running the old one).
 """
 
 from __future__ import annotations
@@ -136,11 +139,12 @@ def _same_dir(tx, ty, p, h0, ux, uy, atan2):
 
 
 @njit(**_OPTS)
-def _same(sign, theta, p, h0, h1):
-    """(t, p, q) of LSL (sign = +1) or RSR (sign = -1) from its straight's direction."""
-    if sign > 0:
-        return mod2pi(theta - h0), p, mod2pi(h1 - theta)
-    return mod2pi(h0 - theta), p, mod2pi(theta - h1)
+def _csc(p, theta, sign_t, sign_q, h0, h1):
+    """(t, p, q) of a CSC word whose straight has direction ``theta``: t = mod2pi(sign_t
+    (theta - h0)), q = mod2pi(sign_q (theta - h1)), with (sign_t, sign_q) = (+1, -1) for LSL,
+    (-1, +1) RSR, (+1, +1) LSR, (-1, -1) RSL (a sign flip is exact: the same bits as writing
+    h1 - theta)."""
+    return mod2pi(sign_t * (theta - h0)), p, mod2pi(sign_q * (theta - h1))
 
 
 @njit(**_OPTS)
@@ -168,14 +172,6 @@ def _mixed_dir(sign, p, d, ca, sa, cb, sb, ux, uy, atan2):
     y = -sign * (ca + cb)
     vy, vx = _rotate(x * p - sign * 2.0 * y, y * p + sign * 2.0 * x, ux, uy)
     return atan2(vy, vx)
-
-
-@njit(**_OPTS)
-def _mixed(sign, theta, p, h0, h1):
-    """(t, p, q) of LSR (sign = +1) or RSL (sign = -1) from its straight's direction."""
-    if sign > 0:
-        return mod2pi(theta - h0), p, mod2pi(theta - h1)
-    return mod2pi(h0 - theta), p, mod2pi(h1 - theta)
 
 
 @njit(**_OPTS)
@@ -236,25 +232,25 @@ def pair_words_sc(x0, y0, h0, c0, s0, x1, y1, h1, c1, s1, r, allowed):
     if allowed[LSL] or allowed[LRL]:
         thl = _same_dir(tl, y, pl, h0, ux, uy, math.atan2)
         if allowed[LSL]:
-            lsl = _same(1.0, thl, pl, h0, h1)
+            lsl = _csc(pl, thl, 1.0, -1.0, h0, h1)
         p = _ccc_p(c_lrl) if allowed[LRL] else nan
         if not math.isnan(p):
             lrl = _ccc(p, thl - h0, h1 - h0)
     if allowed[RSR] or allowed[RLR]:
         thr = _same_dir(tr, -y, pr, h0, ux, uy, math.atan2)
         if allowed[RSR]:
-            rsr = _same(-1.0, thr, pr, h0, h1)
+            rsr = _csc(pr, thr, -1.0, 1.0, h0, h1)
         p = _ccc_p(c_rlr) if allowed[RLR] else nan
         if not math.isnan(p):
             rlr = _ccc(p, h0 - thr, h0 - h1)
     p = _mixed_p(m_lsr) if allowed[LSR] else nan
     if not math.isnan(p):
         theta = _mixed_dir(1.0, p, d, ca, sa, cb, sb, ux, uy, math.atan2)
-        lsr = _mixed(1.0, theta, p, h0, h1)
+        lsr = _csc(p, theta, 1.0, 1.0, h0, h1)
     p = _mixed_p(m_rsl) if allowed[RSL] else nan
     if not math.isnan(p):
         theta = _mixed_dir(-1.0, p, d, ca, sa, cb, sb, ux, uy, math.atan2)
-        rsl = _mixed(-1.0, theta, p, h0, h1)
+        rsl = _csc(p, theta, -1.0, -1.0, h0, h1)
     margins = (math.inf, math.inf, m_lsr, m_rsl, 1.0 - abs(c_rlr), 1.0 - abs(c_lrl))
     return lsl + rsr + lsr + rsl + rlr + lrl, margins
 
@@ -394,15 +390,15 @@ def pair_shortest_sc(x0, y0, h0, c0, s0, x1, y1, h1, c1, s1, r, allowed, bound):
             break
         bound[w] = inf
         if w == LSL:
-            t, p, q = _same(1.0, _same_dir(tl, y, pl, h0, ux, uy, math.atan2), pl, h0, h1)
+            t, p, q = _csc(pl, _same_dir(tl, y, pl, h0, ux, uy, math.atan2), 1.0, -1.0, h0, h1)
         elif w == RSR:
-            t, p, q = _same(-1.0, _same_dir(tr, -y, pr, h0, ux, uy, math.atan2), pr, h0, h1)
+            t, p, q = _csc(pr, _same_dir(tr, -y, pr, h0, ux, uy, math.atan2), -1.0, 1.0, h0, h1)
         elif w == LSR:
             theta = _mixed_dir(1.0, p_lsr, d, ca, sa, cb, sb, ux, uy, math.atan2)
-            t, p, q = _mixed(1.0, theta, p_lsr, h0, h1)
+            t, p, q = _csc(p_lsr, theta, 1.0, 1.0, h0, h1)
         elif w == RSL:
             theta = _mixed_dir(-1.0, p_rsl, d, ca, sa, cb, sb, ux, uy, math.atan2)
-            t, p, q = _mixed(-1.0, theta, p_rsl, h0, h1)
+            t, p, q = _csc(p_rsl, theta, -1.0, -1.0, h0, h1)
         elif w == RLR:
             thr = _same_dir(tr, -y, pr, h0, ux, uy, math.atan2)
             t, p, q = _ccc(_ccc_p(c_rlr), h0 - thr, h0 - h1)
