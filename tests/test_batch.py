@@ -190,6 +190,30 @@ def test_missing_column_is_every_rows_error(tmp_path):
         ["depart: missing column"] * 3
 
 
+def test_csv_lines_with_the_wrong_field_count_are_rows_with_an_error(tmp_path):
+    """A short line, a long line and a broken quote each become that row's error, in place;
+    blank lines are skipped; the rows around them are solved."""
+    cols = problems(3, seed=8)
+    write_csv(tmp_path / "in.csv", cols)
+    lines = (tmp_path / "in.csv").read_text().splitlines()
+    width = len(lines[0].split(","))
+    lines.insert(2, "1,2,3")
+    lines.insert(3, "")
+    lines.insert(4, lines[1] + ",7")
+    lines.append('"' + lines[1])
+    (tmp_path / "in.csv").write_text("\n".join(lines) + "\n")
+    result = cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv", "--workers", 1)
+    assert result.exit_code == 1, result.output
+    assert "6 rows, 3 with an error" in result.output
+    errors = read(tmp_path / "out.csv").column("error").to_pylist()
+    assert errors[0] == errors[3] == errors[4] == ""
+    assert errors[1] == f"line 3: 3 fields, the header has {width}"
+    assert errors[2] == f"line 5: {width + 1} fields, the header has {width}"
+    assert errors[5].startswith("line 8: not valid CSV")
+    out = read(tmp_path / "out.csv").to_pylist()
+    assert [out[i]["id"] for i in (0, 3, 4)] == cols["id"]
+
+
 def test_jsonl_row_without_a_key_and_a_broken_line(tmp_path):
     cols = problems(3, seed=5)
     write_jsonl(tmp_path / "in.jsonl", cols)

@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
+import csv
 import gzip
 import json
 import math
@@ -156,28 +157,79 @@ class _Source:
                 for b in f.iter_batches(batch_size=rows):
                     yield pa.Table.from_batches([b], schema=self.schema)
         elif self.kind == "csv":
-            reader = pcsv.open_csv(self.path, read_options=_csv_read_options(),
-                                   convert_options=_csv_convert_options(self.schema.names))
-            with contextlib.closing(reader):
-                for b in reader:
-                    yield pa.Table.from_batches([b])
+            yield from _note_tables(_csv_records(self.path), self.schema, rows)
         else:
-            yield from _jsonl_tables(self.path, self.schema, rows)
+            names = [n for n in self.schema.names if n != _NOTE]
+            records = ((None if obj is None else [_json_cell(obj.get(n)) for n in names], note)
+                       for _, obj, note in _jsonl_rows(self.path))
+            yield from _note_tables(records, self.schema, rows)
 
 
-def _csv_read_options():
-    return pcsv.ReadOptions(block_size=1 << 20)
+def _open_text(path: str, encoding: str = "utf-8"):
+    # newline="" as the csv module wants it (a quoted field may hold a line break)
+    return gzip.open(path, "rt", encoding=encoding, newline="") \
+        if path.lower().endswith(".gz") else open(path, encoding=encoding, newline="")
 
 
-def _csv_convert_options(names):
-    # Everything as text: a stray word in a number column is that row's error, not the job's.
-    return pcsv.ConvertOptions(column_types={n: pa.string() for n in names},
-                               strings_can_be_null=False)
+def _csv_reader(f):
+    return csv.reader(f, strict=True)
 
 
-def _open_text(path: str):
-    return gzip.open(path, "rt", encoding="utf-8") if path.lower().endswith(".gz") \
-        else open(path, encoding="utf-8")
+def _csv_header(path: str) -> list[str]:
+    with _open_text(path, "utf-8-sig") as f:
+        return next(_csv_reader(f), [])
+
+
+def _csv_records(path: str) -> Iterator[tuple[list[str] | None, str]]:
+    """(cells, note) for every non-blank data line; a line with the wrong number of fields
+    (or a broken quote) is kept as a note, that row's error, and the rest go on."""
+    with _open_text(path, "utf-8-sig") as f:
+        reader = _csv_reader(f)
+        header = next(reader, None)
+        if header is None:
+            return
+        while True:
+            try:
+                row = next(reader)
+            except StopIteration:
+                return
+            except csv.Error as exc:
+                yield None, f"line {reader.line_num}: not valid CSV ({exc})"
+                continue
+            if not row:
+                continue  # a blank line
+            if len(row) != len(header):
+                yield None, (f"line {reader.line_num}: {len(row)} fields, the header has "
+                             f"{len(header)}")
+                continue
+            yield row, ""
+
+
+def _note_tables(records: Iterator[tuple[list | None, str]], schema: pa.Schema,
+                 rows: int) -> Iterator[pa.Table]:
+    """Tables of ``rows`` text rows from (cells in schema order, note) records; a record
+    without cells is a row of nulls carrying its note (the reader's message for that line)."""
+    names = [n for n in schema.names if n != _NOTE]
+    cols: list[list] = [[] for _ in names]
+    notes: list[str] = []
+
+    def flush():
+        t = pa.table([pa.array(c, pa.string()) for c in cols] + [pa.array(notes, pa.string())],
+                     names=names + [_NOTE])
+        for c in cols:
+            c.clear()
+        notes.clear()
+        return t
+
+    for cells, note in records:
+        for c, v in zip(cols, cells if cells is not None else [None] * len(names),
+                        strict=True):
+            c.append(v)
+        notes.append(note)
+        if len(notes) >= rows:
+            yield flush()
+    if notes:
+        yield flush()
 
 
 def _count_lines(path: str) -> int:
@@ -218,26 +270,6 @@ def _jsonl_rows(path: str) -> Iterator[tuple[int, dict | None, str]]:
             yield number, obj, ""
 
 
-def _jsonl_tables(path: str, schema: pa.Schema, rows: int) -> Iterator[pa.Table]:
-    names = [n for n in schema.names if n != _NOTE]
-    cols: dict[str, list] = {n: [] for n in schema.names}
-
-    def flush():
-        t = pa.table({n: pa.array(cols[n], pa.string()) for n in schema.names})
-        for v in cols.values():
-            v.clear()
-        return t
-
-    for _, obj, note in _jsonl_rows(path):
-        for n in names:
-            cols[n].append(None if obj is None else _json_cell(obj.get(n)))
-        cols[_NOTE].append(note)
-        if len(cols[_NOTE]) >= rows:
-            yield flush()
-    if cols[_NOTE]:
-        yield flush()
-
-
 def open_source(path: str) -> _Source:
     """Open an input file (format from its suffix) and read only its header or schema."""
     kind = suffix_format(path, INPUT_FORMATS, "input")
@@ -248,10 +280,10 @@ def open_source(path: str) -> _Source:
             with pq.ParquetFile(path) as f:
                 return _Source(path, kind, f.schema_arrow, f.metadata.num_rows)
         if kind == "csv":
-            reader = pcsv.open_csv(path, read_options=_csv_read_options())
-            names = reader.schema.names
-            reader.close()
-            schema = pa.schema([(n, pa.string()) for n in names])
+            names = _csv_header(path)
+            if not names:
+                raise BatchError(f"input {path!r}: empty, no header line")
+            schema = pa.schema([(n, pa.string()) for n in names] + [(_NOTE, pa.string())])
             return _Source(path, kind, schema, max(_count_lines(path) - 1, 0))
         keys: dict[str, None] = {}
         total = 0
@@ -261,7 +293,7 @@ def open_source(path: str) -> _Source:
                 keys.update(dict.fromkeys(obj))
         schema = pa.schema([(n, pa.string()) for n in keys] + [(_NOTE, pa.string())])
         return _Source(path, kind, schema, total)
-    except (OSError, pa.ArrowException, UnicodeDecodeError, EOFError) as exc:
+    except (OSError, pa.ArrowException, UnicodeDecodeError, EOFError, csv.Error) as exc:
         raise BatchError(f"input {path!r}: cannot read it as {kind}: {exc}") from None
 
 
