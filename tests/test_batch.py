@@ -214,6 +214,19 @@ def test_csv_lines_with_the_wrong_field_count_are_rows_with_an_error(tmp_path):
     assert [out[i]["id"] for i in (0, 3, 4)] == cols["id"]
 
 
+def test_a_row_too_far_in_radii_is_that_rows_error(tmp_path):
+    cols = problems(3, seed=9)
+    cols["start_x"][1] = 1e300
+    cols["radius"][2] = 1e-300
+    write_csv(tmp_path / "in.csv", cols)
+    result = cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv", "--workers", 1)
+    assert result.exit_code == 1, result.output
+    errors = read(tmp_path / "out.csv").column("error").to_pylist()
+    assert errors[0] == ""
+    assert errors[1].startswith("positions up to 1e+300 from the origin (1e+300 radii) are too")
+    assert "radii) are too far for double precision" in errors[2]
+
+
 def test_jsonl_row_without_a_key_and_a_broken_line(tmp_path):
     cols = problems(3, seed=5)
     write_jsonl(tmp_path / "in.jsonl", cols)

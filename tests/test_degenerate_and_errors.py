@@ -176,6 +176,31 @@ def test_huge_distances():
                                    1.0) == pytest.approx(1e7, rel=1e-12)
 
 
+@pytest.mark.parametrize(("q0", "q1", "r"), [
+    ((1e300, 0, 0), (-1e300, 0, 0), 1.0),  # the square of the distance overflows
+    ((0, 0, 0), (1, 1, 0), 1e-300),  # the same, in radii
+    ([(0, 0, 0), (1e200, 0, 0)], (0, 1, 0), 1.0),  # one pair of a batch
+    ((0, 0, 0), (1e160, 0, 0), 1e20),  # 1e140 radii, but the square of 1e160 overflows
+])
+def test_positions_too_far_in_radii_are_refused_by_name(q0, q1, r):
+    """Beyond 1e150 radii from the origin the kernel's squares overflow: a named refusal, not
+    an answer of "no path" (or 0) the inputs do not deserve."""
+    with pytest.raises(DubtourError, match=r"start, goal: positions up to .* from the origin"):
+        dubtour.shortest_length(q0, q1, r)
+    # just inside the limits still works
+    assert dubtour.shortest_length((1e149, 0, 0), (1e149, 0, 0), 1.0) == 0.0
+    assert dubtour.shortest_length((0, 0, 0), (1e149, 0, 0), 1e-1) == pytest.approx(1e149)
+    assert dubtour.shortest_length((0, 0, 0), (1e-140, 0, 0), 1e-289) == pytest.approx(1e-140)
+
+
+def test_cli_positions_too_far_exit_2():
+    result = CliRunner().invoke(main, ["path", "--start", "1e300,0,0", "--goal", "0,0,0",
+                                       "--radius", "1"])
+    assert result.exit_code == 2
+    assert "from the origin (1e+300 radii) are too far" in result.output
+    assert "Traceback" not in result.output
+
+
 # ---------------------------------------------------------------------------------------------
 # segments of exactly zero and of almost a full turn
 

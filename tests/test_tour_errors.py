@@ -80,6 +80,14 @@ def test_bad_input_names_the_field_and_value(changes, field, value):
         assert value in message, message
 
 
+def test_a_tour_too_far_in_radii_is_refused_by_name():
+    with pytest.raises(dubtour.DubtourError, match="start, goal, target, approach, depart: "
+                                                   "positions up to"):
+        solve_tour((0, 0, 0), (1, 1, 0), (1e155, 0), 1.0)
+    with pytest.raises(dubtour.DubtourError, match="radii\\) are too far"):
+        solve_tour((0, 0, 0), (1, 1, 0), (0.5, 0.5), 1e-300)
+
+
 def test_a_bad_input_error_is_a_value_error():
     with pytest.raises(ValueError):
         call(radius=-1.0)

@@ -18,7 +18,7 @@ from . import kernel
 from .errors import InvalidStateError
 from .kernel import COINCIDE, EXIST_TOL, TANGENT_CLAMP, WRAP_SNAP
 from .motion import advance
-from .validate import as_radius, as_states
+from .validate import as_radius, as_states, check_extent
 from .words import CURVATURE, WORDS, WordsLike, word_mask
 
 __all__ = ["COINCIDE", "EXIST_TOL", "TANGENT_CLAMP", "WRAP_SNAP", "candidate_lengths",
@@ -49,6 +49,7 @@ def _prepare(q0, q1, radius):
             f"start, goal, radius: batches of shapes {q0.shape}, {q1.shape} and "
             f"{r.shape} do not broadcast against each other"
         ) from None
+    check_extent(r[..., None], "start, goal", q0[..., :2], q1[..., :2])
     n = int(np.prod(shape, dtype=np.int64))
     return (_rows(q0, shape, n, (3,)), _rows(q1, shape, n, (3,)), _rows(r, shape, n, ()),
             shape, n)

@@ -33,7 +33,7 @@ from .errors import InvalidParameterError
 from .motion import TWO_PI
 from .path import DubinsPath, _path
 from .tour_exact import KIND_EXIST, Analysis, TourSet, analyse, solve_exact, word_changes
-from .validate import as_choice, as_length, as_point, as_radius, as_state
+from .validate import as_choice, as_length, as_point, as_radius, as_state, check_extent
 from .words import WORDS, WordsLike, parse_words, word_mask
 
 METHODS = ("exact", "paper", "grid")
@@ -99,6 +99,8 @@ class TourProblem:
             raise InvalidParameterError(f"radius: expected one number, got shape {np.shape(r)}")
         la = as_length(approach, "approach")
         lb = as_length(depart, "depart")
+        check_extent(r, "start, goal, target, approach, depart", s[:2], g[:2],
+                     np.abs(t) + max(abs(la), abs(lb)))
         if la + lb < 0:
             raise InvalidParameterError(
                 f"approach + depart: the constraint segment length must be >= 0, got "

@@ -91,3 +91,28 @@ def as_choice(value: Any, name: str, choices: tuple[str, ...]) -> str:
             f"{name}: expected one of {', '.join(choices)}, got {value!r}"
         )
     return value
+
+
+#: Largest coordinate, in the problem's unit and in turning radii. The kernel squares
+#: coordinate differences, and distances divided by the radius; past ~1e154 the squares
+#: overflow double precision.
+MAX_EXTENT = 1e150
+
+
+def check_extent(radius, names: str, *coordinates) -> None:
+    """Refuse positions more than MAX_EXTENT from the origin, or more than MAX_EXTENT radii
+    (their squares overflow), naming the fields; ``coordinates`` are arrays of x/y values
+    broadcasting against ``radius``."""
+    r = np.asarray(radius, dtype=float)
+    coords = [np.abs(np.asarray(c, dtype=float)) for c in coordinates]
+    far = max(float(np.max(c, initial=0.0)) for c in coords)
+    if far <= MAX_EXTENT * min(1.0, float(np.min(r))):
+        return  # the common case, decided without a pass per pair
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        radii = max(float(np.max(c / r, initial=0.0)) for c in coords)
+    if far > MAX_EXTENT or radii > MAX_EXTENT:
+        raise InvalidStateError(
+            f"{names}: positions up to {far:.3g} from the origin ({radii:.3g} radii) are too "
+            f"far for double precision (at most {MAX_EXTENT:.0e}, and {MAX_EXTENT:.0e} radii); "
+            "measure them in a unit nearer the radius, or from a nearer origin"
+        )
