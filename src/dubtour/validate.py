@@ -104,12 +104,14 @@ def check_extent(radius, names: str, *coordinates) -> None:
     (their squares overflow), naming the fields; ``coordinates`` are arrays of x/y values
     broadcasting against ``radius``."""
     r = np.asarray(radius, dtype=float)
-    coords = [np.abs(np.asarray(c, dtype=float)) for c in coordinates]
-    far = max(float(np.max(c, initial=0.0)) for c in coords)
+    coords = [np.asarray(c, dtype=float) for c in coordinates]
+    # reductions over the (possibly strided) inputs: no temporary as large as a batch
+    far = max(max(float(np.max(c, initial=0.0)), -float(np.min(c, initial=0.0)))
+              for c in coords)
     if far <= MAX_EXTENT * min(1.0, float(np.min(r))):
         return  # the common case, decided without a pass per pair
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        radii = max(float(np.max(c / r, initial=0.0)) for c in coords)
+        radii = max(float(np.max(np.abs(c) / r, initial=0.0)) for c in coords)
     if far > MAX_EXTENT or radii > MAX_EXTENT:
         raise InvalidStateError(
             f"{names}: positions up to {far:.3g} from the origin ({radii:.3g} radii) are too "
