@@ -77,7 +77,7 @@ from .atomic import atomic_path
 from .errors import DubtourError
 from .tour import solve_tours
 from .tour_exact import compiled_on_disk
-from .validate import MAX_EXTENT
+from .validate import MAX_EXTENT, extent_message, extents
 from .words import parse_words
 
 PROBLEM_COLUMNS = ("start_x", "start_y", "start_heading", "goal_x", "goal_y", "goal_heading",
@@ -419,16 +419,11 @@ def _prepare(raw: pa.Table, layout: _Layout, schema: pa.Schema, index: int,
         problems[i].append(f"{layout.sources['radius'][0]}: must be positive, got {float(r[i])!r}")
     la, lb = values["approach"], values["depart"]
     lever = np.maximum(np.abs(la), np.abs(lb))
-    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        far = np.max([np.abs(values[f]) for f in ("start_x", "start_y", "goal_x", "goal_y")]
-                     + [np.abs(values["target_x"]) + lever,
-                        np.abs(values["target_y"]) + lever], axis=0)
-        radii = far / r
+    far, radii = extents(r, *(values[f] for f in ("start_x", "start_y", "goal_x", "goal_y")),
+                         np.abs(values["target_x"]) + lever, np.abs(values["target_y"]) + lever)
     for i in np.flatnonzero(np.isfinite(r) & (r > 0) & ((far > MAX_EXTENT)
                                                          | (radii > MAX_EXTENT))):
-        problems[i].append(f"positions up to {float(far[i]):.3g} from the origin "
-                           f"({float(radii[i]):.3g} radii) are too far for double precision "
-                           f"(at most {MAX_EXTENT:.0e}, and {MAX_EXTENT:.0e} radii)")
+        problems[i].append(extent_message(float(far[i]), float(radii[i])))
     for i in np.flatnonzero(np.isfinite(la) & np.isfinite(lb) & (la + lb < 0)):
         problems[i].append(
             f"approach + depart: the constraint segment length must be >= 0, got "

@@ -22,10 +22,9 @@ is the best of all stationary points and all one-sided event limits.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import cached_property, partial
+from functools import cached_property
 
 import numpy as np
 
@@ -185,9 +184,9 @@ class TourProblem:
         _, pid, flat = self._items(np.array([alpha]))
         ts = self.tours
         t1, t2, _, _ = ts.tables(pid, flat)
-        b = self.target + self.depart * np.array([math.cos(alpha), math.sin(alpha)])
+        _, b = ts.constraint(pid, flat)
         out = []
-        for q0, table in ((self.start, t1[0]), ((b[0], b[1], alpha), t2[0])):
+        for q0, table in ((self.start, t1[0]), (b[0], t2[0])):
             sums = table.sum(axis=1)  # NaN where absent, which argmin would pick: mask it
             sums[np.isnan(sums)] = np.inf
             i = int(np.argmin(sums))
@@ -262,11 +261,8 @@ class TourResult:
         }
 
 
-def _breakpoints(problem: TourProblem, an: Analysis | Callable[[], Analysis]
-                 ) -> list[Breakpoint]:
+def _breakpoints(problem: TourProblem, an: Analysis) -> list[Breakpoint]:
     """Headings where L itself is not smooth, from the analysis of a one-problem set."""
-    if callable(an):
-        an = an()
     ts = problem.tours
     ev = an.events
     best = (np.argmin(an.l1, axis=1), np.argmin(an.l2, axis=1))
@@ -312,15 +308,15 @@ def _breakpoints(problem: TourProblem, an: Analysis | Callable[[], Analysis]
 
 
 def _solve_exact(problem: TourProblem, grid: int):
-    alpha, _, at_event, an = solve_exact(problem.tours, grid, analysis=True)
+    alpha, _, at_event, analysis = solve_exact(problem.tours, grid, analysis=True)
     return float(alpha[0]), ("breakpoint" if at_event[0] else "stationary"), \
-        partial(_breakpoints, problem, an)
+        lambda: _breakpoints(problem, analysis())
 
 def _solve_grid(problem: TourProblem, grid: int):
     alpha = np.arange(grid) * (TWO_PI / grid)
     total = problem.length(alpha)
     i = int(np.argmin(total))
-    return float(alpha[i]), "grid", list
+    return float(alpha[i]), "grid", lambda: []
 
 
 def _solve_paper(problem: TourProblem, grid: int):

@@ -92,18 +92,25 @@ def _problem(row):
 # ---- one problem: evaluation of both legs and of the slopes ----
 
 @njit(**_INLINE)
+def _ends(pr, c, s):
+    """(ax, ay, bx, by): the entry A = T - la u and exit B = T + lb u of the constraint
+    segment, u = (c, s) the heading's direction."""
+    return (pr[_TX] - pr[_LA] * c, pr[_TY] - pr[_LA] * s, pr[_TX] + pr[_LB] * c,
+            pr[_TY] + pr[_LB] * s)
+
+
+@njit(**_INLINE)
 def _evaluate_leg(pr, allowed, alpha, c, s, leg, tab, marg, row):
     """One leg's segment table and existence margins at heading alpha (c, s its cosine and
     sine) into ``tab[row, leg]`` (6, 3) and ``marg[row, leg]`` (6,), for the ``allowed`` words
     only (the others' rows are NaN)."""
+    ax, ay, bx, by = _ends(pr, c, s)
     if leg == 0:
-        la = pr[_LA]
-        words = pair_words_sc(pr[_XS], pr[_YS], pr[_HS], pr[_CS], pr[_SS], pr[_TX] - la * c,
-                              pr[_TY] - la * s, alpha, c, s, pr[_R], allowed)
+        words = pair_words_sc(pr[_XS], pr[_YS], pr[_HS], pr[_CS], pr[_SS], ax, ay, alpha, c, s,
+                              pr[_R], allowed)
     else:
-        lb = pr[_LB]
-        words = pair_words_sc(pr[_TX] + lb * c, pr[_TY] + lb * s, alpha, c, s, pr[_XG],
-                              pr[_YG], pr[_HG], pr[_CG], pr[_SG], pr[_R], allowed)
+        words = pair_words_sc(bx, by, alpha, c, s, pr[_XG], pr[_YG], pr[_HG], pr[_CG], pr[_SG],
+                              pr[_R], allowed)
     store_words(words, tab, marg, row, leg)
 
 
@@ -124,6 +131,19 @@ _NO_WORD = (False,) * NW
 
 
 @njit(**_INLINE)
+def _two_words(a, b):
+    """Only words a and b allowed (a change of a leg's best word follows those two)."""
+    return (a == 0 or b == 0, a == 1 or b == 1, a == 2 or b == 2, a == 3 or b == 3,
+            a == 4 or b == 4, a == 5 or b == 5)
+
+
+@njit(**_INLINE)
+def _word_length(tab, row, leg, w):
+    """Normalised length t + p + q of word w of a leg (NaN where absent)."""
+    return tab[row, leg, w, 0] + tab[row, leg, w, 1] + tab[row, leg, w, 2]
+
+
+@njit(**_INLINE)
 def _leg_slope(pr, alpha, tab, row, leg, w):
     """d(length of word w of leg)/d(alpha), from the costate (NaN where it is undefined)."""
     c = math.cos(alpha)
@@ -136,8 +156,7 @@ def _leg_slope(pr, alpha, tab, row, leg, w):
         return pr[_LA] * (lx * s - ly * c) + lh
     # the start state (B, alpha) moves by (lb (-sin, cos), 1); the gradient with respect to a
     # start state follows from invariance under rigid motions
-    bx = pr[_TX] + pr[_LB] * c
-    by = pr[_TY] + pr[_LB] * s
+    _, _, bx, by = _ends(pr, c, s)
     lx, ly, lh = costate(bx, by, alpha, w, tab[row, 1, w, 0], tab[row, 1, w, 1],
                          tab[row, 1, w, 2], r)
     g0h = -lh + lx * (pr[_YG] - by) - ly * (pr[_XG] - bx)
@@ -152,7 +171,7 @@ def _total(pr, tab, row, lens, lrow):
     a0 = a1 = 0
     for leg in range(2):
         for w in range(NW):
-            v = (tab[row, leg, w, 0] + tab[row, leg, w, 1] + tab[row, leg, w, 2]) * pr[_R]
+            v = _word_length(tab, row, leg, w) * pr[_R]
             if v != v:
                 v = math.inf
             lens[lrow, leg, w] = v
@@ -201,11 +220,12 @@ def _same_sign(a, b):
 
 
 @njit(**_OPTS)
-def _illinois(pr, allowed, mode, i0, i1, i2, i3, lo, hi, flo, fhi, xtol, tab, marg, count):
+def _illinois(pr, mode, i0, i1, i2, i3, lo, hi, flo, fhi, xtol, tab, marg, count):
     """Root of f in [lo, hi] (f(lo) f(hi) < 0) by Illinois-modified regula falsi.
 
     ``mode`` 0: f is the event function of (kind i0, leg i1, word i2, segment i3); mode 1: the
-    slope of the word pair (i0 inbound, i1 outbound). Each step evaluates just the words
+    slope of the word pair (i0 inbound, i1 outbound); mode 2: the length of word i1 less that
+    of word i2 on leg i0 (a change of the leg's best word). Each step evaluates just the words
     involved (counted in ``count[0]``). Returns the end with the smaller |f|.
     """
     side = 0
@@ -223,10 +243,13 @@ def _illinois(pr, allowed, mode, i0, i1, i2, i3, lo, hi, flo, fhi, xtol, tab, ma
             words = _NO_WORD if i0 == KIND_EXIST else _ONE_WORD[i2]
             _evaluate_leg(pr, words, x, c, s, i1, tab, marg, 0)
             fx = _event_value(i0, i1, i2, i3, tab, marg, 0)
-        else:
+        elif mode == 1:
             _evaluate_leg(pr, _ONE_WORD[i0], x, c, s, 0, tab, marg, 0)
             _evaluate_leg(pr, _ONE_WORD[i1], x, c, s, 1, tab, marg, 0)
             fx = _leg_slope(pr, x, tab, 0, 0, i0) + _leg_slope(pr, x, tab, 0, 1, i1)
+        else:
+            _evaluate_leg(pr, _two_words(i1, i2), x, c, s, i0, tab, marg, 0)
+            fx = (_word_length(tab, 0, i0, i1) - _word_length(tab, 0, i0, i2)) * pr[_R]
         if _same_sign(fx, fhi):  # the root is left of x: x replaces hi
             if side == 1:
                 flo *= 0.5
@@ -387,7 +410,7 @@ def _solve(row, allowed_row, grid, keep):
                         if not (math.isfinite(flo) and math.isfinite(fhi)) or \
                                 (flo > 0) == (fhi > 0) and (flo < 0) == (fhi < 0):
                             continue
-                        root = _illinois(pr, allowed, 0, kind, leg, w, seg, lo, hi, flo, fhi,
+                        root = _illinois(pr, 0, kind, leg, w, seg, lo, hi, flo, fhi,
                                          1e-13, tab, marg, count)
                         # Sides: where a word appears its length grows like the square root
                         # of the margin, so its side goes where the margin is EXIST_MARGIN,
@@ -554,7 +577,7 @@ def _solve(row, allowed_row, grid, keep):
                 roots2[:nr] = roots
                 roots = roots2
             # a heading error e costs ~L'' e^2 / 2 in length: 1e-12 is far below the last digit
-            roots[nr] = _illinois(pr, allowed, 1, w1, w2, 0, 0, lo, hi, flo, fhi, 1e-12, tab,
+            roots[nr] = _illinois(pr, 1, w1, w2, 0, 0, lo, hi, flo, fhi, 1e-12, tab,
                                   marg, count)
             nr += 1
     # 4. the best knot or root; among equals a stationary root
@@ -612,15 +635,22 @@ def _slopes_many(rows, pid, alpha, tab, out):
 
 
 @njit(**_OPTS)
+def _word_changes_many(rows, pid, leg, wa, wb, lo, hi, flo, fhi, root, count):
+    tab = np.empty((1, 2, NW, 3))
+    marg = np.empty((1, 2, NW))
+    n = np.zeros(1, dtype=np.int64)
+    for i in range(root.shape[0]):
+        n[0] = 0
+        root[i] = _illinois(_problem(rows[pid[i]]), 2, leg[i], wa[i], wb[i], 0, lo[i], hi[i],
+                            flo[i], fhi[i], 1e-12, tab, marg, n)
+        count[i] = n[0]
+
+
+@njit(**_OPTS)
 def _ends_many(rows, pid, alpha, a, b):
     for i in range(alpha.shape[0]):
-        pr = rows[pid[i]]
-        c = math.cos(alpha[i])
-        s = math.sin(alpha[i])
-        a[i, 0] = pr[_TX] - pr[_LA] * c
-        a[i, 1] = pr[_TY] - pr[_LA] * s
-        b[i, 0] = pr[_TX] + pr[_LB] * c
-        b[i, 1] = pr[_TY] + pr[_LB] * s
+        a[i, 0], a[i, 1], b[i, 0], b[i, 1] = _ends(_problem(rows[pid[i]]), math.cos(alpha[i]),
+                                                   math.sin(alpha[i]))
         a[i, 2] = b[i, 2] = alpha[i]
 
 
@@ -743,39 +773,6 @@ class TourSet:
         return self.lengths(pid, t1).min(axis=1) + self.lengths(pid, t2).min(axis=1) + const
 
 
-def illinois(fun, lo, hi, flo, fhi, iterations: int = 60, xtol: float = 2e-15):
-    """Roots of f in brackets [lo, hi] (f(lo) f(hi) < 0), all brackets in lockstep.
-
-    ``fun(x, idx)`` evaluates f for the brackets ``idx`` at ``x``. Illinois-modified regula
-    falsi: superlinear, and both ends of every bracket converge. Returns (root, lo, hi, f(lo),
-    f(hi)) (the f values of an end kept twice are the halved Illinois ones).
-    """
-    lo, hi, flo, fhi = (np.array(v, dtype=float) for v in (lo, hi, flo, fhi))
-    side = np.zeros(lo.shape, dtype=np.int8)
-    for _ in range(iterations):
-        active = np.flatnonzero((hi - lo > xtol * np.maximum(1.0, np.abs(hi)))
-                                & (flo != 0) & (fhi != 0))
-        if active.size == 0:
-            break
-        a, b, fa, fb = lo[active], hi[active], flo[active], fhi[active]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = b - fb * (b - a) / (fb - fa)
-        bad = ~np.isfinite(x) | (x <= a) | (x >= b)
-        x[bad] = 0.5 * (a[bad] + b[bad])
-        fx = fun(x, active)
-        s = side[active]
-        right = np.sign(fx) == np.sign(fb)  # the root is left of x: x replaces hi
-        left = ~right
-        flo[active] = np.where(right & (s == 1), 0.5 * fa, np.where(left, fx, fa))
-        fhi[active] = np.where(left & (s == -1), 0.5 * fb, np.where(right, fx, fb))
-        lo[active] = np.where(left, x, a)
-        hi[active] = np.where(right, x, b)
-        side[active] = np.where(right, 1, -1)
-    root = np.where(np.abs(flo) <= np.abs(fhi), lo, hi)
-    return root, lo, hi, flo, fhi
-
-
-
 @dataclass
 class Events:
     """Events of one problem: problem, leg (0 in, 1 out), word, kind, segment, and the two
@@ -806,7 +803,8 @@ def interval_flags(pid, alpha, ev: Events):
 def word_changes(ts: TourSet, pid, alpha, l1, l2, flags):
     """Headings where a leg's best word changes without an event: (pid, leg, word, alpha).
 
-    Both legs' crossings are refined together, in one lockstep Illinois.
+    Each crossing is refined by the compiled Illinois on the difference of the two words'
+    lengths.
     """
     same = pid[1:] == pid[:-1]
     k = np.arange(pid.shape[0] - 1)
@@ -826,16 +824,12 @@ def word_changes(ts: TourSet, pid, alpha, l1, l2, flags):
         z = np.zeros(0, dtype=int)
         return z, z, z, np.zeros(0)
     lengths = np.stack([l1, l2], axis=1)  # (K, 2, 6)
-
-    def diff(x, idx):
-        t1, t2, _, _ = ts.tables(pid[j][idx], x)
-        ls = np.stack([ts.lengths(pid[j][idx], t1), ts.lengths(pid[j][idx], t2)], axis=1)
-        r = np.arange(idx.shape[0])
-        return ls[r, leg[idx], wa[idx]] - ls[r, leg[idx], wb[idx]]
-
-    root = illinois(diff, alpha[j], alpha[j + 1],
-                    lengths[j, leg, wa] - lengths[j, leg, wb],
-                    lengths[j + 1, leg, wa] - lengths[j + 1, leg, wb], xtol=1e-12)[0]
+    root = np.empty(j.size)
+    count = np.zeros(j.size, dtype=np.int64)
+    _word_changes_many(ts._rows(), pid[j], leg, wa, wb,
+                       alpha[j], alpha[j + 1], lengths[j, leg, wa] - lengths[j, leg, wb],
+                       lengths[j + 1, leg, wa] - lengths[j + 1, leg, wb], root, count)
+    np.add.at(ts.evaluations, pid[j], count)
     return pid[j], leg, wb, root
 
 

@@ -99,6 +99,18 @@ def as_choice(value: Any, name: str, choices: tuple[str, ...]) -> str:
 MAX_EXTENT = 1e150
 
 
+def extents(radius, *coordinates) -> tuple[np.ndarray, np.ndarray]:
+    """Per element (broadcasting), the largest |coordinate| and that in radii."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        far = np.max(np.abs(np.broadcast_arrays(*coordinates)), axis=0)
+        return far, far / np.asarray(radius, dtype=float)
+
+
+def extent_message(far: float, radii: float) -> str:
+    return (f"positions up to {far:.3g} from the origin ({radii:.3g} radii) are too far for "
+            f"double precision (at most {MAX_EXTENT:.0e}, and {MAX_EXTENT:.0e} radii)")
+
+
 def check_extent(radius, names: str, *coordinates) -> None:
     """Refuse positions more than MAX_EXTENT from the origin, or more than MAX_EXTENT radii
     (their squares overflow), naming the fields; ``coordinates`` are arrays of x/y values
@@ -110,11 +122,7 @@ def check_extent(radius, names: str, *coordinates) -> None:
               for c in coords)
     if far <= MAX_EXTENT * min(1.0, float(np.min(r))):
         return  # the common case, decided without a pass per pair
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        radii = max(float(np.max(np.abs(c) / r, initial=0.0)) for c in coords)
+    radii = max(float(np.max(extents(r, c)[1], initial=0.0)) for c in coords)
     if far > MAX_EXTENT or radii > MAX_EXTENT:
-        raise InvalidStateError(
-            f"{names}: positions up to {far:.3g} from the origin ({radii:.3g} radii) are too "
-            f"far for double precision (at most {MAX_EXTENT:.0e}, and {MAX_EXTENT:.0e} radii); "
-            "measure them in a unit nearer the radius, or from a nearer origin"
-        )
+        raise InvalidStateError(f"{names}: {extent_message(far, radii)}; measure them in a unit "
+                                "nearer the radius, or from a nearer origin")
