@@ -308,9 +308,11 @@ def _breakpoints(problem: TourProblem, an: Analysis) -> list[Breakpoint]:
 
 
 def _solve_exact(problem: TourProblem, grid: int):
-    alpha, _, at_event, analysis = solve_exact(problem.tours, grid, analysis=True)
+    # the optimum by the pruned search (as solve_tours finds it); the breakpoint report, if
+    # asked for, by a second search that refines every event
+    alpha, _, at_event, _ = solve_exact(problem.tours, grid)
     return float(alpha[0]), ("breakpoint" if at_event[0] else "stationary"), \
-        lambda: _breakpoints(problem, analysis())
+        lambda: _breakpoints(problem, analyse(problem.tours, grid))
 
 def _solve_grid(problem: TourProblem, grid: int):
     alpha = np.arange(grid) * (TWO_PI / grid)

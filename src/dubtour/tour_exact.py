@@ -67,6 +67,14 @@ EXIST_MARGIN = 1e-14
 EVENT_ROUNDS = 4
 
 KIND_WRAP, KIND_EXIST = 0, 1
+#: Added to the kind of an event left unrefined because its cell cannot hold the optimum (see
+#: _cell_floor): the pairs with its word are not smooth across that cell, and that is all.
+PRUNED = 2
+#: Arcs at least this far from 0 and 2 pi at the end of a cell where an LSR or RSL word exists
+#: cannot wrap before it disappears within the cell: its tangent direction sweeps at most
+#: pi / 2 as the straight segment shrinks to nothing, and the line of centres turns by far less
+#: than 0.4 rad over a grid cell.
+EXIST_ARC_CLEAR = 2.0
 
 # Columns of a packed problem row (see TourSet.packed).
 _XS, _YS, _HS, _XG, _YG, _HG, _TX, _TY, _R, _LA, _LB, _WLO, _WSPAN, _CS, _SS, _CG, _SG = range(17)
@@ -183,6 +191,113 @@ def _total(pr, tab, row, lens, lrow):
 
 
 @njit(**_INLINE)
+def _knot_total(pr, ktab, i):
+    """L at knot i (inf where a leg has no word)."""
+    b0 = b1 = math.inf
+    for w in range(NW):
+        v0 = _word_length(ktab, i, 0, w)
+        v1 = _word_length(ktab, i, 1, w)
+        if v0 < b0:
+            b0 = v0
+        if v1 < b1:
+            b1 = v1
+    return (b0 + b1) * pr[_R] + (pr[_LA] + pr[_LB])
+
+
+@njit(**_INLINE)
+def _word_floor(pr, ktab, i0, i1, width, leg, w):
+    """A lower bound of the length of word w of a leg for alpha between knots i0 < i1 (one
+    cell of ``width`` radians), or -inf where none is known.
+
+    Where a word is smooth in alpha (no event) its normalised length moves at a bounded rate:
+
+    - CSC: at most |lever| / r + 2 per radian (lever: la or lb): the costate's position part
+      is a unit vector and its heading part is the distance to the line of the straight
+      segment, at most 2r on an arc tangent to it;
+    - CCC: the length is n + 2 p, n the net turning (its rate is 1) and p the middle arc,
+      2 pi - acos(1 - D^2 / 8), which falls as the distance D of the end circles' centres
+      grows; D moves by at most |lever| / r + 1 per radian, so p stays above its value at
+      the largest D the cell allows.
+
+    With at most one event of the word in the cell every piece reaches an end of the cell, and
+    the bound holds from there. Where the word exists at one end only, an arc might still wrap
+    before it disappears unless the arcs there are clear of 0 and 2 pi by more than they can
+    sweep (pi / 2 as the word's tangent or middle circle closes in, plus the turn of the line
+    of centres and of the heading). A word present at neither end is taken as absent from the
+    cell, as the event search does.
+    """
+    e0 = ktab[i0, leg, w, 0] == ktab[i0, leg, w, 0]
+    e1 = ktab[i1, leg, w, 0] == ktab[i1, leg, w, 0]
+    if not (e0 or e1):
+        return math.inf
+    r = pr[_R]
+    rate = (abs(pr[_LA]) if leg == 0 else abs(pr[_LB])) / r
+    if e0 and e1:
+        n = 0
+        for seg in range(3):
+            if CURVATURE[w, seg] != 0.0 and \
+                    abs(ktab[i1, leg, w, seg] - ktab[i0, leg, w, seg]) > math.pi:
+                n += 1
+        if n > 1:
+            return -math.inf
+    else:
+        clear = 0.5 * math.pi + (rate + 2.0) * width + 0.01
+        i = i0 if e0 else i1
+        for seg in (0, 2):
+            a = ktab[i, leg, w, seg]
+            if not (clear <= a <= TWO_PI - clear):
+                return -math.inf
+    floor = math.inf
+    for i in (i0, i1):
+        if ktab[i, leg, w, 0] != ktab[i, leg, w, 0]:
+            continue
+        v = _word_length(ktab, i, leg, w)
+        if w < 4:
+            v -= (rate + 2.0) * width
+        else:
+            p = ktab[i, leg, w, 1]
+            if p < math.pi - 1e-9:  # the empty middle arc of coincident circles
+                return -math.inf
+            d = math.sqrt(max(8.0 * (1.0 - math.cos(p)), 0.0)) + (rate + 1.0) * width
+            c = 1.0 - 0.125 * d * d
+            p_low = math.pi if c <= -1.0 else TWO_PI - math.acos(c)
+            v -= width + 2.0 * max(p - p_low, 0.0)
+        floor = min(floor, v)
+    return floor * r
+
+
+@njit(**_INLINE)
+def _chord_floor(pr, lo, hi, leg):
+    """A lower bound of the distance between a leg's two ends for alpha in [lo, hi]: the
+    moving end (A or B) travels |lever| per radian."""
+    ax, ay, bx, by = _ends(pr, math.cos(lo), math.sin(lo))
+    cx, cy, dx, dy = _ends(pr, math.cos(hi), math.sin(hi))
+    if leg == 0:
+        d0 = math.hypot(ax - pr[_XS], ay - pr[_YS])
+        d1 = math.hypot(cx - pr[_XS], cy - pr[_YS])
+        lever = abs(pr[_LA])
+    else:
+        d0 = math.hypot(bx - pr[_XG], by - pr[_YG])
+        d1 = math.hypot(dx - pr[_XG], dy - pr[_YG])
+        lever = abs(pr[_LB])
+    return 0.5 * (d0 + d1 - lever * (hi - lo))
+
+
+@njit(**_INLINE)
+def _cell_floor(pr, ktab, i0, i1, lo, hi, leg, w):
+    """A lower bound of L over the tours using word w on ``leg``, for alpha between knots i0
+    and i1 (headings lo < hi, no knot between): the word's floor plus the other leg's."""
+    width = hi - lo
+    other = 1 - leg
+    f_other = math.inf
+    for v in range(NW):
+        f_other = min(f_other, _word_floor(pr, ktab, i0, i1, width, other, v))
+    f_other = max(f_other, _chord_floor(pr, lo, hi, other))
+    f_word = max(_word_floor(pr, ktab, i0, i1, width, leg, w), _chord_floor(pr, lo, hi, leg))
+    return f_word + f_other + (pr[_LA] + pr[_LB])
+
+
+@njit(**_INLINE)
 def _inside(pr, alpha):
     span = pr[_WSPAN]
     if span >= TWO_PI:
@@ -265,17 +380,19 @@ def _illinois(pr, mode, i0, i1, i2, i3, lo, hi, flo, fhi, xtol, tab, marg, count
     return lo if abs(flo) <= abs(fhi) else hi
 
 
-@njit(**_OPTS)
-def _grow(alpha, tab, marg):
-    cap = 2 * alpha.shape[0]
-    a2 = np.empty(cap)
-    t2 = np.empty((cap, 2, NW, 3))
-    m2 = np.empty((cap, 2, NW))
-    n = alpha.shape[0]
-    a2[:n] = alpha
-    t2[:n] = tab
-    m2[:n] = marg
-    return a2, t2, m2
+@njit(**_INLINE)
+def _lower_bound(a, x):
+    """The first index of sorted ``a`` whose item is not below x (np.searchsorted, without
+    a library call's reference counting)."""
+    lo = 0
+    hi = a.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if a[mid] < x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
 
 
 @njit(**_OPTS)
@@ -323,17 +440,43 @@ def _put(pr, allowed, x, kal, ktab, kmarg, nk, count):
 
 
 @njit(**_OPTS)
+def _workspace(grid, scale):
+    """Knot store (headings, tables, margins), event store and root store for one problem at
+    a time: room for the knots of ~100 events (times ``scale``)."""
+    cap = (4 * grid + 64) * scale
+    return (np.empty(cap), np.empty((cap, 2, NW, 3)), np.empty((cap, 2, NW)),
+            np.empty((64 * scale, 6)), np.empty(16 * scale))
+
+
+@njit(**_INLINE)
+def _full(kal, ktab, ev):
+    """What :func:`_solve_in` returns when its stores are full: the caller retries in
+    larger ones."""
+    return (False, math.nan, math.inf, False, 0, kal[:0], ktab[:0], ev[:0])
+
+
+@njit(**_OPTS)
 def _solve(row, allowed_row, grid, keep):
     """Solve one problem (a packed row, its allowed words). Returns (alpha, total, at_event,
     evaluations, and if ``keep``: the knots' headings (K,) and tables (K, 2, 6, 3) in heading
     order, the events (E, 6): kind, leg, word, segment, lo side, hi side)."""
+    scale = 1
+    while True:
+        kal, ktab, kmarg, ev, roots = _workspace(grid, scale)
+        out = _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots)
+        if out[0]:
+            return out[1:]
+        scale *= 4
+
+
+@njit(**_OPTS)
+def _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots):
+    """:func:`_solve` in the given stores; (False, ...) if they are too small. The stores
+    are never replaced here: an array variable reassigned in a loop costs atomic reference
+    counting on every pass."""
     pr = _problem(row)
     allowed = as_flags(allowed_row)
     count = np.zeros(1, dtype=np.int64)
-    cap = 4 * grid + 64  # room for the knots of ~100 events before the store grows
-    kal = np.empty(cap)
-    ktab = np.empty((cap, 2, NW, 3))
-    kmarg = np.empty((cap, 2, NW))
     tab = np.empty((1, 2, NW, 3))  # scratch row for refinements
     marg = np.empty((1, 2, NW))
     lens = np.empty((1, 2, NW))
@@ -341,13 +484,13 @@ def _solve(row, allowed_row, grid, keep):
     # 1. grid, window ends, closest approaches of same-side circles
     for i in range(grid + 1):
         if nk == kal.shape[0]:
-            kal, ktab, kmarg = _grow(kal, ktab, kmarg)
+            return _full(kal, ktab, ev)
         _put(pr, allowed, TWO_PI * i / grid, kal, ktab, kmarg, nk, count)
         nk += 1
     if pr[_WSPAN] < TWO_PI:
         for x in (pr[_WLO], (pr[_WLO] + pr[_WSPAN]) % TWO_PI):
             if nk == kal.shape[0]:
-                kal, ktab, kmarg = _grow(kal, ktab, kmarg)
+                return _full(kal, ktab, ev)
             _put(pr, allowed, x, kal, ktab, kmarg, nk, count)
             nk += 1
     r = pr[_R]
@@ -363,12 +506,18 @@ def _solve(row, allowed_row, grid, keep):
             a0 = (math.atan2(wy, wx) - math.atan2(side * r, lever)) % TWO_PI
             for off in (-10 * NEIGHBOUR_GAP, 0.0, 10 * NEIGHBOUR_GAP):
                 if nk == kal.shape[0]:
-                    kal, ktab, kmarg = _grow(kal, ktab, kmarg)
+                    return _full(kal, ktab, ev)
                 _put(pr, allowed, (a0 + off) % TWO_PI, kal, ktab, kmarg, nk, count)
                 nk += 1
     order = _order(kal, nk)
+    # the best knot so far bounds the optimum: an event whose cell cannot go below it is
+    # not refined unless the caller keeps the events (the breakpoint report needs them all)
+    prune = not keep
+    best = math.inf
+    for k in range(nk):
+        if _inside(pr, kal[k]):
+            best = min(best, _knot_total(pr, ktab, k))
     # 2. events, in rounds
-    ev = np.empty((64, 6))
     ne = 0
     fresh = 0  # knots stored from here on are new since the last search
     for _ in range(EVENT_ROUNDS):
@@ -410,6 +559,18 @@ def _solve(row, allowed_row, grid, keep):
                         if not (math.isfinite(flo) and math.isfinite(fhi)) or \
                                 (flo > 0) == (fhi > 0) and (flo < 0) == (fhi < 0):
                             continue
+                        if prune and _cell_floor(pr, ktab, i0, i1, lo, hi, leg, w) > \
+                                best + 1e-9 * (1.0 + abs(best)):
+                            if ne == ev.shape[0]:
+                                return _full(kal, ktab, ev)
+                            ev[ne, 0] = kind + PRUNED
+                            ev[ne, 1] = leg
+                            ev[ne, 2] = w
+                            ev[ne, 3] = seg
+                            ev[ne, 4] = lo
+                            ev[ne, 5] = hi
+                            ne += 1
+                            continue
                         root = _illinois(pr, 0, kind, leg, w, seg, lo, hi, flo, fhi,
                                          1e-13, tab, marg, count)
                         # Sides: where a word appears its length grows like the square root
@@ -441,20 +602,20 @@ def _solve(row, allowed_row, grid, keep):
                                 x = max(root - width, lo) if which == 0 else \
                                     min(root + width, hi)
                                 if nk == kal.shape[0]:
-                                    kal, ktab, kmarg = _grow(kal, ktab, kmarg)
+                                    return _full(kal, ktab, ev)
                                 _put(pr, allowed, x, kal, ktab, kmarg, nk, count)
                                 if _event_side(kind, leg, w, seg, ktab, nk) == want:
                                     break
                                 width *= 10.0
+                            if _inside(pr, x):
+                                best = min(best, _knot_total(pr, ktab, nk))
                             nk += 1  # the last side tried is the knot kept
                             if which == 0:
                                 side_lo = x
                             else:
                                 side_hi = x
-                        if ne == ev.shape[0]:  # more events than room: double it
-                            ev2 = np.empty((2 * ne, 6))
-                            ev2[:ne] = ev
-                            ev = ev2
+                        if ne == ev.shape[0]:
+                            return _full(kal, ktab, ev)
                         ev[ne, 0] = kind
                         ev[ne, 1] = leg
                         ev[ne, 2] = w
@@ -473,7 +634,7 @@ def _solve(row, allowed_row, grid, keep):
         for x in (ev[e, 4] - NUDGE, ev[e, 5] + NUDGE):
             if 0.0 < x < TWO_PI:
                 if nk == kal.shape[0]:
-                    kal, ktab, kmarg = _grow(kal, ktab, kmarg)
+                    return _full(kal, ktab, ev)
                 _put(pr, allowed, x, kal, ktab, kmarg, nk, count)
                 nk += 1
     order = _merge(kal, order, start, nk)
@@ -494,14 +655,17 @@ def _solve(row, allowed_row, grid, keep):
     # between knots k0 < k1 where neither word's count changes.
     cover = np.zeros((2, m + 1, NW), dtype=np.int64)
     sides = np.empty(2 * ne)
+    ns = 0
     for e in range(ne):
         leg = int(ev[e, 1])
         w = int(ev[e, 2])
-        cover[leg, np.searchsorted(ka, ev[e, 4]), w] += 1
-        cover[leg, np.searchsorted(ka, ev[e, 5]), w] -= 1
-        sides[2 * e] = ev[e, 4]
-        sides[2 * e + 1] = ev[e, 5]
-    sides.sort()
+        cover[leg, _lower_bound(ka, ev[e, 4]), w] += 1
+        cover[leg, _lower_bound(ka, ev[e, 5]), w] -= 1
+        if ev[e, 0] < PRUNED:  # the ends of a pruned event's cell are ordinary knots
+            sides[ns] = ev[e, 4]
+            sides[ns + 1] = ev[e, 5]
+            ns += 2
+    sides = np.sort(sides[:ns])
     cum = np.zeros((2, m + 1, NW), dtype=np.int64)
     for leg in range(2):
         for w in range(NW):
@@ -510,10 +674,11 @@ def _solve(row, allowed_row, grid, keep):
                 run += cover[leg, k, w]
                 cum[leg, k + 1, w] = cum[leg, k, w] + run
     bound = best + 1e-9 * (1.0 + abs(best))
-    roots = np.empty(16)
     nr = 0
     pw1 = np.empty(3, dtype=np.int64)
     pw2 = np.empty(3, dtype=np.int64)
+    n_left = 0
+    kr = 0
     for k in range(m):
         # the word pairs best at this knot and its two neighbours
         npair = 0
@@ -527,8 +692,12 @@ def _solve(row, allowed_row, grid, keep):
                 npair += 1
         # neighbours: the nearest knots at least NEIGHBOUR_GAP away (closer ones, such as
         # the two sides of an event, differ by rounding only, which must not fake a minimum)
-        kl = np.searchsorted(ka, ka[k] - NEIGHBOUR_GAP, side="right") - 1
-        kr = np.searchsorted(ka, ka[k] + NEIGHBOUR_GAP, side="left")
+        # (two pointers moving up with k: a library search call costs reference counting)
+        while n_left < m and ka[n_left] <= ka[k] - NEIGHBOUR_GAP:
+            n_left += 1
+        while kr < m and ka[kr] < ka[k] + NEIGHBOUR_GAP:
+            kr += 1
+        kl = n_left - 1
         for q in range(npair):
             w1 = pw1[q]
             w2 = pw2[q]
@@ -573,9 +742,7 @@ def _solve(row, allowed_row, grid, keep):
                 else:
                     continue
             if nr == roots.shape[0]:
-                roots2 = np.empty(2 * nr)
-                roots2[:nr] = roots
-                roots = roots2
+                return _full(kal, ktab, ev)
             # a heading error e costs ~L'' e^2 / 2 in length: 1e-12 is far below the last digit
             roots[nr] = _illinois(pr, 1, w1, w2, 0, 0, lo, hi, flo, fhi, 1e-12, tab,
                                   marg, count)
@@ -584,10 +751,12 @@ def _solve(row, allowed_row, grid, keep):
     best_alpha = math.nan
     best_total = math.inf
     best_event = False
+    at = 0
     for k in range(m):
         if not _inside(pr, ka[k]):
             continue
-        at = np.searchsorted(sides, ka[k])
+        while at < sides.shape[0] and sides[at] < ka[k]:
+            at += 1
         side = at < sides.shape[0] and sides[at] == ka[k]
         if total[k] < best_total or (total[k] == best_total and best_event and not side):
             best_alpha, best_total, best_event = ka[k], total[k], side
@@ -601,19 +770,27 @@ def _solve(row, allowed_row, grid, keep):
         if v < best_total or (v == best_total and best_event):
             best_alpha, best_total, best_event = x, v, False
     if keep:
-        return (best_alpha % TWO_PI, best_total, best_event, count[0], ka, ktab[order],
+        return (True, best_alpha % TWO_PI, best_total, best_event, count[0], ka, ktab[order],
                 ev[:ne].copy())
-    return (best_alpha % TWO_PI, best_total, best_event, count[0], ka[:0], ktab[:0],
+    return (True, best_alpha % TWO_PI, best_total, best_event, count[0], ka[:0], ktab[:0],
             ev[:0])
 
 
 @njit(**_OPTS)
 def _solve_many(rows, allowed, grid, alpha, total, at_event, evals):
-    # a run-time False (not the literal), so that this calls the very overload of _solve that
-    # a single problem uses: one compilation (and one cache entry) serves both
+    # a run-time False (not the literal), so that this calls the very overload of _solve_in
+    # that a single problem uses: one compilation (and one cache entry) serves both
     keep = rows.shape[0] < 0
+    scale = 1
+    kal, ktab, kmarg, ev, roots = _workspace(grid, scale)
     for i in range(rows.shape[0]):
-        a, t, e, n, _, _, _ = _solve(rows[i], allowed[i], grid, keep)
+        while True:  # one set of stores for all the problems, made larger when one needs it
+            ok, a, t, e, n, _, _, _ = _solve_in(rows[i], allowed[i], grid, keep, kal, ktab,
+                                                kmarg, ev, roots)
+            if ok:
+                break
+            scale *= 4
+            kal, ktab, kmarg, ev, roots = _workspace(grid, scale)
         alpha[i] = a
         total[i] = t
         at_event[i] = e
@@ -644,6 +821,22 @@ def _word_changes_many(rows, pid, leg, wa, wb, lo, hi, flo, fhi, root, count):
         root[i] = _illinois(_problem(rows[pid[i]]), 2, leg[i], wa[i], wb[i], 0, lo[i], hi[i],
                             flo[i], fhi[i], 1e-12, tab, marg, n)
         count[i] = n[0]
+
+
+@njit(**_OPTS)
+def _floors_many(rows, pid, lo, hi, tab_lo, tab_hi, word, cell):
+    """The pruning bounds of cells [lo, hi] from both legs' tables at their ends: each word's
+    floor (:func:`_word_floor`) into ``word`` (n, 2, 6) and the floor of L over the tours
+    using it (:func:`_cell_floor`) into ``cell`` (n, 2, 6). For the tests."""
+    ktab = np.empty((2, 2, NW, 3))
+    for i in range(lo.shape[0]):
+        pr = _problem(rows[pid[i]])
+        ktab[0] = tab_lo[i]
+        ktab[1] = tab_hi[i]
+        for leg in range(2):
+            for w in range(NW):
+                word[i, leg, w] = _word_floor(pr, ktab, 0, 1, hi[i] - lo[i], leg, w)
+                cell[i, leg, w] = _cell_floor(pr, ktab, 0, 1, lo[i], hi[i], leg, w)
 
 
 @njit(**_OPTS)
@@ -754,6 +947,21 @@ class TourSet:
         if not margins:
             return tab[:, 0], tab[:, 1], None, None
         return tab[:, 0], tab[:, 1], marg[:, 0], marg[:, 1]
+
+    def floors(self, pid, lo, hi):
+        """The solver's pruning bounds over the cells [lo, hi] (headings, hi - lo small):
+        (word, cell), (n, 2, 6) each, the floor of each word's length and of L over the
+        tours using that word (see _word_floor and _cell_floor)."""
+        pid = np.asarray(pid, dtype=np.int64)
+        lo = np.ascontiguousarray(lo, dtype=float)
+        hi = np.ascontiguousarray(hi, dtype=float)
+        t1, t2, _, _ = self.tables(pid, lo)
+        u1, u2, _, _ = self.tables(pid, hi)
+        word = np.empty((lo.shape[0], 2, NW))
+        cell = np.empty((lo.shape[0], 2, NW))
+        _floors_many(self._rows(), pid, lo, hi, np.ascontiguousarray(np.stack([t1, t2], 1)),
+                     np.ascontiguousarray(np.stack([u1, u2], 1)), word, cell)
+        return word, cell
 
     def lengths(self, pid, table):
         total = table.sum(axis=-1) * self.radius[pid, None]

@@ -1,0 +1,111 @@
+"""The exact solver's pruning: its bounds hold, and it never changes the optimum.
+
+The solver leaves an event unrefined when a lower bound of L over its cell (between two
+neighbouring knots) is above the best knot. These tests check the bounds against dense
+sampling of the kernel's word lengths inside random cells (widths of one cell of the default
+grid and of much coarser ones), and the pruned search against the search that refines every
+event (which test_tour_random checks against a 10^5-heading grid) on thousands of problems.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dubtour.tour_exact import TourSet, _solve, solve_exact
+from dubtour.words import WORDS, word_mask
+
+TWO_PI = 2.0 * np.pi
+SAMPLES = 400  # headings per cell for the dense check
+
+
+def random_set(n, seed, radius=1.0, words="all"):
+    rng = np.random.default_rng(seed)
+    box = 3.0 * radius
+    la = rng.uniform(0, 1.5 * radius, n)
+    lb = np.maximum(rng.uniform(-0.5 * radius, 1.5 * radius, n), -la)
+    start = np.column_stack([rng.uniform(-box, box, (n, 2)), rng.uniform(-np.pi, 3 * np.pi, n)])
+    goal = np.column_stack([rng.uniform(-box, box, (n, 2)), rng.uniform(-np.pi, 3 * np.pi, n)])
+    target = rng.uniform(-box, box, (n, 2))
+    return TourSet.of(start, goal, target, radius, la, lb, word_mask(words))
+
+
+@pytest.mark.parametrize("cells", [128, 32, 12])
+@pytest.mark.parametrize("radius", [1.0, 0.4, 7.0])
+def test_floors_are_below_every_sampled_length(cells, radius):
+    n = 1500
+    ts = random_set(n, seed=cells * 10 + int(radius * 10), radius=radius)
+    rng = np.random.default_rng(cells)
+    lo = rng.uniform(0, TWO_PI, n)
+    hi = lo + TWO_PI / cells
+    word, cell = ts.floors(np.arange(n), lo, hi)
+    # dense samples across each cell, both ends included
+    u = np.linspace(0.0, 1.0, SAMPLES)
+    pid = np.repeat(np.arange(n), SAMPLES)
+    alpha = (lo[:, None] + np.outer(hi - lo, u)).ravel()
+    t1, t2, _, _ = ts.tables(pid, alpha)
+    l1 = ts.lengths(pid, t1).reshape(n, SAMPLES, 6)
+    l2 = ts.lengths(pid, t2).reshape(n, SAMPLES, 6)
+    # The solver, pruned or not, takes a cell to hold no pair of events of one segment or of
+    # one word's existence that cancel (the ends would not show them; see the module text of
+    # dubtour.tour_exact). Cells where the samples show such a pair are left out, and must
+    # be rare.
+    tabs = np.stack([t1, t2], 1).reshape(n, SAMPLES, 2, 6, 3)
+    exists = np.isfinite(tabs[..., 0])
+    flips = (exists[:, 1:] != exists[:, :-1]).sum(axis=1)  # (n, 2, 6)
+    jumps = (np.abs(np.diff(tabs, axis=1)) > np.pi).sum(axis=1)  # (n, 2, 6, 3)
+    hidden = ((flips >= 2) | (jumps >= 2).any(axis=-1)).any(axis=(1, 2))
+    assert hidden.mean() < (0.001 if cells >= 32 else 0.02)
+    const = (ts.approach + ts.depart)[:, None]
+    tol = 1e-9 * (1 + radius)
+    checked = 0
+    for leg, (mine, other) in enumerate(((l1, l2), (l2, l1))):
+        best_other = other.min(axis=2)
+        for w in range(6):
+            f = np.where(hidden, np.nan, word[:, leg, w])
+            finite = np.isfinite(f)
+            low = mine[:, :, w].min(axis=1)
+            bad = finite & (low < f - tol)
+            assert not bad.any(), (WORDS[w], leg, np.flatnonzero(bad)[:5], (f - low)[bad][:5])
+            total = (mine[:, :, w] + best_other).min(axis=1) + const[:, 0]
+            g = np.where(hidden, np.nan, cell[:, leg, w])
+            bad = np.isfinite(g) & np.isfinite(total) & (total < g - tol)
+            assert not bad.any(), (WORDS[w], leg, np.flatnonzero(bad)[:5], (g - total)[bad][:5])
+            checked += int((finite & np.isfinite(low)).sum())
+    # the bounds are not vacuous: most words get a finite floor
+    assert checked > 0.5 * n * 12
+
+
+@pytest.mark.parametrize("words,radius,seed", [("all", 1.0, 1), ("all", 2.5, 2),
+                                               ("ccc", 1.0, 3), ("csc", 0.4, 4)])
+def test_pruned_search_finds_the_optimum_of_the_full_search(words, radius, seed):
+    n = 1500
+    ts = random_set(n, seed, radius=radius, words=words)
+    alpha, total, _, _ = solve_exact(ts, 128)
+    rows = ts._rows()
+    full = np.array([_solve(rows[i], ts.allowed[i], 128, True)[1] for i in range(n)])
+    both = np.isfinite(full)
+    assert np.array_equal(both, np.isfinite(total))
+    np.testing.assert_allclose(total[both], full[both], rtol=0, atol=1e-9 * radius)
+    # the pruned search evaluates fewer headings
+    pruned_evals = ts.evaluations.copy()
+    ts.evaluations[:] = 0
+    for i in range(n):
+        ts.evaluations[i] = _solve(rows[i], ts.allowed[i], 128, True)[3]
+    assert pruned_evals.sum() < 0.9 * ts.evaluations.sum()
+
+
+def test_stores_too_small_are_reported_and_the_solve_retried_in_larger_ones():
+    from dubtour.tour_exact import _solve_in, _workspace
+
+    ts = random_set(20, seed=9)
+    rows = ts._rows()
+    for i in range(20):
+        small = (np.empty(40), np.empty((40, 2, 6, 3)), np.empty((40, 2, 6)), np.empty((2, 6)),
+                 np.empty(1))
+        assert not _solve_in(rows[i], ts.allowed[i], 128, True, *small)[0]
+        ok, *big = _solve_in(rows[i], ts.allowed[i], 128, True, *_workspace(128, 4))
+        assert ok
+        again = _solve(rows[i], ts.allowed[i], 128, True)
+        assert again[:4] == tuple(big[:4])
+        np.testing.assert_array_equal(again[4], big[4])
