@@ -101,11 +101,10 @@ def test_stores_too_small_are_reported_and_the_solve_retried_in_larger_ones():
     ts = random_set(20, seed=9)
     rows = ts._rows()
     for i in range(20):
-        small = (np.empty(40), np.empty((40, 2, 6, 3)), np.empty((40, 2, 6)), np.empty((2, 6)),
-                 np.empty(1))
-        assert not _solve_in(rows[i], ts.allowed[i], 128, True, *small)[0]
-        ok, *big = _solve_in(rows[i], ts.allowed[i], 128, True, *_workspace(128, 4))
+        # a workspace made for a grid of one cell cannot hold the knots of 128
+        assert not _solve_in(rows[i], ts.allowed[i], 128, True, _workspace(1, 1))[0]
+        ok, *big = _solve_in(rows[i], ts.allowed[i], 128, True, _workspace(128, 4))
         assert ok
         again = _solve(rows[i], ts.allowed[i], 128, True)
         assert again[:4] == tuple(big[:4])
-        np.testing.assert_array_equal(again[4], big[4])
+        assert again[4].shape[0] == big[4] and again[6].shape[0] == big[5]

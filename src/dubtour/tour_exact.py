@@ -86,6 +86,10 @@ _OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
 # geometry. The problem row and the word selection travel as tuples, which are free to pass,
 # and the kernel returns its tables as tuples.
 _INLINE = dict(_OPTS, inline="always")
+# The solver proper is compiled without the reference-counting runtime: it allocates nothing
+# (every array is in the workspace it is given), and an array passed to an inlined helper
+# with branches would otherwise cost two atomic operations a call, a seventh of its time.
+_BARE = dict(_OPTS, _nrt=False)
 
 
 @njit(**_INLINE)
@@ -334,7 +338,7 @@ def _same_sign(a, b):
     return (a > 0.0 and b > 0.0) or (a < 0.0 and b < 0.0) or (a == 0.0 and b == 0.0)
 
 
-@njit(**_OPTS)
+@njit(**_BARE)
 def _illinois(pr, mode, i0, i1, i2, i3, lo, hi, flo, fhi, xtol, tab, marg, count):
     """Root of f in [lo, hi] (f(lo) f(hi) < 0) by Illinois-modified regula falsi.
 
@@ -381,11 +385,10 @@ def _illinois(pr, mode, i0, i1, i2, i3, lo, hi, flo, fhi, xtol, tab, marg, count
 
 
 @njit(**_INLINE)
-def _lower_bound(a, x):
-    """The first index of sorted ``a`` whose item is not below x (np.searchsorted, without
-    a library call's reference counting)."""
+def _lower_bound(a, n, x):
+    """The first index of sorted ``a[:n]`` whose item is not below x (np.searchsorted)."""
     lo = 0
-    hi = a.shape[0]
+    hi = n
     while lo < hi:
         mid = (lo + hi) // 2
         if a[mid] < x:
@@ -395,39 +398,30 @@ def _lower_bound(a, x):
     return lo
 
 
-@njit(**_OPTS)
-def _order(alpha, k):
-    """Indices of the first k knots sorted by heading, each heading once (the knots stay where
-    they were stored: sorting their tables would cost more than evaluating them)."""
-    idx = np.argsort(alpha[:k])
-    n = 0
-    for i in range(k):
-        if n > 0 and alpha[idx[i]] == alpha[idx[n - 1]]:
+@njit(**_INLINE)
+def _insert_knots(alpha, order, n, start, k):
+    """Insert the knots stored from ``start`` to ``k`` into ``order[:n]`` (indices of knots
+    sorted by heading, each heading once: a heading already there keeps its first knot; the
+    knots stay where they were stored, since moving their tables would cost more than
+    evaluating them). Returns the new length. A few dozen knots join per round, each by a
+    binary search and a shift."""
+    for j in range(start, k):
+        x = alpha[j]
+        lo = 0
+        hi = n
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if alpha[order[mid]] < x:
+                lo = mid + 1
+            else:
+                hi = mid
+        if lo < n and alpha[order[lo]] == x:
             continue
-        idx[n] = idx[i]
+        for i in range(n, lo, -1):
+            order[i] = order[i - 1]
+        order[lo] = j
         n += 1
-    return idx[:n]
-
-
-@njit(**_OPTS)
-def _merge(alpha, order, start, k):
-    """``order`` (sorted indices of knots stored before ``start``) with the knots stored from
-    ``start`` to ``k`` merged in; a heading already there keeps its first knot."""
-    new = start + np.argsort(alpha[start:k])
-    out = np.empty(order.shape[0] + new.shape[0], dtype=np.int64)
-    i = j = n = 0
-    while i < order.shape[0] or j < new.shape[0]:
-        if j == new.shape[0] or (i < order.shape[0] and alpha[order[i]] <= alpha[new[j]]):
-            nxt = order[i]
-            i += 1
-        else:
-            nxt = new[j]
-            j += 1
-        if n > 0 and alpha[nxt] == alpha[out[n - 1]]:
-            continue
-        out[n] = nxt
-        n += 1
-    return out[:n]
+    return n
 
 
 @njit(**_INLINE)
@@ -441,18 +435,24 @@ def _put(pr, allowed, x, kal, ktab, kmarg, nk, count):
 
 @njit(**_OPTS)
 def _workspace(grid, scale):
-    """Knot store (headings, tables, margins), event store and root store for one problem at
-    a time: room for the knots of ~100 events (times ``scale``)."""
+    """Every array :func:`_solve_in` works in, for one problem at a time: the knot store
+    (headings, tables, margins), the events, the roots, the knots' order and what is worked
+    out per knot, and scratch rows. Room for the knots of ~100 events (times ``scale``)."""
     cap = (4 * grid + 64) * scale
+    ecap = 64 * scale
     return (np.empty(cap), np.empty((cap, 2, NW, 3)), np.empty((cap, 2, NW)),
-            np.empty((64 * scale, 6)), np.empty(16 * scale))
+            np.empty((ecap, 6)), np.empty(16 * scale), np.empty(cap, dtype=np.int64),
+            np.empty(cap), np.empty((cap, 2, NW)), np.empty(cap),
+            np.empty((2, cap), dtype=np.int64), np.empty((2, 2, cap + 1, NW), dtype=np.int64),
+            np.empty(2 * ecap), np.empty((1, 2, NW, 3)), np.empty((1, 2, NW)),
+            np.empty((1, 2, NW)), np.zeros(1, dtype=np.int64), np.empty((2, 3), dtype=np.int64))
 
 
 @njit(**_INLINE)
-def _full(kal, ktab, ev):
+def _full():
     """What :func:`_solve_in` returns when its stores are full: the caller retries in
     larger ones."""
-    return (False, math.nan, math.inf, False, 0, kal[:0], ktab[:0], ev[:0])
+    return (False, math.nan, math.inf, False, 0, 0, 0)
 
 
 @njit(**_OPTS)
@@ -462,35 +462,38 @@ def _solve(row, allowed_row, grid, keep):
     order, the events (E, 6): kind, leg, word, segment, lo side, hi side)."""
     scale = 1
     while True:
-        kal, ktab, kmarg, ev, roots = _workspace(grid, scale)
-        out = _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots)
-        if out[0]:
-            return out[1:]
+        work = _workspace(grid, scale)
+        ok, a, t, e, n, m, ne = _solve_in(row, allowed_row, grid, keep, work)
+        if ok:
+            break
         scale *= 4
+    kal, ktab, _, ev, _, order = work[:6]
+    if not keep:
+        m = ne = 0
+    return a, t, e, n, kal[order[:m]], ktab[order[:m]], ev[:ne].copy()
 
 
-@njit(**_OPTS)
-def _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots):
-    """:func:`_solve` in the given stores; (False, ...) if they are too small. The stores
-    are never replaced here: an array variable reassigned in a loop costs atomic reference
-    counting on every pass."""
+@njit(**_BARE)
+def _solve_in(row, allowed_row, grid, keep, work):
+    """:func:`_solve` in the arrays of ``work`` (see :func:`_workspace`). Returns (ok, alpha,
+    total, at_event, evaluations, knots, events): ok is False if the stores were too small;
+    the first ``knots`` of the order and ``events`` of the event store are the analysis."""
+    kal, ktab, kmarg, ev, roots, order, ka, l_all, total, bw, cover, sides, tab, marg, lens, \
+        count, pw = work
     pr = _problem(row)
     allowed = as_flags(allowed_row)
-    count = np.zeros(1, dtype=np.int64)
-    tab = np.empty((1, 2, NW, 3))  # scratch row for refinements
-    marg = np.empty((1, 2, NW))
-    lens = np.empty((1, 2, NW))
+    count[0] = 0
     nk = 0
     # 1. grid, window ends, closest approaches of same-side circles
     for i in range(grid + 1):
         if nk == kal.shape[0]:
-            return _full(kal, ktab, ev)
+            return _full()
         _put(pr, allowed, TWO_PI * i / grid, kal, ktab, kmarg, nk, count)
         nk += 1
     if pr[_WSPAN] < TWO_PI:
         for x in (pr[_WLO], (pr[_WLO] + pr[_WSPAN]) % TWO_PI):
             if nk == kal.shape[0]:
-                return _full(kal, ktab, ev)
+                return _full()
             _put(pr, allowed, x, kal, ktab, kmarg, nk, count)
             nk += 1
     r = pr[_R]
@@ -506,10 +509,10 @@ def _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots):
             a0 = (math.atan2(wy, wx) - math.atan2(side * r, lever)) % TWO_PI
             for off in (-10 * NEIGHBOUR_GAP, 0.0, 10 * NEIGHBOUR_GAP):
                 if nk == kal.shape[0]:
-                    return _full(kal, ktab, ev)
+                    return _full()
                 _put(pr, allowed, (a0 + off) % TWO_PI, kal, ktab, kmarg, nk, count)
                 nk += 1
-    order = _order(kal, nk)
+    no = _insert_knots(kal, order, 0, 0, nk)
     # the best knot so far bounds the optimum: an event whose cell cannot go below it is
     # not refined unless the caller keeps the events (the breakpoint report needs them all)
     prune = not keep
@@ -524,7 +527,7 @@ def _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots):
         known = ne
         since = fresh
         fresh = nk
-        for j in range(order.shape[0] - 1):
+        for j in range(no - 1):
             i0 = order[j]
             i1 = order[j + 1]
             if i0 < since and i1 < since:
@@ -562,7 +565,7 @@ def _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots):
                         if prune and _cell_floor(pr, ktab, i0, i1, lo, hi, leg, w) > \
                                 best + 1e-9 * (1.0 + abs(best)):
                             if ne == ev.shape[0]:
-                                return _full(kal, ktab, ev)
+                                return _full()
                             ev[ne, 0] = kind + PRUNED
                             ev[ne, 1] = leg
                             ev[ne, 2] = w
@@ -602,7 +605,7 @@ def _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots):
                                 x = max(root - width, lo) if which == 0 else \
                                     min(root + width, hi)
                                 if nk == kal.shape[0]:
-                                    return _full(kal, ktab, ev)
+                                    return _full()
                                 _put(pr, allowed, x, kal, ktab, kmarg, nk, count)
                                 if _event_side(kind, leg, w, seg, ktab, nk) == want:
                                     break
@@ -615,7 +618,7 @@ def _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots):
                             else:
                                 side_hi = x
                         if ne == ev.shape[0]:
-                            return _full(kal, ktab, ev)
+                            return _full()
                         ev[ne, 0] = kind
                         ev[ne, 1] = leg
                         ev[ne, 2] = w
@@ -623,7 +626,7 @@ def _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots):
                         ev[ne, 4] = side_lo
                         ev[ne, 5] = side_hi
                         ne += 1
-        order = _merge(kal, order, fresh, nk)
+        no = _insert_knots(kal, order, no, fresh, nk)
         if ne == known:
             break
     # knots just inside every existence event
@@ -634,17 +637,16 @@ def _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots):
         for x in (ev[e, 4] - NUDGE, ev[e, 5] + NUDGE):
             if 0.0 < x < TWO_PI:
                 if nk == kal.shape[0]:
-                    return _full(kal, ktab, ev)
+                    return _full()
                 _put(pr, allowed, x, kal, ktab, kmarg, nk, count)
                 nk += 1
-    order = _merge(kal, order, start, nk)
+    no = _insert_knots(kal, order, no, start, nk)
     # 3. stationary points; from here on knots are addressed by rank
-    m = order.shape[0]
-    ka = kal[order]
-    l_all = np.empty((m, 2, NW))
-    total = np.empty(m)
-    b1 = np.empty(m, dtype=np.int64)
-    b2 = np.empty(m, dtype=np.int64)
+    m = no
+    for k in range(m):
+        ka[k] = kal[order[k]]
+    b1 = bw[0]
+    b2 = bw[1]
     best = math.inf
     for k in range(m):
         total[k], b1[k], b2[k] = _total(pr, ktab, order[k], l_all, k)
@@ -653,20 +655,27 @@ def _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots):
     # Per leg and word, cum[k] counts the (interval, event) pairs before knot k where the
     # interval between two knots lies within an event's sides: a pair of words is smooth
     # between knots k0 < k1 where neither word's count changes.
-    cover = np.zeros((2, m + 1, NW), dtype=np.int64)
-    sides = np.empty(2 * ne)
+    cum = cover[1]
+    cover = cover[0]
+    for leg in range(2):
+        for k in range(m + 1):
+            for w in range(NW):
+                cover[leg, k, w] = 0
+                cum[leg, k, w] = 0
     ns = 0
     for e in range(ne):
         leg = int(ev[e, 1])
         w = int(ev[e, 2])
-        cover[leg, _lower_bound(ka, ev[e, 4]), w] += 1
-        cover[leg, _lower_bound(ka, ev[e, 5]), w] -= 1
+        cover[leg, _lower_bound(ka, m, ev[e, 4]), w] += 1
+        cover[leg, _lower_bound(ka, m, ev[e, 5]), w] -= 1
         if ev[e, 0] < PRUNED:  # the ends of a pruned event's cell are ordinary knots
-            sides[ns] = ev[e, 4]
-            sides[ns + 1] = ev[e, 5]
-            ns += 2
-    sides = np.sort(sides[:ns])
-    cum = np.zeros((2, m + 1, NW), dtype=np.int64)
+            for x in (ev[e, 4], ev[e, 5]):  # kept sorted (they are few)
+                i = ns
+                while i > 0 and sides[i - 1] > x:
+                    sides[i] = sides[i - 1]
+                    i -= 1
+                sides[i] = x
+                ns += 1
     for leg in range(2):
         for w in range(NW):
             run = 0
@@ -675,8 +684,8 @@ def _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots):
                 cum[leg, k + 1, w] = cum[leg, k, w] + run
     bound = best + 1e-9 * (1.0 + abs(best))
     nr = 0
-    pw1 = np.empty(3, dtype=np.int64)
-    pw2 = np.empty(3, dtype=np.int64)
+    pw1 = pw[0]
+    pw2 = pw[1]
     n_left = 0
     kr = 0
     for k in range(m):
@@ -742,7 +751,7 @@ def _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots):
                 else:
                     continue
             if nr == roots.shape[0]:
-                return _full(kal, ktab, ev)
+                return _full()
             # a heading error e costs ~L'' e^2 / 2 in length: 1e-12 is far below the last digit
             roots[nr] = _illinois(pr, 1, w1, w2, 0, 0, lo, hi, flo, fhi, 1e-12, tab,
                                   marg, count)
@@ -755,9 +764,9 @@ def _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots):
     for k in range(m):
         if not _inside(pr, ka[k]):
             continue
-        while at < sides.shape[0] and sides[at] < ka[k]:
+        while at < ns and sides[at] < ka[k]:
             at += 1
-        side = at < sides.shape[0] and sides[at] == ka[k]
+        side = at < ns and sides[at] == ka[k]
         if total[k] < best_total or (total[k] == best_total and best_event and not side):
             best_alpha, best_total, best_event = ka[k], total[k], side
     for i in range(nr):
@@ -769,11 +778,7 @@ def _solve_in(row, allowed_row, grid, keep, kal, ktab, kmarg, ev, roots):
             continue
         if v < best_total or (v == best_total and best_event):
             best_alpha, best_total, best_event = x, v, False
-    if keep:
-        return (True, best_alpha % TWO_PI, best_total, best_event, count[0], ka, ktab[order],
-                ev[:ne].copy())
-    return (True, best_alpha % TWO_PI, best_total, best_event, count[0], ka[:0], ktab[:0],
-            ev[:0])
+    return (True, best_alpha % TWO_PI, best_total, best_event, count[0], m, ne)
 
 
 @njit(**_OPTS)
@@ -782,15 +787,14 @@ def _solve_many(rows, allowed, grid, alpha, total, at_event, evals):
     # that a single problem uses: one compilation (and one cache entry) serves both
     keep = rows.shape[0] < 0
     scale = 1
-    kal, ktab, kmarg, ev, roots = _workspace(grid, scale)
+    work = _workspace(grid, scale)
     for i in range(rows.shape[0]):
         while True:  # one set of stores for all the problems, made larger when one needs it
-            ok, a, t, e, n, _, _, _ = _solve_in(rows[i], allowed[i], grid, keep, kal, ktab,
-                                                kmarg, ev, roots)
+            ok, a, t, e, n, _, _ = _solve_in(rows[i], allowed[i], grid, keep, work)
             if ok:
                 break
             scale *= 4
-            kal, ktab, kmarg, ev, roots = _workspace(grid, scale)
+            work = _workspace(grid, scale)
         alpha[i] = a
         total[i] = t
         at_event[i] = e
