@@ -68,13 +68,12 @@ EVENT_ROUNDS = 4
 
 KIND_WRAP, KIND_EXIST = 0, 1
 #: Added to the kind of an event left unrefined because its cell cannot hold the optimum (see
-#: _cell_floor): the pairs with its word are not smooth across that cell, and that is all.
+#: _cell_floors): the pairs with its word are not smooth across that cell, and that is all.
 PRUNED = 2
-#: Arcs at least this far from 0 and 2 pi at the end of a cell where an LSR or RSL word exists
-#: cannot wrap before it disappears within the cell: its tangent direction sweeps at most
-#: pi / 2 as the straight segment shrinks to nothing, and the line of centres turns by far less
-#: than 0.4 rad over a grid cell.
-EXIST_ARC_CLEAR = 2.0
+#: An event is left unrefined when its cell's floor is above the best knot by more than this
+#: (relative to 1 + the best length): room for the rounding of the floors (an acos near -1
+#: moves by 1e-8 for a change of 1e-16 in its argument).
+FLOOR_SLACK = 1e-7
 
 # Columns of a packed problem row (see TourSet.packed).
 _XS, _YS, _HS, _XG, _YG, _HG, _TX, _TY, _R, _LA, _LB, _WLO, _WSPAN, _CS, _SS, _CG, _SG = range(17)
@@ -209,7 +208,30 @@ def _knot_total(pr, ktab, i):
 
 
 @njit(**_INLINE)
-def _word_floor(pr, ktab, i0, i1, width, leg, w):
+def _sweep(p, w, dd):
+    """How far the first and last arcs of word w can turn, through the term that moves fast
+    where the word appears, within a cell where the end circles' centre distance D moves by
+    at most ``dd`` radii; ``p`` is the word's middle segment at the end where it exists.
+
+    LSR / RSL: the tangent direction is the line of centres plus atan2(2, p), p the
+    straight segment (sqrt(D^2 - 4)), which lies between 0 (as the word disappears) and
+    sqrt((D + dd)^2 - 4). RLR / LRL: the first and last arcs carry half the middle arc
+    p = 2 pi - acos(1 - D^2 / 8), which lies between pi (as the word disappears) and its
+    value at D - dd. The slower turn of the line of centres and of the heading is the
+    caller's to add.
+    """
+    if w < 4:
+        d = math.sqrt(p * p + 4.0) + dd
+        p_max = math.sqrt(d * d - 4.0)
+        return max(math.atan2(p, 2.0), math.atan2(2.0, p) - math.atan2(2.0, p_max))
+    cp = math.cos(p)
+    d = max(math.sqrt(max(8.0 * (1.0 - cp), 0.0)) - dd, 0.0)
+    p_max = TWO_PI - math.acos(max(1.0 - 0.125 * d * d, -1.0))
+    return 0.5 * max(p - math.pi, p_max - p)
+
+
+@njit(**_INLINE)
+def _word_floor(pr, ktab, kmarg, i0, i1, width, leg, w):
     """A lower bound of the length of word w of a leg for alpha between knots i0 < i1 (one
     cell of ``width`` radians), or -inf where none is known.
 
@@ -226,9 +248,8 @@ def _word_floor(pr, ktab, i0, i1, width, leg, w):
     With at most one event of the word in the cell every piece reaches an end of the cell, and
     the bound holds from there. Where the word exists at one end only, an arc might still wrap
     before it disappears unless the arcs there are clear of 0 and 2 pi by more than they can
-    sweep (pi / 2 as the word's tangent or middle circle closes in, plus the turn of the line
-    of centres and of the heading). A word present at neither end is taken as absent from the
-    cell, as the event search does.
+    turn (:func:`_sweep`, plus the turn of the line of centres and of the heading). A word
+    present at neither end is taken as absent from the cell, as the event search does.
     """
     e0 = ktab[i0, leg, w, 0] == ktab[i0, leg, w, 0]
     e1 = ktab[i1, leg, w, 0] == ktab[i1, leg, w, 0]
@@ -245,8 +266,8 @@ def _word_floor(pr, ktab, i0, i1, width, leg, w):
         if n > 1:
             return -math.inf
     else:
-        clear = 0.5 * math.pi + (rate + 2.0) * width + 0.01
         i = i0 if e0 else i1
+        clear = _sweep(ktab[i, leg, w, 1], w, (rate + 1.0) * width) + (rate + 2.0) * width + 0.01
         for seg in (0, 2):
             a = ktab[i, leg, w, seg]
             if not (clear <= a <= TWO_PI - clear):
@@ -262,7 +283,11 @@ def _word_floor(pr, ktab, i0, i1, width, leg, w):
             p = ktab[i, leg, w, 1]
             if p < math.pi - 1e-9:  # the empty middle arc of coincident circles
                 return -math.inf
-            d = math.sqrt(max(8.0 * (1.0 - math.cos(p)), 0.0)) + (rate + 1.0) * width
+            # cos p from the margin 1 - |cos p| (p above 3 pi / 2: positive)
+            cp = 1.0 - kmarg[i, leg, w]
+            if p < 1.5 * math.pi:
+                cp = -cp
+            d = math.sqrt(max(8.0 * (1.0 - cp), 0.0)) + (rate + 1.0) * width
             c = 1.0 - 0.125 * d * d
             p_low = math.pi if c <= -1.0 else TWO_PI - math.acos(c)
             v -= width + 2.0 * max(p - p_low, 0.0)
@@ -288,17 +313,20 @@ def _chord_floor(pr, lo, hi, leg):
 
 
 @njit(**_INLINE)
-def _cell_floor(pr, ktab, i0, i1, lo, hi, leg, w):
-    """A lower bound of L over the tours using word w on ``leg``, for alpha between knots i0
-    and i1 (headings lo < hi, no knot between): the word's floor plus the other leg's."""
+def _cell_floors(pr, ktab, kmarg, i0, i1, lo, hi, out):
+    """Lower bounds over the cell between knots i0 and i1 (headings lo < hi, no knot
+    between) into ``out`` (2, 7): ``out[leg, w]`` of the length of word w of the leg,
+    ``out[leg, 6]`` of the leg's shortest length. The tours using word w on one leg are
+    then at least ``out[leg, w] + out[1 - leg, 6] + la + lb`` long there."""
     width = hi - lo
-    other = 1 - leg
-    f_other = math.inf
-    for v in range(NW):
-        f_other = min(f_other, _word_floor(pr, ktab, i0, i1, width, other, v))
-    f_other = max(f_other, _chord_floor(pr, lo, hi, other))
-    f_word = max(_word_floor(pr, ktab, i0, i1, width, leg, w), _chord_floor(pr, lo, hi, leg))
-    return f_word + f_other + (pr[_LA] + pr[_LB])
+    for leg in range(2):
+        chord = _chord_floor(pr, lo, hi, leg)
+        least = math.inf
+        for w in range(NW):
+            f = max(_word_floor(pr, ktab, kmarg, i0, i1, width, leg, w), chord)
+            out[leg, w] = f
+            least = min(least, f)
+        out[leg, NW] = max(least, chord)
 
 
 @njit(**_INLINE)
@@ -424,13 +452,43 @@ def _insert_knots(alpha, order, n, start, k):
     return n
 
 
+#: Bits of a knot's signature (see _signature) per word: whether it exists, and for each
+#: turning segment whether it is past half a turn. Word w of leg l starts at bit
+#: l * _SIG_LEG + _SIG_AT[w] and has _SIG_WIDTH[w] bits.
+_SIG_AT = (0, 3, 6, 9, 12, 16)
+_SIG_WIDTH = (3, 3, 3, 3, 4, 4)
+_SIG_LEG = 20
+
+
 @njit(**_INLINE)
-def _put(pr, allowed, x, kal, ktab, kmarg, nk, count):
+def _signature(ktab, i):
+    """What the event search compares between neighbouring knots, as bits: where two knots'
+    signatures agree on a word, it has no event between them (an arc can only wrap between
+    knots where it is past half a turn at one and not at the other; a word can only appear
+    where it exists at one of them)."""
+    sig = 0
+    bit = 0
+    for leg in range(2):
+        for w in range(NW):
+            if ktab[i, leg, w, 0] == ktab[i, leg, w, 0]:
+                sig |= 1 << bit
+            bit += 1
+            for seg in range(3):
+                if CURVATURE[w, seg] != 0.0:
+                    if ktab[i, leg, w, seg] > math.pi:
+                        sig |= 1 << bit
+                    bit += 1
+    return sig
+
+
+@njit(**_INLINE)
+def _put(pr, allowed, x, kal, ktab, kmarg, ksig, nk, count):
     """Evaluate at x into knot slot nk (the caller makes room: returning the arrays from
     here would cost more than the evaluation's bookkeeping)."""
     _evaluate(pr, allowed, x, ktab, kmarg, nk)
     count[0] += 1
     kal[nk] = x
+    ksig[nk] = _signature(ktab, nk)
 
 
 @njit(**_OPTS)
@@ -445,7 +503,8 @@ def _workspace(grid, scale):
             np.empty(cap), np.empty((cap, 2, NW)), np.empty(cap),
             np.empty((2, cap), dtype=np.int64), np.empty((2, 2, cap + 1, NW), dtype=np.int64),
             np.empty(2 * ecap), np.empty((1, 2, NW, 3)), np.empty((1, 2, NW)),
-            np.empty((1, 2, NW)), np.zeros(1, dtype=np.int64), np.empty((2, 3), dtype=np.int64))
+            np.empty((1, 2, NW)), np.zeros(1, dtype=np.int64), np.empty((2, 3), dtype=np.int64),
+            np.empty((2, NW + 1)), np.empty(cap, dtype=np.int64))
 
 
 @njit(**_INLINE)
@@ -479,7 +538,7 @@ def _solve_in(row, allowed_row, grid, keep, work):
     total, at_event, evaluations, knots, events): ok is False if the stores were too small;
     the first ``knots`` of the order and ``events`` of the event store are the analysis."""
     kal, ktab, kmarg, ev, roots, order, ka, l_all, total, bw, cover, sides, tab, marg, lens, \
-        count, pw = work
+        count, pw, cf, ksig = work
     pr = _problem(row)
     allowed = as_flags(allowed_row)
     count[0] = 0
@@ -488,13 +547,13 @@ def _solve_in(row, allowed_row, grid, keep, work):
     for i in range(grid + 1):
         if nk == kal.shape[0]:
             return _full()
-        _put(pr, allowed, TWO_PI * i / grid, kal, ktab, kmarg, nk, count)
+        _put(pr, allowed, TWO_PI * i / grid, kal, ktab, kmarg, ksig, nk, count)
         nk += 1
     if pr[_WSPAN] < TWO_PI:
         for x in (pr[_WLO], (pr[_WLO] + pr[_WSPAN]) % TWO_PI):
             if nk == kal.shape[0]:
                 return _full()
-            _put(pr, allowed, x, kal, ktab, kmarg, nk, count)
+            _put(pr, allowed, x, kal, ktab, kmarg, ksig, nk, count)
             nk += 1
     r = pr[_R]
     for side in (1.0, -1.0):  # left circles, right circles
@@ -510,7 +569,7 @@ def _solve_in(row, allowed_row, grid, keep, work):
             for off in (-10 * NEIGHBOUR_GAP, 0.0, 10 * NEIGHBOUR_GAP):
                 if nk == kal.shape[0]:
                     return _full()
-                _put(pr, allowed, (a0 + off) % TWO_PI, kal, ktab, kmarg, nk, count)
+                _put(pr, allowed, (a0 + off) % TWO_PI, kal, ktab, kmarg, ksig, nk, count)
                 nk += 1
     no = _insert_knots(kal, order, 0, 0, nk)
     # the best knot so far bounds the optimum: an event whose cell cannot go below it is
@@ -532,8 +591,15 @@ def _solve_in(row, allowed_row, grid, keep, work):
             i1 = order[j + 1]
             if i0 < since and i1 < since:
                 continue  # searched in an earlier round, and nothing new came between
+            differ = ksig[i0] ^ ksig[i1]
+            if differ == 0:
+                continue  # no event of any word here
+            floors = False  # the cell's floors, worked out for its first event
             for leg in range(2):
                 for w in range(NW):
+                    bits = (differ >> (leg * _SIG_LEG + _SIG_AT[w])) & ((1 << _SIG_WIDTH[w]) - 1)
+                    if bits == 0:
+                        continue
                     e0 = ktab[i0, leg, w, 0] == ktab[i0, leg, w, 0]
                     e1 = ktab[i1, leg, w, 0] == ktab[i1, leg, w, 0]
                     for seg in range(3):
@@ -562,8 +628,11 @@ def _solve_in(row, allowed_row, grid, keep, work):
                         if not (math.isfinite(flo) and math.isfinite(fhi)) or \
                                 (flo > 0) == (fhi > 0) and (flo < 0) == (fhi < 0):
                             continue
-                        if prune and _cell_floor(pr, ktab, i0, i1, lo, hi, leg, w) > \
-                                best + 1e-9 * (1.0 + abs(best)):
+                        if prune and not floors:
+                            _cell_floors(pr, ktab, kmarg, i0, i1, lo, hi, cf)
+                            floors = True
+                        if prune and cf[leg, w] + cf[1 - leg, NW] + (pr[_LA] + pr[_LB]) > \
+                                best + FLOOR_SLACK * (1.0 + abs(best)):
                             if ne == ev.shape[0]:
                                 return _full()
                             ev[ne, 0] = kind + PRUNED
@@ -606,7 +675,7 @@ def _solve_in(row, allowed_row, grid, keep, work):
                                     min(root + width, hi)
                                 if nk == kal.shape[0]:
                                     return _full()
-                                _put(pr, allowed, x, kal, ktab, kmarg, nk, count)
+                                _put(pr, allowed, x, kal, ktab, kmarg, ksig, nk, count)
                                 if _event_side(kind, leg, w, seg, ktab, nk) == want:
                                     break
                                 width *= 10.0
@@ -638,7 +707,7 @@ def _solve_in(row, allowed_row, grid, keep, work):
             if 0.0 < x < TWO_PI:
                 if nk == kal.shape[0]:
                     return _full()
-                _put(pr, allowed, x, kal, ktab, kmarg, nk, count)
+                _put(pr, allowed, x, kal, ktab, kmarg, ksig, nk, count)
                 nk += 1
     no = _insert_knots(kal, order, no, start, nk)
     # 3. stationary points; from here on knots are addressed by rank
@@ -828,19 +897,24 @@ def _word_changes_many(rows, pid, leg, wa, wb, lo, hi, flo, fhi, root, count):
 
 
 @njit(**_OPTS)
-def _floors_many(rows, pid, lo, hi, tab_lo, tab_hi, word, cell):
+def _floors_many(rows, pid, lo, hi, tab_lo, tab_hi, marg_lo, marg_hi, word, cell):
     """The pruning bounds of cells [lo, hi] from both legs' tables at their ends: each word's
     floor (:func:`_word_floor`) into ``word`` (n, 2, 6) and the floor of L over the tours
-    using it (:func:`_cell_floor`) into ``cell`` (n, 2, 6). For the tests."""
+    using it (:func:`_cell_floors`) into ``cell`` (n, 2, 6). For the tests."""
     ktab = np.empty((2, 2, NW, 3))
+    kmarg = np.empty((2, 2, NW))
+    cf = np.empty((2, NW + 1))
     for i in range(lo.shape[0]):
         pr = _problem(rows[pid[i]])
         ktab[0] = tab_lo[i]
         ktab[1] = tab_hi[i]
+        kmarg[0] = marg_lo[i]
+        kmarg[1] = marg_hi[i]
+        _cell_floors(pr, ktab, kmarg, 0, 1, lo[i], hi[i], cf)
         for leg in range(2):
             for w in range(NW):
-                word[i, leg, w] = _word_floor(pr, ktab, 0, 1, hi[i] - lo[i], leg, w)
-                cell[i, leg, w] = _cell_floor(pr, ktab, 0, 1, lo[i], hi[i], leg, w)
+                word[i, leg, w] = _word_floor(pr, ktab, kmarg, 0, 1, hi[i] - lo[i], leg, w)
+                cell[i, leg, w] = cf[leg, w] + cf[1 - leg, NW] + (pr[_LA] + pr[_LB])
 
 
 @njit(**_OPTS)
@@ -955,16 +1029,20 @@ class TourSet:
     def floors(self, pid, lo, hi):
         """The solver's pruning bounds over the cells [lo, hi] (headings, hi - lo small):
         (word, cell), (n, 2, 6) each, the floor of each word's length and of L over the
-        tours using that word (see _word_floor and _cell_floor)."""
+        tours using that word (see _word_floor and _cell_floors)."""
         pid = np.asarray(pid, dtype=np.int64)
         lo = np.ascontiguousarray(lo, dtype=float)
         hi = np.ascontiguousarray(hi, dtype=float)
-        t1, t2, _, _ = self.tables(pid, lo)
-        u1, u2, _, _ = self.tables(pid, hi)
+        t1, t2, m1, m2 = self.tables(pid, lo, margins=True)
+        u1, u2, n1, n2 = self.tables(pid, hi, margins=True)
         word = np.empty((lo.shape[0], 2, NW))
         cell = np.empty((lo.shape[0], 2, NW))
-        _floors_many(self._rows(), pid, lo, hi, np.ascontiguousarray(np.stack([t1, t2], 1)),
-                     np.ascontiguousarray(np.stack([u1, u2], 1)), word, cell)
+
+        def both(a, b):
+            return np.ascontiguousarray(np.stack([a, b], 1))
+
+        _floors_many(self._rows(), pid, lo, hi, both(t1, t2), both(u1, u2), both(m1, m2),
+                     both(n1, n2), word, cell)
         return word, cell
 
     def lengths(self, pid, table):
