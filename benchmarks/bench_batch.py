@@ -38,6 +38,7 @@ import pyarrow.parquet as pq
 from _common import cpu_model
 
 import dubtour
+from dubtour.batch import DEFAULT_CHUNK_SIZE
 
 
 def problems(n: int, seed: int) -> dict[str, np.ndarray]:
@@ -98,8 +99,9 @@ class TreeMemory:
 
 
 def run_batch(inp: str, out: str, args, limit: float | None) -> dict:
-    cmd = [sys.executable, "-m", "dubtour.cli", "batch", inp, "--out", out,
-           "--chunk-size", str(args.chunk_size)]
+    cmd = [sys.executable, "-m", "dubtour.cli", "batch", inp, "--out", out]
+    if args.chunk_size:
+        cmd += ["--chunk-size", str(args.chunk_size)]
     if args.workers:
         cmd += ["--workers", str(args.workers)]
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
@@ -133,6 +135,7 @@ def run_batch(inp: str, out: str, args, limit: float | None) -> dict:
 
 def per_problem(sample: int, seed: int = 99) -> float:
     p = problems(sample, seed)
+    dubtour.solve_tour((0, 0, 0), (3, 1, 2), (1, 1), 1.0)  # warm up (loads compiled code)
     t0 = time.perf_counter()
     for i in range(sample):
         dubtour.solve_tour((p["start_x"][i], p["start_y"][i], p["start_heading"][i]),
@@ -181,7 +184,8 @@ def machine() -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[10_000, 1_000_000])
-    ap.add_argument("--chunk-size", type=int, default=256)
+    ap.add_argument("--chunk-size", type=int, default=None,
+                    help="Passed to dubtour batch (default: its own default).")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--budget", type=float, default=900.0,
                     help="Longest full run (s); beyond it, sample for --partial seconds.")
@@ -193,10 +197,10 @@ def main() -> None:
 
     report = {"machine": machine(), "sizes": []}
     print(json.dumps(report["machine"]), flush=True)
-    rate, prof = one_chunk(args.chunk_size, args.profile)
+    size = args.chunk_size or DEFAULT_CHUNK_SIZE
+    rate, prof = one_chunk(size, args.profile)
     report["one_chunk_one_core"] = rate
-    print(f"solve_tours, one chunk of {args.chunk_size}, one core: {rate:,.0f} tours/s",
-          flush=True)
+    print(f"solve_tours, one chunk of {size}, one core: {rate:,.0f} tours/s", flush=True)
     loop = per_problem(args.sample)
     report["solve_tour_loop"] = loop
     print(f"solve_tour in a loop ({args.sample} problems, one core): {loop:,.0f} tours/s",

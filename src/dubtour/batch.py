@@ -64,6 +64,7 @@ import shutil
 import sys
 import threading
 import time
+from collections import defaultdict
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
@@ -96,8 +97,10 @@ INPUT_FORMATS = {".csv": "csv", ".csv.gz": "csv", ".jsonl": "jsonl", ".ndjson": 
                  ".jsonl.gz": "jsonl", ".ndjson.gz": "jsonl", ".parquet": "parquet",
                  ".pq": "parquet"}
 OUTPUT_FORMATS = {".parquet": "parquet", ".csv": "csv"}
-DEFAULT_CHUNK_SIZE = 256
-"""Rows a chunk: about 0.35 MB of solver memory a row, and smaller chunks run no slower."""
+DEFAULT_CHUNK_SIZE = 2048
+"""Rows a chunk. A chunk costs a few hundred bytes a row wherever it is held; each is written
+and synced as a part of its own, which costs ~3 ms, so chunks much smaller than this spend a
+noticeable share of the run on that (256: 13,500 tours/s against 17,500 for 10^5 problems)."""
 DEFAULT_GRID = 128
 MANIFEST = "_manifest.json"  # "_" and "." files are not data to pyarrow.dataset
 _NOTE = "__dubtour_note__"  # a reader's per-row message (a JSON Lines line that is not JSON)
@@ -389,7 +392,8 @@ def _prepare(raw: pa.Table, layout: _Layout, schema: pa.Schema, index: int,
              first_row: int) -> _Chunk:
     """Parse and check one chunk of raw rows: the table to write, per-row errors, the payload."""
     n = raw.num_rows
-    problems: list[list[str]] = [[] for _ in range(n)]
+    # what is wrong with each row, for the (few) rows with something wrong
+    problems: defaultdict[int, list[str]] = defaultdict(list)
     notes: dict[int, str] = {}
     if _NOTE in raw.column_names:
         notes = {i: v for i, v in enumerate(raw.column(_NOTE).to_pylist()) if v}
@@ -399,8 +403,8 @@ def _prepare(raw: pa.Table, layout: _Layout, schema: pa.Schema, index: int,
         if col is None:
             values[f] = np.full(n, np.nan)
             label = f"{f} (or {f}_deg)" if f in HEADING_COLUMNS else f
-            for p in problems:
-                p.append(f"{label}: missing column")
+            for i in range(n):
+                problems[i].append(f"{label}: missing column")
             continue
         v, missing, bad = _numbers(raw.column(col))
         unknown = missing.copy()
@@ -456,8 +460,12 @@ def _prepare(raw: pa.Table, layout: _Layout, schema: pa.Schema, index: int,
     for i, note in notes.items():
         problems[i] = [note]  # the line could not be read: nothing else to say about it
 
-    errors = ["; ".join(p) for p in problems]
-    solve = np.flatnonzero([not e for e in errors])
+    errors = [""] * n
+    for i, p in problems.items():
+        errors[i] = "; ".join(p)
+    bad_rows = np.zeros(n, dtype=bool)
+    bad_rows[list(problems)] = True
+    solve = np.flatnonzero(~bad_rows)
     payload = {
         "start": np.stack([values[c][solve] for c in PROBLEM_COLUMNS[0:3]], axis=1),
         "goal": np.stack([values[c][solve] for c in PROBLEM_COLUMNS[3:6]], axis=1),
@@ -520,27 +528,28 @@ def _finish(chunk: _Chunk, result: dict) -> tuple[pa.Table, list[tuple[int, str]
     """The chunk's output table, and its (row, error) pairs."""
     n = chunk.table.num_rows
     errors = list(chunk.errors)
-    solved = np.zeros(n, dtype=bool)
-    cols = {k: np.full(n, np.nan) for k in ("heading", "length", "legs_length")}
-    words = {k: np.full(n, None, dtype=object)
-             for k in ("inbound_word", "outbound_word", "optimum")}
     failed = result.get("failed", {})
-    for pos, row in enumerate(chunk.solve):
-        if pos in failed:
-            errors[row] = failed[pos]
-        elif not math.isfinite(result["length"][pos]):
-            errors[row] = f"no tour exists with words {chunk.words_text[row]} at any heading"
-        else:
-            solved[row] = True
-    ok = np.flatnonzero(solved)
-    pos_of = {row: pos for pos, row in enumerate(chunk.solve)}
-    take = np.array([pos_of[r] for r in ok], dtype=np.int64)
-    for k in cols:
-        cols[k][ok] = np.asarray(result[k])[take]
-    for k in words:
-        words[k][ok] = np.asarray(result[k])[take]
-    arrays = [pa.array(cols[k], pa.float64(), mask=~solved) for k in cols]
-    arrays += [pa.array(words[k], pa.string()) for k in words]
+    good = np.isfinite(np.asarray(result["length"], dtype=float))  # per solved position
+    good[list(failed)] = False
+    for pos in np.flatnonzero(~good):
+        row = int(chunk.solve[pos])
+        errors[row] = failed.get(int(pos)) or (
+            f"no tour exists with words {chunk.words_text[row]} at any heading")
+    ok = chunk.solve[good]
+    solved = np.zeros(n, dtype=bool)
+    solved[ok] = True
+    arrays = []
+    for k in ("heading", "length", "legs_length"):
+        col = np.full(n, np.nan)
+        col[ok] = np.asarray(result[k])[good]
+        arrays.append(pa.array(col, pa.float64(), mask=~solved))
+    for k in ("inbound_word", "outbound_word", "optimum"):
+        # each column has a handful of distinct strings: build it from their indices
+        names, index = np.unique(np.asarray(result[k])[good], return_inverse=True)
+        codes = np.full(n, -1, dtype=np.int32)
+        codes[ok] = index
+        arrays.append(pc.take(pa.array(names.tolist(), pa.string()),
+                              pa.array(codes, mask=codes < 0)))
     arrays.append(pa.array(errors, pa.string()))
     table = chunk.table
     for f, a in zip(RESULT_SCHEMA, arrays, strict=True):
@@ -932,6 +941,21 @@ def run(input_path: str, output: str, *, resume: bool = False, workers: int | No
                         time.monotonic() - t0)
 
 
+#: Rows below which one more worker process is not worth starting: a worker takes about a
+#: second of CPU to start (an interpreter, NumPy, Arrow, loading the compiled solver), which is
+#: what one core spends on ~15,000 tours.
+ROWS_PER_WORKER = 16_384
+
+
+def _default_workers(total: int | None, done: int) -> int:
+    """Every core, but no more workers than the rows left keep busy (a small job runs here,
+    in this process)."""
+    cores = len(os.sched_getaffinity(0))
+    if total is None:
+        return cores
+    return max(1, min(cores, (total - done) // ROWS_PER_WORKER))
+
+
 def _solve_all(source: _Source, layout: _Layout, schema: pa.Schema, store: _Store,
                chunk_size: int, workers: int | None, scheduler: str | None, grid: int,
                progress: _Progress) -> None:
@@ -944,7 +968,7 @@ def _solve_all(source: _Source, layout: _Layout, schema: pa.Schema, store: _Stor
     if scheduler is not None:
         executor = _Dask(scheduler)
     else:
-        n = workers or len(os.sched_getaffinity(0))
+        n = workers or _default_workers(source.total, m["rows"])
         if n > 1 and not compiled_on_disk():
             # compile once here, so that the workers load the solver instead of each
             # compiling it (and racing to write the same cache)

@@ -791,6 +791,17 @@ def _solve_in(row, allowed_row, grid, keep, work):
                 right = l_all[kr, 0, w1] + l_all[kr, 1, w2]
             if not (f <= left and f <= right and (left < math.inf or right < math.inf)):
                 continue
+            # a CSC pair's slope is at most |la| + |lb| + 4r (see _word_floor): drop the
+            # pairs that cannot come down to the best knot between the neighbours
+            if w1 < 4 and w2 < 4:
+                rate = 0.5 * (abs(pr[_LA]) + abs(pr[_LB]) + 4.0 * pr[_R])
+                low = math.inf
+                if left < math.inf:
+                    low = 0.5 * (f + left) - rate * (ka[k] - ka[kl])
+                if right < math.inf:
+                    low = min(low, 0.5 * (f + right) - rate * (ka[kr] - ka[k]))
+                if low > bound:
+                    continue
             # the parabola through the three knots bounds the dip: drop pairs that cannot
             # come near the best knot even allowing twice that dip
             if left < math.inf and right < math.inf:
