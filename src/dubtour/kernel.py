@@ -444,7 +444,16 @@ def costate(x0, y0, h0, w, t, p, q, r):
     lambda_xy = c / (c . u_1); for CSC words, the straight's unit direction. NaN where the
     chord is degenerate (an empty straight between tangent circles, a CCC middle arc of
     exactly pi: there the length has an infinite slope).
+
+    For a CSC word this is closed: lambda_xy is the straight's direction h1 = h0 + k_0 t,
+    and lambda_h(end) is lambda_xy x (end - e_1), the last arc's offset from the straight's
+    line, k_2 r (1 - cos q).
     """
+    if CURVATURE[w, 1] == 0.0:
+        if not p > 1e-12:
+            return math.nan, math.nan, math.nan
+        h1 = h0 + CURVATURE[w, 0] * t
+        return math.cos(h1), math.sin(h1), CURVATURE[w, 2] * r * (1.0 - math.cos(q))
     x1, y1, h1 = advance(x0, y0, h0, CURVATURE[w, 0], t * r, r)
     x2, y2, h2 = advance(x1, y1, h1, CURVATURE[w, 1], p * r, r)
     x3, y3, _ = advance(x2, y2, h2, CURVATURE[w, 2], q * r, r)

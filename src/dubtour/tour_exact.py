@@ -194,20 +194,6 @@ def _total(pr, tab, row, lens, lrow):
 
 
 @njit(**_INLINE)
-def _knot_total(pr, ktab, i):
-    """L at knot i (inf where a leg has no word)."""
-    b0 = b1 = math.inf
-    for w in range(NW):
-        v0 = _word_length(ktab, i, 0, w)
-        v1 = _word_length(ktab, i, 1, w)
-        if v0 < b0:
-            b0 = v0
-        if v1 < b1:
-            b1 = v1
-    return (b0 + b1) * pr[_R] + (pr[_LA] + pr[_LB])
-
-
-@njit(**_INLINE)
 def _sweep(p, w, dd):
     """How far the first and last arcs of word w can turn, through the term that moves fast
     where the word appears, within a cell where the end circles' centre distance D moves by
@@ -482,13 +468,15 @@ def _signature(ktab, i):
 
 
 @njit(**_INLINE)
-def _put(pr, allowed, x, kal, ktab, kmarg, ksig, nk, count):
-    """Evaluate at x into knot slot nk (the caller makes room: returning the arrays from
-    here would cost more than the evaluation's bookkeeping)."""
+def _put(pr, allowed, x, knots, nk, count):
+    """Evaluate at x into slot nk of the knot store ``knots`` (the caller makes room): the
+    tables, the signature, every word's length, L and the best word of each leg."""
+    kal, ktab, kmarg, ksig, klen, ktot, kbest = knots
     _evaluate(pr, allowed, x, ktab, kmarg, nk)
     count[0] += 1
     kal[nk] = x
     ksig[nk] = _signature(ktab, nk)
+    ktot[nk], kbest[0, nk], kbest[1, nk] = _total(pr, ktab, nk, klen, nk)
 
 
 @njit(**_OPTS)
@@ -539,6 +527,7 @@ def _solve_in(row, allowed_row, grid, keep, work):
     the first ``knots`` of the order and ``events`` of the event store are the analysis."""
     kal, ktab, kmarg, ev, roots, order, ka, l_all, total, bw, cover, sides, tab, marg, lens, \
         count, pw, cf, ksig = work
+    knots = (kal, ktab, kmarg, ksig, l_all, total, bw)  # the knot store, by slot
     pr = _problem(row)
     allowed = as_flags(allowed_row)
     count[0] = 0
@@ -547,13 +536,13 @@ def _solve_in(row, allowed_row, grid, keep, work):
     for i in range(grid + 1):
         if nk == kal.shape[0]:
             return _full()
-        _put(pr, allowed, TWO_PI * i / grid, kal, ktab, kmarg, ksig, nk, count)
+        _put(pr, allowed, TWO_PI * i / grid, knots, nk, count)
         nk += 1
     if pr[_WSPAN] < TWO_PI:
         for x in (pr[_WLO], (pr[_WLO] + pr[_WSPAN]) % TWO_PI):
             if nk == kal.shape[0]:
                 return _full()
-            _put(pr, allowed, x, kal, ktab, kmarg, ksig, nk, count)
+            _put(pr, allowed, x, knots, nk, count)
             nk += 1
     r = pr[_R]
     for side in (1.0, -1.0):  # left circles, right circles
@@ -569,7 +558,7 @@ def _solve_in(row, allowed_row, grid, keep, work):
             for off in (-10 * NEIGHBOUR_GAP, 0.0, 10 * NEIGHBOUR_GAP):
                 if nk == kal.shape[0]:
                     return _full()
-                _put(pr, allowed, (a0 + off) % TWO_PI, kal, ktab, kmarg, ksig, nk, count)
+                _put(pr, allowed, (a0 + off) % TWO_PI, knots, nk, count)
                 nk += 1
     no = _insert_knots(kal, order, 0, 0, nk)
     # the best knot so far bounds the optimum: an event whose cell cannot go below it is
@@ -578,7 +567,7 @@ def _solve_in(row, allowed_row, grid, keep, work):
     best = math.inf
     for k in range(nk):
         if _inside(pr, kal[k]):
-            best = min(best, _knot_total(pr, ktab, k))
+            best = min(best, total[k])
     # 2. events, in rounds
     ne = 0
     fresh = 0  # knots stored from here on are new since the last search
@@ -675,12 +664,12 @@ def _solve_in(row, allowed_row, grid, keep, work):
                                     min(root + width, hi)
                                 if nk == kal.shape[0]:
                                     return _full()
-                                _put(pr, allowed, x, kal, ktab, kmarg, ksig, nk, count)
+                                _put(pr, allowed, x, knots, nk, count)
                                 if _event_side(kind, leg, w, seg, ktab, nk) == want:
                                     break
                                 width *= 10.0
                             if _inside(pr, x):
-                                best = min(best, _knot_total(pr, ktab, nk))
+                                best = min(best, total[nk])
                             nk += 1  # the last side tried is the knot kept
                             if which == 0:
                                 side_lo = x
@@ -707,20 +696,19 @@ def _solve_in(row, allowed_row, grid, keep, work):
             if 0.0 < x < TWO_PI:
                 if nk == kal.shape[0]:
                     return _full()
-                _put(pr, allowed, x, kal, ktab, kmarg, ksig, nk, count)
+                _put(pr, allowed, x, knots, nk, count)
                 nk += 1
     no = _insert_knots(kal, order, no, start, nk)
     # 3. stationary points; from here on knots are addressed by rank
     m = no
     for k in range(m):
         ka[k] = kal[order[k]]
+    # lengths, L and best words are stored by knot: o_* below are the stores' indices
     b1 = bw[0]
     b2 = bw[1]
     best = math.inf
     for k in range(m):
-        total[k], b1[k], b2[k] = _total(pr, ktab, order[k], l_all, k)
-        if total[k] < best:
-            best = total[k]
+        best = min(best, total[order[k]])
     # Per leg and word, cum[k] counts the (interval, event) pairs before knot k where the
     # interval between two knots lies within an event's sides: a pair of words is smooth
     # between knots k0 < k1 where neither word's count changes.
@@ -761,12 +749,13 @@ def _solve_in(row, allowed_row, grid, keep, work):
         # the word pairs best at this knot and its two neighbours
         npair = 0
         for n in (max(k - 1, 0), k, min(k + 1, m - 1)):
+            o_n = order[n]
             new = True
             for q in range(npair):
-                new = new and not (pw1[q] == b1[n] and pw2[q] == b2[n])
+                new = new and not (pw1[q] == b1[o_n] and pw2[q] == b2[o_n])
             if new:
-                pw1[npair] = b1[n]
-                pw2[npair] = b2[n]
+                pw1[npair] = b1[o_n]
+                pw2[npair] = b2[o_n]
                 npair += 1
         # neighbours: the nearest knots at least NEIGHBOUR_GAP away (closer ones, such as
         # the two sides of an event, differ by rounding only, which must not fake a minimum)
@@ -776,19 +765,22 @@ def _solve_in(row, allowed_row, grid, keep, work):
         while kr < m and ka[kr] < ka[k] + NEIGHBOUR_GAP:
             kr += 1
         kl = n_left - 1
+        o_k = order[k]
+        o_kl = order[max(kl, 0)]
+        o_kr = order[min(kr, m - 1)]
         for q in range(npair):
             w1 = pw1[q]
             w2 = pw2[q]
-            f = l_all[k, 0, w1] + l_all[k, 1, w2]
+            f = l_all[o_k, 0, w1] + l_all[o_k, 1, w2]
             if not math.isfinite(f):
                 continue
             left = math.inf
             right = math.inf
             # is the pair smooth all the way to the neighbour: no event of either word?
             if kl >= 0 and cum[0, k, w1] == cum[0, kl, w1] and cum[1, k, w2] == cum[1, kl, w2]:
-                left = l_all[kl, 0, w1] + l_all[kl, 1, w2]
+                left = l_all[o_kl, 0, w1] + l_all[o_kl, 1, w2]
             if kr < m and cum[0, kr, w1] == cum[0, k, w1] and cum[1, kr, w2] == cum[1, k, w2]:
-                right = l_all[kr, 0, w1] + l_all[kr, 1, w2]
+                right = l_all[o_kr, 0, w1] + l_all[o_kr, 1, w2]
             if not (f <= left and f <= right and (left < math.inf or right < math.inf)):
                 continue
             # a CSC pair's slope is at most |la| + |lb| + 4r (see _word_floor): drop the
@@ -815,7 +807,6 @@ def _solve_in(row, allowed_row, grid, keep, work):
                     continue
             kl2 = kl if left < math.inf else k
             kr2 = kr if right < math.inf else k
-            o_k = order[k]
             dm = _leg_slope(pr, ka[k], ktab, o_k, 0, w1) + _leg_slope(pr, ka[k], ktab, o_k, 1, w2)
             o_r = order[kr2]
             dr = _leg_slope(pr, ka[kr2], ktab, o_r, 0, w1) + \
@@ -847,8 +838,9 @@ def _solve_in(row, allowed_row, grid, keep, work):
         while at < ns and sides[at] < ka[k]:
             at += 1
         side = at < ns and sides[at] == ka[k]
-        if total[k] < best_total or (total[k] == best_total and best_event and not side):
-            best_alpha, best_total, best_event = ka[k], total[k], side
+        v = total[order[k]]
+        if v < best_total or (v == best_total and best_event and not side):
+            best_alpha, best_total, best_event = ka[k], v, side
     for i in range(nr):
         x = roots[i]
         _evaluate(pr, allowed, x, tab, marg, 0)
