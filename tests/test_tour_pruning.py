@@ -108,3 +108,27 @@ def test_stores_too_small_are_reported_and_the_solve_retried_in_larger_ones():
         again = _solve(rows[i], ts.allowed[i], 128, True)
         assert again[:4] == tuple(big[:4])
         assert again[4].shape[0] == big[4] and again[6].shape[0] == big[5]
+
+
+def test_a_heading_window_keeps_the_minimum_inside_it():
+    """With a window, the optimum is the best heading inside it, found against a dense
+    sampling of L over the window (the search once bounded its stationary points by the best
+    knot anywhere, outside the window too, and dropped the minima inside)."""
+    n = 300
+    rng = np.random.default_rng(21)
+    la = rng.uniform(0, 1.5, n)
+    lb = np.maximum(rng.uniform(-0.5, 1.5, n), -la)
+    start = np.column_stack([rng.uniform(-3, 3, (n, 2)), rng.uniform(0, 7, n)])
+    goal = np.column_stack([rng.uniform(-3, 3, (n, 2)), rng.uniform(0, 7, n)])
+    ts = TourSet.of(start, goal, rng.uniform(-3, 3, (n, 2)), 1.0, la, lb, np.ones(6, bool),
+                    window_lo=rng.uniform(0, 7, n), window_span=rng.uniform(0.01, 6, n))
+    alpha, total, _, _ = solve_exact(ts, 128)
+    assert np.all(ts.inside(np.arange(n), alpha[np.isfinite(alpha)]) | ~np.isfinite(alpha))
+    samples = 4001
+    u = np.linspace(0.0, 1.0, samples)
+    pid = np.repeat(np.arange(n), samples)
+    heading = ((ts.window_lo[:, None] + np.outer(ts.window_span, u)) % TWO_PI).ravel()
+    t1, t2, _, _ = ts.tables(pid, heading)
+    dense = (ts.lengths(pid, t1).min(axis=1) + ts.lengths(pid, t2).min(axis=1)).reshape(
+        n, samples).min(axis=1) + ts.approach + ts.depart
+    assert np.all(total <= dense + 1e-9)

@@ -706,9 +706,10 @@ def _solve_in(row, allowed_row, grid, keep, work):
     # lengths, L and best words are stored by knot: o_* below are the stores' indices
     b1 = bw[0]
     b2 = bw[1]
-    best = math.inf
+    best = math.inf  # the best knot in the window: the optimum is at most this long
     for k in range(m):
-        best = min(best, total[order[k]])
+        if _inside(pr, ka[k]):
+            best = min(best, total[order[k]])
     # Per leg and word, cum[k] counts the (interval, event) pairs before knot k where the
     # interval between two knots lies within an event's sides: a pair of words is smooth
     # between knots k0 < k1 where neither word's count changes.
