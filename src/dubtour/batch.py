@@ -44,10 +44,11 @@ Crash safety and ``--resume``
     twice. It refuses if the input's size or modification time changed or the grid differs.
 
 Parallelism
-    Chunks are checked in this process and solved in worker processes (all cores by default),
-    or on an existing Dask cluster with ``scheduler="tcp://host:8786"`` (the workers need
-    dubtour installed). At most two chunks per worker are in flight or waiting to be written,
-    so memory is bounded by the chunk size, not by the input size.
+    Chunks are checked in this process and solved in worker processes (all cores by default,
+    fewer for a small job: see ROWS_PER_WORKER), or on an existing Dask cluster with
+    ``scheduler="tcp://host:8786"`` (the workers need dubtour installed). At most two chunks
+    per worker are in flight or waiting to be written, so memory is bounded by the chunk size,
+    not by the input size.
 """
 
 from __future__ import annotations
@@ -858,7 +859,8 @@ def run(input_path: str, output: str, *, resume: bool = False, workers: int | No
         ) -> BatchSummary:
     """Solve every problem of ``input_path`` and write ``output`` (see the module docstring).
 
-    ``workers``: local processes (default: every core; 1 solves in this process).
+    ``workers``: local processes (default: every core, but at most one per ROWS_PER_WORKER rows
+    left; 1 solves in this process).
     ``scheduler``: a Dask scheduler address instead. ``progress``: a bar (True), plain lines
     (False) or a bar only when ``stream`` (default stderr) is a terminal (None).
     Raises :class:`BatchError` when the job cannot run; bad rows are reported in the output.
