@@ -18,8 +18,17 @@ limits at every event. For each problem the solver:
    root;
 4. takes the best of all knots and roots.
 
-It is compiled (Numba) because a problem needs a few hundred evaluations at headings that are
-known only one refinement step at a time: through NumPy each would be a call of ~0.2 ms.
+Step 2 leaves unrefined an event whose cell (the interval between its two knots) cannot hold
+the optimum: a lower bound of L over the cell for the tours using the event's word is above
+the best knot in the heading window (:func:`_word_floor`, :func:`_cell_floors`). The cell is
+then only marked as not smooth for that word, so step 3 does not bracket across it. Most
+events of a problem are far from its optimum, so this saves most of the refinement; the
+breakpoint report, which lists every event, asks for the full search (``keep``).
+
+It is compiled (Numba) because a problem needs a couple of hundred evaluations at headings that
+are known only one refinement step at a time: through NumPy each would be a call of ~0.2 ms.
+The solver proper (:func:`_solve_in`) allocates nothing and runs without Numba's reference
+counting; :func:`_workspace` holds every array it uses.
 :class:`TourSet` is the NumPy-facing side: many problems as arrays, the evaluation of L and its
 derivative at given headings (the paper's method and the breakpoint report use those), and the
 drivers that run the compiled solver over every problem.
@@ -1160,7 +1169,8 @@ def solve_exact(ts: TourSet, grid: int = 128, analysis: bool = False):
 
     ``alpha`` is NaN (and the total inf) where no tour exists. For a one-problem set, when
     asked, ``analysis`` is a function giving the :class:`Analysis` (knots and events, for the
-    breakpoint report), else None.
+    breakpoint report), else None; the search then refines every event (no pruning), which
+    costs ~4x as much.
     """
     rows = ts._rows()
     if analysis:
