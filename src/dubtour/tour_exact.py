@@ -1169,8 +1169,8 @@ def solve_exact(ts: TourSet, grid: int = 128, analysis: bool = False):
 
     ``alpha`` is NaN (and the total inf) where no tour exists. For a one-problem set, when
     asked, ``analysis`` is a function giving the :class:`Analysis` (knots and events, for the
-    breakpoint report), else None; the search then refines every event (no pruning), which
-    costs ~4x as much.
+    breakpoint report), else None; the search then refines every event (no pruning) and
+    keeps its knots, which costs about twice as much.
     """
     rows = ts._rows()
     if analysis:
