@@ -81,12 +81,18 @@ def test_floors_are_below_every_sampled_length(cells, radius):
 def test_pruned_search_finds_the_optimum_of_the_full_search(words, radius, seed):
     n = 1500
     ts = random_set(n, seed, radius=radius, words=words)
-    alpha, total, _, _ = solve_exact(ts, 128)
+    alpha, total, at_event, _ = solve_exact(ts, 128)
     rows = ts._rows()
-    full = np.array([_solve(rows[i], ts.allowed[i], 128, True)[1] for i in range(n)])
+    runs = [_solve(rows[i], ts.allowed[i], 128, True) for i in range(n)]
+    full = np.array([f[1] for f in runs])
     both = np.isfinite(full)
     assert np.array_equal(both, np.isfinite(total))
     np.testing.assert_allclose(total[both], full[both], rtol=0, atol=1e-9 * radius)
+    # the same optimum: heading and kind (random problems have no ties)
+    heading = np.array([f[0] for f in runs])
+    gap = np.abs((alpha - heading + np.pi) % TWO_PI - np.pi)
+    assert np.all(gap[both] < 1e-8)
+    assert np.array_equal(at_event[both], np.array([f[2] for f in runs])[both])
     # the pruned search evaluates fewer headings
     pruned_evals = ts.evaluations.copy()
     ts.evaluations[:] = 0
