@@ -505,6 +505,17 @@ def _workspace(grid, scale):
 
 
 @njit(**_INLINE)
+def _record(ev, e, kind, leg, w, seg, lo, hi):
+    """Event e of the store: kind, leg, word, segment and its two sides."""
+    ev[e, 0] = kind
+    ev[e, 1] = leg
+    ev[e, 2] = w
+    ev[e, 3] = seg
+    ev[e, 4] = lo
+    ev[e, 5] = hi
+
+
+@njit(**_INLINE)
 def _full():
     """What :func:`_solve_in` returns when its stores are full: the caller retries in
     larger ones."""
@@ -633,12 +644,7 @@ def _solve_in(row, allowed_row, grid, keep, work):
                                 best + FLOOR_SLACK * (1.0 + abs(best)):
                             if ne == ev.shape[0]:
                                 return _full()
-                            ev[ne, 0] = kind + PRUNED
-                            ev[ne, 1] = leg
-                            ev[ne, 2] = w
-                            ev[ne, 3] = seg
-                            ev[ne, 4] = lo
-                            ev[ne, 5] = hi
+                            _record(ev, ne, kind + PRUNED, leg, w, seg, lo, hi)
                             ne += 1
                             continue
                         root = _illinois(pr, 0, kind, leg, w, seg, lo, hi, flo, fhi,
@@ -686,12 +692,7 @@ def _solve_in(row, allowed_row, grid, keep, work):
                                 side_hi = x
                         if ne == ev.shape[0]:
                             return _full()
-                        ev[ne, 0] = kind
-                        ev[ne, 1] = leg
-                        ev[ne, 2] = w
-                        ev[ne, 3] = seg
-                        ev[ne, 4] = side_lo
-                        ev[ne, 5] = side_hi
+                        _record(ev, ne, kind, leg, w, seg, side_lo, side_hi)
                         ne += 1
         no = _insert_knots(kal, order, no, fresh, nk)
         if ne == known:
