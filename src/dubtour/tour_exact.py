@@ -203,10 +203,34 @@ def _total(pr, tab, row, lens, lrow):
 
 
 @njit(**_INLINE)
-def _sweep(p, w, dd):
+def _csc_rate(pr, leg):
+    """Largest |d length / d alpha| of a CSC word of the leg: |lever| + 2r (the costate's
+    position part is a unit vector, its heading part the distance to the straight's line,
+    at most 2r on an arc tangent to it)."""
+    return (abs(pr[_LA]) if leg == 0 else abs(pr[_LB])) + 2.0 * pr[_R]
+
+
+@njit(**_INLINE)
+def _ccc_gap(p, margin):
+    """Distance D (radii) of a CCC word's end circles from its middle arc p and existence
+    margin 1 - |cos p| (cos p is positive where p is above 3 pi / 2)."""
+    cp = 1.0 - margin if p >= 1.5 * math.pi else margin - 1.0
+    return math.sqrt(max(8.0 * (1.0 - cp), 0.0))
+
+
+@njit(**_INLINE)
+def _ccc_middle(d):
+    """A CCC word's middle arc 2 pi - acos(1 - D^2 / 8) for end circles D radii apart (pi
+    where they are too far apart for the word, the arc it tends to there)."""
+    return TWO_PI - math.acos(min(max(1.0 - 0.125 * d * d, -1.0), 1.0))
+
+
+@njit(**_INLINE)
+def _sweep(p, margin, w, dd):
     """How far the first and last arcs of word w can turn, through the term that moves fast
     where the word appears, within a cell where the end circles' centre distance D moves by
-    at most ``dd`` radii; ``p`` is the word's middle segment at the end where it exists.
+    at most ``dd`` radii; ``p`` is the word's middle segment at the end where it exists and
+    ``margin`` its existence margin there.
 
     LSR / RSL: the tangent direction is the line of centres plus atan2(2, p), p the
     straight segment (sqrt(D^2 - 4)), which lies between 0 (as the word disappears) and
@@ -219,9 +243,7 @@ def _sweep(p, w, dd):
         d = math.sqrt(p * p + 4.0) + dd
         p_max = math.sqrt(d * d - 4.0)
         return max(math.atan2(p, 2.0), math.atan2(2.0, p) - math.atan2(2.0, p_max))
-    cp = math.cos(p)
-    d = max(math.sqrt(max(8.0 * (1.0 - cp), 0.0)) - dd, 0.0)
-    p_max = TWO_PI - math.acos(max(1.0 - 0.125 * d * d, -1.0))
+    p_max = _ccc_middle(max(_ccc_gap(p, margin) - dd, 0.0))
     return 0.5 * max(p - math.pi, p_max - p)
 
 
@@ -230,12 +252,10 @@ def _word_floor(pr, ktab, kmarg, i0, i1, width, leg, w):
     """A lower bound of the length of word w of a leg for alpha between knots i0 < i1 (one
     cell of ``width`` radians), or -inf where none is known.
 
-    Where a word is smooth in alpha (no event) its normalised length moves at a bounded rate:
+    Where a word is smooth in alpha (no event) its length moves at a bounded rate:
 
-    - CSC: at most |lever| / r + 2 per radian (lever: la or lb): the costate's position part
-      is a unit vector and its heading part is the distance to the line of the straight
-      segment, at most 2r on an arc tangent to it;
-    - CCC: the length is n + 2 p, n the net turning (its rate is 1) and p the middle arc,
+    - CSC: at most :func:`_csc_rate` per radian;
+    - CCC: the length is r (n + 2 p), n the net turning (its rate is 1) and p the middle arc,
       2 pi - acos(1 - D^2 / 8), which falls as the distance D of the end circles' centres
       grows; D moves by at most |lever| / r + 1 per radian, so p stays above its value at
       the largest D the cell allows.
@@ -251,7 +271,7 @@ def _word_floor(pr, ktab, kmarg, i0, i1, width, leg, w):
     if not (e0 or e1):
         return math.inf
     r = pr[_R]
-    rate = (abs(pr[_LA]) if leg == 0 else abs(pr[_LB])) / r
+    rate = (abs(pr[_LA]) if leg == 0 else abs(pr[_LB])) / r  # the moving end's, in radii
     if e0 and e1:
         n = 0
         for seg in range(3):
@@ -262,7 +282,8 @@ def _word_floor(pr, ktab, kmarg, i0, i1, width, leg, w):
             return -math.inf
     else:
         i = i0 if e0 else i1
-        clear = _sweep(ktab[i, leg, w, 1], w, (rate + 1.0) * width) + (rate + 2.0) * width + 0.01
+        clear = _sweep(ktab[i, leg, w, 1], kmarg[i, leg, w], w, (rate + 1.0) * width) + \
+            (rate + 2.0) * width + 0.01
         for seg in (0, 2):
             a = ktab[i, leg, w, seg]
             if not (clear <= a <= TWO_PI - clear):
@@ -271,31 +292,25 @@ def _word_floor(pr, ktab, kmarg, i0, i1, width, leg, w):
     for i in (i0, i1):
         if ktab[i, leg, w, 0] != ktab[i, leg, w, 0]:
             continue
-        v = _word_length(ktab, i, leg, w)
+        v = _word_length(ktab, i, leg, w) * r
         if w < 4:
-            v -= (rate + 2.0) * width
+            v -= _csc_rate(pr, leg) * width
         else:
             p = ktab[i, leg, w, 1]
             if p < math.pi - 1e-9:  # the empty middle arc of coincident circles
                 return -math.inf
-            # cos p from the margin 1 - |cos p| (p above 3 pi / 2: positive)
-            cp = 1.0 - kmarg[i, leg, w]
-            if p < 1.5 * math.pi:
-                cp = -cp
-            d = math.sqrt(max(8.0 * (1.0 - cp), 0.0)) + (rate + 1.0) * width
-            c = 1.0 - 0.125 * d * d
-            p_low = math.pi if c <= -1.0 else TWO_PI - math.acos(c)
-            v -= width + 2.0 * max(p - p_low, 0.0)
+            p_low = _ccc_middle(_ccc_gap(p, kmarg[i, leg, w]) + (rate + 1.0) * width)
+            v -= (width + 2.0 * max(p - p_low, 0.0)) * r
         floor = min(floor, v)
-    return floor * r
+    return floor
 
 
 @njit(**_INLINE)
-def _chord_floor(pr, lo, hi, leg):
-    """A lower bound of the distance between a leg's two ends for alpha in [lo, hi]: the
-    moving end (A or B) travels |lever| per radian."""
-    ax, ay, bx, by = _ends(pr, math.cos(lo), math.sin(lo))
-    cx, cy, dx, dy = _ends(pr, math.cos(hi), math.sin(hi))
+def _chord_floor(pr, lo, hi, c0, s0, c1, s1, leg):
+    """A lower bound of the distance between a leg's two ends for alpha in [lo, hi] (c, s the
+    cosines and sines at lo and hi): the moving end (A or B) travels |lever| per radian."""
+    ax, ay, bx, by = _ends(pr, c0, s0)
+    cx, cy, dx, dy = _ends(pr, c1, s1)
     if leg == 0:
         d0 = math.hypot(ax - pr[_XS], ay - pr[_YS])
         d1 = math.hypot(cx - pr[_XS], cy - pr[_YS])
@@ -314,14 +329,15 @@ def _cell_floors(pr, ktab, kmarg, i0, i1, lo, hi, out):
     ``out[leg, 6]`` of the leg's shortest length. The tours using word w on one leg are
     then at least ``out[leg, w] + out[1 - leg, 6] + la + lb`` long there."""
     width = hi - lo
+    c0, s0, c1, s1 = math.cos(lo), math.sin(lo), math.cos(hi), math.sin(hi)
     for leg in range(2):
-        chord = _chord_floor(pr, lo, hi, leg)
+        chord = _chord_floor(pr, lo, hi, c0, s0, c1, s1, leg)
         least = math.inf
         for w in range(NW):
             f = max(_word_floor(pr, ktab, kmarg, i0, i1, width, leg, w), chord)
             out[leg, w] = f
             least = min(least, f)
-        out[leg, NW] = max(least, chord)
+        out[leg, NW] = least
 
 
 @njit(**_INLINE)
@@ -756,6 +772,7 @@ def _solve_in(row, allowed_row, grid, keep, work):
     pw2 = pw[1]
     n_left = 0
     kr = 0
+    pair_rate = _csc_rate(pr, 0) + _csc_rate(pr, 1)
     for k in range(m):
         # the word pairs best at this knot and its two neighbours
         npair = 0
@@ -794,15 +811,14 @@ def _solve_in(row, allowed_row, grid, keep, work):
                 right = l_all[o_kr, 0, w1] + l_all[o_kr, 1, w2]
             if not (f <= left and f <= right and (left < math.inf or right < math.inf)):
                 continue
-            # a CSC pair's slope is at most |la| + |lb| + 4r (see _word_floor): drop the
-            # pairs that cannot come down to the best knot between the neighbours
+            # a CSC pair's slope is at most pair_rate: drop the pairs that cannot come down
+            # to the best knot between the neighbours
             if w1 < 4 and w2 < 4:
-                rate = 0.5 * (abs(pr[_LA]) + abs(pr[_LB]) + 4.0 * pr[_R])
                 low = math.inf
                 if left < math.inf:
-                    low = 0.5 * (f + left) - rate * (ka[k] - ka[kl])
+                    low = 0.5 * (f + left - pair_rate * (ka[k] - ka[kl]))
                 if right < math.inf:
-                    low = min(low, 0.5 * (f + right) - rate * (ka[kr] - ka[k]))
+                    low = min(low, 0.5 * (f + right - pair_rate * (ka[kr] - ka[k])))
                 if low > bound:
                     continue
             # the parabola through the three knots bounds the dip: drop pairs that cannot
