@@ -378,3 +378,15 @@ def test_dask_local_cluster_gives_the_local_output(tmp_path):
     assert (remote.rows, remote.errors) == (local.rows, local.errors)
     assert pq.read_table(tmp_path / "dask.parquet").equals(
         pq.read_table(tmp_path / "local.parquet"))
+
+
+def test_the_default_worker_count_follows_the_rows_left(monkeypatch):
+    # every core for a large job, fewer when the rows left would not keep them busy, and
+    # the job's own process (1) for a small one or a resumed run near its end
+    monkeypatch.setattr(batch.os, "sched_getaffinity", lambda pid: {0, 1, 2, 3})
+    per = batch.ROWS_PER_WORKER
+    assert batch._default_workers(None, 0) == 4
+    assert batch._default_workers(10 * per, 0) == 4
+    assert batch._default_workers(2 * per, 0) == 2
+    assert batch._default_workers(per - 1, 0) == 1
+    assert batch._default_workers(10 * per, 9 * per + 5) == 1
