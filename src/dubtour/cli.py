@@ -19,19 +19,26 @@ from .dubins import candidate_lengths
 from .errors import DubtourError
 from .path import shortest_path
 from .tour import METHODS, solve_tour
+from .validate import MAX_HEADING
 from .words import WORDS, parse_words
 
 PLOT_SUFFIXES = (".png", ".svg", ".pdf")
 
 
 def parse_angle(text: str, field: str) -> float:
-    """Degrees by default; a ``rad`` suffix means radians, a ``deg`` suffix degrees."""
+    """Degrees by default; a ``rad`` suffix means radians, a ``deg`` or ``°`` suffix degrees.
+
+    Refused past :data:`~dubtour.validate.MAX_HEADING` rad (about 5.7 million degrees)."""
     t = text.strip().lower()
     try:
         if t.endswith("rad"):
             value = float(t[:-3])
         else:
-            value = math.radians(float(t[:-3] if t.endswith("deg") else t))
+            for suffix in ("deg", "°"):
+                if t.endswith(suffix):
+                    t = t[:-len(suffix)]
+                    break
+            value = math.radians(float(t))
     except ValueError:
         raise click.BadParameter(
             f"heading {text!r} is not a number (degrees, or radians with a 'rad' suffix)",
@@ -39,6 +46,10 @@ def parse_angle(text: str, field: str) -> float:
         ) from None
     if not math.isfinite(value):
         raise click.BadParameter(f"heading {text!r} is not finite", param_hint=field)
+    if abs(value) > MAX_HEADING:
+        raise click.BadParameter(
+            f"heading {text!r} is beyond {math.degrees(MAX_HEADING):,.0f} deg "
+            f"({MAX_HEADING:g} rad) in magnitude; reduce it modulo 360 deg", param_hint=field)
     return value
 
 

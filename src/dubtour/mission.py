@@ -14,6 +14,7 @@ Each leg depends on two neighbouring headings only. The solver:
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -22,8 +23,18 @@ from .dubins import shortest_length
 from .errors import InvalidParameterError
 from .motion import TWO_PI, advance, wrap_heading
 from .path import DubinsPath, shortest_path
+from .tour import MAX_GRID
 from .tour_exact import TourSet, solve_exact
-from .validate import as_length, as_radius, as_state
+from .validate import (
+    as_count,
+    as_flag,
+    as_heading,
+    as_length,
+    as_radius,
+    as_state,
+    as_step,
+    check_extent,
+)
 from .words import WordsLike, parse_words, word_mask
 
 
@@ -50,27 +61,41 @@ class Target:
     def check(self, where: str) -> None:
         for key in ("x", "y", "approach", "depart"):
             as_length(getattr(self, key), f"{where}.{key}")
+        if not isinstance(self.name, str):
+            raise InvalidParameterError(f"{where}.name: expected a string, got {self.name!r}")
         if self.approach + self.depart < 0:
             raise InvalidParameterError(
                 f"{where}: approach + depart must be >= 0, got {self.approach!r} + "
                 f"{self.depart!r}"
             )
         if self.heading is not None:
-            as_length(self.heading, f"{where}.heading")
+            as_heading(self.heading, f"{where}.heading")
             if self.window is not None:
                 raise InvalidParameterError(f"{where}: give a heading or a window, not both")
         if self.window is not None:
-            if len(self.window) != 2:
-                raise InvalidParameterError(f"{where}.window: expected (lo, hi), got "
-                                            f"{self.window!r}")
-            for v in self.window:
-                as_length(v, f"{where}.window")
+            window = self.window
+            if isinstance(window, str | bytes) or not hasattr(window, "__len__") \
+                    or len(window) != 2:
+                raise InvalidParameterError(f"{where}.window: expected (lo, hi) in radians, "
+                                            f"got {window!r}")
+            lo, hi = (as_heading(v, f"{where}.window[{i}]") for i, v in enumerate(window))
+            if _window_kind(lo, hi) == "empty":
+                raise InvalidParameterError(
+                    f"{where}.window: the window from {lo!r} to {hi!r} rad is empty; a window "
+                    f"must be wider than nothing (fix the heading with heading=, or give "
+                    f"(lo, lo + 2 pi) to leave it free)")
+
+    @property
+    def free(self) -> bool:
+        """Is the heading free: neither fixed nor restricted (a full-turn window is free)?"""
+        return self.heading is None and (self.window is None
+                                         or _window_kind(*self.window) == "full")
 
     def headings(self, samples: int) -> np.ndarray:
         """The candidate headings of the dynamic programme."""
         if self.heading is not None:
             return np.array([float(self.heading) % TWO_PI])
-        if self.window is not None:
+        if not self.free:
             lo, span = self.span()
             return (lo + np.linspace(0.0, span, max(samples // 4, 2))) % TWO_PI
         return np.arange(samples) * (TWO_PI / samples)
@@ -79,10 +104,26 @@ class Target:
         """(lo, span) of the allowed arc; span = 2 pi when the heading is free."""
         if self.heading is not None:
             return float(self.heading) % TWO_PI, 0.0
-        if self.window is not None:
+        if not self.free:
             lo, hi = (float(v) for v in self.window)
             return lo % TWO_PI, (hi - lo) % TWO_PI
         return 0.0, TWO_PI
+
+
+#: Windows narrower than this (rad) are empty; within this of a full turn, full.
+_WINDOW_TOLERANCE = 1e-9
+
+
+def _window_kind(lo: float, hi: float) -> str:
+    """``"full"`` (the counter-clockwise arc from lo to hi is a whole turn: hi - lo a nonzero
+    multiple of 2 pi, to rounding), ``"empty"`` (hi = lo, to rounding) or ``"arc"``."""
+    d = float(hi) - float(lo)
+    width = d % TWO_PI
+    if width > TWO_PI - _WINDOW_TOLERANCE:
+        return "full"
+    if width < _WINDOW_TOLERANCE:
+        return "full" if abs(d) >= _WINDOW_TOLERANCE else "empty"
+    return "arc"
 
 
 @dataclass
@@ -232,9 +273,7 @@ class MissionResult:
         Returns arrays ``s`` (arc length), ``x``, ``y``, ``heading`` (unwrapped, continuous)
         and ``turn_rate_per_length`` (curvature: +1/r left, -1/r right, 0 straight).
         """
-        step = as_length(step, "step")
-        if step <= 0:
-            raise InvalidParameterError(f"step: must be positive, got {step!r}")
+        step = as_step(step, float(np.sum(self.piece_lengths())))
         parts = []
         offset = 0.0
         heading_shift = 0.0
@@ -302,6 +341,11 @@ class MissionResult:
         return doc
 
 
+#: Most headings per free target in the dynamic programme: each link is a samples x samples
+#: batch of Dubins lengths (2,048^2 pairs hold about 200 MB of states).
+MAX_SAMPLES = 2048
+
+
 def _with_neighbours(cands: np.ndarray, alpha: float, target: Target, samples: int):
     """The sampled headings plus ``alpha`` and its neighbours a fraction of a sample away."""
     lo, span = target.span()
@@ -334,6 +378,8 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     ``refine`` then runs up to ``sweeps`` sweeps of exact block coordinate descent (each
     sub-problem on ``grid`` bracketing cells), and up to ``rounds`` more programmes over the
     samples plus the refined headings, each refined in turn, while they improve.
+    ``samples`` is at most :data:`MAX_SAMPLES`, ``grid`` from 8 to
+    :data:`dubtour.tour.MAX_GRID`; ``sweeps`` and ``rounds`` are integers >= 0.
 
     >>> r = solve_mission((0, 0, 0), (10, 0, 0), [Target(3, 2), Target(6, -2, approach=1.0)],
     ...                   1.0)
@@ -345,6 +391,12 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     r = as_radius(radius)
     if not isinstance(r, float):
         raise InvalidParameterError(f"radius: expected one number, got shape {np.shape(r)}")
+    if isinstance(targets, Target):
+        raise InvalidParameterError(f"targets: expected a sequence of dubtour.Target, got one "
+                                    f"Target (put it in a list: [{targets!r}])")
+    if isinstance(targets, str | bytes | Mapping) or not isinstance(targets, Iterable):
+        raise InvalidParameterError(f"targets: expected a sequence of dubtour.Target, got "
+                                    f"{targets!r}")
     targets = list(targets)
     if not targets:
         raise InvalidParameterError("targets: at least one target is needed")
@@ -354,8 +406,16 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
         t.check(f"targets[{i}]")
     if samples is None:
         samples = 360 if len(targets) <= 150 else 72
-    if not isinstance(samples, int | np.integer) or samples < 4:
-        raise InvalidParameterError(f"samples: expected an integer >= 4, got {samples!r}")
+    samples = as_count(samples, "samples", 4, MAX_SAMPLES,
+                       "the dynamic programme holds samples^2 Dubins pairs per link")
+    refine = as_flag(refine, "refine")
+    sweeps = as_count(sweeps, "sweeps", 0)
+    rounds = as_count(rounds, "rounds", 0)
+    grid = as_count(grid, "grid", 8, MAX_GRID, "the exact solver's store grows with grid")
+    words = parse_words(words)
+    check_extent(r, "start, goal, targets", q0[:2], q1[:2],
+                 [abs(t.x) + max(abs(t.approach), abs(t.depart)) for t in targets],
+                 [abs(t.y) + max(abs(t.approach), abs(t.depart)) for t in targets])
     chain = _Chain(q0, q1, np.array([[t.x, t.y] for t in targets], dtype=float),
                    np.array([t.approach for t in targets], dtype=float),
                    np.array([t.depart for t in targets], dtype=float), r, parse_words(words))

@@ -59,6 +59,7 @@ from .errors import DubtourError, MissionFileError
 from .export import FORMATS, SUFFIXES, TargetPoint, Track
 from .geo import LocalFrame, compass_heading_deg, heading_from_compass_deg
 from .mission import Target, solve_mission
+from .validate import MAX_HEADING
 from .words import parse_words
 
 if sys.version_info >= (3, 11):
@@ -314,6 +315,14 @@ class _Reader:
         except DubtourError as exc:
             raise MissionFileError(f"{self.path}: {exc}") from None
 
+    def angle(self, value: Any, key: str) -> float:
+        """A heading or course in radians, at most MAX_HEADING in magnitude."""
+        angle = self.quantity(value, "angle", key)
+        if abs(angle) > MAX_HEADING:
+            self.fail(key, f"{value!r} is beyond {math.degrees(MAX_HEADING):,.0f} deg "
+                           f"({MAX_HEADING:g} rad) in magnitude; reduce it modulo 360 deg")
+        return angle
+
     def degrees(self, value: Any, key: str, limit: float) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             self.fail(key, f"expected a number of degrees (a plain number such as 47.37), "
@@ -403,7 +412,7 @@ class _Reader:
     def heading(self, t: dict, key: str, name: str, x: float, y: float,
                 origin: LocalFrame | None) -> float:
         """A math heading in radians from ``t[name]``, which is a heading or a course."""
-        angle = self.quantity(t[name], "angle", f"{key}.{name}")
+        angle = self.angle(t[name], f"{key}.{name}")
         if name == "heading":
             return angle
         return self.course(angle, x, y, origin)
@@ -433,7 +442,7 @@ class _Reader:
             got = f"{len(value)} values" if isinstance(value, list) else _kind(value)
             self.fail(f"{key}.{name}", f"expected two angles [from, to], e.g. "
                                        f"[\"10 deg\", \"80 deg\"], got {got}")
-        a, b = (self.quantity(v, "angle", f"{key}.{name}[{i}]") for i, v in enumerate(value))
+        a, b = (self.angle(v, f"{key}.{name}[{i}]") for i, v in enumerate(value))
         width = (b - a) % TWO_PI
         # "0 deg" to "360 deg" is a full turn whose width rounds to a hair above 0 or below 2 pi.
         if not 1e-9 < width < TWO_PI - 1e-9:

@@ -9,7 +9,7 @@ import numpy as np
 from .dubins import flight_states, segment_table, shortest_table
 from .errors import InvalidParameterError
 from .motion import advance, wrap_heading
-from .validate import as_length, as_radius, as_states
+from .validate import as_length, as_radius, as_states, as_step
 from .words import CURVATURE, WORDS, WordsLike, parse_words
 
 _NAMES = {"L": "left", "S": "straight", "R": "right"}
@@ -126,9 +126,7 @@ class DubinsPath:
         >>> shortest_path((0, 0, 0), (3, 0, 0), 1.0).sample(1.0)[:, 0].tolist()
         [0.0, 1.0, 2.0, 3.0]
         """
-        step = as_length(step, "step")
-        if step <= 0:
-            raise InvalidParameterError(f"step: must be positive, got {step!r}")
+        step = as_step(step, self.length)
         n = int(np.floor(self.length / step + 1e-9))
         s = np.arange(n + 1) * step
         if self.length - s[-1] > 1e-12 * max(1.0, self.length):

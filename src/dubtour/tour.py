@@ -28,14 +28,33 @@ from functools import cached_property
 
 import numpy as np
 
-from .errors import InvalidParameterError
+from .errors import InvalidParameterError, InvalidRadiusError
 from .motion import TWO_PI
 from .path import DubinsPath, _path
 from .tour_exact import KIND_EXIST, Analysis, TourSet, analyse, solve_exact, word_changes
-from .validate import as_choice, as_length, as_point, as_radius, as_state, check_extent
+from .validate import (
+    as_choice,
+    as_count,
+    as_length,
+    as_lengths,
+    as_point,
+    as_points,
+    as_positive,
+    as_radius,
+    as_state,
+    as_states,
+    check_extent,
+)
 from .words import WORDS, WordsLike, parse_words, word_mask
 
 METHODS = ("exact", "paper", "grid")
+
+#: Most bracketing cells of the exact (and the paper's) search: its store of knots grows as
+#: about 3 kB a cell (65,536 cells: some 200 MB); the default, 128, already brackets every
+#: event. The grid method samples at most MAX_GRID_HEADINGS headings (each costs two tables
+#: of six words, ~300 bytes, held at once).
+MAX_GRID = 65_536
+MAX_GRID_HEADINGS = 1_000_000
 LEGS = ("inbound", "outbound")
 SEGMENT_NAMES = ("first arc", "middle", "last arc")
 
@@ -406,8 +425,8 @@ def solve_tour(start, goal, target, radius: float, *, approach: float = 0.0, dep
     problem = TourProblem.build(start, goal, target, radius, approach, depart, words)
     if grid is None:
         grid = 10_000 if method == "grid" else 128
-    if not isinstance(grid, int | np.integer) or grid < 8:
-        raise InvalidParameterError(f"grid: expected an integer >= 8, got {grid!r}")
+    grid = as_count(grid, "grid", 8, MAX_GRID_HEADINGS if method == "grid" else MAX_GRID,
+                    "sampled headings" if method == "grid" else "bracketing cells")
     if not word_mask(problem.words).any():  # pragma: no cover - parse_words refuses this
         raise InvalidParameterError("words: empty")
     alpha, optimum, report = _SOLVERS[method](problem, int(grid))
@@ -425,16 +444,72 @@ def solve_tour(start, goal, target, radius: float, *, approach: float = 0.0, dep
                       report, problem.evaluations, method, problem)
 
 
+def _rows(value: np.ndarray, name: str, tail: tuple[int, ...]) -> np.ndarray:
+    """A checked input as a batch: (N, *tail) for N >= 1 problems, or raise naming it."""
+    if value.ndim > 1 + len(tail):
+        raise InvalidParameterError(f"{name}: expected one value or a batch of shape "
+                                    f"(N{''.join(f', {k}' for k in tail)}), got shape "
+                                    f"{value.shape}")
+    return value.reshape((-1, *tail))
+
+
+def _tour_set(start, goal, target, radius, approach, depart, words) -> tuple[TourSet, int]:
+    """The checked inputs of :func:`solve_tours` as a problem set, and its size."""
+    arrays = {
+        "start": _rows(as_states(start, "start"), "start", (3,)),
+        "goal": _rows(as_states(goal, "goal"), "goal", (3,)),
+        "target": _rows(as_points(target, "target"), "target", (2,)),
+        "radius": _rows(as_positive(radius, "radius", InvalidRadiusError), "radius", ()),
+        "approach": _rows(as_lengths(approach, "approach"), "approach", ()),
+        "depart": _rows(as_lengths(depart, "depart"), "depart", ()),
+    }
+    n = max(a.shape[0] for a in arrays.values())
+    batches = {k: a.shape[0] for k, a in arrays.items() if a.shape[0] != 1}
+    if len(set(batches.values())) > 1:
+        raise InvalidParameterError(
+            f"{', '.join(batches)}: batches of {', '.join(map(str, batches.values()))} "
+            f"problems do not match; give one value or N of each")
+    if isinstance(words, str):
+        allowed = word_mask(words)
+    else:
+        try:
+            selections = list(words)
+        except TypeError:
+            raise InvalidParameterError(f"words: expected a selection such as 'all' or a "
+                                        f"sequence of N of them, got {words!r}") from None
+        if len(selections) not in (1, n):
+            raise InvalidParameterError(f"words: {len(selections)} selections for {n} "
+                                        f"problems; give one or N of them")
+        allowed = np.array([word_mask(w) for w in selections])
+    la = np.broadcast_to(arrays["approach"], (n,))
+    lb = np.broadcast_to(arrays["depart"], (n,))
+    short = np.flatnonzero(la + lb < 0)
+    if short.size:
+        i = int(short[0])
+        raise InvalidParameterError(
+            f"approach + depart[{i}]: the constraint segment length must be >= 0, got "
+            f"approach={la[i]!r} + depart={lb[i]!r} = {la[i] + lb[i]!r}")
+    reach = np.maximum(np.abs(la), np.abs(lb))
+    t = arrays["target"]
+    check_extent(arrays["radius"], "start, goal, target, approach, depart",
+                 arrays["start"][:, 0], arrays["start"][:, 1], arrays["goal"][:, 0],
+                 arrays["goal"][:, 1], np.abs(t[:, 0]) + reach, np.abs(t[:, 1]) + reach)
+    return TourSet.of(arrays["start"], arrays["goal"], t, arrays["radius"], la, lb,
+                      allowed), n
+
+
 def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words="all",
                 grid: int = 128) -> dict[str, np.ndarray]:
     """The exact solver on many problems at once; the same answers as :func:`solve_tour`.
 
     Arguments broadcast to N problems: ``start``/``goal`` (N, 3), ``target`` (N, 2),
     ``radius``/``approach``/``depart`` (N,). ``words`` is one selection for all problems or a
-    sequence of N selections. Inputs must already be valid (``dubtour batch`` checks every row
-    and reports bad ones instead of solving them). Returns arrays: ``heading``, ``length``,
-    ``legs_length``, ``inbound_word`` and ``outbound_word`` (word strings, "" where no tour exists),
-    ``optimum`` ("stationary", "breakpoint" or "" where no tour exists).
+    sequence of N selections. Every input is checked as :func:`solve_tour` checks it, and the
+    first bad one is named with its index (``start[4].heading: ...``); ``dubtour batch``
+    checks every row first and reports bad ones instead of solving them. Returns arrays:
+    ``heading``, ``length``, ``legs_length``, ``inbound_word`` and ``outbound_word`` (word
+    strings, "" where no tour exists), ``optimum`` ("stationary", "breakpoint" or "" where no
+    tour exists).
 
     >>> out = solve_tours([[0, 0, 3 * np.pi / 2], [0, 0, np.pi / 2]],
     ...                   [[1, 0, 3 * np.pi / 2], [0, -1, -np.pi / 2]],
@@ -442,14 +517,8 @@ def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words=
     >>> out["heading"].round(4).tolist(), out["length"].round(4).tolist()
     ([0.9843, 0.3516], [11.9603, 12.4636])
     """
-    s = np.asarray(start, dtype=float).reshape(-1, 3)
-    n = max(s.shape[0], np.asarray(goal, dtype=float).reshape(-1, 3).shape[0],
-            np.asarray(target, dtype=float).reshape(-1, 2).shape[0])
-    if isinstance(words, str):
-        allowed = word_mask(words)
-    else:
-        allowed = np.array([word_mask(w) for w in words])
-    ts = TourSet.of(start, goal, target, radius, approach, depart, allowed)
+    ts, n = _tour_set(start, goal, target, radius, approach, depart, words)
+    grid = as_count(grid, "grid", 8, MAX_GRID, "bracketing cells")
     alpha, _, at_event, _ = solve_exact(ts, grid)
     ok = np.isfinite(alpha)
     pid = np.flatnonzero(ok)

@@ -13,8 +13,68 @@ def _shape_text(a: np.ndarray) -> str:
     return str(tuple(a.shape))
 
 
+#: Largest |heading| accepted, in radians (about 15,900 turns). The kernel's rounding analysis
+#: (its snapping slack) assumes headings up to about this size; past it the reduction of a
+#: heading modulo 2 pi loses digits (at 1e15 rad a path misses its goal by 0.14 radii), so a
+#: heading beyond it is refused rather than reduced: reduce it modulo 2 pi yourself.
+MAX_HEADING = 1e5
+
+
+def heading_message(field: str, value: float) -> str:
+    """The error text for a heading of ``value`` rad beyond :data:`MAX_HEADING`."""
+    return (f"{field}: |heading| must be at most {MAX_HEADING:g} rad (about "
+            f"{np.degrees(MAX_HEADING):,.0f} deg), got {value!r} rad; reduce it modulo 2 pi")
+
+
+def bad_headings(values: Any) -> np.ndarray:
+    """Boolean mask of the headings (any shape, radians) beyond :data:`MAX_HEADING` (NaN is
+    not flagged here: finiteness is checked separately). For batch rows."""
+    with np.errstate(invalid="ignore"):
+        return np.abs(np.asarray(values, dtype=float)) > MAX_HEADING
+
+
+def check_headings(values: Any, field: str, error: type[DubtourError] = InvalidStateError,
+                   suffix: str = "") -> None:
+    """Refuse any heading (radians, an array of any shape) beyond :data:`MAX_HEADING`,
+    naming ``field`` (with the index of the first bad one, for an array, then ``suffix``)
+    and the value: ``start[4].heading: ...``."""
+    arr = np.asarray(values, dtype=float)
+    bad = bad_headings(arr)
+    if not np.any(bad):
+        return
+    where = tuple(int(i) for i in np.argwhere(bad)[0])
+    index = f"[{', '.join(map(str, where))}]" if where else ""
+    raise error(heading_message(f"{field}{index}{suffix}", float(arr[where])))
+
+
+def as_heading(value: Any, field: str,
+               error: type[DubtourError] = InvalidParameterError) -> float:
+    """Return one heading in radians: a finite number of magnitude at most
+    :data:`MAX_HEADING`, or raise naming ``field``.
+
+    >>> as_heading(1e15, "target.heading")
+    Traceback (most recent call last):
+    ...
+    dubtour.errors.InvalidParameterError: target.heading: |heading| must be at most 100000 \
+rad (about 5,729,578 deg), got 1000000000000000.0 rad; reduce it modulo 2 pi
+    """
+    if isinstance(value, bool) or isinstance(value, str):
+        raise error(f"{field}: expected a heading in radians, got {value!r}")
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise error(f"{field}: expected a heading in radians, got {value!r}") from None
+    if not np.isfinite(x):
+        raise error(f"{field}: must be finite, got {x!r}")
+    if abs(x) > MAX_HEADING:
+        raise error(heading_message(field, x))
+    return x
+
+
 def as_states(value: Any, name: str) -> np.ndarray:
-    """Return ``value`` as a float array of shape (..., 3), or raise naming ``name``."""
+    """Return ``value`` as a float array of shape (..., 3), or raise naming ``name``.
+
+    Headings (the last entry) are refused past :data:`MAX_HEADING` rad."""
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -28,6 +88,7 @@ def as_states(value: Any, name: str) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         bad = arr.reshape(-1, 3)[~np.all(np.isfinite(arr.reshape(-1, 3)), axis=1)][0]
         raise InvalidStateError(f"{name}: every entry must be finite, got {tuple(bad.tolist())}")
+    check_headings(arr[..., 2], name, suffix=".heading")
     return arr
 
 
@@ -41,6 +102,40 @@ def as_point(value: Any, name: str) -> np.ndarray:
         raise InvalidStateError(f"{name}: expected shape (2,) for (x, y), got {_shape_text(arr)}")
     if not np.all(np.isfinite(arr)):
         raise InvalidStateError(f"{name}: every entry must be finite, got {tuple(arr.tolist())}")
+    return arr
+
+
+def as_points(value: Any, name: str) -> np.ndarray:
+    """Return ``value`` as a finite float array of shape (..., 2), or raise naming ``name``
+    (and the index of the first bad point)."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidStateError(f"{name}: expected (x, y) numbers, got {value!r}") from None
+    if arr.ndim == 0 or arr.shape[-1] != 2:
+        raise InvalidStateError(f"{name}: expected shape (2,) or (N, 2) for (x, y), got "
+                                f"{_shape_text(arr)}")
+    bad = ~np.all(np.isfinite(arr), axis=-1)
+    if np.any(bad):
+        where = tuple(int(i) for i in np.argwhere(bad)[0])
+        index = f"[{', '.join(map(str, where))}]" if where else ""
+        raise InvalidStateError(f"{name}{index}: every entry must be finite, got "
+                                f"{tuple(arr[where].tolist())}")
+    return arr
+
+
+def as_lengths(value: Any, name: str) -> np.ndarray:
+    """Return ``value`` as a float array of finite numbers (any sign and shape), or raise
+    naming ``name`` (and the index of the first bad entry)."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(f"{name}: expected numbers, got {value!r}") from None
+    bad = ~np.isfinite(arr)
+    if np.any(bad):
+        where = tuple(int(i) for i in np.argwhere(bad)[0])
+        index = f"[{', '.join(map(str, where))}]" if where else ""
+        raise InvalidParameterError(f"{name}{index}: must be finite, got {float(arr[where])!r}")
     return arr
 
 
@@ -74,7 +169,9 @@ def as_state(value: Any, name: str) -> np.ndarray:
 
 
 def as_length(value: Any, name: str) -> float:
-    """Return a finite float (any sign), or raise naming ``name``."""
+    """Return a finite float (any sign), or raise naming ``name`` (text is not a number)."""
+    if isinstance(value, str | bytes):
+        raise InvalidParameterError(f"{name}: expected a number, got {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -126,3 +223,45 @@ def check_extent(radius, names: str, *coordinates) -> None:
     if far > MAX_EXTENT or radii > MAX_EXTENT:
         raise InvalidStateError(f"{names}: {extent_message(far, radii)}; measure them in a unit "
                                 "nearer the radius, or from a nearer origin")
+
+
+def as_count(value: Any, name: str, low: int, high: int | None = None, why: str = "") -> int:
+    """Return ``value`` as an int in [low, high] (a bool is not a count), or raise naming
+    ``name``; ``why`` says what bounds it (appended to the message)."""
+    span = f">= {low:,}" if high is None else f"from {low:,} to {high:,}"
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
+        raise InvalidParameterError(f"{name}: expected an integer {span}, got {value!r}")
+    v = int(value)
+    if v < low or (high is not None and v > high):
+        raise InvalidParameterError(f"{name}: expected an integer {span}, got {v!r}"
+                                    + (f" ({why})" if why else ""))
+    return v
+
+
+def as_flag(value: Any, name: str) -> bool:
+    """Return ``value`` as a bool (True/False only), or raise naming ``name``."""
+    if not isinstance(value, bool | np.bool_):
+        raise InvalidParameterError(f"{name}: expected True or False, got {value!r}")
+    return bool(value)
+
+
+#: Most stations a sampling of a path or a mission may hold (each becomes a waypoint in
+#: exports; a million is already far more than an autopilot's mission can take).
+MAX_STATIONS = 1_000_000
+
+
+def as_step(value: Any, length: float, name: str = "step") -> float:
+    """Return a positive sampling step along a path of ``length``, or raise naming ``name``
+    when it is not a positive finite number or would give more than :data:`MAX_STATIONS`
+    stations (the message says which step is the smallest allowed)."""
+    step = as_length(value, name)
+    if not step > 0:
+        raise InvalidParameterError(f"{name}: must be positive, got {step!r}")
+    with np.errstate(over="ignore"):
+        count = length / step
+    if not count <= MAX_STATIONS:
+        raise InvalidParameterError(
+            f"{name}: {step!r} would sample a length of {length:.6g} at {count:.3g} stations, "
+            f"more than {MAX_STATIONS:,}; use a step of at least "
+            f"{length / MAX_STATIONS:.3g}")
+    return step
