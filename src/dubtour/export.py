@@ -62,6 +62,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .errors import InvalidParameterError, MissingOriginError
+from .validate import as_name
 
 if TYPE_CHECKING:  # geo imports pyproj; only Track.from_local needs it, and imports it there
     from .geo import LocalFrame
@@ -133,6 +134,7 @@ class TargetPoint:
     lon: float | None = None
 
     def __post_init__(self) -> None:
+        as_name(self.name, "target name")
         for key in ("x", "y", "lat", "lon"):
             v = getattr(self, key)
             if v is None:
@@ -193,6 +195,7 @@ class Track:
     name: str = "dubtour tour"
 
     def __post_init__(self) -> None:
+        as_name(self.name, "name")
         t = _vector(self.t, "t", None)
         n = t.shape[0]
         if n < 2:

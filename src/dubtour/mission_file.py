@@ -59,7 +59,7 @@ from .errors import DubtourError, MissionFileError
 from .export import FORMATS, SUFFIXES, TargetPoint, Track
 from .geo import LocalFrame, compass_heading_deg, heading_from_compass_deg
 from .mission import Target, solve_mission
-from .validate import MAX_HEADING
+from .validate import MAX_HEADING, as_name, printable
 from .words import parse_words
 
 if sys.version_info >= (3, 11):
@@ -216,7 +216,7 @@ class MissionSpec:
         points = [TargetPoint(t.name, t.x, t.y) for t in result.targets]
         return Track.from_local(d["t"], d["x"], d["y"], d["heading"], d["turn_rate"],
                                 frame=self.origin, alt=self.vehicle.altitude, targets=points,
-                                speed=self.vehicle.speed, name=self.name)
+                                speed=self.vehicle.speed, name=printable(self.name, keep=""))
 
     def track_for(self, track: Track, fmt: str) -> Track:
         """``track`` as format ``fmt`` should see it.
@@ -466,6 +466,10 @@ class _Reader:
         name = t.get("name", f"T{k + 1}")
         if not isinstance(name, str) or not name.strip():
             self.fail(f"{key}.name", f"expected a non-empty string, got {_kind(name)}")
+        try:
+            as_name(name, f"{key}.name")
+        except DubtourError as exc:
+            raise MissionFileError(f"{self.path}: {exc}") from None
         x, y = self.position(t, key, origin)
         approach = (self.quantity(t["approach"], "length", f"{key}.approach")
                     if "approach" in t else 0.0)
@@ -540,6 +544,9 @@ class _Reader:
                            refine, origin_alt)
 
 
+#: Largest mission file read (a mission of 10^5 targets takes about 10 MB of TOML).
+MAX_FILE_BYTES = 64 * 2**20
+
 _LINE = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
 
 
@@ -552,10 +559,17 @@ def load_mission(path: str | os.PathLike) -> MissionSpec:
     path = Path(path)
     try:
         with open(path, "rb") as f:
-            doc = tomllib.load(f)
+            data = f.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise MissionFileError(f"{path}: cannot read the mission file: "
                                f"{exc.strerror or exc}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise MissionFileError(f"{path}: more than {MAX_FILE_BYTES // 2**20} MiB: not a "
+                               f"mission file")
+    if data.startswith(b"\xef\xbb\xbf"):  # a UTF-8 byte-order mark, as some editors write
+        data = data[3:]
+    try:
+        doc = tomllib.loads(data.decode("utf-8"))
     except UnicodeDecodeError as exc:
         raise MissionFileError(f"{path}: not UTF-8 text (byte {exc.start}): a mission file "
                                f"is TOML, which is UTF-8") from None

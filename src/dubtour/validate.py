@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
@@ -265,3 +266,37 @@ def as_step(value: Any, length: float, name: str = "step") -> float:
             f"more than {MAX_STATIONS:,}; use a step of at least "
             f"{length / MAX_STATIONS:.3g}")
     return step
+
+
+# C0 and C1 control characters, DEL, lone surrogates (not encodable in UTF-8) and the two
+# non-characters XML 1.0 forbids: none of them may reach a file or a terminal raw.
+_UNPRINTABLE = re.compile("[\x00-\x1f\x7f-\x9f\ud800-\udfff\ufffe\uffff]")
+
+
+def _escape(match: re.Match) -> str:
+    c = ord(match[0])
+    return f"\\x{c:02x}" if c < 0x100 else f"\\u{c:04x}"
+
+
+def printable(text: str, keep: str = "\n\t") -> str:
+    r"""``text`` with every control character (but those in ``keep``) written as an escape
+    (``\x1b``), so that printing it cannot drive the terminal.
+
+    >>> printable("a\x1b[31mb\x00")
+    'a\\x1b[31mb\\x00'
+    """
+    return _UNPRINTABLE.sub(lambda m: m[0] if m[0] in keep else _escape(m), text)
+
+
+def as_name(value: Any, name: str) -> str:
+    """Return ``value`` if it is a string of printable characters, else raise naming
+    ``name``: control characters cannot be written into XML (KML) and would drive a
+    terminal that prints them."""
+    if not isinstance(value, str):
+        raise InvalidParameterError(f"{name}: expected a string, got {value!r}")
+    bad = _UNPRINTABLE.search(value)
+    if bad is not None:
+        raise InvalidParameterError(
+            f"{name}: '{printable(value, keep='')}' holds the control character "
+            f"{_escape(bad)} (at {bad.start()}); a name must be printable text")
+    return value
