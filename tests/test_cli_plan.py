@@ -372,7 +372,8 @@ def test_failed_run_leaves_nothing_and_keeps_good_files(tmp_path, monkeypatch):
     monkeypatch.setattr(dubtour.plot, "plot_mission", broken)
     result = CliRunner().invoke(main, ["plan", str(GEOGRAPHIC), "--out", str(out),
                                        "--plot", str(out / "m.png")])
-    assert result.exit_code != 0
-    assert isinstance(result.exception, OSError)
+    assert result.exit_code == 2
+    assert "m.png" in result.output and "disk full" in result.output
+    assert "Traceback" not in result.output
     assert [p.name for p in out.iterdir()] == ["geographic.json"]
     assert good.read_text() == "good"

@@ -12,14 +12,15 @@ import os
 import sys
 
 import click
+import numpy as np
 
 from . import __version__
-from .atomic import atomic_path
+from .atomic import atomic_files
 from .dubins import candidate_lengths
-from .errors import DubtourError
+from .errors import DubtourError, OutputError
 from .path import shortest_path
 from .tour import METHODS, solve_tour
-from .validate import MAX_HEADING
+from .validate import MAX_HEADING, as_step, printable
 from .words import WORDS, parse_words
 
 PLOT_SUFFIXES = (".png", ".svg", ".pdf")
@@ -141,23 +142,56 @@ def _first_run_note() -> None:
                    "half a minute)...", err=True)
 
 
-class _Group(click.Group):
-    """Turns the library's input errors into clean usage errors (message, exit status 2)."""
+EXIT_STATUS = """Exit status: 0 solved (and every output written); 1 solved, but some rows carry an
+error (batch only; the output is complete); 2 bad input, no feasible answer, or an output
+that could not be written (nothing half-written is left)."""
+
+
+def echo(text: str = "", err: bool = False) -> None:
+    """Print ``text`` with its control characters escaped: names and paths from the input
+    must not drive the terminal."""
+    click.echo(printable(text), err=err)
+
+
+class _Failure(click.ClickException):
+    """The command was well formed but could not finish: exit status 2, no usage line."""
+
+    exit_code = 2
+
+    def __init__(self, message: str) -> None:
+        super().__init__(printable(message))
+
+
+class _Command(click.Command):
+    """Turns the library's input errors into usage errors of this subcommand (its usage
+    line, the message, exit status 2), and output errors into a one-line reason (exit 2)."""
 
     def invoke(self, ctx):
         try:
             return super().invoke(ctx)
         except DubtourError as exc:
-            raise click.UsageError(str(exc), ctx) from None
+            raise click.UsageError(printable(str(exc)), ctx) from None
+        except OSError as exc:  # an output that cannot be written: the file is named
+            if isinstance(exc, OutputError) or exc.filename is None:
+                raise _Failure(str(exc)) from None
+            raise _Failure(f"{exc.filename}: {exc.strerror or exc}") from None
 
 
-@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
+class _Group(click.Group):
+    """Every subcommand reports errors as :class:`_Command` does."""
+
+    command_class = _Command
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]},
+             epilog=EXIT_STATUS)
 @click.version_option(__version__, prog_name="dubtour")
 def main() -> None:
     """Shortest Dubins paths and optimal target touring for fixed-wing UAVs.
 
     Positions are in any one length unit (the radius uses the same one). Headings are in
-    degrees counter-clockwise from +x (east); append 'rad' for radians, e.g. 1.5708rad.
+    degrees counter-clockwise from +x (east); append 'rad' for radians, e.g. 1.5708rad
+    ('deg' or a degree sign for degrees is accepted too).
     """
 
 
@@ -184,38 +218,55 @@ def path(start, goal, radius, words, as_json, plot):
     if best is None:
         message = f"no path with words {','.join(allowed)} joins these states"
         if as_json:
-            click.echo(json.dumps({"word": None, "length": None, "error": message,
-                                   "candidates": cands}))
+            echo(json.dumps({"word": None, "length": None, "error": message,
+                             "candidates": cands, **_states_doc(start=start, goal=goal)}))
         else:
-            click.echo(f"Error: {message}", err=True)
-        sys.exit(1)
+            _echo_states(start=start, goal=goal)
+            echo(f"Error: {message}", err=True)
+        sys.exit(2)
     if plot:
         from .plot import plot_path
 
-        plot_path(best, goal, plot)
+        with atomic_files([plot]) as tmp:
+            plot_path(best, goal, tmp[plot])
     if as_json:
         doc = best.to_dict()
-        doc.update({"goal": list(goal), "candidates": cands})
-        click.echo(json.dumps(doc, indent=2))
+        doc.update({"goal": list(goal), "candidates": cands,
+                    **_states_doc(start=start, goal=goal)})
+        echo(json.dumps(doc, indent=2))
         return
-    click.echo(f"{best.word}  length {best.length:.10g}  (radius {radius:g})")
+    echo(f"{best.word}  length {best.length:.10g}  (radius {radius:g})")
     for seg in best.segments:
-        click.echo(f"  {seg.type}  {seg.length:.10g}")
-    click.echo("candidates: " + ", ".join(
+        echo(f"  {seg.type}  {seg.length:.10g}")
+    echo("candidates: " + ", ".join(
         f"{w} {v:.6g}" if v is not None else f"{w} -" for w, v in cands.items()))
+    _echo_states(start=start, goal=goal)
     if plot:
-        click.echo(f"wrote {plot}")
+        echo(f"wrote {plot}")
+
+
+def _echo_states(**states) -> None:
+    """The states as understood: positions, headings in degrees and radians."""
+    for label, q in states.items():
+        echo(f"{label + ':':6s} ({q[0]:.10g}, {q[1]:.10g}), heading {math.degrees(q[2]):.10g} "
+             f"deg = {q[2]:.10g} rad")
+
+
+def _states_doc(**states) -> dict:
+    return {"understood": {label: {"x": q[0], "y": q[1], "heading_rad": q[2],
+                                   "heading_deg": math.degrees(q[2])}
+                           for label, q in states.items()}}
 
 
 def _echo_tour(result) -> None:
-    click.echo(f"heading alpha* = {result.heading:.10g} rad ({result.heading_deg:.6g} deg), "
-               f"{result.optimum}")
-    click.echo(f"length {result.length:.10g} = legs {result.legs_length:.10g} + segment "
-               f"{result.problem.segment_length:.10g}")
-    click.echo(f"inbound  {result.inbound.word} {result.inbound.length:.10g}   "
-               f"outbound {result.outbound.word} {result.outbound.length:.10g}")
-    click.echo(f"{len(result.breakpoints)} breakpoints of L, {result.evaluations} evaluations "
-               f"of L ({result.method})")
+    echo(f"heading alpha* = {result.heading:.10g} rad ({result.heading_deg:.6g} deg), "
+         f"{result.optimum}")
+    echo(f"length {result.length:.10g} = legs {result.legs_length:.10g} + segment "
+         f"{result.problem.segment_length:.10g}")
+    echo(f"inbound  {result.inbound.word} {result.inbound.length:.10g}   "
+         f"outbound {result.outbound.word} {result.outbound.length:.10g}")
+    echo(f"{len(result.breakpoints)} breakpoints of L, {result.evaluations} evaluations "
+         f"of L ({result.method})")
 
 
 @main.command()
@@ -247,24 +298,29 @@ def tour(start, goal, target, radius, approach, depart, words, method, as_json, 
     """
     check_output(plot, "--plot", PLOT_SUFFIXES)
     check_output(plot_cost, "--plot-cost", PLOT_SUFFIXES)
+    if plot and plot_cost and os.path.abspath(plot) == os.path.abspath(plot_cost):
+        raise click.BadParameter(f"{plot!r} is also the --plot file", param_hint="--plot-cost")
     _first_run_note()
     result = solve_tour(start, goal, target, radius, approach=approach, depart=depart,
                         words=words, method=method)
-    if plot or plot_cost:
+    pictures = [name for name in (plot, plot_cost) if name]
+    if pictures:
         from .plot import plot_cost as draw_cost
         from .plot import plot_tour
 
-        if plot:
-            plot_tour(result, plot)
-        if plot_cost:
-            draw_cost(result, plot_cost)
+        with atomic_files(pictures) as tmp:
+            if plot:
+                plot_tour(result, tmp[plot])
+            if plot_cost:
+                draw_cost(result, tmp[plot_cost])
     if as_json:
-        click.echo(json.dumps(result.to_dict(), indent=2))
+        echo(json.dumps({**result.to_dict(), **_states_doc(start=start, goal=goal)},
+                        indent=2))
         return
     _echo_tour(result)
-    for name in (plot, plot_cost):
-        if name:
-            click.echo(f"wrote {name}")
+    _echo_states(start=start, goal=goal)
+    for name in pictures:
+        echo(f"wrote {name}")
 
 
 @main.command()
@@ -319,15 +375,58 @@ def _formats(ctx, param, value):
 
 def _write_all(texts: dict[str, str], plot: str | None, draw) -> None:
     """Write every file, or none: all go to temporary files first, renamed only at the end."""
-    with contextlib.ExitStack() as stack:
+    names = list(texts) + ([plot] if plot else [])
+    with atomic_files(names) as tmp:
         for filename, text in texts.items():
-            tmp = stack.enter_context(atomic_path(filename))
-            with open(tmp, "w", encoding="utf-8", newline="") as f:
-                f.write(text)
-                f.flush()
-                os.fsync(f.fileno())
+            try:
+                with open(tmp[filename], "w", encoding="utf-8", newline="") as f:
+                    f.write(text)
+                    f.flush()
+                    os.fsync(f.fileno())
+            except OSError as exc:
+                raise OutputError(f"{filename}: cannot write: {exc.strerror or exc}") from None
         if plot:
-            draw(stack.enter_context(atomic_path(plot)))
+            try:
+                draw(tmp[plot])
+            except OSError as exc:
+                raise OutputError(f"{plot}: cannot write: {exc.strerror or exc}") from None
+
+
+def _check_outputs(names: dict[str, str], mission: str) -> None:
+    """Refuse, before any work, an output ({option: file}) that is a folder or the mission
+    file itself."""
+    for option, name in names.items():
+        if os.path.isdir(name):
+            raise click.BadParameter(f"{name!r} is a folder; an output file cannot replace it "
+                                     f"(remove it, or choose another --out)", param_hint=option)
+        if os.path.exists(name) and os.path.samefile(name, mission):
+            raise click.BadParameter(f"{name!r} is the mission file itself; writing it would "
+                                     f"overwrite the input (choose another --out)",
+                                     param_hint=option)
+
+
+def _make_folder(folder: str) -> list[str]:
+    """Create ``folder`` and its missing parents; return those created, deepest first."""
+    created = []
+    p = os.path.abspath(folder)
+    while not os.path.lexists(p):
+        created.append(p)
+        parent = os.path.dirname(p)
+        if parent == p:
+            break
+        p = parent
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as exc:
+        _remove_folders(created)
+        raise OutputError(f"{folder}: cannot create the folder: {exc.strerror or exc}") from None
+    return created
+
+
+def _remove_folders(created: list[str]) -> None:
+    for folder in created:
+        with contextlib.suppress(OSError):
+            os.rmdir(folder)
 
 
 def _echo_plan(spec, result, rows, echo) -> None:
@@ -405,11 +504,18 @@ def plan(mission, out, formats, spacing, plot, as_json):
     else:
         reasons = spec.missing_for(formats)
         if reasons:
-            raise click.UsageError("; ".join(reasons))
+            raise click.UsageError("; ".join(reasons), click.get_current_context())
         chosen = formats
-    result = spec.solve()
-    rows = summary_rows(spec, result)
     paths = {f: os.path.join(out, spec.name + OUTPUT_SUFFIXES[f]) for f in chosen}
+    _check_outputs({**{f"--out ({f})": p for f, p in paths.items()},
+                    **({"--plot": plot} if plot else {})}, mission)
+    result = spec.solve()
+    try:
+        as_step(step, float(np.sum(result.piece_lengths())), "--spacing")
+    except DubtourError as exc:
+        raise click.BadParameter(str(exc).removeprefix("--spacing: "),
+                                 param_hint="--spacing") from None
+    rows = summary_rows(spec, result)
     track = spec.track(result, step) if any(f != "json" for f in chosen) else None
     doc = result.to_dict(speed=spec.vehicle.speed)
     doc["courses_deg"] = [row["course_deg"] for row in rows]
@@ -425,28 +531,31 @@ def plan(mission, out, formats, spacing, plot, as_json):
         texts[paths[f]] = render(spec.track_for(track, f), f)
     if "json" in chosen:
         texts[paths["json"]] = json.dumps(doc, indent=2, allow_nan=False) + "\n"
-    if texts or plot:
-        os.makedirs(out, exist_ok=True)
+    created = _make_folder(out) if texts or plot else []
 
     def draw(filename):
         from .plot import plot_mission
 
         plot_mission(result, filename)
 
-    _write_all(texts, plot, draw)
-    echo = (lambda text: click.echo(text, err=True)) if as_json else click.echo
+    try:
+        _write_all(texts, plot, draw)
+    except BaseException:
+        _remove_folders(created)
+        raise
     if as_json:
-        click.echo(json.dumps(doc, indent=2, allow_nan=False))
-    else:
-        _echo_plan(spec, result, rows, echo)
+        echo(json.dumps(doc, indent=2, allow_nan=False))
+    say = (lambda text: echo(text, err=True)) if as_json else echo
+    if not as_json:
+        _echo_plan(spec, result, rows, say)
     if track is not None:
-        echo(f"{len(track)} waypoints every {step:g} m")
+        say(f"{len(track)} waypoints every {step:g} m")
     if paths:
-        echo(f"wrote {', '.join(os.path.basename(p) for p in paths.values())} to {out}")
+        say(f"wrote {', '.join(os.path.basename(p) for p in paths.values())} to {out}")
     if plot:
-        echo(f"wrote {plot}")
+        say(f"wrote {plot}")
     if skipped:
-        echo("not written (the mission lacks what they need): " + ", ".join(
+        say("not written (the mission lacks what they need): " + ", ".join(
             f"{f} ({', '.join(spec.missing_keys(f))})" for f in skipped))
 
 

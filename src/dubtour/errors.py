@@ -37,3 +37,9 @@ class MissingOriginError(DubtourError):
 
 class MissionFileError(DubtourError):
     """A mission file is unreadable, malformed or incomplete (the message names file and key)."""
+
+
+class OutputError(OSError):
+    """An output file cannot be written: its folder is missing or read-only, the name is a
+    folder, the disk is full... The message names the file. Not a :class:`DubtourError`:
+    the input was fine; the command line reports it with exit status 2 all the same."""
