@@ -447,7 +447,7 @@ def test_bank_angle_out_of_range(tmp_path, bank):
     ('name = "A"', 'name = ""', "targets[0].name", "non-empty"),
     ("samples = 36", 'samples = "36"', "planner.samples", "integer"),
     ("samples = 36", "samples = 36.0", "planner.samples", "integer"),
-    ("samples = 36", "samples = 3", "planner.samples", ">= 4"),
+    ("samples = 36", "samples = 3", "planner.samples", "from 4 to"),
     ("samples = 36", "samples = true", "planner.samples", "integer"),
     ('words = "all"', "words = 3", "planner.words", "string"),
     ('words = "all"', 'refine = "yes"', "planner.refine", "true or false"),

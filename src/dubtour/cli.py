@@ -496,6 +496,8 @@ def plan(mission, out, formats, spacing, plot, as_json):
     if os.path.exists(out) and not os.path.isdir(out):
         raise click.BadParameter(f"{out!r} exists and is not a folder", param_hint="--out")
     spec = load_mission(mission)
+    for warning in spec.warnings:
+        echo(f"warning: {warning}", err=True)
     _first_run_note()
     skipped = []
     if formats is None:

@@ -58,7 +58,7 @@ from . import units
 from .errors import DubtourError, MissionFileError
 from .export import FORMATS, SUFFIXES, TargetPoint, Track
 from .geo import LocalFrame, compass_heading_deg, heading_from_compass_deg
-from .mission import Target, solve_mission
+from .mission import MAX_SAMPLES, Target, solve_mission
 from .validate import MAX_HEADING, as_name, printable
 from .words import parse_words
 
@@ -104,6 +104,25 @@ _WHY = {  # (singular verb..., plural verb..., the rest)
                       "speed = \"18 m/s\") in {path}"),
 }
 
+#: Farthest a position (or the end of a constraint segment) may lie from the origin, m. The
+#: planner's frame is flat; with an [origin] it is the azimuthal equidistant projection, whose
+#: round trip local -> lat/lon -> local closes to 1e-8 m up to 15,000 km (measured), but which
+#: shrinks lengths across the radial direction by sin(d/R) / (d/R): 0.41 % at 1,000 km (and
+#: 1.7 % at 2,000 km, 57 % at 10,000 km), so a turn planned at the minimum radius is flown that
+#: much tighter. The turning radius is bounded by the same distance.
+MAX_DISTANCE = 1.0e6
+
+#: Past this distance from the origin of a geographic mission, a warning gives the distortion
+#: (1.6e-4 at 200 km).
+WARN_DISTANCE = 2.0e5
+
+#: Bounds of the other quantities: a speed from 1 mm/s to 10 km/s, an altitude (and the
+#: origin's) within 100 km of the home / sea level.
+SPEED_RANGE = (1e-3, 1e4)
+MAX_ALTITUDE = 1.0e5
+
+_EARTH_RADIUS = 6_371_008.8  # mean radius, m (for the distortion figure only)
+
 _QUANTITY_EXAMPLES = {"length": "150 m", "speed": "18 m/s", "angle": "25 deg",
                       "turn rate": "12 deg/s"}
 _EXAMPLES = {"x": '"0 m"', "y": '"0 m"', "heading": '"90 deg"', "course": '"0 deg"',
@@ -143,6 +162,8 @@ class MissionSpec:
     refine: bool = True
     origin_alt: float | None = field(default=None)
     """``origin.alt`` as the file gives it (m above sea level), None when it gives none."""
+    warnings: tuple[str, ...] = ()
+    """What the file allows but should be looked at (printed by ``dubtour plan``)."""
 
     @property
     def name(self) -> str:
@@ -290,6 +311,7 @@ class _Reader:
 
     def __init__(self, path: Path) -> None:
         self.path = path
+        self.latlon: dict[str, tuple[float, float]] = {}  # positions given in degrees
 
     def fail(self, key: str, message: str) -> NoReturn:
         raise MissionFileError(f"{self.path}: {key}: {message}")
@@ -345,8 +367,13 @@ class _Reader:
         t = self.table(value, "vehicle", _VEHICLE, "a table [vehicle]")
         speed = (self.quantity(t["speed"], "speed", "vehicle.speed", positive=True)
                  if "speed" in t else None)
+        if speed is not None and not SPEED_RANGE[0] <= speed <= SPEED_RANGE[1]:
+            self.fail("vehicle.speed", f"{t['speed']!r} is {speed:.6g} m/s; expected a speed "
+                                       f"from {SPEED_RANGE[0]:g} to {SPEED_RANGE[1]:g} m/s")
         altitude = (self.quantity(t["altitude"], "length", "vehicle.altitude")
                     if "altitude" in t else None)
+        if altitude is not None:
+            self.bounded(altitude, t["altitude"], "vehicle.altitude", MAX_ALTITUDE)
         source = self.only_one(t, "vehicle", ("radius", "turn_rate", "bank_angle"))
         if source is None:
             self.fail("vehicle.radius",
@@ -354,6 +381,7 @@ class _Reader:
                       "speed with turn_rate (e.g. \"12 deg/s\") or bank_angle (e.g. \"25 deg\")")
         if source == "radius":
             radius = self.quantity(t["radius"], "length", "vehicle.radius", positive=True)
+            self.turn(radius, "vehicle.radius", t["radius"])
             return Vehicle(radius, speed, altitude, "radius")
         if speed is None:
             self.fail("vehicle.speed",
@@ -370,7 +398,21 @@ class _Reader:
                           f"expected an angle strictly between 0 and 90 deg, got "
                           f"{t['bank_angle']!r}")
             radius = units.radius_from_bank_angle(speed, bank)
+        self.turn(float(radius), f"vehicle.{source}", t[source])
         return Vehicle(float(radius), speed, altitude, source)
+
+    def turn(self, radius: float, key: str, given: Any) -> None:
+        """Refuse a turning radius that no mission of this file could fly."""
+        if not (math.isfinite(radius) and 0.0 < radius <= MAX_DISTANCE):
+            what = "is" if key == "vehicle.radius" else "gives a turning radius of"
+            self.fail(key, f"{given!r} {what} {radius:.6g} m; a turning radius must be "
+                           f"positive and at most {MAX_DISTANCE / 1e3:,.0f} km (the extent of "
+                           f"the planner's flat frame)")
+
+    def bounded(self, value: float, given: Any, key: str, limit: float) -> None:
+        if abs(value) > limit:
+            self.fail(key, f"{given!r} is {value:.6g} m; expected at most {limit / 1e3:,.0f} km "
+                           f"in magnitude")
 
     def origin(self, value: Any) -> tuple[LocalFrame, float | None]:
         t = self.table(value, "origin", _ORIGIN, "a table [origin] with lat and lon")
@@ -381,6 +423,8 @@ class _Reader:
         lat = self.degrees(t["lat"], "origin.lat", 90.0)
         lon = self.degrees(t["lon"], "origin.lon", 180.0)
         alt = self.quantity(t["alt"], "length", "origin.alt") if "alt" in t else None
+        if alt is not None:
+            self.bounded(alt, t["alt"], "origin.alt", MAX_ALTITUDE)
         return LocalFrame(lat, lon, 0.0 if alt is None else alt), alt
 
     def position(self, t: dict, key: str, origin: LocalFrame | None) -> tuple[float, float]:
@@ -399,6 +443,7 @@ class _Reader:
                                         "an [origin] table with lat and lon")
             lat = self.degrees(t["lat"], f"{key}.lat", 90.0)
             lon = self.degrees(t["lon"], f"{key}.lon", 180.0)
+            self.latlon[key] = (lat, lon)
             x, y = origin.from_latlon(lat, lon)
             return float(x), float(y)
         for k in ("x", "y"):
@@ -509,9 +554,11 @@ class _Reader:
         except DubtourError as exc:
             raise MissionFileError(f"{self.path}: planner.{exc}") from None
         samples = t.get("samples", 72)
-        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 4:
-            self.fail("planner.samples", f"expected an integer >= 4 (headings per target in "
-                                         f"the dynamic programme), got {_kind(samples)}")
+        if isinstance(samples, bool) or not isinstance(samples, int) or \
+                not 4 <= samples <= MAX_SAMPLES:
+            self.fail("planner.samples", f"expected an integer from 4 to {MAX_SAMPLES:,} "
+                                         f"(headings per target in the dynamic programme), "
+                                         f"got {_kind(samples)}")
         refine = t.get("refine", True)
         if not isinstance(refine, bool):
             self.fail("planner.refine", f"expected true or false, got {_kind(refine)}")
@@ -540,8 +587,70 @@ class _Reader:
             seen[t.name] = k
         words, samples, refine = (self.planner(top["planner"]) if "planner" in top
                                   else ("all", 72, True))
+        warnings = self.extent(origin, start, goal, targets)
         return MissionSpec(self.path, vehicle, origin, start, goal, targets, words, samples,
-                           refine, origin_alt)
+                           refine, origin_alt, tuple(warnings))
+
+    def extent(self, origin: LocalFrame | None, start, goal, targets: list[Target]
+               ) -> list[str]:
+        """Refuse a position (or a constraint segment's end) more than MAX_DISTANCE from the
+        origin, with a hint when swapped latitude and longitude explain it; return the
+        warnings for geographic positions past WARN_DISTANCE."""
+        places = [("start", start[0], start[1], 0.0), ("goal", goal[0], goal[1], 0.0)]
+        places += [(f"targets[{k}]", t.x, t.y, max(t.approach, t.depart, 0.0))
+                   for k, t in enumerate(targets)]
+        far = [(math.hypot(x, y) + reach, reach > 0.0, key) for key, x, y, reach in places]
+        worst, segment, key = max(far)
+        if worst > MAX_DISTANCE:
+            what = " (with its constraint segment)" if segment else ""
+            why = ("the projection to latitude/longitude shrinks lengths across the radial "
+                   f"direction by {100 * _shrink(MAX_DISTANCE):.2g} % there, so turns would be "
+                   f"flown tighter than planned" if origin is not None else
+                   "the planner's frame is flat, and the Earth is not at such distances")
+            self.fail(key, f"lies {worst / 1e3:,.0f} km from the origin{what}; a mission must "
+                           f"stay within {MAX_DISTANCE / 1e3:,.0f} km of it: {why}"
+                           f"{self.swapped(origin, key)}")
+        if origin is None or worst <= WARN_DISTANCE:
+            return []
+        return [f"{self.path}: {key} lies {worst / 1e3:,.0f} km from the origin: the local "
+                f"projection shrinks lengths across the radial direction by up to "
+                f"{100 * _shrink(worst):.2g} % there, so turns are flown up to that much "
+                f"tighter than planned; an origin nearer the mission makes it smaller"]
+
+    def swapped(self, origin: LocalFrame | None, key: str) -> str:
+        """A hint when swapping latitude and longitude brings ``key`` (or every position given
+        in degrees, for the origin) within MAX_DISTANCE; else ""."""
+        if origin is None or not self.latlon:
+            return ""
+
+        def within(frame: LocalFrame, lat: float, lon: float) -> float | None:
+            if abs(lat) > 90.0:
+                return None
+            d = math.hypot(*frame.from_latlon(lat, lon))
+            return d if d <= MAX_DISTANCE else None
+
+        if key in self.latlon:
+            lat, lon = self.latlon[key]
+            others = [within(origin, *p) for k, p in self.latlon.items() if k != key]
+            d = within(origin, lon, lat)
+            if d is not None and all(o is not None for o in others):
+                return (f". Are {key}.lat and {key}.lon swapped? With lat = {lon:g}, "
+                        f"lon = {lat:g} it would lie {d / 1e3:,.0f} km from the origin")
+        if abs(origin.lon0) <= 90.0:
+            flipped = LocalFrame(origin.lon0, origin.lat0)
+            near = [within(flipped, *p) for p in self.latlon.values()]
+            if all(d is not None for d in near):
+                return (f". Are origin.lat and origin.lon swapped? With lat = "
+                        f"{origin.lon0:g}, lon = {origin.lat0:g} every position would lie "
+                        f"within {max(near) / 1e3:,.0f} km of the origin")
+        return ""
+
+
+def _shrink(d: float) -> float:
+    """1 - sin(d/R) / (d/R): how much the azimuthal equidistant projection shrinks lengths
+    across the radial direction at distance d from its centre."""
+    a = d / _EARTH_RADIUS
+    return 1.0 - math.sin(a) / a
 
 
 #: Largest mission file read (a mission of 10^5 targets takes about 10 MB of TOML).
