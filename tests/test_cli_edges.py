@@ -340,3 +340,12 @@ def test_errors_after_parsing_print_the_subcommands_usage():
     assert res.exit_code == 2
     assert "Usage: main tour [OPTIONS]" in res.output
     assert "approach + depart" in res.output
+
+
+@pytest.mark.parametrize("args", [["path", "--st\x1b[2J"], ["pa\x1b[31m"],
+                                  ["path", "-s", "0,0,\x1b]0;x\x07", "-g", "1,1,1", "-r", "1"]])
+def test_click_messages_carry_no_control_characters(args):
+    res = cli(*args)
+    assert res.exit_code == 2
+    assert "\x1b" not in res.output and "\x07" not in res.output
+    assert "\\x1b" in res.output

@@ -178,9 +178,24 @@ class _Command(click.Command):
 
 
 class _Group(click.Group):
-    """Every subcommand reports errors as :class:`_Command` does."""
+    """Every subcommand reports errors as :class:`_Command` does, and no error message
+    (click's own included: "No such option: ...") carries a raw control character."""
 
     command_class = _Command
+
+    def make_context(self, info_name, args, parent=None, **extra):
+        try:
+            return super().make_context(info_name, args, parent, **extra)
+        except click.ClickException as exc:
+            exc.message = printable(exc.message)
+            raise
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except click.ClickException as exc:
+            exc.message = printable(exc.message)
+            raise
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]},

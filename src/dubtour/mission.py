@@ -43,8 +43,9 @@ class Target:
     """A target to fly over, with its straight constraint segment and heading freedom.
 
     ``heading`` fixes the heading along the segment (radians, counter-clockwise from +x);
-    ``window = (lo, hi)`` restricts it to the counter-clockwise arc from lo to hi; neither
-    leaves it free.
+    ``window = (lo, hi)`` restricts it to the counter-clockwise arc from lo to hi (a whole
+    turn, such as (0, 2 pi), leaves it free; an empty one, lo = hi, is refused); neither
+    leaves it free. Headings are at most :data:`dubtour.validate.MAX_HEADING` in magnitude.
 
     >>> Target(100.0, 50.0, approach=30.0)
     Target(x=100.0, y=50.0, approach=30.0, depart=0.0, heading=None, window=None, name='')
