@@ -349,3 +349,9 @@ def test_click_messages_carry_no_control_characters(args):
     assert res.exit_code == 2
     assert "\x1b" not in res.output and "\x07" not in res.output
     assert "\\x1b" in res.output
+
+
+@pytest.mark.parametrize("command", ["path", "tour", "plan", "demo"])
+def test_subcommand_help_documents_the_exit_status(command):
+    res = cli(command, "--help")
+    assert "Exit status: 0 solved" in " ".join(res.output.split())

@@ -6,6 +6,7 @@ Headings on the command line are in degrees unless they end in ``rad``.
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
@@ -172,6 +173,8 @@ class _Command(click.Command):
         except DubtourError as exc:
             raise click.UsageError(printable(str(exc)), ctx) from None
         except OSError as exc:  # an output that cannot be written: the file is named
+            if exc.errno == errno.EPIPE:
+                raise  # stdout closed early (| head): click handles it quietly
             if isinstance(exc, OutputError) or exc.filename is None:
                 raise _Failure(str(exc)) from None
             raise _Failure(f"{exc.filename}: {exc.strerror or exc}") from None
@@ -210,7 +213,7 @@ def main() -> None:
     """
 
 
-@main.command()
+@main.command(epilog=EXIT_STATUS)
 @click.option("--start", "-s", type=STATE, required=True, help="Start state X,Y,H.")
 @click.option("--goal", "-g", type=STATE, required=True, help="Goal state X,Y,H.")
 @radius_option
@@ -284,7 +287,7 @@ def _echo_tour(result) -> None:
          f"of L ({result.method})")
 
 
-@main.command()
+@main.command(epilog=EXIT_STATUS)
 @click.option("--start", "-s", type=STATE, required=True, help="Start state X,Y,H.")
 @click.option("--goal", "-g", type=STATE, required=True, help="Goal state X,Y,H.")
 @click.option("--target", "-t", type=POINT, required=True, help="Target point X,Y.")
@@ -338,7 +341,7 @@ def tour(start, goal, target, radius, approach, depart, words, method, as_json, 
         echo(f"wrote {name}")
 
 
-@main.command()
+@main.command(epilog=EXIT_STATUS)
 @click.option("--out", type=click.Path(file_okay=False), default="dubtour-demo",
               show_default=True, help="Folder for the figures (created if missing).")
 @click.option("--no-plots", is_flag=True, help="Print the table only.")
@@ -473,7 +476,7 @@ def _echo_plan(spec, result, rows, echo) -> None:
          f"clockwise from {'true' if spec.origin is not None else 'grid'} north)")
 
 
-@main.command()
+@main.command(epilog=EXIT_STATUS)
 @click.argument("mission", type=click.Path(exists=True, dir_okay=False))
 @click.option("--out", type=click.Path(file_okay=False), default=".", show_default=True,
               help="Folder for the outputs (created if missing).")
