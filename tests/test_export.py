@@ -416,7 +416,7 @@ def test_failed_rename_leaves_nothing_and_keeps_the_old_file(existing, monkeypat
         raise PermissionError("rename refused")
 
     monkeypatch.setattr(os, "replace", broken)
-    with pytest.raises(PermissionError):
+    with pytest.raises(OSError, match="rename refused"):
         write(track, existing, "plan")
     assert existing.read_text() == GOOD
     assert [p.name for p in existing.parent.iterdir()] == ["tour.plan"]
@@ -450,7 +450,7 @@ def test_write_that_dies_half_way_leaves_no_half_file(tmp_path, monkeypatch):
     target = tmp_path / "tour.geojson"
     with pytest.raises(KeyboardInterrupt):
         write(track, target, "geojson")
-    assert len(seen["partial"]) == 1 and seen["partial"][0].endswith(".tmp")  # it did start
+    assert len(seen["partial"]) == 1 and seen["partial"][0].startswith(".dubtour-")  # started
     assert list(tmp_path.iterdir()) == []
 
 

@@ -45,14 +45,12 @@ no half-written file and never clobbers a good existing one.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import inspect
 import io
 import json
 import math
 import os
-import secrets
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
@@ -61,6 +59,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .atomic import atomic_path
 from .errors import InvalidParameterError, MissingOriginError
 from .validate import as_name
 
@@ -582,42 +581,21 @@ _RENDERERS: dict[str, Callable[..., str]] = {
 # Files
 
 
-def _open_temporary(folder: Path, name: str, mode: int) -> tuple[int, Path]:
-    """Create a new private-named file in ``folder``; the kernel applies the umask to ``mode``."""
-    for _ in range(100):
-        tmp = folder / f".{name}.{secrets.token_hex(6)}.tmp"
-        try:
-            return os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, mode), tmp
-        except FileExistsError:
-            continue
-    raise FileExistsError(f"could not create a temporary file beside {str(folder / name)!r}")
-
-
 def write_atomic(path: str | os.PathLike, text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically.
+    """Write ``text`` (UTF-8) to ``path`` atomically (:func:`dubtour.atomic.atomic_path`).
 
     The text goes to a new temporary file in the same folder (so the rename cannot cross file
-    systems), is flushed to disk, and the file is renamed over ``path``. On any failure the
-    temporary file is removed and an existing ``path`` is left as it was.
+    systems), is flushed to disk, and the file is renamed over ``path``, keeping the old
+    file's permission mode. On any failure the temporary file is removed and an existing
+    ``path`` is left as it was.
     """
     path = Path(path)
-    existing = path.stat().st_mode & 0o7777 if path.exists() else None
-    fd, tmp = _open_temporary(path.parent, path.name, 0o666)
-    try:
-        if existing is not None:
-            os.fchmod(fd, existing)  # replacing a file keeps its permissions
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            fd = -1  # the file object owns the descriptor now
+    with atomic_path(path) as tmp:
+        with os.fdopen(os.open(tmp, os.O_WRONLY | os.O_TRUNC), "w", encoding="utf-8",
+                       newline="") as f:
             f.write(text)
             f.flush()
             os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if fd >= 0:
-            os.close(fd)
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
     return path
 
 
