@@ -355,3 +355,8 @@ def test_click_messages_carry_no_control_characters(args):
 def test_subcommand_help_documents_the_exit_status(command):
     res = cli(command, "--help")
     assert "Exit status: 0 solved" in " ".join(res.output.split())
+
+
+def test_plan_refuses_an_empty_out(tmp_path):
+    res = cli("plan", mission(tmp_path), "--out", "")
+    assert res.exit_code == 2 and "--out" in res.output and "empty" in res.output

@@ -211,7 +211,7 @@ def test_mission_reader(data):
 
 @FUZZ
 @given(data=mission_text(),
-       out=st.sampled_from([".", "out", "out", "out/deeper", "m.toml", "d.png", "/proc",
+       out=st.sampled_from([".", "out", "out", "out/deeper", "m.toml", "d.png", "/proc", "",
                             "o\x1bx"]),
        formats=st.one_of(st.none(), st.none(), st.lists(st.sampled_from(
            ["plan", "wpl", "kml", "geojson", "csv", "json", "gpx"]), max_size=3).map(

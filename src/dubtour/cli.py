@@ -511,6 +511,9 @@ def plan(mission, out, formats, spacing, plot, as_json):
     except DubtourError as exc:
         raise click.BadParameter(str(exc).removeprefix("--spacing: "),
                                  param_hint="--spacing") from None
+    if not out:
+        raise click.BadParameter("an empty name; use --out . for the current folder",
+                                 param_hint="--out")
     if os.path.exists(out) and not os.path.isdir(out):
         raise click.BadParameter(f"{out!r} exists and is not a folder", param_hint="--out")
     spec = load_mission(mission)
