@@ -237,3 +237,48 @@ def test_sampling_at_the_station_bound():
     assert len(path.sample(1e-3)) == 1_000_001
     with pytest.raises(dubtour.InvalidParameterError, match="at least 0.001"):
         path.sample(0.9e-3)
+
+
+# --------------------------------------------------------------------- more odd values
+
+ODD = [None, "a", b"x", [], {}, object(), True, math.nan, -math.inf, 5e-324, 1e308,
+       complex(1, 1), np.array([1.0, 2.0])]
+
+
+def only_dubtour_errors(call, values=ODD):
+    for value in values:
+        try:
+            call(value)
+        except dubtour.DubtourError:
+            pass
+
+
+def test_odd_values_raise_only_dubtour_errors():
+    path = shortest_path((0, 0, 0), (4, 0, 1), 1.0)
+    mission = solve_mission((0, 0, 0), (5, 0, 0), [Target(2, 1)], 1.0)
+    with np.errstate(over="raise", invalid="raise", divide="raise"):  # no overflow either
+        for call in (
+            lambda v: shortest_length((0, 0, 0), (1, 0, 0), v),
+            lambda v: shortest_length_gradient((0, 0, 0), (1, 0, 0), v),
+            lambda v: solve_tours((0, 0, 0), (1, 0, 0), (1, 1), 1.0, approach=v),
+            lambda v: solve_tours(v, (1, 0, 0), (1, 1), 1.0),
+            lambda v: solve_tours((0, 0, 0), (1, 0, 0), (1, 1), v),
+            lambda v: mission.timed(v, 0.5),
+            lambda v: mission.leg_times(v),
+            path.controls, path.state_at, path.curvature_at,
+        ):
+            only_dubtour_errors(call)
+
+
+@pytest.mark.parametrize("speed", [5e-324, 1e-320, 1e308])
+def test_speeds_whose_times_or_rates_overflow(speed):
+    path = shortest_path((0, 0, 0), (4, 0, 1), 1e-3)
+    with pytest.raises(dubtour.InvalidParameterError, match="^speed: .* overflow"):
+        path.controls(speed)
+
+
+def test_one_value_or_one_a_problem():
+    out = solve_tours((0, 0, 0), (1, 0, 0), (1, 1), 1.0, approach=[1.0, 2.0])
+    assert out["length"].shape == (2,)
+    with pytest.raises(dubtour.InvalidParameterError, match="^approach: expected one value"):
+        solve_tours((0, 0, 0), (1, 0, 0), (1, 1), 1.0, approach=[])

@@ -31,6 +31,7 @@ from .validate import (
     as_heading,
     as_length,
     as_radius,
+    as_speed,
     as_state,
     as_step,
     check_extent,
@@ -263,10 +264,9 @@ class MissionResult:
 
     def leg_times(self, speed: float) -> np.ndarray:
         """Duration of each leg and constraint segment, in flight order."""
-        speed = as_length(speed, "speed")
-        if speed <= 0:
-            raise InvalidParameterError(f"speed: must be positive, got {speed!r}")
-        return self.piece_lengths() / speed
+        lengths = self.piece_lengths()
+        speed = as_speed(speed, float(np.sum(lengths)), self.radius)
+        return lengths / speed
 
     def sample(self, step: float) -> dict[str, np.ndarray]:
         """States every ``step`` of arc length along the whole mission, exact ends included.
@@ -309,9 +309,7 @@ class MissionResult:
 
     def timed(self, speed: float, step: float) -> dict[str, np.ndarray]:
         """:meth:`sample` with time ``t`` = s / speed and ``turn_rate`` in rad per time unit."""
-        speed = as_length(speed, "speed")
-        if speed <= 0:
-            raise InvalidParameterError(f"speed: must be positive, got {speed!r}")
+        speed = as_speed(speed, float(np.sum(self.piece_lengths())), self.radius)
         s = self.sample(step)
         return {"t": s["s"] / speed, "x": s["x"], "y": s["y"], "heading": s["heading"],
                 "turn_rate": s["turn_rate_per_length"] * speed}

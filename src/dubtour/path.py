@@ -9,7 +9,7 @@ import numpy as np
 from .dubins import flight_states, segment_table, shortest_table
 from .errors import InvalidParameterError
 from .motion import advance, wrap_heading
-from .validate import as_length, as_radius, as_states, as_step
+from .validate import as_lengths, as_radius, as_speed, as_states, as_step
 from .words import CURVATURE, WORDS, WordsLike, parse_words
 
 _NAMES = {"L": "left", "S": "straight", "R": "right"}
@@ -99,7 +99,7 @@ class DubinsPath:
 
         Headings are unwrapped (they grow continuously along the path).
         """
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        s = np.clip(as_lengths(s, "s"), 0.0, self.length)
         states = self._junctions()
         lengths = np.array(self.segment_lengths)
         bounds = np.concatenate([[0.0], np.cumsum(lengths)])
@@ -115,7 +115,7 @@ class DubinsPath:
 
         At a junction the segment that starts there counts, except at the very end.
         """
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        s = np.clip(as_lengths(s, "s"), 0.0, self.length)
         bounds = np.concatenate([[0.0], np.cumsum(self.segment_lengths)])
         seg = np.clip(np.searchsorted(bounds, s, side="right") - 1, 0, 2)
         return CURVATURE[self.index][seg] / self.radius
@@ -137,9 +137,7 @@ class DubinsPath:
 
     def controls(self, speed: float = 1.0) -> list[Control]:
         """Control history at constant ``speed``: turn rate and duration of each segment."""
-        speed = as_length(speed, "speed")
-        if speed <= 0:
-            raise InvalidParameterError(f"speed: must be positive, got {speed!r}")
+        speed = as_speed(speed, self.length, self.radius)
         return [Control(seg.curvature * speed, seg.length / speed) for seg in self.segments]
 
     @property

@@ -481,8 +481,12 @@ def _tour_set(start, goal, target, radius, approach, depart, words) -> tuple[Tou
             raise InvalidParameterError(f"words: {len(selections)} selections for {n} "
                                         f"problems; give one or N of them")
         allowed = np.array([word_mask(w) for w in selections])
-    la = np.broadcast_to(arrays["approach"], (n,))
-    lb = np.broadcast_to(arrays["depart"], (n,))
+    if any(a.shape[0] not in (1, n) for a in arrays.values()):
+        raise InvalidParameterError(
+            f"{', '.join(k for k, a in arrays.items() if a.shape[0] not in (1, n))}: "
+            f"expected one value or {n} (one a problem)")
+    arrays = {k: np.broadcast_to(a, (n, *a.shape[1:])) for k, a in arrays.items()}
+    la, lb = arrays["approach"], arrays["depart"]
     short = np.flatnonzero(la + lb < 0)
     if short.size:
         i = int(short[0])

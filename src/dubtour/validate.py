@@ -218,7 +218,7 @@ def check_extent(radius, names: str, *coordinates) -> None:
     # reductions over the (possibly strided) inputs: no temporary as large as a batch
     far = max(max(float(np.max(c, initial=0.0)), -float(np.min(c, initial=0.0)))
               for c in coords)
-    if far <= MAX_EXTENT * min(1.0, float(np.min(r))):
+    if far <= MAX_EXTENT * min(1.0, float(np.min(r, initial=np.inf))):
         return  # the common case, decided without a pass per pair
     radii = max(float(np.max(extents(r, c)[1], initial=0.0)) for c in coords)
     if far > MAX_EXTENT or radii > MAX_EXTENT:
@@ -300,3 +300,20 @@ def as_name(value: Any, name: str) -> str:
             f"{name}: '{printable(value, keep='')}' holds the control character "
             f"{_escape(bad)} (at {bad.start()}); a name must be printable text")
     return value
+
+
+def as_speed(value: Any, length: float, radius: float, name: str = "speed") -> float:
+    """Return a positive finite speed for flying ``length`` on turns of ``radius``, or raise
+    naming ``name``: also when the durations (length / speed) or the turn rates
+    (speed / radius) would overflow double precision."""
+    speed = as_length(value, name)
+    if not speed > 0:
+        raise InvalidParameterError(f"{name}: must be positive, got {speed!r}")
+    with np.errstate(over="ignore", divide="ignore"):
+        duration, rate = length / speed, speed / radius
+    if not (np.isfinite(duration) and np.isfinite(rate)):
+        raise InvalidParameterError(
+            f"{name}: {speed!r} is out of range for a length of {length:.6g} and a radius of "
+            f"{radius:.6g}: the {'durations' if not np.isfinite(duration) else 'turn rates'} "
+            f"overflow double precision")
+    return speed
