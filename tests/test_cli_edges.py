@@ -360,3 +360,14 @@ def test_subcommand_help_documents_the_exit_status(command):
 def test_plan_refuses_an_empty_out(tmp_path):
     res = cli("plan", mission(tmp_path), "--out", "")
     assert res.exit_code == 2 and "--out" in res.output and "empty" in res.output
+
+
+def test_demo_writes_all_figures_or_none(tmp_path):
+    out = tmp_path / "demo"
+    (out / "fig1d-all-cost.png").mkdir(parents=True)
+    before = listing(tmp_path)
+    res = cli("demo", "--out", out)
+    assert res.exit_code == 2 and "fig1d-all-cost.png" in res.output
+    assert listing(tmp_path) == before
+    res = cli("demo", "--out", "/proc/dubtour-demo")
+    assert res.exit_code == 2 and "/proc/dubtour-demo" in res.output

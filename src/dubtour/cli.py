@@ -358,18 +358,26 @@ def demo(out, no_plots):
         return
     from .plot import plot_cost, plot_tour
 
-    os.makedirs(out, exist_ok=True)
-    written = []
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise click.BadParameter(f"{out!r} exists and is not a folder", param_hint="--out")
+    figures = []
     for r in data:
         stem = r["scenario"].replace("Fig. 1", "fig1").replace("(", "").replace(")", "")
         stem = f"{stem}-{r['words']}"
         res = r["result"]
         title = (f"{r['scenario']} ({r['words']}): alpha* = {res.heading:.4f}, "
                  f"L = {res.length:.4f} (legs {res.legs_length:.4f}), {res.optimum}")
-        plot_tour(res, os.path.join(out, f"{stem}-tour.png"), title)
-        plot_cost(res, os.path.join(out, f"{stem}-cost.png"), title)
-        written += [f"{stem}-tour.png", f"{stem}-cost.png"]
-    click.echo(f"\nwrote {len(written)} figures to {out}/: " + ", ".join(written))
+        figures += [(plot_tour, res, f"{stem}-tour.png", title),
+                    (plot_cost, res, f"{stem}-cost.png", title)]
+    created = _make_folder(out)
+    try:  # all the figures or none
+        with atomic_files([os.path.join(out, name) for _, _, name, _ in figures]) as tmp:
+            for draw, res, name, title in figures:
+                draw(res, tmp[os.path.join(out, name)], title)
+    except BaseException:
+        _remove_folders(created)
+        raise
+    echo(f"\nwrote {len(figures)} figures to {out}/: " + ", ".join(f[2] for f in figures))
 
 
 # ------------------------------------------------------------------------------------ plan
