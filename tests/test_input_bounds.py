@@ -282,3 +282,15 @@ def test_one_value_or_one_a_problem():
     assert out["length"].shape == (2,)
     with pytest.raises(dubtour.InvalidParameterError, match="^approach: expected one value"):
         solve_tours((0, 0, 0), (1, 0, 0), (1, 1), 1.0, approach=[])
+
+
+def test_a_full_turn_window_reads_as_free_in_the_plan_summary(tmp_path):
+    from dubtour.mission_file import load_mission, summary_rows
+
+    path = tmp_path / "m.toml"
+    path.write_text('[vehicle]\nradius = "1 m"\n[start]\nx = "0 m"\ny = "0 m"\n'
+                    'heading = "0 deg"\n[goal]\nx = "6 m"\ny = "0 m"\nheading = "0 deg"\n'
+                    '[[targets]]\nx = "3 m"\ny = "2 m"\n', encoding="utf-8")
+    spec = load_mission(path)
+    spec.targets[0] = Target(3.0, 2.0, window=(0.0, TWO_PI), name="T1")
+    assert summary_rows(spec, spec.solve())[0]["constraint"] == "free"

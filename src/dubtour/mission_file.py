@@ -706,7 +706,7 @@ def summary_rows(spec: MissionSpec, result: MissionResult) -> list[dict]:
         s_entry = float(np.sum(lengths[:2 * k + 1]))
         if t.heading is not None:
             kind = "fixed"
-        elif t.window is not None:
+        elif not t.free:
             lo, hi = t.window
             kind = f"window {math.degrees(lo):.6g}..{math.degrees(hi):.6g} deg"
         else:
