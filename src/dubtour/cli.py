@@ -104,7 +104,7 @@ def _words(ctx, param, value):
     try:
         parse_words(value)
     except DubtourError as exc:
-        raise click.BadParameter(str(exc).removeprefix("words: ")) from None
+        raise click.BadParameter(exc.reason) from None
     return value
 
 
@@ -517,7 +517,7 @@ def plan(mission, out, formats, spacing, plot, as_json):
     try:
         step = parse_length(spacing, "--spacing", positive=True)
     except DubtourError as exc:
-        raise click.BadParameter(str(exc).removeprefix("--spacing: "),
+        raise click.BadParameter(exc.reason,
                                  param_hint="--spacing") from None
     if not out:
         raise click.BadParameter("an empty name; use --out . for the current folder",
@@ -544,7 +544,7 @@ def plan(mission, out, formats, spacing, plot, as_json):
     try:
         as_step(step, float(np.sum(result.piece_lengths())), "--spacing")
     except DubtourError as exc:
-        raise click.BadParameter(str(exc).removeprefix("--spacing: "),
+        raise click.BadParameter(exc.reason,
                                  param_hint="--spacing") from None
     rows = summary_rows(spec, result)
     track = spec.track(result, step) if any(f != "json" for f in chosen) else None

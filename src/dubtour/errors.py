@@ -6,9 +6,40 @@ with a message that names the offending field and the value received.
 
 from __future__ import annotations
 
+import re
+
+# What a field looks like at the head of a message: "start[3].heading", "--spacing",
+# "approach + depart", "start, goal, radius".
+_FIELD = re.compile(r"[\w.\[\]-]+(?:(?:, | \+ )[\w.\[\]-]+)*")
+
 
 class DubtourError(ValueError):
-    """Base class of every input error raised by dubtour."""
+    """Base class of every input error raised by dubtour.
+
+    ``field`` names the input at fault (``"start[3].heading"``, ``"targets[2].window"``): as
+    given, else the message's head before ``": "`` when it reads like one (None otherwise);
+    ``reason`` is the message without it.
+
+    >>> e = DubtourError("start[3].heading: |heading| must be at most 100000 rad")
+    >>> e.field, e.reason
+    ('start[3].heading', '|heading| must be at most 100000 rad')
+    """
+
+    def __init__(self, message: str = "", field: str | None = None) -> None:
+        super().__init__(message)
+        self._field = field
+
+    @property
+    def field(self) -> str | None:
+        if self._field is not None:
+            return self._field
+        head, sep, _ = str(self).partition(": ")
+        return head if sep and _FIELD.fullmatch(head) else None
+
+    @property
+    def reason(self) -> str:
+        text, field = str(self), self.field
+        return text[len(field) + 2:] if field and text.startswith(field + ": ") else text
 
 
 class InvalidStateError(DubtourError):

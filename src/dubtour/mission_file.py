@@ -314,7 +314,7 @@ class _Reader:
         self.latlon: dict[str, tuple[float, float]] = {}  # positions given in degrees
 
     def fail(self, key: str, message: str) -> NoReturn:
-        raise MissionFileError(f"{self.path}: {key}: {message}")
+        raise MissionFileError(f"{self.path}: {key}: {message}", field=key)
 
     def table(self, value: Any, key: str, allowed: tuple[str, ...], what: str) -> dict:
         if not isinstance(value, Mapping):
@@ -335,7 +335,7 @@ class _Reader:
         try:
             return units.parse_quantity(value, kind, key, positive=positive)
         except DubtourError as exc:
-            raise MissionFileError(f"{self.path}: {exc}") from None
+            raise MissionFileError(f"{self.path}: {exc}", field=exc.field) from None
 
     def angle(self, value: Any, key: str) -> float:
         """A heading or course in radians, at most MAX_HEADING in magnitude."""
@@ -514,7 +514,7 @@ class _Reader:
         try:
             as_name(name, f"{key}.name")
         except DubtourError as exc:
-            raise MissionFileError(f"{self.path}: {exc}") from None
+            raise MissionFileError(f"{self.path}: {exc}", field=exc.field) from None
         x, y = self.position(t, key, origin)
         approach = (self.quantity(t["approach"], "length", f"{key}.approach")
                     if "approach" in t else 0.0)
@@ -537,7 +537,7 @@ class _Reader:
                             window=window, name=name)
             target.check(key)
         except DubtourError as exc:
-            raise MissionFileError(f"{self.path}: {exc}") from None
+            raise MissionFileError(f"{self.path}: {exc}", field=exc.field) from None
         return target
 
     def planner(self, value: Any) -> tuple[str, int, bool]:
@@ -552,7 +552,8 @@ class _Reader:
         try:
             parse_words(words)
         except DubtourError as exc:
-            raise MissionFileError(f"{self.path}: planner.{exc}") from None
+            raise MissionFileError(f"{self.path}: planner.{exc}",
+                                   field=f"planner.{exc.field}") from None
         samples = t.get("samples", 72)
         if isinstance(samples, bool) or not isinstance(samples, int) or \
                 not 4 <= samples <= MAX_SAMPLES:
