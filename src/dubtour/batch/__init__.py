@@ -1,0 +1,77 @@
+"""Batch planning: many single-target tours from a file, in chunks, in parallel, resumable.
+
+``dubtour batch INPUT --out OUTPUT`` (and :func:`run`) reads one touring problem a row from CSV,
+JSON Lines or Parquet, checks every row, solves the valid rows with :func:`dubtour.solve_tours`
+one call per chunk, and writes every input row back with its answer or its error. This module
+knows files, columns, units of the columns, processes and clusters; it knows no geometry.
+
+Columns
+    ``start_x, start_y, start_heading, goal_x, goal_y, goal_heading, target_x, target_y, radius,
+    approach, depart`` are required; ``words`` (a family such as ``ccc`` or a list such as
+    ``LSL,RSR``) is optional, and an absent column or an empty cell means ``all``. Headings are
+    in radians; ``start_heading_deg`` / ``goal_heading_deg`` instead mean degrees (converted
+    here, at the edge; giving both spellings of one heading is refused). ``approach`` (la) and
+    ``depart`` (lb) have no default: a silent 0 would hide a misspelt column. A required column
+    that is absent, or a cell that is empty, not a number, not finite, a radius <= 0,
+    approach + depart < 0 or an unknown word gives that row an ``error`` naming the column and
+    the value; the other rows go on. A row where no tour exists with the allowed words gets
+    ``no tour exists with words ...``.
+
+Output
+    Every input column, then ``heading`` (alpha*, radians), ``length``, ``legs_length``,
+    ``inbound_word``, ``outbound_word``, ``optimum`` and ``error`` ("" where solved; the answer
+    columns are null where not). Rows come out in input order. The format follows the suffix
+    (``.parquet`` or ``.csv``). Parquet input columns are copied with their own types; CSV and
+    JSON Lines carry no types, so there the problem columns are written as float64 (null where
+    the cell was empty or not a number: the error quotes it) and every other column as text.
+
+Crash safety and ``--resume``
+    While the job runs, results go to a folder beside the output, ``OUTPUT.parts/``::
+
+        OUTPUT.parts/_manifest.json        progress: parts and rows done, error count, the input's
+                                           size and mtime, grid; replaced atomically
+        OUTPUT.parts/part-00000000.parquet rows 0 .. k-1, then the next chunk, ... (or .csv,
+        OUTPUT.parts/part-00000001.parquet each with its header)
+
+    Each part is written to a dot-file, flushed to disk and renamed, so every ``part-*`` file is
+    complete and readable (``pyarrow.dataset.dataset("OUTPUT.parts")`` reads them all, in input
+    order); parts are written strictly in input order, then the manifest is replaced. When the
+    last part is in, the parts are joined into OUTPUT (written to a temporary file and renamed)
+    and the folder is removed. A run killed at any moment therefore leaves either the complete
+    OUTPUT or a folder of complete parts. ``--resume`` reads the manifest, deletes any part past
+    the manifest's count (written just before the kill) and any temporary file, skips the rows
+    already done, and carries on with the next part number; so no row is lost and none written
+    twice. It refuses if the input's size or modification time changed or the grid differs.
+
+Parallelism
+    Chunks are checked in this process and solved in worker processes (all cores by default,
+    fewer for a small job: see ROWS_PER_WORKER), or on an existing Dask cluster with
+    ``scheduler="tcp://host:8786"`` (the workers need dubtour installed). At most two chunks
+    per worker are in flight or waiting to be written, so memory is bounded by the chunk size,
+    not by the input size.
+
+The package, one module a room
+    ``readers`` (CSV, JSON Lines and Parquet in, as tables of raw rows), ``rows`` (which column
+    feeds which field; every row checked, per-row errors; answers back into a table),
+    ``executors`` (where a chunk is solved), ``parts`` (the parts folder, its manifest, the
+    final join), ``progress`` (the bar or plain lines) and ``job`` (:func:`run`: options, the
+    output, the chunk loop, the summary). ``columns`` and ``errors`` hold the names and the one
+    error they share. Everything documented here is importable from ``dubtour.batch``.
+"""
+
+from __future__ import annotations
+
+import os  # noqa: F401 - tests patch batch.os.sched_getaffinity
+
+from .columns import HEADING_COLUMNS, PROBLEM_COLUMNS, RESULT_SCHEMA, WORDS_COLUMN
+from .errors import BatchError
+from .executors import DEFAULT_GRID, ROWS_PER_WORKER, solve_payload
+from .executors import default_workers as _default_workers
+from .job import DEFAULT_CHUNK_SIZE, BatchSummary, run
+from .parts import MANIFEST, OUTPUT_FORMATS
+from .readers import INPUT_FORMATS, open_source, suffix_format
+
+__all__ = ["BatchError", "BatchSummary", "DEFAULT_CHUNK_SIZE", "DEFAULT_GRID", "HEADING_COLUMNS",
+           "INPUT_FORMATS", "MANIFEST", "OUTPUT_FORMATS", "PROBLEM_COLUMNS", "RESULT_SCHEMA",
+           "ROWS_PER_WORKER", "WORDS_COLUMN", "open_source", "run", "solve_payload",
+           "suffix_format", "_default_workers"]
