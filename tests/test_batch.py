@@ -380,13 +380,30 @@ def test_dask_local_cluster_gives_the_local_output(tmp_path):
         pq.read_table(tmp_path / "local.parquet"))
 
 
-def test_the_default_worker_count_follows_the_rows_left(monkeypatch):
-    # every core for a large job, fewer when the rows left would not keep them busy, and
-    # the job's own process (1) for a small one or a resumed run near its end
-    monkeypatch.setattr(batch.os, "sched_getaffinity", lambda pid: {0, 1, 2, 3})
-    per = batch.ROWS_PER_WORKER
-    assert batch._default_workers(None, 0) == 4
-    assert batch._default_workers(10 * per, 0) == 4
-    assert batch._default_workers(2 * per, 0) == 2
-    assert batch._default_workers(per - 1, 0) == 1
-    assert batch._default_workers(10 * per, 9 * per + 5) == 1
+def test_the_default_worker_count_is_every_core(monkeypatch):
+    # threads cost nothing to start: every core, whatever the size of the job
+    monkeypatch.setattr(batch.executors.os, "sched_getaffinity", lambda pid: {0, 1, 2, 3})
+    assert batch.default_workers() == 4
+
+
+def test_workers_are_threads_of_this_process(tmp_path, monkeypatch):
+    """The chunks are solved in threads of the calling process, and the
+    output is the one-thread output."""
+    import threading
+
+    from dubtour.batch import executors
+
+    seen = set()
+    real = executors.solve_payload
+
+    def spy(payload, grid):
+        seen.add((os.getpid(), threading.current_thread().name))
+        return real(payload, grid)
+
+    monkeypatch.setattr(executors, "solve_payload", spy)
+    write_parquet(tmp_path / "in.parquet", problems(64, seed=11))
+    batch.run(tmp_path / "in.parquet", tmp_path / "two.parquet", workers=2, chunk_size=4)
+    assert {pid for pid, _ in seen} == {os.getpid()}
+    assert all(name.startswith("dubtour-batch") for _, name in seen)
+    batch.run(tmp_path / "in.parquet", tmp_path / "one.parquet", workers=1, chunk_size=4)
+    assert pq.read_table(tmp_path / "two.parquet").equals(pq.read_table(tmp_path / "one.parquet"))

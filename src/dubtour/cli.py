@@ -452,8 +452,7 @@ class _JobError(click.ClickException):
 @click.option("--resume", is_flag=True,
               help="Finish an interrupted run from OUTPUT.parts/ (no row lost or repeated).")
 @click.option("--workers", "-j", type=click.IntRange(min=1),
-              help="Local worker processes  [default: every core, at most one per 16,384 "
-                   "rows left; 1 = in this process]")
+              help="Solver threads in this process  [default: every core]")
 @click.option("--chunk-size", type=click.IntRange(min=1),
               help="Rows solved and written together  [default: 2048]")
 @click.option("--scheduler", metavar="ADDRESS",

@@ -3,7 +3,7 @@
 ``dubtour batch INPUT --out OUTPUT`` (and :func:`run`) reads one touring problem a row from CSV,
 JSON Lines or Parquet, checks every row, solves the valid rows with :func:`dubtour.solve_tours`
 one call per chunk, and writes every input row back with its answer or its error. This module
-knows files, columns, units of the columns, processes and clusters; it knows no geometry.
+knows files, columns, units of the columns, threads and clusters; it knows no geometry.
 
 Columns
     ``start_x, start_y, start_heading, goal_x, goal_y, goal_heading, target_x, target_y, radius,
@@ -44,11 +44,12 @@ Crash safety and ``--resume``
     twice. It refuses if the input's size or modification time changed or the grid differs.
 
 Parallelism
-    Chunks are checked in this process and solved in worker processes (all cores by default,
-    fewer for a small job: see ROWS_PER_WORKER), or on an existing Dask cluster with
-    ``scheduler="tcp://host:8786"`` (the workers need dubtour installed). At most two chunks
-    per worker are in flight or waiting to be written, so memory is bounded by the chunk size,
-    not by the input size.
+    Chunks are checked in this process and solved in threads of it (``workers``, all cores by
+    default): the compiled solver releases the GIL while it solves a chunk, so the threads
+    share the cores with no process to start and nothing to copy. Or they are solved on an
+    existing Dask cluster with ``scheduler="tcp://host:8786"`` (the workers need dubtour
+    installed). At most two chunks per worker are in flight or waiting to be written, so
+    memory is bounded by the chunk size, not by the input size.
 
 The package, one module a room
     ``readers`` (CSV, JSON Lines and Parquet in, as tables of raw rows), ``rows`` (which column
@@ -61,17 +62,14 @@ The package, one module a room
 
 from __future__ import annotations
 
-import os  # noqa: F401 - tests patch batch.os.sched_getaffinity
-
 from .columns import HEADING_COLUMNS, PROBLEM_COLUMNS, RESULT_SCHEMA, WORDS_COLUMN
 from .errors import BatchError
-from .executors import DEFAULT_GRID, ROWS_PER_WORKER, solve_payload
-from .executors import default_workers as _default_workers
+from .executors import DEFAULT_GRID, default_workers, solve_payload
 from .job import DEFAULT_CHUNK_SIZE, BatchSummary, run
 from .parts import MANIFEST, OUTPUT_FORMATS
 from .readers import INPUT_FORMATS, open_source, suffix_format
 
 __all__ = ["BatchError", "BatchSummary", "DEFAULT_CHUNK_SIZE", "DEFAULT_GRID", "HEADING_COLUMNS",
            "INPUT_FORMATS", "MANIFEST", "OUTPUT_FORMATS", "PROBLEM_COLUMNS", "RESULT_SCHEMA",
-           "ROWS_PER_WORKER", "WORDS_COLUMN", "open_source", "run", "solve_payload",
-           "suffix_format", "_default_workers"]
+           "WORDS_COLUMN", "open_source", "run", "solve_payload",
+           "suffix_format", "default_workers"]

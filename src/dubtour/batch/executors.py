@@ -1,4 +1,4 @@
-"""Executors: where chunks are solved (this process, worker processes, a Dask cluster).
+"""Executors: where chunks are solved (threads of this process, or a Dask cluster).
 
 :func:`solve_payload` is the work one chunk costs; it is what runs on a worker.
 """
@@ -6,11 +6,7 @@
 from __future__ import annotations
 
 import concurrent.futures as cf
-import contextlib
-import multiprocessing
 import os
-import threading
-import time
 
 import numpy as np
 
@@ -18,8 +14,6 @@ from ..tour import solve_tours
 from .errors import BatchError
 
 DEFAULT_GRID = 128
-_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
-                "NUMEXPR_NUM_THREADS", "VECLIB_MAXIMUM_THREADS")
 
 
 def solve_payload(payload: dict, grid: int = DEFAULT_GRID) -> dict:
@@ -62,40 +56,16 @@ def solve_payload(payload: dict, grid: int = DEFAULT_GRID) -> dict:
 
 
 
-def _watch_parent(parent: int) -> None:
-    # A worker whose parent was killed (kill -9) exits instead of lingering.
-    def watch():
-        while os.getppid() == parent:
-            time.sleep(1.0)
-        os._exit(1)
+class Threads:
+    """Solver threads in this process (all cores by default). The compiled solver releases
+    the GIL for the length of a chunk, so threads share the cores as processes did, without
+    an interpreter, the libraries and the compiled code to load in each, and without copying
+    the chunks between processes."""
 
-    threading.Thread(target=watch, daemon=True).start()
-
-
-class Inline:
-    capacity = 1
-
-    def submit(self, index, payload, grid):
-        f: cf.Future = cf.Future()
-        try:
-            f.set_result(solve_payload(payload, grid))
-        except BaseException as exc:  # noqa: BLE001 - handed back like a worker's failure
-            f.set_exception(exc)
-        return f
-
-    def wait(self, futures):
-        return set(futures)
-
-    def close(self):
-        pass
-
-
-class Local:
     def __init__(self, workers: int):
         self.capacity = workers
-        self.pool = cf.ProcessPoolExecutor(
-            max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-            initializer=_watch_parent, initargs=(os.getpid(),))
+        self.pool = cf.ThreadPoolExecutor(max_workers=workers,
+                                          thread_name_prefix="dubtour-batch")
 
     def submit(self, index, payload, grid):
         return self.pool.submit(solve_payload, payload, grid)
@@ -105,6 +75,8 @@ class Local:
         return done
 
     def close(self):
+        # a chunk already being solved runs to its end (a fraction of a second); the rest
+        # are dropped
         self.pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -137,34 +109,9 @@ class Dask:
         self.client.close()
 
 
-@contextlib.contextmanager
-def single_threaded_children():
-    """Workers inherit one BLAS/OpenMP thread each: the cores are shared out by processes."""
-    saved = {k: os.environ.get(k) for k in _THREAD_VARS}
-    for k in _THREAD_VARS:
-        os.environ[k] = "1"
+def default_workers() -> int:
+    """Every core this process may run on."""
     try:
-        yield
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-
-
-
-#: Rows below which one more worker process is not worth starting: a worker takes about a
-#: second of CPU to start (an interpreter, NumPy, Arrow, loading the compiled solver), which is
-#: what one core spends on ~15,000 tours.
-ROWS_PER_WORKER = 16_384
-
-
-def default_workers(total: int | None, done: int) -> int:
-    """Every core, but no more workers than the rows left keep busy (a small job runs here,
-    in this process)."""
-    cores = len(os.sched_getaffinity(0))
-    if total is None:
-        return cores
-    return max(1, min(cores, (total - done) // ROWS_PER_WORKER))
-
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1

@@ -13,18 +13,9 @@ import pyarrow as pa
 import pyarrow.csv as pcsv
 import pyarrow.parquet as pq
 
-from ..tour import solve_tours
 from ..tour_exact import compiled_on_disk
 from .errors import BatchError
-from .executors import (
-    DEFAULT_GRID,
-    Dask,
-    Inline,
-    Local,
-    default_workers,
-    single_threaded_children,
-    solve_payload,
-)
+from .executors import DEFAULT_GRID, Dask, Threads, default_workers, solve_payload
 from .parts import OUTPUT_FORMATS, PartStore, count_errors
 from .progress import Progress
 from .readers import Source, open_source, rechunk, suffix_format
@@ -80,14 +71,10 @@ def run(input_path: str, output: str, *, resume: bool = False, workers: int | No
         ) -> BatchSummary:
     """Solve every problem of ``input_path`` and write ``output`` (see the module docstring).
 
-    ``workers``: local processes (default: every core, but at most one per ROWS_PER_WORKER rows
-    left; 1 solves in this process).
+    ``workers``: solver threads in this process (default: every core).
     ``scheduler``: a Dask scheduler address instead. ``progress``: a bar (True), plain lines
     (False) or a bar only when ``stream`` (default stderr) is a terminal (None).
     Raises :class:`BatchError` when the job cannot run; bad rows are reported in the output.
-    Local workers are started with the ``spawn`` method (safe beside threads), so a script
-    that calls ``run`` with more than one worker needs the ``if __name__ == "__main__":``
-    guard.
     """
     t0 = time.monotonic()
     stream = sys.stderr if stream is None else stream
@@ -177,62 +164,57 @@ def _solve_all(source: Source, layout: Layout, schema: pa.Schema, store: PartSto
     if scheduler is not None:
         executor = Dask(scheduler)
     else:
-        n = workers or default_workers(source.total, m["rows"])
-        if n > 1 and not compiled_on_disk():
-            # compile once here, so that the workers load the solver instead of each
-            # compiling it (and racing to write the same cache)
+        if not compiled_on_disk():
             progress.note("compiling the solver for this machine (first run only, about "
                           "half a minute)...")
-            solve_tours([0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [2.0, 1.0], 1.0)
-        executor = Inline() if n == 1 else Local(n)
+        executor = Threads(workers or default_workers())
     window = 2 * executor.capacity
     try:
-        with single_threaded_children():
-            while True:
-                while not exhausted and len(pending) + len(ready) < window:
-                    try:
-                        t = next(raw)
-                    except StopIteration:
-                        exhausted = True
-                        break
-                    except (OSError, pa.ArrowException, UnicodeDecodeError, EOFError) as exc:
-                        raise BatchError(f"input {source.path!r}: read failed after row "
-                                         f"{next_row:,}: {exc}") from None
-                    chunk = prepare(t, layout, schema, next_index, next_row)
-                    next_index += 1
-                    next_row += t.num_rows
-                    if chunk.solve.size == 0:
-                        ready[chunk.index] = finish(chunk, solve_payload(chunk.payload))
-                    else:
-                        pending[chunk.index] = (chunk, executor.submit(chunk.index,
-                                                                       chunk.payload, grid))
-                while next_write in ready:
-                    table, bad = ready.pop(next_write)
-                    store.write_part(next_write, table)
-                    next_write += 1
-                    m["parts"] = next_write
-                    m["rows"] += table.num_rows
-                    m["errors"] += len(bad)
-                    room = _EXAMPLES - len(m["examples"])
-                    m["examples"] += [f"row {r + 1}: {e}" for r, e in bad[:max(room, 0)]]
-                    store.save()
-                    progress.update(table.num_rows, len(bad))
-                if not pending:
-                    if exhausted:
-                        break
-                    continue
-                futures = {f: i for i, (_, f) in pending.items()}
-                for f in executor.wait(list(futures)):
-                    i = futures[f]
-                    chunk, _ = pending.pop(i)
-                    try:
-                        result = f.result()
-                    except Exception as exc:
-                        raise BatchError(
-                            f"solving rows {chunk.first_row + 1:,}.. failed in a worker "
-                            f"({type(exc).__name__}: {exc}); the rows done are kept, run "
-                            "again with --resume") from None
-                    ready[i] = finish(chunk, result)
+        while True:
+            while not exhausted and len(pending) + len(ready) < window:
+                try:
+                    t = next(raw)
+                except StopIteration:
+                    exhausted = True
+                    break
+                except (OSError, pa.ArrowException, UnicodeDecodeError, EOFError) as exc:
+                    raise BatchError(f"input {source.path!r}: read failed after row "
+                                     f"{next_row:,}: {exc}") from None
+                chunk = prepare(t, layout, schema, next_index, next_row)
+                next_index += 1
+                next_row += t.num_rows
+                if chunk.solve.size == 0:
+                    ready[chunk.index] = finish(chunk, solve_payload(chunk.payload))
+                else:
+                    pending[chunk.index] = (chunk, executor.submit(chunk.index,
+                                                                   chunk.payload, grid))
+            while next_write in ready:
+                table, bad = ready.pop(next_write)
+                store.write_part(next_write, table)
+                next_write += 1
+                m["parts"] = next_write
+                m["rows"] += table.num_rows
+                m["errors"] += len(bad)
+                room = _EXAMPLES - len(m["examples"])
+                m["examples"] += [f"row {r + 1}: {e}" for r, e in bad[:max(room, 0)]]
+                store.save()
+                progress.update(table.num_rows, len(bad))
+            if not pending:
+                if exhausted:
+                    break
+                continue
+            futures = {f: i for i, (_, f) in pending.items()}
+            for f in executor.wait(list(futures)):
+                i = futures[f]
+                chunk, _ = pending.pop(i)
+                try:
+                    result = f.result()
+                except Exception as exc:
+                    raise BatchError(
+                        f"solving rows {chunk.first_row + 1:,}.. failed in a worker "
+                        f"({type(exc).__name__}: {exc}); the rows done are kept, run "
+                        "again with --resume") from None
+                ready[i] = finish(chunk, result)
         m["finished"] = True
         store.save()
     finally:
