@@ -15,7 +15,9 @@ Columns
     that is absent, or a cell that is empty, not a number, not finite, a radius <= 0,
     approach + depart < 0 or an unknown word gives that row an ``error`` naming the column and
     the value; the other rows go on. A row where no tour exists with the allowed words gets
-    ``no tour exists with words ...``.
+    ``no tour exists with words ...``. A CSV line that cannot be read (the wrong number of
+    fields, a broken quote) is that row's error; a quote left open on its line is the error of
+    that line alone, not of every line it would swallow.
 
 Output
     Every input column, then ``heading`` (alpha*, radians), ``length``, ``legs_length``,

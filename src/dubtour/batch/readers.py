@@ -67,29 +67,65 @@ def _csv_header(path: str) -> list[str]:
         return next(_csv_reader(f), [])
 
 
+class _Lines:
+    """The physical lines of a text file with their numbers, and a way to read some again."""
+
+    def __init__(self, f):
+        self.f = f
+        self.number = 0  # of the last line handed out
+        self.again: list[str] = []
+        self.taken: list[str] = []  # the lines handed out for the record being read
+
+    def __iter__(self):
+        return self
+
+    def __next__(self) -> str:
+        line = self.again.pop() if self.again else next(self.f)
+        self.number += 1
+        self.taken.append(line)
+        return line
+
+    def unread(self, lines: list[str]) -> None:
+        self.again.extend(reversed(lines))
+        self.number -= len(lines)
+
+
 def _csv_records(path: str) -> Iterator[tuple[list[str] | None, str]]:
     """(cells, note) for every non-blank data line; a line with the wrong number of fields
-    (or a broken quote) is kept as a note, that row's error, and the rest go on."""
+    (or a broken quote) is kept as a note, that row's error, and the rest go on.
+
+    A quoted field may hold line breaks, so a quote that never closes would read every later
+    line into one field: when a record that spans lines is not valid (the wrong number of
+    fields, or the end of the file inside its quote), only its first line is that row's error
+    and reading starts again on the line after it.
+    """
     with _open_text(path, "utf-8-sig") as f:
-        reader = _csv_reader(f)
+        lines = _Lines(f)
+        reader = _csv_reader(lines)
         header = next(reader, None)
         if header is None:
             return
         while True:
+            lines.taken = []
+            first = lines.number + 1
             try:
                 row = next(reader)
+                problem = None if not row or len(row) == len(header) else (
+                    f"{len(row)} fields, the header has {len(header)}")
             except StopIteration:
                 return
             except csv.Error as exc:
-                yield None, f"line {reader.line_num}: not valid CSV ({exc})"
-                continue
-            if not row:
-                continue  # a blank line
-            if len(row) != len(header):
-                yield None, (f"line {reader.line_num}: {len(row)} fields, the header has "
-                             f"{len(header)}")
-                continue
-            yield row, ""
+                row, problem = None, f"not valid CSV ({exc})"
+            if problem is not None and len(lines.taken) > 1:
+                # a record over several lines that is not valid: an unterminated quote took
+                # the lines after its own; they are rows of their own
+                lines.unread(lines.taken[1:])
+                reader = _csv_reader(lines)
+                problem = "not valid CSV (a quote that is not closed on its line)"
+            if problem is not None:
+                yield None, f"line {first}: {problem}"
+            elif row:  # not a blank line
+                yield row, ""
 
 
 def _note_tables(records: Iterator[tuple[list | None, str]], schema: pa.Schema,

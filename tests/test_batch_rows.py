@@ -1,0 +1,48 @@
+"""dubtour batch, reading and checking rows (issue 11): a broken CSV quote costs its own
+line."""
+
+from __future__ import annotations
+
+import pytest
+
+pa = pytest.importorskip("pyarrow")
+from test_batch import cli, problems, read, write_csv  # noqa: E402
+
+
+def one_error_line(result) -> str:
+    """The job's reason: exit 2, one line starting 'Error', no traceback."""
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    lines = [line for line in result.output.splitlines() if line.startswith("Error")]
+    assert len(lines) == 1, result.output
+    return lines[0]
+
+
+def test_an_unterminated_quote_is_its_rows_error_and_the_rest_go_on(tmp_path):
+    cols = problems(5, seed=29)
+    write_csv(tmp_path / "in.csv", cols)
+    lines = (tmp_path / "in.csv").read_text().splitlines()
+    lines[2] = lines[2].replace(",", ',"', 1)  # row 2: a quote that never closes
+    (tmp_path / "in.csv").write_text("\n".join(lines) + "\n")
+    result = cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv", "-j", 1)
+    assert result.exit_code == 1, result.output
+    assert "5 rows, 1 with an error" in result.output
+    out = read(tmp_path / "out.csv").to_pylist()
+    assert out[1]["error"].startswith("line 3: not valid CSV")
+    assert "quote" in out[1]["error"]
+    for i in (0, 2, 3, 4):
+        assert out[i]["error"] == "" and out[i]["id"] == cols["id"][i]
+
+
+def test_a_quoted_line_break_is_still_one_field(tmp_path):
+    cols = problems(3, seed=30)
+    cols["id"][1] = "two\nlines"
+    names = list(cols)
+    with open(tmp_path / "in.csv", "w", encoding="utf-8") as f:
+        f.write(",".join(names) + "\n")
+        for row in zip(*cols.values(), strict=True):
+            f.write(",".join(f'"{v}"' if isinstance(v, str) else repr(v) for v in row) + "\n")
+    result = cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv", "-j", 1)
+    assert result.exit_code == 0, result.output
+    assert read(tmp_path / "out.csv").column("id").to_pylist() == cols["id"]
