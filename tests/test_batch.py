@@ -179,17 +179,6 @@ def test_bad_rows_are_reported_and_counted_and_the_rest_solved(tmp_path):
         assert r["length"] is None and r["heading"] is None
 
 
-def test_missing_column_is_every_rows_error(tmp_path):
-    cols = problems(3, seed=4)
-    del cols["depart"]
-    write_csv(tmp_path / "in.csv", cols)
-    result = cli(tmp_path / "in.csv", "--out", tmp_path / "out.parquet", "--workers", 1)
-    assert result.exit_code == 1
-    assert "3 rows, 3 with an error" in result.output
-    assert pq.read_table(tmp_path / "out.parquet").column("error").to_pylist() == \
-        ["depart: missing column"] * 3
-
-
 def test_csv_lines_with_the_wrong_field_count_are_rows_with_an_error(tmp_path):
     """A short line, a long line and a broken quote each become that row's error, in place;
     blank lines are skipped; the rows around them are solved."""

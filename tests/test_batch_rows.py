@@ -1,7 +1,9 @@
-"""dubtour batch, reading and checking rows (issue 11): a broken CSV quote costs its own
-line."""
+"""dubtour batch, reading and checking rows (issue 11): a broken CSV quote costs its own line,
+and a missing or misspelt column stops the job up front."""
 
 from __future__ import annotations
+
+import os
 
 import pytest
 
@@ -46,3 +48,23 @@ def test_a_quoted_line_break_is_still_one_field(tmp_path):
     result = cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv", "-j", 1)
     assert result.exit_code == 0, result.output
     assert read(tmp_path / "out.csv").column("id").to_pylist() == cols["id"]
+
+
+@pytest.mark.parametrize("case", ["missing", "misspelt", "misspelt-heading"])
+def test_a_missing_or_misspelt_column_is_a_job_error(tmp_path, case):
+    cols = problems(3, seed=33)
+    if case == "missing":
+        del cols["depart"]
+    elif case == "misspelt":
+        cols["dpart"] = cols.pop("depart")
+    else:
+        cols["goal_headng"] = cols.pop("goal_heading")
+    write_csv(tmp_path / "in.csv", cols)
+    line = one_error_line(cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv", "-j", 1))
+    if case == "missing":
+        assert "'depart'" in line and "did you mean" not in line
+    elif case == "misspelt":
+        assert "'depart'" in line and "did you mean 'dpart'" in line
+    else:
+        assert "'goal_heading'" in line and "did you mean 'goal_headng'" in line
+    assert sorted(os.listdir(tmp_path)) == ["in.csv"]

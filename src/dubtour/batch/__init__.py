@@ -8,16 +8,17 @@ knows files, columns, units of the columns, threads and clusters; it knows no ge
 Columns
     ``start_x, start_y, start_heading, goal_x, goal_y, goal_heading, target_x, target_y, radius,
     approach, depart`` are required; ``words`` (a family such as ``ccc`` or a list such as
-    ``LSL,RSR``) is optional, and an absent column or an empty cell means ``all``. Headings are
-    in radians; ``start_heading_deg`` / ``goal_heading_deg`` instead mean degrees (converted
-    here, at the edge; giving both spellings of one heading is refused). ``approach`` (la) and
-    ``depart`` (lb) have no default: a silent 0 would hide a misspelt column. A required column
-    that is absent, or a cell that is empty, not a number, not finite, a radius <= 0,
-    approach + depart < 0 or an unknown word gives that row an ``error`` naming the column and
-    the value; the other rows go on. A row where no tour exists with the allowed words gets
-    ``no tour exists with words ...``. A CSV line that cannot be read (the wrong number of
-    fields, a broken quote) is that row's error; a quote left open on its line is the error of
-    that line alone, not of every line it would swallow.
+    ``LSL,RSR``) is optional, and an absent column or an empty cell means ``all``. Headings are in
+    radians; ``start_heading_deg`` / ``goal_heading_deg`` instead mean degrees (converted here, at
+    the edge; giving both spellings of one heading is refused). ``approach`` (la) and ``depart``
+    (lb) have no default: a silent 0 would hide a misspelt column. A required column that is absent
+    refuses the job (the column named, with a near miss among the input's columns as "did you
+    mean"), rather than giving every row the same error. A cell that is empty, not a number, not
+    finite, a radius <= 0, approach + depart < 0 or an unknown word gives that row an ``error``
+    naming the column and the value; the other rows go on. A row where no tour exists with the
+    allowed words gets ``no tour exists with words ...``. A CSV line that cannot be read (the wrong
+    number of fields, a broken quote) is that row's error; a quote left open on its line is the
+    error of that line alone, not of every line it would swallow.
 
 Output
     Every input column, then ``heading`` (alpha*, radians), ``length``, ``legs_length``,

@@ -7,6 +7,7 @@ output table (:func:`finish`).
 
 from __future__ import annotations
 
+import difflib
 import math
 from collections import defaultdict
 from dataclasses import dataclass
@@ -24,12 +25,25 @@ from .errors import BatchError
 from .readers import Source
 
 
+def _missing_text(field: str, unused: list[str]) -> str:
+    """'field' (did you mean 'x'?) for a required column that is not in the input."""
+    wanted = [field, field + "_deg"] if field in HEADING_COLUMNS else [field]
+    lower = {n.lower(): n for n in unused}
+    for w in wanted:
+        close = difflib.get_close_matches(w, list(lower), n=1, cutoff=0.75)
+        if close:
+            return f"{field!r} (did you mean {lower[close[0]]!r}?)"
+    return f"{field!r}" + (f" (or {field + '_deg'!r} in degrees)" if field in HEADING_COLUMNS
+                           else "")
+
+
+
 @dataclass(frozen=True)
 class Layout:
     names: tuple[str, ...]
     """Input columns written to the output (the reader's note column left out)."""
-    sources: dict[str, tuple[str | None, float]]
-    """Problem field -> (input column or None when absent, factor to radians or 1)."""
+    sources: dict[str, tuple[str, float]]
+    """Problem field -> (input column, factor to radians or 1)."""
     words: str | None
     text: bool
     """Raw problem columns are text to be parsed (CSV, JSON Lines)."""
@@ -45,20 +59,30 @@ class Layout:
         if clash:
             raise BatchError(f"input {source.path!r}: column {clash[0]!r} has the name of an "
                              "output column; rename it")
-        sources: dict[str, tuple[str | None, float]] = {}
+        sources: dict[str, tuple[str, float]] = {}
+        missing = []
         for f in PROBLEM_COLUMNS:
             if f in HEADING_COLUMNS and f + "_deg" in names:
                 if f in names:
                     raise BatchError(f"input {source.path!r}: both {f!r} (radians) and "
                                      f"{f + '_deg'!r} (degrees) are given; keep one")
                 sources[f] = (f + "_deg", math.pi / 180)
+            elif f in names:
+                sources[f] = (f, 1.0)
             else:
-                sources[f] = (f if f in names else None, 1.0)
+                missing.append(f)
+        if missing:
+            # a misspelt column would otherwise be an error on every row: refuse the job
+            used = {c for c, _ in sources.values()} | {WORDS_COLUMN}
+            unused = [n for n in names if n not in used]
+            listed = ", ".join(_missing_text(f, unused) for f in missing)
+            raise BatchError(f"input {source.path!r}: no column {listed}; the required "
+                             f"columns are {', '.join(PROBLEM_COLUMNS)}")
         words = WORDS_COLUMN if WORDS_COLUMN in names else None
         return cls(names, sources, words, source.kind != "parquet")
 
     def output_schema(self, source: Source) -> pa.Schema:
-        problem = {c for c, _ in self.sources.values() if c is not None}
+        problem = {c for c, _ in self.sources.values()}
         fields = []
         for n in self.names:
             if self.text and n in problem:
@@ -119,12 +143,6 @@ def prepare(raw: pa.Table, layout: Layout, schema: pa.Schema, index: int,
     written = {n_: raw.column(n_) for n_ in layout.names}
     values: dict[str, np.ndarray] = {}
     for f, (col, factor) in layout.sources.items():
-        if col is None:
-            values[f] = np.full(n, np.nan)
-            label = f"{f} (or {f}_deg)" if f in HEADING_COLUMNS else f
-            for i in range(n):
-                problems[i].append(f"{label}: missing column")
-            continue
         v, missing, bad = _numbers(raw.column(col))
         unknown = missing.copy()
         unknown[list(bad)] = True
