@@ -1,5 +1,6 @@
 """dubtour batch, reading and checking rows (issue 11): a broken CSV quote costs its own line,
-and a missing or misspelt column stops the job up front."""
+a missing or misspelt column stops the job up front, and headings that cannot be right are
+refused by row or warned about."""
 
 from __future__ import annotations
 
@@ -68,3 +69,37 @@ def test_a_missing_or_misspelt_column_is_a_job_error(tmp_path, case):
     else:
         assert "'goal_heading'" in line and "did you mean 'goal_headng'" in line
     assert sorted(os.listdir(tmp_path)) == ["in.csv"]
+
+
+def test_a_radians_column_that_looks_like_degrees_is_warned_about_once(tmp_path):
+    cols = problems(6, seed=35)
+    cols["goal_heading"] = [0.0, 90.0, 180.0, 270.0, 45.0, 1.0]
+    write_csv(tmp_path / "in.csv", cols)
+    result = cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv", "-j", 1, "--chunk-size", 2)
+    assert result.exit_code in (0, 1), result.output
+    warnings = [line for line in result.output.splitlines() if "goal_heading_deg" in line]
+    assert len(warnings) == 1, result.output
+    assert "radians" in warnings[0] and "holds 90 " in warnings[0]  # the first seen
+    assert "start_heading_deg" not in result.output
+
+
+def test_degrees_in_a_deg_column_and_small_radians_are_not_warned_about(tmp_path):
+    write_csv(tmp_path / "in.csv", problems(6, seed=36, degrees=True))
+    result = cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv", "-j", 1)
+    assert result.exit_code in (0, 1) and "name the column" not in result.output
+
+
+def test_a_heading_beyond_the_bound_is_its_rows_error(tmp_path):
+    cols = problems(4, seed=37, degrees=True)
+    cols["goal_heading"][1] = 1e10
+    cols["goal_heading"][2] = -2e5
+    cols["start_heading_deg"][3] = 1e9
+    write_csv(tmp_path / "in.csv", cols)
+    result = cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv", "-j", 1)
+    assert result.exit_code == 1, result.output
+    errors = read(tmp_path / "out.csv").column("error").to_pylist()
+    assert errors[0] == ""
+    assert errors[1].startswith("goal_heading: |heading| must be at most 100000 rad")
+    assert errors[2].startswith("goal_heading: |heading| must be at most 100000 rad")
+    assert errors[3].startswith("start_heading_deg: |heading| must be at most")
+    assert "deg" in errors[3]

@@ -14,11 +14,13 @@ Columns
     (lb) have no default: a silent 0 would hide a misspelt column. A required column that is absent
     refuses the job (the column named, with a near miss among the input's columns as "did you
     mean"), rather than giving every row the same error. A cell that is empty, not a number, not
-    finite, a radius <= 0, approach + depart < 0 or an unknown word gives that row an ``error``
-    naming the column and the value; the other rows go on. A row where no tour exists with the
-    allowed words gets ``no tour exists with words ...``. A CSV line that cannot be read (the wrong
-    number of fields, a broken quote) is that row's error; a quote left open on its line is the
-    error of that line alone, not of every line it would swallow.
+    finite, a heading beyond ``rows.MAX_HEADING`` (1e5 rad), a radius <= 0, approach + depart < 0 or
+    an unknown word gives that row an ``error`` naming the column and the value; the other rows go
+    on. A row where no tour exists with the allowed words gets ``no tour exists with words ...``. A
+    radians column holding more than a full turn (|h| > 2 pi) is warned about once: such values are
+    most likely degrees, to be named ``*_deg``. A CSV line that cannot be read (the wrong number of
+    fields, a broken quote) is that row's error; a quote left open on its line is the error of that
+    line alone, not of every line it would swallow.
 
 Output
     Every input column, then ``heading`` (alpha*, radians), ``length``, ``legs_length``,

@@ -160,6 +160,7 @@ def _solve_all(source: Source, layout: Layout, schema: pa.Schema, store: PartSto
     next_index, next_row, next_write = m["parts"], m["rows"], m["parts"]
     pending: dict[int, tuple[Chunk, object]] = {}
     ready: dict[int, tuple[pa.Table, list]] = {}
+    warned: set[str] = set()
     exhausted = False
     if scheduler is not None:
         executor = Dask(scheduler)
@@ -181,6 +182,12 @@ def _solve_all(source: Source, layout: Layout, schema: pa.Schema, store: PartSto
                     raise BatchError(f"input {source.path!r}: read failed after row "
                                      f"{next_row:,}: {exc}") from None
                 chunk = prepare(t, layout, schema, next_index, next_row)
+                for col, value in chunk.degrees_like.items():
+                    if col not in warned:
+                        warned.add(col)
+                        progress.note(f"{col} is read in radians, but it holds {value:g} "
+                                      f"(more than a full turn): if its headings are degrees, "
+                                      f"name the column {col}_deg")
                 next_index += 1
                 next_row += t.num_rows
                 if chunk.solve.size == 0:

@@ -24,6 +24,26 @@ from .columns import NOTE as _NOTE
 from .errors import BatchError
 from .readers import Source
 
+# The bound past which a heading is refused. validate.py is gaining the same constant
+# (MAX_HEADING = 1e5) for the API, the CLI and mission files; this is a local copy until the
+# two are folded into one, with the same wording.
+MAX_HEADING = 1e5
+"""Largest |heading| in radians: past it, reducing modulo 2 pi in double precision loses
+the heading (at 1e10 rad the spacing of doubles is about 2e-6 rad)."""
+DEGREES_LIKE = 2 * math.pi + 1e-9
+"""A radians heading beyond this (and within MAX_HEADING) is more than a full turn: a sign
+that the column holds degrees."""
+
+
+def heading_error(column: str, value: float, factor: float) -> str:
+    """The error text for a heading beyond MAX_HEADING, in the column's own unit."""
+    if factor == 1.0:
+        return (f"{column}: |heading| must be at most {MAX_HEADING:g} rad (about "
+                f"{math.degrees(MAX_HEADING):,.0f} deg), got {value!r} rad; reduce it modulo "
+                "2 pi")
+    return (f"{column}: |heading| must be at most {math.degrees(MAX_HEADING):,.0f} deg "
+            f"({MAX_HEADING:g} rad), got {value!r} deg; reduce it modulo 360")
+
 
 def _missing_text(field: str, unused: list[str]) -> str:
     """'field' (did you mean 'x'?) for a required column that is not in the input."""
@@ -129,6 +149,8 @@ class Chunk:
     """Indices of the rows to solve."""
     words_text: list[str]
     payload: dict
+    degrees_like: dict[str, float]
+    """Radians heading column -> the largest |value| in the chunk beyond a full turn."""
 
 
 def prepare(raw: pa.Table, layout: Layout, schema: pa.Schema, index: int,
@@ -142,6 +164,7 @@ def prepare(raw: pa.Table, layout: Layout, schema: pa.Schema, index: int,
         notes = {i: v for i, v in enumerate(raw.column(_NOTE).to_pylist()) if v}
     written = {n_: raw.column(n_) for n_ in layout.names}
     values: dict[str, np.ndarray] = {}
+    degrees_like: dict[str, float] = {}
     for f, (col, factor) in layout.sources.items():
         v, missing, bad = _numbers(raw.column(col))
         unknown = missing.copy()
@@ -155,6 +178,14 @@ def prepare(raw: pa.Table, layout: Layout, schema: pa.Schema, index: int,
         for i in np.flatnonzero(~unknown & ~np.isfinite(v)):
             problems[i].append(f"{col}: not finite: {float(v[i])!r}")
         values[f] = v * factor
+        if f in HEADING_COLUMNS:
+            with np.errstate(invalid="ignore"):
+                size = np.abs(values[f])
+            for i in np.flatnonzero(size > MAX_HEADING):
+                problems[i].append(heading_error(col, float(v[i]), factor))
+            turns = size[(size > DEGREES_LIKE) & (size <= MAX_HEADING)]
+            if factor == 1.0 and turns.size:
+                degrees_like[col] = float(turns.max())
     r = values["radius"]
     for i in np.flatnonzero(np.isfinite(r) & (r <= 0)):
         problems[i].append(f"{layout.sources['radius'][0]}: must be positive, got {float(r[i])!r}")
@@ -215,7 +246,7 @@ def prepare(raw: pa.Table, layout: Layout, schema: pa.Schema, index: int,
     }
     out = pa.table([written[c] for c in layout.names],
                    schema=pa.schema([schema.field(c) for c in layout.names]))
-    return Chunk(index, first_row, out, errors, solve, texts, payload)
+    return Chunk(index, first_row, out, errors, solve, texts, payload, degrees_like)
 
 
 
