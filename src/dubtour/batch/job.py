@@ -145,7 +145,7 @@ def run(input_path: str, output: str, *, resume: bool = False, workers: int | No
     if not m["finished"]:
         _solve_all(source, layout, schema, store, chunk_size or DEFAULT_CHUNK_SIZE, workers,
                    scheduler, grid, Progress(source.total, resumed, stream, progress,
-                                              progress_interval))
+                                             progress_interval, errors=m["errors"]))
     store.assemble(m["parts"])
     return BatchSummary(output, m["rows"], m["errors"], list(m["examples"]), resumed,
                         time.monotonic() - t0)

@@ -9,8 +9,10 @@ class Progress:
     """tqdm on a terminal; otherwise a plain line at most every ``interval`` seconds."""
 
     def __init__(self, total: int | None, initial: int, stream, bar: bool | None,
-                 interval: float = 5.0):
-        self.total, self.initial, self.n, self.errors = total, initial, initial, 0
+                 interval: float = 5.0, errors: int = 0):
+        # initial, errors: the rows and errors an earlier run had done (so the counts shown
+        # are the summary's)
+        self.total, self.initial, self.n, self.errors = total, initial, initial, errors
         self.stream, self.interval = stream, interval
         self.t0 = self.last = time.monotonic()
         self.bar = None
@@ -24,6 +26,8 @@ class Progress:
             else:
                 self.bar = tqdm(total=total, initial=initial, unit=" rows", file=stream,
                                 dynamic_ncols=True, smoothing=0.1, desc="dubtour batch")
+                if errors:
+                    self.bar.set_postfix(errors=errors, refresh=False)
 
     def update(self, rows: int, errors: int) -> None:
         self.n += rows
