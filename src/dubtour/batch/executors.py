@@ -80,20 +80,46 @@ class Threads:
         self.pool.shutdown(wait=True, cancel_futures=True)
 
 
+CONNECT_TIMEOUT = 5.0
+"""Seconds to wait for a Dask scheduler (or Dask's own connect timeout, if shorter)."""
+_PROTOCOLS = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
+
+
+def check_address(address: str) -> None:
+    """Refuse what is not a Dask scheduler address (``tcp://host:port``), before connecting."""
+    example = "expected protocol://host:port, e.g. tcp://127.0.0.1:8786"
+    scheme, sep, rest = address.partition("://")
+    if not sep:
+        scheme, rest = "tcp", address
+    if scheme not in _PROTOCOLS:
+        raise BatchError(f"scheduler {address!r}: unknown protocol {scheme!r} "
+                         f"({', '.join(_PROTOCOLS)}); {example}")
+    if scheme == "inproc":
+        return
+    host, sep, port = rest.rpartition(":")
+    if not sep or not host or any(c.isspace() or c in "/?#@" for c in host) or \
+            not port.isdigit() or not 0 < int(port) < 65536:
+        raise BatchError(f"scheduler {address!r}: not a Dask scheduler address; {example}")
+
+
 class Dask:
     def __init__(self, address: str):
+        check_address(address)
         try:
+            import dask
             import distributed
         except ImportError:
             raise BatchError("--scheduler needs dask.distributed: pip install "
                              "'dubtour[batch]'") from None
         self.distributed = distributed
+        timeout = min(CONNECT_TIMEOUT, dask.utils.parse_timedelta(
+            dask.config.get("distributed.comm.timeouts.connect"), default="seconds"))
         try:
-            # The connect timeout is Dask's own setting, distributed.comm.timeouts.connect.
-            self.client = distributed.Client(address, set_as_default=False)
-        except (OSError, ValueError, TypeError) as exc:
-            raise BatchError(f"cannot connect to the Dask scheduler at {address!r}: "
-                             f"{exc}") from None
+            self.client = distributed.Client(address, set_as_default=False, timeout=timeout)
+        except Exception as exc:  # noqa: BLE001 - refused, unknown host, timed out, ...
+            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise BatchError(f"cannot connect to the Dask scheduler at {address!r} within "
+                             f"{timeout:g} s: {reason}") from None
         self.capacity = max(1, sum(self.client.nthreads().values()))
 
     def submit(self, index, payload, grid):

@@ -118,6 +118,8 @@ def run(input_path: str, output: str, *, resume: bool = False, workers: int | No
             raise BatchError(f"{store.parts!r} holds an interrupted run; give --resume to "
                              "finish it, or remove the folder to start over")
         manifest = store.load()
+    # Connect before any folder is made: a scheduler that cannot be reached leaves nothing.
+    dask = Dask(scheduler) if scheduler is not None else None
     if manifest is not None:
         for key in ("input_size", "input_mtime_ns"):
             if manifest.get(key) != fp[key]:
@@ -144,7 +146,7 @@ def run(input_path: str, output: str, *, resume: bool = False, workers: int | No
     resumed = m["rows"]
     if not m["finished"]:
         _solve_all(source, layout, schema, store, chunk_size or DEFAULT_CHUNK_SIZE, workers,
-                   scheduler, grid, Progress(source.total, resumed, stream, progress,
+                   dask, grid, Progress(source.total, resumed, stream, progress,
                                              progress_interval, errors=m["errors"]))
     store.assemble(m["parts"])
     return BatchSummary(output, m["rows"], m["errors"], list(m["examples"]), resumed,
@@ -153,7 +155,7 @@ def run(input_path: str, output: str, *, resume: bool = False, workers: int | No
 
 
 def _solve_all(source: Source, layout: Layout, schema: pa.Schema, store: PartStore,
-               chunk_size: int, workers: int | None, scheduler: str | None, grid: int,
+               chunk_size: int, workers: int | None, dask: Dask | None, grid: int,
                progress: Progress) -> None:
     m = store.manifest
     raw = rechunk(source.tables(chunk_size), chunk_size, skip=m["rows"])
@@ -162,8 +164,8 @@ def _solve_all(source: Source, layout: Layout, schema: pa.Schema, store: PartSto
     ready: dict[int, tuple[pa.Table, list]] = {}
     warned: set[str] = set()
     exhausted = False
-    if scheduler is not None:
-        executor = Dask(scheduler)
+    if dask is not None:
+        executor = dask
     else:
         if not compiled_on_disk():
             progress.note("compiling the solver for this machine (first run only, about "
