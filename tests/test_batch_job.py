@@ -1,19 +1,26 @@
-"""dubtour batch, the job (issue 11): the counts shown after --resume are the summary's, and a
-scheduler that is not one or does not answer is refused fast, leaving nothing behind."""
+"""dubtour batch, the job (issue 11): the parts are verified before they are trusted, one run at
+a time holds an output, nothing hidden is left behind, a scheduler that is not one or does not
+answer is refused fast, and the counts shown after --resume are the summary's."""
 
 from __future__ import annotations
 
 import io
+import json
 import os
+import subprocess
+import sys
+import textwrap
+import threading
 import time
 
 import pytest
 
 pa = pytest.importorskip("pyarrow")
-from test_batch import cli, problems, write_csv  # noqa: E402
+import pyarrow.parquet as pq  # noqa: E402
+from test_batch import cli, problems, read, write_csv, write_parquet  # noqa: E402
 
 from dubtour import batch  # noqa: E402
-from dubtour.batch import parts  # noqa: E402
+from dubtour.batch import executors, parts  # noqa: E402
 
 
 def one_error_line(result) -> str:
@@ -28,6 +35,168 @@ def one_error_line(result) -> str:
 
 def quiet(**kw):
     return dict(progress=False, stream=open(os.devnull, "w"), **kw)  # noqa: SIM115
+
+
+def reference(tmp_path, src, suffix, chunk=4):
+    ref = tmp_path / f"ref{suffix}"
+    batch.run(src, ref, workers=1, chunk_size=chunk, **quiet())
+    return ref
+
+
+def stop_before_the_join(monkeypatch, src, out, chunk=4):
+    """Run a job to its last part and stop it before the final join (as a kill would)."""
+
+    def killed(self, *a, **k):
+        raise KeyboardInterrupt
+
+    with monkeypatch.context() as m:
+        m.setattr(parts.PartStore, "assemble", killed)
+        with pytest.raises(KeyboardInterrupt):
+            batch.run(src, out, workers=1, chunk_size=chunk, **quiet())
+    assert not os.path.exists(out) and os.path.isdir(f"{out}.parts")
+
+
+def test_the_manifest_records_each_parts_rows_and_sha256(tmp_path, monkeypatch):
+    import hashlib
+
+    write_csv(tmp_path / "in.csv", problems(10, seed=22))
+    stop_before_the_join(monkeypatch, tmp_path / "in.csv", tmp_path / "out.csv")
+    folder = tmp_path / "out.csv.parts"
+    manifest = json.loads((folder / batch.MANIFEST).read_text())
+    records = manifest["part_records"]
+    assert [(r["first_row"], r["rows"]) for r in records] == [(0, 4), (4, 4), (8, 2)]
+    for i, r in enumerate(records):
+        data = (folder / f"part-{i:08d}.csv").read_bytes()
+        assert r["sha256"] == hashlib.sha256(data).hexdigest() and r["bytes"] == len(data)
+    assert (manifest["parts"], manifest["rows"]) == (3, 10)
+    assert manifest["input_sha256"] == hashlib.sha256(
+        (tmp_path / "in.csv").read_bytes()).hexdigest()
+
+
+@pytest.mark.parametrize("damage", ["truncated", "lines-removed", "empty-folder",
+                                    "parquet-damaged", "parquet-truncated", "missing"])
+def test_resume_recomputes_the_parts_that_do_not_match(tmp_path, monkeypatch, damage):
+    suffix = ".parquet" if damage.startswith("parquet") else ".csv"
+    write_parquet(tmp_path / "in.parquet", problems(20, seed=22, words=["all", "csc"]))
+    ref = reference(tmp_path, tmp_path / "in.parquet", suffix)
+    out = tmp_path / f"out{suffix}"
+    stop_before_the_join(monkeypatch, tmp_path / "in.parquet", out)
+    part = tmp_path / f"out{suffix}.parts" / f"part-00000002{suffix}"
+    data = part.read_bytes()
+    if damage in ("truncated", "parquet-truncated"):
+        part.write_bytes(data[: len(data) // 2])
+    elif damage == "lines-removed":
+        lines = data.splitlines(keepends=True)
+        part.write_bytes(b"".join(lines[:2] + lines[4:]))
+    elif damage == "empty-folder":
+        part.unlink()
+        part.mkdir()
+    elif damage == "parquet-damaged":
+        middle = len(data) // 2
+        part.write_bytes(data[:middle] + bytes(64) + data[middle + 64:])
+    else:
+        part.unlink()
+    result = cli(tmp_path / "in.parquet", "--out", out, "-j", 1, "--chunk-size", 4, "--resume")
+    assert result.exit_code in (0, 1), result.output
+    assert "recomputing" in result.output and "part 2" in result.output
+    assert "20 rows" in result.output
+    if suffix == ".csv":
+        assert out.read_bytes() == ref.read_bytes()
+    else:
+        assert pq.read_table(out).equals(pq.read_table(ref))
+    assert not (tmp_path / f"out{suffix}.parts").exists()
+
+
+def test_a_second_run_on_the_same_output_is_refused_while_the_first_holds_it(tmp_path,
+                                                                              monkeypatch):
+    write_csv(tmp_path / "in.csv", problems(12, seed=23))
+    ref = reference(tmp_path, tmp_path / "in.csv", ".csv")
+    started, release = threading.Event(), threading.Event()
+    real = executors.solve_payload
+
+    def held(payload, grid):
+        started.set()
+        release.wait(20)
+        return real(payload, grid)
+
+    monkeypatch.setattr(executors, "solve_payload", held)
+    first: dict = {}
+
+    def run_first():
+        try:
+            first["summary"] = batch.run(tmp_path / "in.csv", tmp_path / "out.csv", workers=1,
+                                         chunk_size=4, **quiet())
+        except BaseException as exc:  # noqa: BLE001 - reported below
+            first["error"] = exc
+
+    thread = threading.Thread(target=run_first)
+    thread.start()
+    try:
+        assert started.wait(60)
+        for extra in ([], ["--resume"]):
+            line = one_error_line(cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv",
+                                      "-j", 1, "--chunk-size", 4, *extra))
+            assert "another dubtour batch" in line and ".lock" in line
+    finally:
+        release.set()
+        thread.join(60)
+    assert "error" not in first, first
+    assert (tmp_path / "out.csv").read_bytes() == ref.read_bytes()
+    assert sorted(os.listdir(tmp_path)) == ["in.csv", "out.csv", "ref.csv"]
+
+
+def test_a_kill_during_the_join_leaves_no_hidden_file(tmp_path):
+    write_csv(tmp_path / "in.csv", problems(8, seed=24))
+    script = textwrap.dedent("""
+        import os, signal, sys
+        from dubtour import batch
+        real = os.replace
+        def replace(src, dst, *a, **k):
+            if os.path.abspath(dst) == os.path.abspath(sys.argv[2]):
+                os.kill(os.getpid(), signal.SIGKILL)  # the join is written, not yet renamed
+            return real(src, dst, *a, **k)
+        os.replace = replace
+        batch.run(sys.argv[1], sys.argv[2], workers=1, chunk_size=4, progress=False)
+    """)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    killed = subprocess.run([sys.executable, "-c", script, str(tmp_path / "in.csv"),
+                             str(tmp_path / "out.csv")], env=env, capture_output=True,
+                            timeout=300)
+    assert killed.returncode == -9, killed.stderr.decode()
+    done = cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv", "-j", 1, "--resume")
+    assert done.exit_code == 0, done.output
+    assert sorted(os.listdir(tmp_path)) == ["in.csv", "out.csv"]
+    assert read(tmp_path / "out.csv").num_rows == 8
+
+
+def test_an_input_edited_in_place_with_its_time_restored_is_detected(tmp_path, monkeypatch):
+    write_csv(tmp_path / "in.csv", problems(8, seed=28))
+    stop_before_the_join(monkeypatch, tmp_path / "in.csv", tmp_path / "out.csv")
+    st = os.stat(tmp_path / "in.csv")
+    text = (tmp_path / "in.csv").read_text()
+    lines = text.splitlines()
+    cells = lines[1].split(",")
+    cells[1] = cells[1][:-1] + ("1" if cells[1][-1] != "1" else "2")  # same size
+    lines[1] = ",".join(cells)
+    (tmp_path / "in.csv").write_text("\n".join(lines) + "\n")
+    os.utime(tmp_path / "in.csv", ns=(st.st_atime_ns, st.st_mtime_ns))
+    assert os.stat(tmp_path / "in.csv").st_size == st.st_size
+    line = one_error_line(cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv", "-j", 1,
+                              "--resume"))
+    assert "changed since the interrupted run" in line
+
+
+@pytest.mark.parametrize("address", ["not a url", "tcp://127.0.0.1:9", "tcp://host:notaport",
+                                     "http://127.0.0.1:8786"])
+def test_a_bad_or_unreachable_scheduler_fails_fast_and_leaves_nothing(tmp_path, address):
+    pytest.importorskip("distributed")
+    write_csv(tmp_path / "in.csv", problems(2, seed=32))
+    t0 = time.monotonic()
+    line = one_error_line(cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv",
+                              "--scheduler", address))
+    assert time.monotonic() - t0 < 20
+    assert "scheduler" in line and repr(address) in line
+    assert sorted(os.listdir(tmp_path)) == ["in.csv"]
 
 
 def test_progress_after_resume_counts_the_errors_of_the_summary(tmp_path, monkeypatch):
@@ -53,16 +222,3 @@ def test_progress_after_resume_counts_the_errors_of_the_summary(tmp_path, monkey
                         resume=True, progress=False, stream=stream)
     assert summary.errors == 2
     assert stream.getvalue().strip().splitlines()[-1].endswith("2 errors")
-
-
-@pytest.mark.parametrize("address", ["not a url", "tcp://127.0.0.1:9", "tcp://host:notaport",
-                                     "http://127.0.0.1:8786"])
-def test_a_bad_or_unreachable_scheduler_fails_fast_and_leaves_nothing(tmp_path, address):
-    pytest.importorskip("distributed")
-    write_csv(tmp_path / "in.csv", problems(2, seed=32))
-    t0 = time.monotonic()
-    line = one_error_line(cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv",
-                              "--scheduler", address))
-    assert time.monotonic() - t0 < 20
-    assert "scheduler" in line and repr(address) in line
-    assert sorted(os.listdir(tmp_path)) == ["in.csv"]

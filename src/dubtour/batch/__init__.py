@@ -33,20 +33,28 @@ Output
 Crash safety and ``--resume``
     While the job runs, results go to a folder beside the output, ``OUTPUT.parts/``::
 
-        OUTPUT.parts/_manifest.json        progress: parts and rows done, error count, the input's
-                                           size and mtime, grid; replaced atomically
+        OUTPUT.parts/.lock                 held (flock) by the run that owns the folder
+        OUTPUT.parts/_manifest.json        the input's size and sha256, grid, output columns,
+                                           and a record per part: first row, rows, errors,
+                                           bytes, sha256; replaced atomically
         OUTPUT.parts/part-00000000.parquet rows 0 .. k-1, then the next chunk, ... (or .csv,
         OUTPUT.parts/part-00000001.parquet each with its header)
 
     Each part is written to a dot-file, flushed to disk and renamed, so every ``part-*`` file is
     complete and readable (``pyarrow.dataset.dataset("OUTPUT.parts")`` reads them all, in input
-    order); parts are written strictly in input order, then the manifest is replaced. When the
-    last part is in, the parts are joined into OUTPUT (written to a temporary file and renamed)
+    order); parts are written in input order, each followed by the manifest. When the last part
+    is in, the parts are joined into a dot-file in the folder, which is renamed onto OUTPUT,
     and the folder is removed. A run killed at any moment therefore leaves either the complete
-    OUTPUT or a folder of complete parts. ``--resume`` reads the manifest, deletes any part past
-    the manifest's count (written just before the kill) and any temporary file, skips the rows
-    already done, and carries on with the next part number; so no row is lost and none written
-    twice. It refuses if the input's size or modification time changed or the grid differs.
+    OUTPUT or a folder of complete parts, and nothing else. ``--resume`` reads the manifest,
+    removes temporary files and any part past the manifest's count (written just before the
+    kill), checks every part's size and sha256 against its record and recomputes the rows of
+    any that do not match (truncated, edited, replaced, missing), skips the rows done, and
+    carries on with the next part number; so no row is lost and none written twice. It
+    refuses if the input's content (its sha256, read once at the start) changed or the grid
+    differs.
+
+    One run at a time: the lock is taken before anything in the folder is touched, so a second
+    run on the same output (with or without ``--resume``) is refused while the first holds it.
 
 Parallelism
     Chunks are checked in this process and solved in threads of it (``workers``, all cores by
@@ -59,10 +67,11 @@ Parallelism
 The package, one module a room
     ``readers`` (CSV, JSON Lines and Parquet in, as tables of raw rows), ``rows`` (which column
     feeds which field; every row checked, per-row errors; answers back into a table),
-    ``executors`` (where a chunk is solved), ``parts`` (the parts folder, its manifest, the
-    final join), ``progress`` (the bar or plain lines) and ``job`` (:func:`run`: options, the
-    output, the chunk loop, the summary). ``columns`` and ``errors`` hold the names and the one
-    error they share. Everything documented here is importable from ``dubtour.batch``.
+    ``executors`` (where a chunk is solved), ``parts`` (the parts folder, its lock and
+    manifest, the final join), ``progress`` (the bar or plain lines) and ``job`` (:func:`run`:
+    options, the output, the chunk loop, the summary). ``columns`` and ``errors`` hold the
+    names and the one error they share. Everything documented here is importable from
+    ``dubtour.batch``.
 """
 
 from __future__ import annotations

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
 import shutil
 import sys
@@ -16,16 +17,15 @@ import pyarrow.parquet as pq
 from ..tour_exact import compiled_on_disk
 from .errors import BatchError
 from .executors import DEFAULT_GRID, Dask, Threads, default_workers, solve_payload
-from .parts import OUTPUT_FORMATS, PartStore, count_errors
+from .parts import FORMAT, OUTPUT_FORMATS, PartStore, count_errors
 from .progress import Progress
-from .readers import Source, open_source, rechunk, suffix_format
+from .readers import RowCursor, Source, open_source, suffix_format
 from .rows import Chunk, Layout, finish, prepare
 
 DEFAULT_CHUNK_SIZE = 2048
 """Rows a chunk. A chunk costs a few hundred bytes a row wherever it is held; each is written
 and synced as a part of its own, which costs ~3 ms, so chunks much smaller than this spend a
 noticeable share of the run on that (256: 13,500 tours/s against 17,500 for 10^5 problems)."""
-_EXAMPLES = 5
 
 
 @dataclass
@@ -49,10 +49,15 @@ class BatchSummary:
 
 
 
-def _fingerprint(path: str) -> dict:
-    st = os.stat(path)
-    return {"input": os.path.abspath(path), "input_size": st.st_size,
-            "input_mtime_ns": st.st_mtime_ns}
+def _identity(path: str) -> dict:
+    """What an interrupted run must find again: the input's size and sha256 (read in blocks:
+    an edit that keeps the size and the modification time is seen too)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        while block := f.read(1 << 20):
+            h.update(block)
+    return {"input": os.path.abspath(path), "input_size": os.path.getsize(path),
+            "input_sha256": h.hexdigest()}
 
 
 def _check_options(workers, chunk_size, scheduler, grid) -> None:
@@ -63,6 +68,10 @@ def _check_options(workers, chunk_size, scheduler, grid) -> None:
     if workers is not None and scheduler is not None:
         raise BatchError("workers: a Dask cluster (scheduler) brings its own workers; give "
                          "one or the other")
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
 
 
 def run(input_path: str, output: str, *, resume: bool = False, workers: int | None = None,
@@ -93,140 +102,177 @@ def run(input_path: str, output: str, *, resume: bool = False, workers: int | No
             raise BatchError(f"output {output!r}: column {nested[0]!r} is nested and cannot be "
                              "written to CSV; write Parquet")
     store = PartStore(output, kind, schema)
-    fp = _fingerprint(input_path)
+    try:
+        if os.path.lexists(output):
+            return _complete(source, layout, store, resume, stream, t0)
+        return _job(source, layout, store, resume, workers, chunk_size, scheduler, grid,
+                    progress, stream, progress_interval, t0)
+    finally:
+        store.discard_if_empty()
 
-    manifest = None
-    if os.path.exists(output):
-        if not resume:
-            raise BatchError(f"output {output!r} exists; remove it, choose another name, or "
-                             "give --resume")
-        manifest = store.load() if os.path.isdir(store.parts) else None
-        if manifest is not None and not manifest.get("finished"):
+
+def _complete(source: Source, layout: Layout, store: PartStore, resume: bool, stream,
+              t0: float) -> BatchSummary:
+    """The output exists: with ``resume``, report it complete if it is this job's output."""
+    output = store.output
+    if not resume:
+        raise BatchError(f"output {output!r} exists; remove it, choose another name, or "
+                         "give --resume")
+    finished = None
+    if os.path.isdir(store.parts):
+        store.lock()
+        finished = store.load()
+        if finished is None or not finished.get("finished"):
             raise BatchError(f"output {output!r} exists beside an unfinished {store.parts!r}; "
                              "remove one of them")
-        if manifest is not None:
-            shutil.rmtree(store.parts)  # killed after the output was in place
-        errors = count_errors(output, kind)
-        rows = pq.ParquetFile(output).metadata.num_rows if kind == "parquet" else None
-        if rows is None:
-            rows = pcsv.read_csv(output, convert_options=pcsv.ConvertOptions(
-                include_columns=["error"], column_types={"error": pa.string()})).num_rows
-        print(f"dubtour batch: {output} is already complete", file=stream)
-        return BatchSummary(output, rows, errors, [], rows, time.monotonic() - t0)
+    rows = pq.ParquetFile(output).metadata.num_rows if store.kind == "parquet" else \
+        pcsv.read_csv(output, convert_options=pcsv.ConvertOptions(
+            include_columns=["error"], column_types={"error": pa.string()})).num_rows
+    if finished is not None:
+        shutil.rmtree(store.parts)  # killed after the output was in place
+    errors = count_errors(output, store.kind)
+    print(f"dubtour batch: {output} is already complete", file=stream)
+    return BatchSummary(output, rows, errors, [], rows, time.monotonic() - t0)
+
+
+def _job(source: Source, layout: Layout, store: PartStore, resume: bool, workers, chunk_size,
+         scheduler, grid, progress, stream, progress_interval, t0) -> BatchSummary:
+    identity = _identity(source.path)
+    manifest = None
     if os.path.isdir(store.parts):
+        store.lock()  # refused while another run holds the output
         if not resume:
             raise BatchError(f"{store.parts!r} holds an interrupted run; give --resume to "
                              "finish it, or remove the folder to start over")
         manifest = store.load()
-    # Connect before any folder is made: a scheduler that cannot be reached leaves nothing.
-    dask = Dask(scheduler) if scheduler is not None else None
     if manifest is not None:
-        for key in ("input_size", "input_mtime_ns"):
-            if manifest.get(key) != fp[key]:
-                raise BatchError(f"input {input_path!r} changed since the interrupted run "
-                                 f"({key.removeprefix('input_')}); remove {store.parts!r} to "
-                                 "start over")
-        if manifest.get("output_format") != kind:  # pragma: no cover - same suffix, same kind
-            raise BatchError(f"{store.parts!r} was written for another output format")
+        for key, what in (("input_size", "size"), ("input_sha256", "content")):
+            if manifest.get(key) != identity[key]:
+                raise BatchError(f"input {source.path!r} changed since the interrupted run "
+                                 f"({what}); remove {store.parts!r} to start over")
+        if manifest.get("format") != FORMAT:  # pragma: no cover - an older dubtour's folder
+            raise BatchError(f"{store.parts!r} was written by another version of dubtour; "
+                             "remove it to start over")
+        if manifest.get("output_format") != store.kind or \
+                manifest.get("columns") != store.schema.names:  # pragma: no cover
+            raise BatchError(f"{store.parts!r} was written for another output; remove it to "
+                             "start over")
         if grid is not None and grid != manifest["grid"]:
             raise BatchError(f"grid: the interrupted run used grid={manifest['grid']}; resume "
                              "with the same grid, or remove the folder to start over")
         grid = manifest["grid"]
-        store.manifest = manifest
-        store.clean(manifest["parts"])
     else:
         grid = DEFAULT_GRID if grid is None else int(grid)
-        if os.path.isdir(store.parts):
-            shutil.rmtree(store.parts)  # killed before its first manifest: nothing kept
-        os.makedirs(store.parts)
-        store.manifest = {"format": 1, **fp, "output_format": kind, "grid": grid, "parts": 0,
-                          "rows": 0, "errors": 0, "examples": [], "finished": False}
-        store.save()
-    m = store.manifest
-    resumed = m["rows"]
-    if not m["finished"]:
-        _solve_all(source, layout, schema, store, chunk_size or DEFAULT_CHUNK_SIZE, workers,
-                   dask, grid, Progress(source.total, resumed, stream, progress,
-                                             progress_interval, errors=m["errors"]))
-    store.assemble(m["parts"])
-    return BatchSummary(output, m["rows"], m["errors"], list(m["examples"]), resumed,
+    # Connect (or start the threads) before any folder is made: a scheduler that cannot be
+    # reached leaves nothing behind.
+    executor = Dask(scheduler) if scheduler is not None else \
+        Threads(workers or default_workers())
+    try:
+        if manifest is not None:
+            store.manifest = manifest
+            again = store.verify()
+        else:
+            again = []
+            if store.locked:
+                store.clear()  # killed before its first manifest: nothing kept
+            else:
+                store.create()
+            store.new(identity, grid)
+        m = store.manifest
+        resumed = m["rows"]
+        bar = Progress(source.total, m["rows"], stream, progress, progress_interval,
+                       errors=m["errors"])
+        if again:
+            bar.note(f"recomputing part {', '.join(map(str, again))}: not as the manifest "
+                     "recorded them (truncated, changed or missing)")
+        if not m["finished"]:
+            if scheduler is None and not compiled_on_disk():
+                bar.note("compiling the solver for this machine (first run only, about "
+                         "half a minute)...")
+            _solve_all(source, layout, store, chunk_size or DEFAULT_CHUNK_SIZE, executor, grid,
+                       bar)
+        else:
+            bar.close()
+    finally:
+        executor.close()
+    store.assemble()
+    return BatchSummary(store.output, m["rows"], m["errors"], list(m["examples"]), resumed,
                         time.monotonic() - t0)
 
 
+def _work(source: Source, store: PartStore, chunk_size: int):
+    """(part, first row, raw table) of every part still to write, in input order: the parts
+    to do again, then the rest of the input in chunks."""
+    again, index, row = store.todo()
+    cursor = RowCursor(source.tables(chunk_size))
+    for part, first, rows in again:
+        cursor.skip_to(first)
+        t = cursor.take(rows)
+        if t is not None:
+            yield part, first, t
+    cursor.skip_to(row)
+    while (t := cursor.take(chunk_size)) is not None:
+        yield index, row, t
+        index += 1
+        row += t.num_rows
 
-def _solve_all(source: Source, layout: Layout, schema: pa.Schema, store: PartStore,
-               chunk_size: int, workers: int | None, dask: Dask | None, grid: int,
-               progress: Progress) -> None:
+
+def _solve_all(source: Source, layout: Layout, store: PartStore, chunk_size: int, executor,
+               grid: int, progress: Progress) -> None:
     m = store.manifest
-    raw = rechunk(source.tables(chunk_size), chunk_size, skip=m["rows"])
-    next_index, next_row, next_write = m["parts"], m["rows"], m["parts"]
+    schema = store.schema
+    work = _work(source, store, chunk_size)
+    next_seq = next_write = 0  # the order of the work: input order
     pending: dict[int, tuple[Chunk, object]] = {}
-    ready: dict[int, tuple[pa.Table, list]] = {}
+    ready: dict[int, tuple[Chunk, pa.Table, list]] = {}
     warned: set[str] = set()
     exhausted = False
-    if dask is not None:
-        executor = dask
-    else:
-        if not compiled_on_disk():
-            progress.note("compiling the solver for this machine (first run only, about "
-                          "half a minute)...")
-        executor = Threads(workers or default_workers())
     window = 2 * executor.capacity
     try:
         while True:
             while not exhausted and len(pending) + len(ready) < window:
                 try:
-                    t = next(raw)
+                    index, first, t = next(work)
                 except StopIteration:
                     exhausted = True
                     break
                 except (OSError, pa.ArrowException, UnicodeDecodeError, EOFError) as exc:
-                    raise BatchError(f"input {source.path!r}: read failed after row "
-                                     f"{next_row:,}: {exc}") from None
-                chunk = prepare(t, layout, schema, next_index, next_row)
+                    raise BatchError(_one_line(f"input {source.path!r}: read failed: {exc}")
+                                     ) from None
+                chunk = prepare(t, layout, schema, index, first)
                 for col, value in chunk.degrees_like.items():
                     if col not in warned:
                         warned.add(col)
                         progress.note(f"{col} is read in radians, but it holds {value:g} "
                                       f"(more than a full turn): if its headings are degrees, "
                                       f"name the column {col}_deg")
-                next_index += 1
-                next_row += t.num_rows
                 if chunk.solve.size == 0:
-                    ready[chunk.index] = finish(chunk, solve_payload(chunk.payload))
+                    ready[next_seq] = (chunk, *finish(chunk, solve_payload(chunk.payload)))
                 else:
-                    pending[chunk.index] = (chunk, executor.submit(chunk.index,
-                                                                   chunk.payload, grid))
+                    pending[next_seq] = (chunk, executor.submit(index, chunk.payload, grid))
+                next_seq += 1
             while next_write in ready:
-                table, bad = ready.pop(next_write)
-                store.write_part(next_write, table)
+                chunk, table, bad = ready.pop(next_write)
+                store.write_part(chunk.index, chunk.first_row, table, bad)
                 next_write += 1
-                m["parts"] = next_write
-                m["rows"] += table.num_rows
-                m["errors"] += len(bad)
-                room = _EXAMPLES - len(m["examples"])
-                m["examples"] += [f"row {r + 1}: {e}" for r, e in bad[:max(room, 0)]]
-                store.save()
                 progress.update(table.num_rows, len(bad))
             if not pending:
                 if exhausted:
                     break
                 continue
-            futures = {f: i for i, (_, f) in pending.items()}
+            futures = {f: seq for seq, (_, f) in pending.items()}
             for f in executor.wait(list(futures)):
-                i = futures[f]
-                chunk, _ = pending.pop(i)
+                seq = futures[f]
+                chunk, _ = pending.pop(seq)
                 try:
                     result = f.result()
                 except Exception as exc:
-                    raise BatchError(
+                    raise BatchError(_one_line(
                         f"solving rows {chunk.first_row + 1:,}.. failed in a worker "
                         f"({type(exc).__name__}: {exc}); the rows done are kept, run "
-                        "again with --resume") from None
-                ready[i] = finish(chunk, result)
+                        "again with --resume")) from None
+                ready[seq] = (chunk, *finish(chunk, result))
         m["finished"] = True
         store.save()
     finally:
-        executor.close()
         progress.close()
-

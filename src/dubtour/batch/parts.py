@@ -1,7 +1,19 @@
-"""The part store: the parts folder beside the output, its manifest, the final join."""
+"""The part store: the parts folder beside the output, its lock and manifest, the final join.
+
+``OUTPUT.parts/`` holds ``.lock`` (flock-ed by the run that owns the folder), ``_manifest.json``
+(what is done: a record per part with its first row, row count, error count, size and sha256)
+and the parts. Every file is written to a dot-file, flushed and renamed, so a name is only ever
+a complete file; the join of the parts into OUTPUT is written into the folder too, then renamed
+onto OUTPUT, so a kill at any moment leaves nothing outside the folder, and the next run on
+the folder cleans what is left. A part is trusted only if its size and sha256 are the
+manifest's: :meth:`PartStore.verify` drops any other, and the job recomputes its rows.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
+import hashlib
 import json
 import os
 import shutil
@@ -11,11 +23,32 @@ import pyarrow.compute as pc
 import pyarrow.csv as pcsv
 import pyarrow.parquet as pq
 
-from ..atomic import atomic_path
 from .errors import BatchError
 
 OUTPUT_FORMATS = {".parquet": "parquet", ".csv": "csv"}
 MANIFEST = "_manifest.json"  # "_" and "." files are not data to pyarrow.dataset
+LOCK = ".lock"
+FORMAT = 2
+"""The manifest's layout (1: before the part records and the input's digest)."""
+EXAMPLES = 5
+"""Errors quoted in the summary, the first ones in row order."""
+_JOIN = ".join.tmp"
+
+
+def sha256_file(path: str) -> str:
+    """The sha256 of a file, read in blocks (never whole)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        while block := f.read(1 << 20):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _write_synced(path: str, data: bytes) -> None:
+    with open(path, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
 
 
 def _fsync(path: str) -> None:
@@ -34,17 +67,91 @@ class PartStore:
         self.parts = output + ".parts"
         self.ext = "parquet" if kind == "parquet" else "csv"
         self.manifest: dict = {}
+        self.created = False
+        """This run made the folder (and may remove it if it wrote nothing into it)."""
+        self._lock: int | None = None
 
     def part(self, index: int) -> str:
         return os.path.join(self.parts, f"part-{index:08d}.{self.ext}")
 
+    # -- the lock: one run at a time on an output ---------------------------------------------
+
+    def lock(self) -> None:
+        """Hold ``OUTPUT.parts/.lock`` for this run, or refuse naming the run that holds it."""
+        path = os.path.join(self.parts, LOCK)
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        except FileNotFoundError:
+            raise BatchError(f"{self.parts!r} was removed while this run started (another "
+                             f"dubtour batch on {self.output!r} just finished?); run again"
+                             ) from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise BatchError(f"another dubtour batch is writing {self.output!r} (it holds "
+                             f"{path!r}); wait for it to end, or stop it first") from None
+        self._lock = fd
+
+    @property
+    def locked(self) -> bool:
+        return self._lock is not None
+
+    def unlock(self) -> None:
+        if self._lock is not None:
+            os.close(self._lock)  # closing the file releases the flock
+            self._lock = None
+
+    def create(self) -> None:
+        """Make the folder for a new run and take its lock."""
+        try:
+            os.mkdir(self.parts)
+        except FileExistsError:  # another run made it since we looked
+            raise BatchError(f"another dubtour batch is writing {self.output!r} (it made "
+                             f"{self.parts!r} as this run started)") from None
+        self.created = True
+        self.lock()
+
+    def clear(self) -> None:
+        """Empty a folder this run holds (a run killed before its first manifest)."""
+        for name in os.listdir(self.parts):
+            if name != LOCK:
+                self._remove(os.path.join(self.parts, name))
+
+    def discard_if_empty(self) -> None:
+        """Remove the folder this run made if no part got into it (a job refused early)."""
+        if self.created and not self.manifest.get("part_records"):
+            shutil.rmtree(self.parts, ignore_errors=True)
+            self.created = False
+        self.unlock()
+
+    @staticmethod
+    def _remove(path: str) -> None:
+        if os.path.isdir(path) and not os.path.islink(path):
+            shutil.rmtree(path)
+        else:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(path)
+
+    # -- the manifest -------------------------------------------------------------------------
+
+    def new(self, identity: dict, grid: int) -> None:
+        self.manifest = {"format": FORMAT, **identity, "output_format": self.kind,
+                         "columns": self.schema.names, "grid": grid, "part_records": [],
+                         "finished": False}
+        self.save()
+
     def save(self) -> None:
-        path = os.path.join(self.parts, MANIFEST)
-        with atomic_path(path) as tmp:
-            with open(tmp, "w", encoding="utf-8") as f:
-                json.dump(self.manifest, f, indent=1)
-                f.flush()
-                os.fsync(f.fileno())
+        """Replace the manifest atomically, its totals worked out from the part records."""
+        m, records = self.manifest, self.manifest["part_records"]
+        done = [r for r in records if r["sha256"] is not None]
+        m["parts"] = len(records)
+        m["rows"] = sum(r["rows"] for r in done)
+        m["errors"] = sum(r["errors"] for r in done)
+        m["examples"] = [e for r in done for e in r["examples"]][:EXAMPLES]
+        tmp = os.path.join(self.parts, "." + MANIFEST + ".tmp")
+        _write_synced(tmp, json.dumps(m, separators=(",", ":")).encode())
+        os.replace(tmp, os.path.join(self.parts, MANIFEST))
 
     def load(self) -> dict | None:
         try:
@@ -56,63 +163,104 @@ class PartStore:
             raise BatchError(f"{self.parts}: unreadable manifest ({exc}); remove the folder "
                              "to start over") from None
 
-    def clean(self, parts_done: int) -> None:
-        """Remove temporary files and any part past the manifest's count."""
-        for name in os.listdir(self.parts):
-            path = os.path.join(self.parts, name)
-            if name.startswith("."):
-                os.unlink(path)
-            elif name.startswith("part-"):
-                try:
-                    index = int(name.split("-")[1].split(".")[0])
-                except ValueError:
-                    continue
-                if index >= parts_done:
-                    os.unlink(path)
+    # -- the parts ----------------------------------------------------------------------------
 
-    def write_part(self, index: int, table: pa.Table) -> None:
+    def verify(self) -> list[int]:
+        """Check every recorded part against its size and sha256; remove temporaries, parts
+        the manifest does not hold and parts that do not match. Returns the parts to do again
+        (their records keep their rows, to be recomputed)."""
+        records = self.manifest["part_records"]
+        known = {os.path.basename(self.part(i)) for i in range(len(records))}
+        for name in os.listdir(self.parts):
+            if name == LOCK:
+                continue
+            if name.startswith(".") or (name.startswith("part-") and name not in known):
+                self._remove(os.path.join(self.parts, name))  # temporaries; written past it
+        bad = []
+        for i, r in enumerate(records):
+            path = self.part(i)
+            if r["sha256"] is not None and os.path.isfile(path) and \
+                    os.path.getsize(path) == r["bytes"] and sha256_file(path) == r["sha256"]:
+                continue
+            if r["sha256"] is not None:
+                bad.append(i)
+            self._remove(path)
+            r.update(sha256=None, bytes=None, errors=0, examples=[])
+        if bad:
+            self.manifest["finished"] = False
+        self.save()
+        return bad
+
+    def todo(self) -> tuple[list[tuple[int, int, int]], int, int]:
+        """(part, first row, rows) of the parts to do again; the next part; its first row."""
+        records = self.manifest["part_records"]
+        again = [(i, r["first_row"], r["rows"]) for i, r in enumerate(records)
+                 if r["sha256"] is None]
+        end = records[-1]["first_row"] + records[-1]["rows"] if records else 0
+        return again, len(records), end
+
+    def write_part(self, index: int, first_row: int, table: pa.Table,
+                   bad: list[tuple[int, str]]) -> None:
+        """Write part ``index`` (rows ``first_row``..) and record it; ``bad``: its (row, error)."""
+        table = table.cast(self.schema)
+        sink = pa.BufferOutputStream()
+        if self.kind == "parquet":
+            pq.write_table(table, sink)
+        else:
+            pcsv.write_csv(table, sink)
+        data = sink.getvalue().to_pybytes()
         final = self.part(index)
         tmp = os.path.join(self.parts, "." + os.path.basename(final) + ".tmp")
-        table = table.cast(self.schema)
-        if self.kind == "parquet":
-            pq.write_table(table, tmp)
-        else:
-            pcsv.write_csv(table, tmp)
-        _fsync(tmp)
+        _write_synced(tmp, data)
         os.replace(tmp, final)
+        records = self.manifest["part_records"]
+        before = sum(len(r["examples"]) for r in records[:index])
+        room = max(EXAMPLES - before, 0)  # the first few errors only: the manifest stays small
+        record = {"first_row": first_row, "rows": table.num_rows, "errors": len(bad),
+                  "examples": [f"row {r + 1}: {e}" for r, e in bad[:room]],
+                  "bytes": len(data), "sha256": hashlib.sha256(data).hexdigest()}
+        if index == len(records):
+            records.append(record)
+        else:
+            records[index] = record
+        self.save()
 
     def header(self) -> bytes:
         sink = pa.BufferOutputStream()
         pcsv.write_csv(self.schema.empty_table(), sink)
         return sink.getvalue().to_pybytes()
 
-    def assemble(self, parts: int) -> None:
-        """Join the parts into the output (atomically), then remove the folder."""
-        with atomic_path(self.output) as tmp:
-            if self.kind == "parquet":
-                group, rows = [], 0
-                with pq.ParquetWriter(tmp, self.schema) as w:
-                    for i in range(parts):
-                        t = pq.read_table(self.part(i), schema=self.schema)
-                        group.append(t)
-                        rows += t.num_rows
-                        if rows >= 65536:
-                            w.write_table(pa.concat_tables(group), row_group_size=rows)
-                            group, rows = [], 0
-                    if group:
-                        w.write_table(pa.concat_tables(group), row_group_size=max(rows, 1))
-            else:
-                header = self.header()
-                with open(tmp, "wb") as out:
-                    out.write(header)
-                    for i in range(parts):
-                        with open(self.part(i), "rb") as f:
-                            data = f.read()
-                        if not data.startswith(header):  # pragma: no cover - we wrote it
-                            raise BatchError(f"{self.part(i)}: unexpected header")
-                        out.write(data[len(header):])
-            _fsync(tmp)
+    def assemble(self) -> None:
+        """Join the parts into the output (written in the folder, then renamed onto the
+        output), then remove the folder."""
+        parts = self.manifest["parts"]
+        tmp = os.path.join(self.parts, _JOIN)
+        if self.kind == "parquet":
+            group, rows = [], 0
+            with pq.ParquetWriter(tmp, self.schema) as w:
+                for i in range(parts):
+                    t = pq.read_table(self.part(i), schema=self.schema)
+                    group.append(t)
+                    rows += t.num_rows
+                    if rows >= 65536:
+                        w.write_table(pa.concat_tables(group), row_group_size=rows)
+                        group, rows = [], 0
+                if group:
+                    w.write_table(pa.concat_tables(group), row_group_size=max(rows, 1))
+        else:
+            header = self.header()
+            with open(tmp, "wb") as out:
+                out.write(header)
+                for i in range(parts):
+                    with open(self.part(i), "rb") as f:
+                        data = f.read()
+                    if not data.startswith(header):  # pragma: no cover - verified
+                        raise BatchError(f"{self.part(i)}: unexpected header")
+                    out.write(data[len(header):])
+        _fsync(tmp)
+        os.replace(tmp, self.output)
         shutil.rmtree(self.parts)
+        self.unlock()
 
 
 def count_errors(output: str, kind: str) -> int:
@@ -124,4 +272,3 @@ def count_errors(output: str, kind: str) -> int:
                                    strings_can_be_null=False)
         col = pcsv.read_csv(output, convert_options=opts).column("error")
     return int(pc.sum(pc.not_equal(pc.fill_null(col, ""), "")).as_py() or 0)
-

@@ -221,22 +221,47 @@ def open_source(path: str) -> Source:
 
 
 
-def rechunk(tables: Iterator[pa.Table], size: int, skip: int = 0) -> Iterator[pa.Table]:
-    """Tables of exactly ``size`` rows (the last one shorter), after skipping ``skip`` rows."""
-    buf: list[pa.Table] = []
-    have = 0
-    for t in tables:
-        if skip:
-            if t.num_rows <= skip:
-                skip -= t.num_rows
-                continue
-            t, skip = t.slice(skip), 0
-        buf.append(t)
-        have += t.num_rows
-        while have >= size:
-            whole = pa.concat_tables(buf)
-            yield whole.slice(0, size).combine_chunks()
-            rest = whole.slice(size)
-            buf, have = ([rest] if rest.num_rows else []), rest.num_rows
-    if have:
-        yield pa.concat_tables(buf).combine_chunks()
+class RowCursor:
+    """Input rows in order from a stream of tables: skip to a row, take the next ``n``."""
+
+    def __init__(self, tables: Iterator[pa.Table]):
+        self.tables = iter(tables)
+        self.buf: list[pa.Table] = []
+        self.have = 0
+        self.row = 0
+        """Input row number of the first row not yet taken or skipped."""
+
+    def _fill(self, n: int) -> None:
+        while self.have < n:
+            t = next(self.tables, None)
+            if t is None:
+                return
+            if t.num_rows:
+                self.buf.append(t)
+                self.have += t.num_rows
+
+    def skip_to(self, row: int) -> None:
+        while self.row < row:
+            self._fill(1)
+            if not self.buf:
+                return
+            t, need = self.buf[0], row - self.row
+            if t.num_rows <= need:
+                self.buf.pop(0)
+                step = t.num_rows
+            else:
+                self.buf[0] = t.slice(need)
+                step = need
+            self.have -= step
+            self.row += step
+
+    def take(self, n: int) -> pa.Table | None:
+        """The next ``n`` rows (fewer at the end of the input), or None after the last."""
+        self._fill(n)
+        if not self.have:
+            return None
+        whole = pa.concat_tables(self.buf)
+        out, rest = whole.slice(0, n).combine_chunks(), whole.slice(n)
+        self.buf, self.have = ([rest] if rest.num_rows else []), rest.num_rows
+        self.row += out.num_rows
+        return out

@@ -57,7 +57,6 @@ def _missing_text(field: str, unused: list[str]) -> str:
                            else "")
 
 
-
 @dataclass(frozen=True)
 class Layout:
     names: tuple[str, ...]
@@ -282,4 +281,3 @@ def finish(chunk: Chunk, result: dict) -> tuple[pa.Table, list[tuple[int, str]]]
         table = table.append_column(f, a)
     bad = [(chunk.first_row + i, e) for i, e in enumerate(errors) if e]
     return table, bad
-
