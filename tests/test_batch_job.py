@@ -1,9 +1,10 @@
-"""dubtour batch, the job (issue 11): the parts are verified before they are trusted, one run at
-a time holds an output, nothing hidden is left behind, a scheduler that is not one or does not
-answer is refused fast, and the counts shown after --resume are the summary's."""
+"""dubtour batch, the job (issue 11): a job that cannot complete exits 2 with one line, the parts
+are verified before they are trusted, one run at a time holds an output, nothing hidden is left
+behind, and --resume trusts only its own work."""
 
 from __future__ import annotations
 
+import errno
 import io
 import json
 import os
@@ -54,6 +55,44 @@ def stop_before_the_join(monkeypatch, src, out, chunk=4):
         with pytest.raises(KeyboardInterrupt):
             batch.run(src, out, workers=1, chunk_size=chunk, **quiet())
     assert not os.path.exists(out) and os.path.isdir(f"{out}.parts")
+
+
+def test_an_unwritable_output_folder_exits_2(tmp_path, monkeypatch):
+    write_csv(tmp_path / "in.csv", problems(3, seed=20))
+    real = os.mkdir
+
+    def refused(path, *a, **k):
+        if str(path).startswith(str(tmp_path / "out.csv")):
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), str(path))
+        return real(path, *a, **k)
+
+    monkeypatch.setattr(os, "mkdir", refused)
+    line = one_error_line(cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv", "-j", 1))
+    assert "Permission denied" in line
+    assert sorted(os.listdir(tmp_path)) == ["in.csv"]
+
+
+def test_a_full_disk_exits_2_and_resume_finishes(tmp_path, monkeypatch):
+    write_csv(tmp_path / "in.csv", problems(24, seed=21))
+    ref = reference(tmp_path, tmp_path / "in.csv", ".csv")
+    real, calls = os.fsync, []
+
+    def full(fd):
+        calls.append(fd)
+        if len(calls) > 4:  # the first parts go in, then the disk is full
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd)
+
+    with monkeypatch.context() as m:
+        m.setattr(os, "fsync", full)
+        line = one_error_line(cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv", "-j", 1,
+                                  "--chunk-size", 4))
+    assert "No space left on device" in line and "--resume" in line
+    assert not (tmp_path / "out.csv").exists()
+    done = cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv", "-j", 1, "--chunk-size", 4,
+               "--resume")
+    assert done.exit_code == 0, done.output
+    assert (tmp_path / "out.csv").read_bytes() == ref.read_bytes()
 
 
 def test_the_manifest_records_each_parts_rows_and_sha256(tmp_path, monkeypatch):
@@ -169,6 +208,29 @@ def test_a_kill_during_the_join_leaves_no_hidden_file(tmp_path):
     assert read(tmp_path / "out.csv").num_rows == 8
 
 
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_resume_on_an_output_of_another_job_is_refused(tmp_path, suffix):
+    write_csv(tmp_path / "a.csv", problems(5, seed=25))
+    write_csv(tmp_path / "b.csv", problems(5, seed=26))
+    assert cli(tmp_path / "a.csv", "--out", tmp_path / f"out{suffix}", "-j", 1).exit_code == 0
+    before = (tmp_path / f"out{suffix}").read_bytes()
+    line = one_error_line(cli(tmp_path / "b.csv", "--out", tmp_path / f"out{suffix}", "-j", 1,
+                              "--resume"))
+    assert "not the output of this job" in line
+    assert (tmp_path / f"out{suffix}").read_bytes() == before
+    again = cli(tmp_path / "a.csv", "--out", tmp_path / f"out{suffix}", "-j", 1, "--resume")
+    assert again.exit_code == 0 and "already complete" in again.output
+
+
+def test_resume_on_a_file_that_merely_has_an_error_column_is_refused(tmp_path):
+    write_csv(tmp_path / "in.csv", problems(2, seed=27))
+    (tmp_path / "out.csv").write_text("id,error\np0,\np1,\n")
+    line = one_error_line(cli(tmp_path / "in.csv", "--out", tmp_path / "out.csv", "-j", 1,
+                              "--resume"))
+    assert "not the output of this job" in line
+    assert (tmp_path / "out.csv").read_text() == "id,error\np0,\np1,\n"
+
+
 def test_an_input_edited_in_place_with_its_time_restored_is_detected(tmp_path, monkeypatch):
     write_csv(tmp_path / "in.csv", problems(8, seed=28))
     stop_before_the_join(monkeypatch, tmp_path / "in.csv", tmp_path / "out.csv")
@@ -186,6 +248,17 @@ def test_an_input_edited_in_place_with_its_time_restored_is_detected(tmp_path, m
     assert "changed since the interrupted run" in line
 
 
+@pytest.mark.parametrize("resume", [False, True])
+def test_an_output_that_is_the_input_is_refused(tmp_path, resume):
+    write_csv(tmp_path / "in.csv", problems(2, seed=31))
+    before = (tmp_path / "in.csv").read_bytes()
+    line = one_error_line(cli(tmp_path / "in.csv", "--out", tmp_path / "in.csv", "-j", 1,
+                              *(["--resume"] if resume else [])))
+    assert "is the input" in line
+    assert (tmp_path / "in.csv").read_bytes() == before
+    assert sorted(os.listdir(tmp_path)) == ["in.csv"]
+
+
 @pytest.mark.parametrize("address", ["not a url", "tcp://127.0.0.1:9", "tcp://host:notaport",
                                      "http://127.0.0.1:8786"])
 def test_a_bad_or_unreachable_scheduler_fails_fast_and_leaves_nothing(tmp_path, address):
@@ -197,6 +270,19 @@ def test_a_bad_or_unreachable_scheduler_fails_fast_and_leaves_nothing(tmp_path, 
     assert time.monotonic() - t0 < 20
     assert "scheduler" in line and repr(address) in line
     assert sorted(os.listdir(tmp_path)) == ["in.csv"]
+
+
+def test_an_output_in_a_missing_folder_creates_it(tmp_path):
+    write_csv(tmp_path / "in.csv", problems(2, seed=34))
+    result = cli(tmp_path / "in.csv", "--out", tmp_path / "new" / "sub" / "out.csv", "-j", 1)
+    assert result.exit_code == 0, result.output
+    assert read(tmp_path / "new" / "sub" / "out.csv").num_rows == 2
+
+
+def test_an_output_under_a_file_exits_2(tmp_path):
+    write_csv(tmp_path / "in.csv", problems(2, seed=34))
+    line = one_error_line(cli(tmp_path / "in.csv", "--out", tmp_path / "in.csv" / "out.csv"))
+    assert "in.csv" in line
 
 
 def test_progress_after_resume_counts_the_errors_of_the_summary(tmp_path, monkeypatch):

@@ -51,10 +51,23 @@ Crash safety and ``--resume``
     any that do not match (truncated, edited, replaced, missing), skips the rows done, and
     carries on with the next part number; so no row is lost and none written twice. It
     refuses if the input's content (its sha256, read once at the start) changed or the grid
-    differs.
+    differs. ``--resume`` on an existing OUTPUT reports it complete only if it is this job's:
+    its columns are the ones this job writes and its problem columns, row by row, this
+    input's; otherwise the job is refused.
 
     One run at a time: the lock is taken before anything in the folder is touched, so a second
     run on the same output (with or without ``--resume``) is refused while the first holds it.
+
+Exit status and job errors
+    A job that does not complete raises :class:`BatchError` with a one-line reason (the CLI:
+    exit status 2, no traceback): bad options or an input that cannot be read, an output that
+    is the input, an output that exists (without ``--resume``), an output held by another run,
+    a scheduler address that is not one or a scheduler that does not answer within
+    ``executors.CONNECT_TIMEOUT`` (no folder is made before it answers), and an error of the
+    system while the job runs (a full disk, an unwritable folder: the parts done are kept for
+    ``--resume``). A folder that the output goes into and that does not exist is made.
+    Otherwise the status is 0 when every row is solved and 1 when some rows carry an error
+    (the output is complete).
 
 Parallelism
     Chunks are checked in this process and solved in threads of it (``workers``, all cores by

@@ -11,16 +11,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pyarrow as pa
-import pyarrow.csv as pcsv
-import pyarrow.parquet as pq
 
 from ..tour_exact import compiled_on_disk
+from .columns import NOTE
 from .errors import BatchError
 from .executors import DEFAULT_GRID, Dask, Threads, default_workers, solve_payload
 from .parts import FORMAT, OUTPUT_FORMATS, PartStore, count_errors
 from .progress import Progress
 from .readers import RowCursor, Source, open_source, suffix_format
-from .rows import Chunk, Layout, finish, prepare
+from .rows import Chunk, Layout, finish, prepare, problem_digest
 
 DEFAULT_CHUNK_SIZE = 2048
 """Rows a chunk. A chunk costs a few hundred bytes a row wherever it is held; each is written
@@ -70,6 +69,15 @@ def _check_options(workers, chunk_size, scheduler, grid) -> None:
                          "one or the other")
 
 
+def _same_file(a: str, b: str) -> bool:
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
@@ -83,16 +91,17 @@ def run(input_path: str, output: str, *, resume: bool = False, workers: int | No
     ``workers``: solver threads in this process (default: every core).
     ``scheduler``: a Dask scheduler address instead. ``progress``: a bar (True), plain lines
     (False) or a bar only when ``stream`` (default stderr) is a terminal (None).
-    Raises :class:`BatchError` when the job cannot run; bad rows are reported in the output.
+    Raises :class:`BatchError`, with a one-line reason, whenever the job does not complete
+    (it cannot start, or an error such as a full disk stops it: the parts done are kept for
+    ``resume``); bad rows are reported in the output instead.
     """
     t0 = time.monotonic()
     stream = sys.stderr if stream is None else stream
     input_path, output = os.fspath(input_path), os.fspath(output)
     _check_options(workers, chunk_size, scheduler, grid)
     kind = suffix_format(output, OUTPUT_FORMATS, "output")
-    folder = os.path.dirname(os.path.abspath(output))
-    if not os.path.isdir(folder):
-        raise BatchError(f"output {output!r}: folder {folder!r} does not exist")
+    if _same_file(input_path, output):
+        raise BatchError(f"output {output!r} is the input; choose another name")
     source = open_source(input_path)
     layout = Layout.of(source)
     schema = layout.output_schema(source)
@@ -107,6 +116,15 @@ def run(input_path: str, output: str, *, resume: bool = False, workers: int | No
             return _complete(source, layout, store, resume, stream, t0)
         return _job(source, layout, store, resume, workers, chunk_size, scheduler, grid,
                     progress, stream, progress_interval, t0)
+    except OSError as exc:
+        reason = exc.strerror or str(exc) or type(exc).__name__
+        if exc.filename:
+            reason += f": {exc.filename!r}"
+        kept = store.manifest.get("part_records") and os.path.isdir(store.parts)
+        raise BatchError(_one_line(
+            f"the job did not complete: {reason}" + (
+                f"; the rows done are kept in {store.parts!r}: run the same command with "
+                "--resume to finish" if kept else ""))) from None
     finally:
         store.discard_if_empty()
 
@@ -125,14 +143,35 @@ def _complete(source: Source, layout: Layout, store: PartStore, resume: bool, st
         if finished is None or not finished.get("finished"):
             raise BatchError(f"output {output!r} exists beside an unfinished {store.parts!r}; "
                              "remove one of them")
-    rows = pq.ParquetFile(output).metadata.num_rows if store.kind == "parquet" else \
-        pcsv.read_csv(output, convert_options=pcsv.ConvertOptions(
-            include_columns=["error"], column_types={"error": pa.string()})).num_rows
+    rows = _check_output(source, layout, store)
     if finished is not None:
         shutil.rmtree(store.parts)  # killed after the output was in place
     errors = count_errors(output, store.kind)
     print(f"dubtour batch: {output} is already complete", file=stream)
     return BatchSummary(output, rows, errors, [], rows, time.monotonic() - t0)
+
+
+def _check_output(source: Source, layout: Layout, store: PartStore) -> int:
+    """Refuse an existing output that is not this job's: its columns must be the ones this
+    job writes and its problem columns, row by row, this input's. Returns its rows."""
+    output = store.output
+    refuse = f"output {output!r} exists and is not the output of this job"
+    try:
+        written = open_source(output)
+        names = [n for n in written.schema.names if n != NOTE]
+        if names != store.schema.names:
+            raise BatchError(f"{refuse} (its columns are not the ones this job writes); "
+                             "remove it or choose another name")
+        mine, rows = problem_digest(source.tables(65536), layout)
+        theirs, _ = problem_digest(written.tables(65536), layout)
+    except BatchError as exc:
+        if str(exc).startswith(refuse):
+            raise
+        raise BatchError(f"{refuse} ({_one_line(exc)})") from None
+    if mine != theirs:
+        raise BatchError(f"{refuse} (its problems are not those of {source.path!r}); remove "
+                         "it or choose another name")
+    return rows
 
 
 def _job(source: Source, layout: Layout, store: PartStore, resume: bool, workers, chunk_size,
@@ -176,6 +215,7 @@ def _job(source: Source, layout: Layout, store: PartStore, resume: bool, workers
             if store.locked:
                 store.clear()  # killed before its first manifest: nothing kept
             else:
+                os.makedirs(os.path.dirname(os.path.abspath(store.output)), exist_ok=True)
                 store.create()
             store.new(identity, grid)
         m = store.manifest

@@ -8,8 +8,10 @@ output table (:func:`finish`).
 from __future__ import annotations
 
 import difflib
+import hashlib
 import math
 from collections import defaultdict
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -281,3 +283,23 @@ def finish(chunk: Chunk, result: dict) -> tuple[pa.Table, list[tuple[int, str]]]
         table = table.append_column(f, a)
     bad = [(chunk.first_row + i, e) for i, e in enumerate(errors) if e]
     return table, bad
+
+
+def problem_digest(tables: Iterator[pa.Table], layout: Layout) -> tuple[str, int]:
+    """sha256 of the problem columns and the words, as numbers, in row order; and the rows.
+
+    The same for the input and for an output written from it (whatever the formats), so
+    that an output can be told to be of this input's problems.
+    """
+    numbers, words, rows = hashlib.sha256(), hashlib.sha256(), 0
+    for t in tables:
+        rows += t.num_rows
+        cols = [_numbers(t.column(col))[0] for col, _ in layout.sources.values()]
+        v = np.column_stack(cols) if cols else np.zeros((t.num_rows, 0))
+        numbers.update(np.where(np.isnan(v), np.nan, v).astype("<f8").tobytes())  # by row
+        if layout.words is not None:
+            w = t.column(layout.words)
+            if not (pa.types.is_string(w.type) or pa.types.is_large_string(w.type)):
+                w = pc.cast(w, pa.string())
+            words.update("".join((x or "").strip() + "\x1f" for x in w.to_pylist()).encode())
+    return hashlib.sha256(numbers.digest() + words.digest()).hexdigest(), rows
