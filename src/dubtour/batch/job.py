@@ -185,13 +185,15 @@ def _job(source: Source, layout: Layout, store: PartStore, resume: bool, workers
                              "finish it, or remove the folder to start over")
         manifest = store.load()
     if manifest is not None:
-        for key, what in (("input_size", "size"), ("input_sha256", "content")):
-            if manifest.get(key) != identity[key]:
-                raise BatchError(f"input {source.path!r} changed since the interrupted run "
-                                 f"({what}); remove {store.parts!r} to start over")
-        if manifest.get("format") != FORMAT:  # pragma: no cover - an older dubtour's folder
+        changed = (f"input {source.path!r} changed since the interrupted run ({{}}); remove "
+                   f"{store.parts!r} to start over")
+        if manifest.get("input_size") != identity["input_size"]:
+            raise BatchError(changed.format("size"))
+        if manifest.get("format") != FORMAT:
             raise BatchError(f"{store.parts!r} was written by another version of dubtour; "
                              "remove it to start over")
+        if manifest.get("input_sha256") != identity["input_sha256"]:
+            raise BatchError(changed.format("content"))
         if manifest.get("output_format") != store.kind or \
                 manifest.get("columns") != store.schema.names:  # pragma: no cover
             raise BatchError(f"{store.parts!r} was written for another output; remove it to "
