@@ -12,7 +12,6 @@ from dataclasses import dataclass, field
 import numpy as np
 import pyarrow as pa
 
-from ..tour_exact import compiled_on_disk
 from .columns import NOTE
 from .errors import BatchError
 from .executors import DEFAULT_GRID, Dask, Threads, default_workers, solve_payload
@@ -217,7 +216,13 @@ def _job(source: Source, layout: Layout, store: PartStore, resume: bool, workers
             if store.locked:
                 store.clear()  # killed before its first manifest: nothing kept
             else:
-                os.makedirs(os.path.dirname(os.path.abspath(store.output)), exist_ok=True)
+                folder = os.path.dirname(os.path.abspath(store.output))
+                try:
+                    os.makedirs(folder, exist_ok=True)
+                except OSError as exc:
+                    raise BatchError(_one_line(f"output {store.output!r}: cannot make its "
+                                               f"folder {folder!r}: {exc.strerror or exc}")
+                                     ) from None
                 store.create()
             store.new(identity, grid)
         m = store.manifest
@@ -225,12 +230,11 @@ def _job(source: Source, layout: Layout, store: PartStore, resume: bool, workers
         bar = Progress(source.total, m["rows"], stream, progress, progress_interval,
                        errors=m["errors"])
         if again:
-            bar.note(f"recomputing part {', '.join(map(str, again))}: not as the manifest "
-                     "recorded them (truncated, changed or missing)")
+            which = (f"part {again[0]}, whose file is" if len(again) == 1 else
+                     f"parts {', '.join(map(str, again))}, whose files are")
+            bar.note(f"recomputing {which} not the one the manifest recorded (truncated, "
+                     "changed or missing)")
         if not m["finished"]:
-            if scheduler is None and not compiled_on_disk():
-                bar.note("compiling the solver for this machine (first run only, about "
-                         "half a minute)...")
             _solve_all(source, layout, store, chunk_size or DEFAULT_CHUNK_SIZE, executor, grid,
                        bar)
         else:
