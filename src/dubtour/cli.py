@@ -468,7 +468,7 @@ def batch(input_path, output, resume, workers, chunk_size, scheduler, grid):
     column plus heading, length, legs_length, inbound_word, outbound_word, optimum and error.
 
     Exit status: 0 every row solved, 1 some rows carry an error (the output is complete),
-    2 the job did not complete (one line says why; the rows done are kept for --resume).
+    2 the job did not complete (one line says why).
 
     Example: dubtour batch problems.csv --out tours.parquet
     """
