@@ -26,9 +26,12 @@ Output
     Every input column, then ``heading`` (alpha*, radians), ``length``, ``legs_length``,
     ``inbound_word``, ``outbound_word``, ``optimum`` and ``error`` ("" where solved; the answer
     columns are null where not). Rows come out in input order. The format follows the suffix
-    (``.parquet`` or ``.csv``). Parquet input columns are copied with their own types; CSV and
-    JSON Lines carry no types, so there the problem columns are written as float64 (null where
-    the cell was empty or not a number: the error quotes it) and every other column as text.
+    (``.parquet`` or ``.csv``). Parquet input columns are copied with their own types; CSV and JSON
+    Lines carry no types, so there the problem columns are written as float64 (null where the cell
+    was empty or not a number: the error quotes it) and every other column as text. Two counts
+    appear in messages, each named: ``row N`` counts the rows of the output from 1 (the header and
+    blank lines are not rows), ``line N`` is a line of the input file as an editor numbers it (the
+    header of a CSV file is line 1).
 
 Crash safety and ``--resume``
     While the job runs, results go to a folder beside the output, ``OUTPUT.parts/``::
