@@ -603,8 +603,7 @@ class _JobError(click.ClickException):
 @click.option("--resume", is_flag=True,
               help="Finish an interrupted run from OUTPUT.parts/ (no row lost or repeated).")
 @click.option("--workers", "-j", type=click.IntRange(min=1),
-              help="Local worker processes  [default: every core, at most one per 16,384 "
-                   "rows left; 1 = in this process]")
+              help="Solver threads in this process  [default: every core]")
 @click.option("--chunk-size", type=click.IntRange(min=1),
               help="Rows solved and written together  [default: 2048]")
 @click.option("--scheduler", metavar="ADDRESS",
@@ -620,7 +619,7 @@ def batch(input_path, output, resume, workers, chunk_size, scheduler, grid):
     column plus heading, length, legs_length, inbound_word, outbound_word, optimum and error.
 
     Exit status: 0 every row solved, 1 some rows carry an error (the output is complete),
-    2 the job could not run.
+    2 the job did not complete (one line says why).
 
     Example: dubtour batch problems.csv --out tours.parquet
     """
