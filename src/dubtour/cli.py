@@ -21,7 +21,7 @@ from .dubins import candidate_lengths
 from .errors import DubtourError, OutputError
 from .path import shortest_path
 from .tour import METHODS, solve_tour
-from .validate import MAX_HEADING, as_step, printable
+from .validate import MAX_HEADING, as_step, heading_bound_text, printable
 from .words import WORDS, parse_words
 
 PLOT_SUFFIXES = (".png", ".svg", ".pdf")
@@ -49,9 +49,7 @@ def parse_angle(text: str, field: str) -> float:
     if not math.isfinite(value):
         raise click.BadParameter(f"heading {text!r} is not finite", param_hint=field)
     if abs(value) > MAX_HEADING:
-        raise click.BadParameter(
-            f"heading {text!r} is beyond {math.degrees(MAX_HEADING):,.0f} deg "
-            f"({MAX_HEADING:g} rad) in magnitude; reduce it modulo 360 deg", param_hint=field)
+        raise click.BadParameter(heading_bound_text(text, None), param_hint=field)
     return value
 
 

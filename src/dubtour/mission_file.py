@@ -59,7 +59,7 @@ from .errors import DubtourError, MissionFileError
 from .export import FORMATS, SUFFIXES, TargetPoint, Track
 from .geo import LocalFrame, compass_heading_deg, heading_from_compass_deg
 from .mission import MAX_SAMPLES, Target, solve_mission
-from .validate import MAX_HEADING, as_name, printable
+from .validate import MAX_HEADING, as_name, heading_bound_text, printable
 from .words import parse_words
 
 if sys.version_info >= (3, 11):
@@ -341,8 +341,7 @@ class _Reader:
         """A heading or course in radians, at most MAX_HEADING in magnitude."""
         angle = self.quantity(value, "angle", key)
         if abs(angle) > MAX_HEADING:
-            self.fail(key, f"{value!r} is beyond {math.degrees(MAX_HEADING):,.0f} deg "
-                           f"({MAX_HEADING:g} rad) in magnitude; reduce it modulo 360 deg")
+            self.fail(key, heading_bound_text(value, None))
         return angle
 
     def degrees(self, value: Any, key: str, limit: float) -> float:

@@ -21,10 +21,23 @@ def _shape_text(a: np.ndarray) -> str:
 MAX_HEADING = 1e5
 
 
+def heading_bound_text(value: Any, unit: str | None = "rad") -> str:
+    """Why a heading ``value`` beyond :data:`MAX_HEADING` is refused: the one wording of the
+    API, batch rows, the CLI and mission files. ``unit`` is the unit the value was given in
+    (``"rad"``, ``"deg"``), or None where the value's text carries its own.
+
+    >>> heading_bound_text(2e5).split(", ")[-1]
+    'got 200000.0 rad; reduce it modulo 2 pi'
+    """
+    got = f"{value!r} {unit}" if unit else f"{value!r}"
+    modulo = "2 pi" if unit == "rad" else "360 deg"
+    return (f"|heading| must be at most {MAX_HEADING:g} rad (about "
+            f"{np.degrees(MAX_HEADING):,.0f} deg), got {got}; reduce it modulo {modulo}")
+
+
 def heading_message(field: str, value: float) -> str:
     """The error text for a heading of ``value`` rad beyond :data:`MAX_HEADING`."""
-    return (f"{field}: |heading| must be at most {MAX_HEADING:g} rad (about "
-            f"{np.degrees(MAX_HEADING):,.0f} deg), got {value!r} rad; reduce it modulo 2 pi")
+    return f"{field}: {heading_bound_text(value)}"
 
 
 def bad_headings(values: Any) -> np.ndarray:

@@ -19,19 +19,13 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from ..errors import DubtourError
-from ..validate import MAX_EXTENT, extent_message, extents
+from ..validate import MAX_EXTENT, MAX_HEADING, extent_message, extents, heading_bound_text
 from ..words import parse_words
 from .columns import HEADING_COLUMNS, PROBLEM_COLUMNS, RESULT_SCHEMA, WORDS_COLUMN
 from .columns import NOTE as _NOTE
 from .errors import BatchError
 from .readers import Source
 
-# The bound past which a heading is refused. validate.py is gaining the same constant
-# (MAX_HEADING = 1e5) for the API, the CLI and mission files; this is a local copy until the
-# two are folded into one, with the same wording.
-MAX_HEADING = 1e5
-"""Largest |heading| in radians: past it, reducing modulo 2 pi in double precision loses
-the heading (at 1e10 rad the spacing of doubles is about 2e-6 rad)."""
 DEGREES_LIKE = 2 * math.pi + 1e-9
 """A radians heading beyond this (and within MAX_HEADING) is more than a full turn: a sign
 that the column holds degrees."""
@@ -39,12 +33,8 @@ that the column holds degrees."""
 
 def heading_error(column: str, value: float, factor: float) -> str:
     """The error text for a heading beyond MAX_HEADING, in the column's own unit."""
-    if factor == 1.0:
-        return (f"{column}: |heading| must be at most {MAX_HEADING:g} rad (about "
-                f"{math.degrees(MAX_HEADING):,.0f} deg), got {value!r} rad; reduce it modulo "
-                "2 pi")
-    return (f"{column}: |heading| must be at most {math.degrees(MAX_HEADING):,.0f} deg "
-            f"({MAX_HEADING:g} rad), got {value!r} deg; reduce it modulo 360")
+    unit = "rad" if factor == 1.0 else "deg"
+    return f"{column}: {heading_bound_text(value, unit)}"
 
 
 def _missing_text(field: str, unused: list[str]) -> str:
