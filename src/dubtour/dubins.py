@@ -1,7 +1,7 @@
 """Shortest Dubins paths: the NumPy-facing API over the compiled kernel.
 
-The geometry itself lives in one place, :mod:`dubtour.kernel` (compiled scalar code, one pair
-at a time): the six words' closed forms in the normalised frame of Shkel & Lumelsky / Walker,
+The geometry itself lives in one place, the compiled core's kernel
+(``src/cpp/include/dubtour/kernel.hpp``, C++ built by ``pip install .``, one pair at a time): the six words' closed forms in the normalised frame of Shkel & Lumelsky / Walker,
 their existence margins, the flight of a segment and the costate. The functions here check
 and broadcast their inputs, call one of the kernel's array drivers, which writes straight
 into the output arrays (so memory does not grow with the batch beyond input and output), and
@@ -14,11 +14,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import kernel
+from . import _core as kernel
 from .errors import InvalidStateError
-from .kernel import COINCIDE, EXIST_TOL, TANGENT_CLAMP, WRAP_SNAP
+from ._core import COINCIDE, EXIST_TOL, TANGENT_CLAMP, WRAP_SNAP
 from .motion import advance
-from .validate import as_radius, as_states, check_extent
+from .validate import as_radius, as_states, as_workers, check_extent
 from .words import CURVATURE, WORDS, WordsLike, word_mask
 
 __all__ = ["COINCIDE", "EXIST_TOL", "TANGENT_CLAMP", "WRAP_SNAP", "candidate_lengths",
@@ -97,12 +97,13 @@ def _radius_like(radius, shape) -> np.ndarray:
     return np.broadcast_to(np.asarray(radius, dtype=float), shape)
 
 
-def shortest_length(q0, q1, radius, words: WordsLike = "all"):
+def shortest_length(q0, q1, radius, words: WordsLike = "all", *, workers: int | None = None):
     """Length of the shortest path from ``q0`` to ``q1`` over the allowed words.
 
     ``q0`` and ``q1`` are (x, y, heading) of shape (3,) or (N, 3) and broadcast against each
     other (and against ``radius``). Returns a float for one pair, an array for a batch, and
-    ``inf`` where no allowed word exists.
+    ``inf`` where no allowed word exists. A large batch is split between ``workers`` threads
+    (None: every core; batches under 32,768 pairs use one).
 
     >>> round(shortest_length([0, 0, 0], [1, 1, np.pi / 2], 1.0), 6)  # a quarter circle
     1.570796
@@ -111,7 +112,7 @@ def shortest_length(q0, q1, radius, words: WordsLike = "all"):
     """
     a, b, r, shape, n = _prepare(q0, q1, radius)
     out = np.empty(n)
-    kernel.shortest(a, b, r, word_mask(words), out)
+    kernel.shortest(a, b, r, word_mask(words), out, as_workers(workers))
     out = out.reshape(shape)
     return float(out) if out.ndim == 0 else out
 
@@ -149,7 +150,7 @@ def costate(q0: np.ndarray, index: np.ndarray, params: np.ndarray, radius) -> np
     """Gradient of a word's length with respect to its end state, shape (..., 3).
 
     ``q0`` (..., 3), ``index`` (...) (-1, no word, is taken as word 0), ``params`` (..., 3)
-    and ``radius`` broadcast against each other. Derived in :func:`dubtour.kernel.costate`:
+    and ``radius`` broadcast against each other. Derived in the kernel's ``costate``:
     lengthening segment i by ds moves the end state rigidly with the state at the end of that
     segment, so the gradient lambda solves H_i = lambda_xy . u_i + w_i lambda_theta(e_i) = 1 at
     the end e_i of every segment (u_i its direction, w_i = k_i / r), where

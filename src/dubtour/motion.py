@@ -3,15 +3,15 @@
 The vehicle model is x' = cos(theta), y' = sin(theta), theta' = k / r per unit arc length,
 where k is the curvature sign of the segment (+1 left, 0 straight, -1 right) and r the radius.
 Everything here works on arrays and broadcasts; the formula itself is compiled, in
-:mod:`dubtour.kernel`.
+the compiled core (``kernel.hpp``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from . import kernel
-from .kernel import TWO_PI  # noqa: F401 (re-exported)
+from . import _core as kernel
+from ._core import TWO_PI  # noqa: F401 (re-exported)
 
 
 def advance(
@@ -19,7 +19,7 @@ def advance(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """State after flying arc length ``s`` with curvature sign ``k`` from (x, y, heading).
 
-    Turns and straight lines share one formula (:func:`dubtour.kernel.advance`): the chord has
+    Turns and straight lines share one formula (the kernel's ``advance``): the chord has
     length s * sinc(h) with h = |k| s / (2 r), and points along the mean heading. It is exact
     and stays accurate for arcs of any size, down to zero. The arguments broadcast against
     each other, and so do the three results.

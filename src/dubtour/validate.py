@@ -126,3 +126,17 @@ def check_extent(radius, names: str, *coordinates) -> None:
     if far > MAX_EXTENT or radii > MAX_EXTENT:
         raise InvalidStateError(f"{names}: {extent_message(far, radii)}; measure them in a unit "
                                 "nearer the radius, or from a nearer origin")
+
+
+def as_workers(value: Any, name: str = "workers") -> int:
+    """A thread count for the compiled core: None means every core (0 to the core), else an
+    integer >= 1.
+
+    >>> as_workers(None), as_workers(2)
+    (0, 2)
+    """
+    if value is None:
+        return 0
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InvalidParameterError(f"{name} must be None or an integer >= 1, got {value!r}")
+    return int(min(value, 1024))

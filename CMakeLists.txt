@@ -1,0 +1,34 @@
+# The compiled core of dubtour: C++17 headers under src/cpp/include (the geometry and the solvers,
+# no Python in them) and one nanobind extension module, dubtour._core, that wraps them.
+cmake_minimum_required(VERSION 3.18...3.31)
+project(dubtour_core LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(DUBTOUR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(nanobind CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+
+nanobind_add_module(_core NB_STATIC
+  src/cpp/python/module.cpp
+  src/cpp/python/kernel_bindings.cpp
+)
+target_include_directories(_core PRIVATE src/cpp/include)
+target_link_libraries(_core PRIVATE Threads::Threads)
+# IEEE arithmetic everywhere: no fused multiply-adds, so that every build of the kernel (and
+# every instruction set it is compiled for) rounds the same way.
+target_compile_options(_core PRIVATE -Wall -Wextra -Wshadow -ffp-contract=off -fno-math-errno)
+if(DUBTOUR_SANITIZE)
+  target_compile_options(_core PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
+                         -fno-sanitize-recover=undefined)
+  target_link_options(_core PRIVATE -fsanitize=address,undefined)
+endif()
+
+install(TARGETS _core LIBRARY DESTINATION dubtour)

@@ -1,0 +1,183 @@
+// Array drivers of the kernel for NumPy: one loop over the pairs, writing straight into the
+// caller's arrays. States are (n, 3) or (1, 3) and radii (n,) or (1,): an array of one row is
+// used for every pair (broadcasting without a copy). The GIL is released while they run, and
+// the long ones split their pairs between threads.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+
+#include <stdexcept>
+#include <string>
+
+#include "dubtour/kernel.hpp"
+#include "dubtour/parallel.hpp"
+
+namespace nb = nanobind;
+using namespace dubtour;
+using namespace nb::literals;
+
+namespace {
+
+using CArray = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
+using Array = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
+using Flags = nb::ndarray<const bool, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Index = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+
+constexpr std::size_t kMinPairsPerThread = 16384;
+
+// Rows of states that broadcast over n pairs: row i, or row 0 for a batch of one.
+struct StateRows {
+    const double* data;
+    std::size_t step;
+    StateRows(const CArray& a, std::size_t n, const char* name) : data(a.data()) {
+        if (a.ndim() != 2 || a.shape(1) != 3)
+            throw std::invalid_argument(std::string(name) + ": expected an (n, 3) array");
+        step = a.shape(0) == 1 ? 0 : 3;
+        if (step && a.shape(0) != n)
+            throw std::invalid_argument(std::string(name) + ": expected 1 or n rows");
+    }
+    Pose pose(std::size_t i) const {
+        const double* q = data + step * i;
+        return Pose::of(q[0], q[1], q[2]);
+    }
+};
+
+struct Radii {
+    const double* data;
+    std::size_t step;
+    Radii(const CArray& a, std::size_t n) : data(a.data()) {
+        if (a.ndim() != 1) throw std::invalid_argument("radius: expected a 1-d array");
+        step = a.shape(0) == 1 ? 0 : 1;
+        if (step && a.shape(0) != n) throw std::invalid_argument("radius: expected 1 or n values");
+    }
+    double operator[](std::size_t i) const { return data[step * i]; }
+};
+
+WordSet word_set(const Flags& allowed) {
+    if (allowed.shape(0) != kWords) throw std::invalid_argument("allowed: expected 6 flags");
+    WordSet s = WordSet::none();
+    for (int w = 0; w < kWords; ++w)
+        if (allowed(w)) s.bits |= static_cast<std::uint8_t>(1u << w);
+    return s;
+}
+
+void check_rows(const Array& out, std::size_t n, std::size_t width, const char* name) {
+    if (out.size() != n * width) throw std::invalid_argument(std::string(name) + ": wrong size");
+}
+
+void tables(const CArray& q0, const CArray& q1, const CArray& r, const Flags& allowed, Array out,
+            Array margins) {
+    const std::size_t n = out.shape(0);
+    check_rows(out, n, 3 * kWords, "out");
+    check_rows(margins, n, kWords, "margins");
+    const StateRows a(q0, n, "q0"), b(q1, n, "q1");
+    const Radii rr(r, n);
+    const WordSet flags = word_set(allowed);
+    double* o = out.data();
+    double* m = margins.data();
+    nb::gil_scoped_release release;
+    parallel_for(n, 0, kMinPairsPerThread, [&](std::size_t lo, std::size_t hi) {
+        for (std::size_t i = lo; i < hi; ++i) {
+            const WordTable t = pair_words(a.pose(i), b.pose(i), rr[i], flags);
+            for (int w = 0; w < kWords; ++w) {
+                double* s = o + (i * kWords + w) * 3;
+                s[0] = t.seg[w].t;
+                s[1] = t.seg[w].p;
+                s[2] = t.seg[w].q;
+                m[i * kWords + w] = t.margin[w];
+            }
+        }
+    });
+}
+
+void shortest(const CArray& q0, const CArray& q1, const CArray& r, const Flags& allowed, Array out,
+              unsigned workers) {
+    const std::size_t n = out.size();
+    const StateRows a(q0, n, "q0"), b(q1, n, "q1");
+    const Radii rr(r, n);
+    const WordSet flags = word_set(allowed);
+    double* o = out.data();
+    nb::gil_scoped_release release;
+    parallel_for(n, workers, kMinPairsPerThread, [&](std::size_t lo, std::size_t hi) {
+        for (std::size_t i = lo; i < hi; ++i)
+            o[i] = pair_shortest(a.pose(i), b.pose(i), rr[i], flags) * rr[i];
+    });
+}
+
+void margins_many(const CArray& q0, const CArray& q1, const CArray& r, Array out) {
+    const std::size_t n = out.shape(0);
+    check_rows(out, n, kWords, "out");
+    const StateRows a(q0, n, "q0"), b(q1, n, "q1");
+    const Radii rr(r, n);
+    double* o = out.data();
+    nb::gil_scoped_release release;
+    for (std::size_t i = 0; i < n; ++i) {
+        const Margins m = pair_margins(a.pose(i), b.pose(i), rr[i]);
+        for (int w = 0; w < kWords; ++w) o[i * kWords + w] = m[w];
+    }
+}
+
+void mod2pi_many(const CArray& x, Array out) {
+    if (out.size() != x.size()) throw std::invalid_argument("out: wrong size");
+    const double* xi = x.data();
+    double* o = out.data();
+    nb::gil_scoped_release release;
+    for (std::size_t i = 0; i < x.size(); ++i) o[i] = mod2pi(xi[i]);
+}
+
+void advance_many(const CArray& x, const CArray& y, const CArray& h, const CArray& k,
+                  const CArray& s, const CArray& r, Array ox, Array oy, Array oh) {
+    const std::size_t n = x.size();
+    for (const CArray* a : {&y, &h, &k, &s, &r})
+        if (a->size() != n) throw std::invalid_argument("advance: arrays of unequal length");
+    for (const Array* a : {&ox, &oy, &oh})
+        if (a->size() != n) throw std::invalid_argument("advance: outputs of the wrong length");
+    nb::gil_scoped_release release;
+    for (std::size_t i = 0; i < n; ++i) {
+        const State e = advance({x.data()[i], y.data()[i], h.data()[i]}, k.data()[i], s.data()[i],
+                                r.data()[i]);
+        ox.data()[i] = e.x;
+        oy.data()[i] = e.y;
+        oh.data()[i] = e.h;
+    }
+}
+
+void costate_many(const CArray& q0, const Index& word, const CArray& params, const CArray& r,
+                  Array out) {
+    const std::size_t n = word.shape(0);
+    if (q0.size() != 3 * n || params.size() != 3 * n || r.size() != n || out.size() != 3 * n)
+        throw std::invalid_argument("costate: arrays of unequal length");
+    for (std::size_t i = 0; i < n; ++i)
+        if (word(i) < 0 || word(i) >= kWords) throw std::invalid_argument("costate: bad word");
+    nb::gil_scoped_release release;
+    for (std::size_t i = 0; i < n; ++i) {
+        const double* q = q0.data() + 3 * i;
+        const double* p = params.data() + 3 * i;
+        const Costate c = costate({q[0], q[1], q[2]}, static_cast<int>(word(i)),
+                                  {p[0], p[1], p[2]}, r.data()[i]);
+        double* o = out.data() + 3 * i;
+        o[0] = c.lx;
+        o[1] = c.ly;
+        o[2] = c.lh;
+    }
+}
+
+}  // namespace
+
+void bind_kernel(nb::module_& m) {
+    m.attr("TWO_PI") = kTwoPi;
+    m.attr("WRAP_SNAP") = kWrapSnap;
+    m.attr("EXIST_TOL") = kExistTol;
+    m.attr("COINCIDE") = kCoincide;
+    m.attr("TANGENT_CLAMP") = kTangentClamp;
+    m.def("tables", &tables, "q0"_a, "q1"_a, "r"_a, "allowed"_a, "out"_a, "margins"_a,
+          "Every word's normalised (t, p, q) into out (n, 6, 3), existence margins into (n, 6).");
+    m.def("shortest", &shortest, "q0"_a, "q1"_a, "r"_a, "allowed"_a, "out"_a, "workers"_a = 1,
+          "Shortest length over the allowed words of every pair into out (inf if none).");
+    m.def("margins_many", &margins_many, "q0"_a, "q1"_a, "r"_a, "out"_a,
+          "Each word's existence margin of every pair into out (n, 6).");
+    m.def("mod2pi_many", &mod2pi_many, "x"_a, "out"_a, "mod2pi of every element.");
+    m.def("advance_many", &advance_many, "x"_a, "y"_a, "h"_a, "k"_a, "s"_a, "r"_a, "ox"_a,
+          "oy"_a, "oh"_a, "State after flying arc length s with curvature sign k.");
+    m.def("costate_many", &costate_many, "q0"_a, "word"_a, "params"_a, "r"_a, "out"_a,
+          "Gradient of each word's length with respect to its end state, into out (n, 3).");
+}

@@ -1,0 +1,12 @@
+// dubtour._core: the compiled core as a Python module. Each part of the core binds itself in its
+// own file; this one only assembles them.
+#include <nanobind/nanobind.h>
+
+namespace nb = nanobind;
+
+void bind_kernel(nb::module_& m);
+
+NB_MODULE(_core, m) {
+    m.doc() = "dubtour's compiled core: the six-word Dubins kernel and the touring solvers.";
+    bind_kernel(m);
+}
