@@ -13,6 +13,10 @@ endif()
 option(DUBTOUR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module)
+if(NOT SKBUILD)
+  execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+                  OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
+endif()
 find_package(nanobind CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 
@@ -24,11 +28,17 @@ target_include_directories(_core PRIVATE src/cpp/include)
 target_link_libraries(_core PRIVATE Threads::Threads)
 # IEEE arithmetic everywhere: no fused multiply-adds, so that every build of the kernel (and
 # every instruction set it is compiled for) rounds the same way.
-target_compile_options(_core PRIVATE -Wall -Wextra -Wshadow -ffp-contract=off -fno-math-errno)
+target_compile_options(_core PRIVATE -Wall -Wextra -ffp-contract=off -fno-math-errno)
 if(DUBTOUR_SANITIZE)
   target_compile_options(_core PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
                          -fno-sanitize-recover=undefined)
   target_link_options(_core PRIVATE -fsanitize=address,undefined)
 endif()
 
-install(TARGETS _core LIBRARY DESTINATION dubtour)
+if(SKBUILD)
+  install(TARGETS _core LIBRARY DESTINATION dubtour)
+else()
+  # A development build (cmake -S . -B build/dev -G Ninja && cmake --build build/dev) puts the
+  # module next to the Python sources, for PYTHONPATH=src.
+  set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/src/dubtour)
+endif()
