@@ -11,6 +11,9 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(DUBTOUR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# Where a development build puts the module (default: next to the Python sources).
+set(DUBTOUR_OUTPUT_DIR "${CMAKE_CURRENT_SOURCE_DIR}/src/dubtour" CACHE PATH
+    "Directory of the module in a development (non-pip) build")
 
 find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module)
 if(NOT SKBUILD)
@@ -40,5 +43,5 @@ if(SKBUILD)
 else()
   # A development build (cmake -S . -B build/dev -G Ninja && cmake --build build/dev) puts the
   # module next to the Python sources, for PYTHONPATH=src.
-  set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/src/dubtour)
+  set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${DUBTOUR_OUTPUT_DIR}")
 endif()
