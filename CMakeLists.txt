@@ -23,9 +23,10 @@ endif()
 find_package(nanobind CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 
-nanobind_add_module(_core NB_STATIC
+nanobind_add_module(_core NB_STATIC NOMINSIZE
   src/cpp/python/module.cpp
   src/cpp/python/kernel_bindings.cpp
+  src/cpp/python/chain_bindings.cpp
 )
 target_include_directories(_core PRIVATE src/cpp/include)
 target_link_libraries(_core PRIVATE Threads::Threads)

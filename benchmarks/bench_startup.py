@@ -19,7 +19,6 @@ import sys
 import time
 
 import numpy as np
-
 from _common import cpu_model
 
 PATH_ARGS = ["path", "--start", "0,0,90", "--goal", "4,0,-90", "--radius", "1"]

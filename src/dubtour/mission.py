@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import _core
 from .dubins import shortest_length
 from .errors import InvalidParameterError
 from .motion import TWO_PI, advance, wrap_heading
@@ -121,31 +122,23 @@ class _Chain:
 
 
 def _dynamic_programme(chain: _Chain, cands: list[np.ndarray]) -> np.ndarray:
-    """Best headings over the candidate sets (a shortest path through the layered graph)."""
-    n = len(cands)
-    cost = chain.dist(chain.start[None], chain.entry(0, cands[0]))
-    back = []
-    for i in range(1, n):
-        b = chain.exit(i - 1, cands[i - 1])  # (K, 3)
-        a = chain.entry(i, cands[i])  # (M, 3)
-        link = chain.dist(b[:, None, :], a[None, :, :])  # (K, M)
-        total = cost[:, None] + link
-        k = np.argmin(total, axis=0)
-        back.append(k)
-        cost = total[k, np.arange(total.shape[1])]
-    cost = cost + chain.dist(chain.exit(n - 1, cands[n - 1]), chain.goal[None])
-    if not np.isfinite(cost.min()):
+    """Best headings over the candidate sets: a shortest path through the layered graph,
+    worked out by the compiled core (``chain.hpp``: every link's pairs, skipping those that
+    their straight-line distance already rules out, the layers shared between all cores)."""
+    flat = np.ascontiguousarray(np.concatenate(cands), dtype=float)
+    offsets = np.concatenate([[0], np.cumsum([len(c) for c in cands])]).astype(np.int64)
+    targets = np.ascontiguousarray(np.column_stack([chain.txy, chain.la, chain.lb]), dtype=float)
+    choice, cost, evaluations = _core.chain_programme(
+        np.ascontiguousarray(chain.start, dtype=float), np.ascontiguousarray(chain.goal,
+                                                                             dtype=float),
+        targets, float(chain.radius), word_mask(chain.words), flat, offsets, 0)
+    chain.evaluations[0] += int(evaluations)
+    if choice.size == 0 or not np.isfinite(cost):
         raise InvalidParameterError(
             f"words: no mission exists with words {','.join(chain.words)} through these "
             "targets in this order"
         )
-    k = int(np.argmin(cost))
-    choice = [k]
-    for i in range(n - 1, 0, -1):
-        k = int(back[i - 1][k])
-        choice.append(k)
-    choice.reverse()
-    return np.array([cands[i][choice[i]] for i in range(n)])
+    return np.array([cands[i][choice[i]] for i in range(len(cands))])
 
 
 def _refine(chain: _Chain, targets, alpha: np.ndarray, sweeps: int, grid: int) -> np.ndarray:
