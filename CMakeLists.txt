@@ -20,9 +20,12 @@ endif()
 find_package(nanobind CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 
-nanobind_add_module(_core NB_STATIC
+# NOMINSIZE: nanobind otherwise compiles with -Os, which halves the kernel's speed (coordinator)
+nanobind_add_module(_core NB_STATIC NOMINSIZE
   src/cpp/python/module.cpp
   src/cpp/python/kernel_bindings.cpp
+  src/cpp/python/tour_bindings.cpp
+  src/cpp/tour_solver.cpp
 )
 target_include_directories(_core PRIVATE src/cpp/include)
 target_link_libraries(_core PRIVATE Threads::Threads)

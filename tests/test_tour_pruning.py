@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dubtour.tour_exact import TourSet, _solve, solve_exact
+from dubtour import _core
+from dubtour.tour_exact import TourSet, solve_exact
 from dubtour.words import WORDS, word_mask
 
 TWO_PI = 2.0 * np.pi
@@ -82,8 +83,8 @@ def test_pruned_search_finds_the_optimum_of_the_full_search(words, radius, seed)
     n = 1500
     ts = random_set(n, seed, radius=radius, words=words)
     alpha, total, at_event, _ = solve_exact(ts, 128)
-    rows = ts._rows()
-    runs = [_solve(rows[i], ts.allowed[i], 128, True) for i in range(n)]
+    problems = ts.problems()
+    runs = [_core.tour_solve_one(problems, i, 128, True) for i in range(n)]
     full = np.array([f[1] for f in runs])
     both = np.isfinite(full)
     assert np.array_equal(both, np.isfinite(total))
@@ -97,23 +98,39 @@ def test_pruned_search_finds_the_optimum_of_the_full_search(words, radius, seed)
     pruned_evals = ts.evaluations.copy()
     ts.evaluations[:] = 0
     for i in range(n):
-        ts.evaluations[i] = _solve(rows[i], ts.allowed[i], 128, True)[3]
+        ts.evaluations[i] = _core.tour_solve_one(problems, i, 128, True)[3]
     assert pruned_evals.sum() < 0.9 * ts.evaluations.sum()
 
 
-def test_stores_too_small_are_reported_and_the_solve_retried_in_larger_ones():
-    from dubtour.tour_exact import _solve_in, _workspace
+def test_one_problem_and_many_give_the_same_answers_in_reused_stores():
+    """solve_many reuses one Workspace per thread, its stores grown by earlier problems; each
+    problem's answer is the one a fresh workspace gives it, on one thread or two."""
+    ts = random_set(200, seed=9)
+    problems = ts.problems()
+    fresh = [_core.tour_solve_one(problems, i, 128, False)[:4] for i in range(ts.size)]
+    for workers in (1, 2):
+        alpha = np.empty(ts.size)
+        total = np.empty(ts.size)
+        at_event = np.zeros(ts.size, bool)
+        evals = np.zeros(ts.size, np.int64)
+        _core.tour_solve_many(problems, 128, alpha, total, at_event, evals, workers)
+        again = list(zip(alpha.tolist(), total.tolist(), at_event.tolist(), evals.tolist()))
+        assert [tuple(f) for f in fresh] == again
 
+
+def test_the_stores_grow_for_a_finer_grid():
+    """The stores grow as a problem needs (no fixed room to run out of): a grid of 4096 cells
+    after ones of 1 and 8 gives the same optimum as on its own, up to the grid's effect."""
     ts = random_set(20, seed=9)
-    rows = ts._rows()
+    problems = ts.problems()
     for i in range(20):
-        # a workspace made for a grid of one cell cannot hold the knots of 128
-        assert not _solve_in(rows[i], ts.allowed[i], 128, True, _workspace(1, 1))[0]
-        ok, *big = _solve_in(rows[i], ts.allowed[i], 128, True, _workspace(128, 4))
-        assert ok
-        again = _solve(rows[i], ts.allowed[i], 128, True)
-        assert again[:4] == tuple(big[:4])
-        assert again[4].shape[0] == big[4] and again[6].shape[0] == big[5]
+        coarse = _core.tour_solve_one(problems, i, 1, True)
+        fine = _core.tour_solve_one(problems, i, 4096, True)
+        assert fine[4].shape[0] > 4096 > coarse[4].shape[0]
+        assert fine[4].shape[0] == fine[5].shape[0]
+        assert np.all(np.diff(fine[4]) > 0)  # knots in heading order, each heading once
+        if np.isfinite(fine[1]):
+            assert fine[1] <= _core.tour_solve_one(problems, i, 128, True)[1] + 1e-9
 
 
 def test_a_heading_window_keeps_the_minimum_inside_it():

@@ -78,7 +78,6 @@ import pyarrow.parquet as pq
 from .atomic import atomic_path
 from .errors import DubtourError
 from .tour import solve_tours
-from .tour_exact import compiled_on_disk
 from .validate import MAX_EXTENT, extent_message, extents
 from .words import parse_words
 
@@ -971,12 +970,6 @@ def _solve_all(source: _Source, layout: _Layout, schema: pa.Schema, store: _Stor
         executor = _Dask(scheduler)
     else:
         n = workers or _default_workers(source.total, m["rows"])
-        if n > 1 and not compiled_on_disk():
-            # compile once here, so that the workers load the solver instead of each
-            # compiling it (and racing to write the same cache)
-            progress.note("compiling the solver for this machine (first run only, about "
-                          "half a minute)...")
-            solve_tours([0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [2.0, 1.0], 1.0)
         executor = _Inline() if n == 1 else _Local(n)
     window = 2 * executor.capacity
     try:

@@ -120,16 +120,6 @@ radius_option = click.option(
 )
 
 
-def _first_run_note() -> None:
-    """Say so before the solver is compiled (the first run after an install), not after a
-    silent half minute."""
-    from .tour_exact import compiled_on_disk
-
-    if not compiled_on_disk():
-        click.echo("dubtour: compiling the solver for this machine (first run only, about "
-                   "half a minute)...", err=True)
-
-
 class _Group(click.Group):
     """Turns the library's input errors into clean usage errors (message, exit status 2)."""
 
@@ -236,7 +226,6 @@ def tour(start, goal, target, radius, approach, depart, words, method, as_json, 
     """
     check_output(plot, "--plot", PLOT_SUFFIXES)
     check_output(plot_cost, "--plot-cost", PLOT_SUFFIXES)
-    _first_run_note()
     result = solve_tour(start, goal, target, radius, approach=approach, depart=depart,
                         words=words, method=method)
     if plot or plot_cost:
@@ -264,7 +253,6 @@ def demo(out, no_plots):
     """Reproduce the paper's Section VI: table of printed vs computed optima, and figures."""
     from . import demo as paper
 
-    _first_run_note()
     data = paper.rows()
     click.echo("Wong, Kapila & Vaidyanathan (CDC 2004), Section VI: la = 1, lb = -0.5, r = 1\n")
     click.echo(paper.table(data))
@@ -386,7 +374,6 @@ def plan(mission, out, formats, spacing, plot, as_json):
     if os.path.exists(out) and not os.path.isdir(out):
         raise click.BadParameter(f"{out!r} exists and is not a folder", param_hint="--out")
     spec = load_mission(mission)
-    _first_run_note()
     skipped = []
     if formats is None:
         chosen = spec.available_formats()

@@ -1,0 +1,233 @@
+// The exact single-target touring solver: the problem, what it works out at one heading, and
+// its entry points.
+//
+// A tour flies from a start state to a goal state through a target T, crossing it straight with
+// heading alpha from the entry A = T - la u to the exit B = T + lb u (u the heading's
+// direction). Its length L(alpha) is the shortest allowed word of the inbound leg (start -> A),
+// plus that of the outbound leg (B -> goal), plus la + lb; the solver finds the best alpha
+// (within an optional window of headings) exactly: see tour_solver.cpp for its phases and
+// tour_floors.hpp for the bounds that let it skip most of the work.
+//
+// Map of this header:
+//   constants ........... widths and tolerances of the search (the Python side reads them)
+//   TourProblem ......... one problem with named fields; its window test and constraint ends
+//   evaluate_leg/_both .. both legs' word tables at one heading (the kernel's pair_words)
+//   leg_slope ........... d(length of a leg's word)/d(alpha), from the costate
+//   Knot ................ a heading evaluated: tables, signature, every word's length, L
+//   Event ............... a wrap or an appearance of one word of one leg, with its two sides
+//   illinois ............ the one root finder (events, stationary points, changes of word)
+//   Workspace, solve .... the stores one thread reuses over its problems; the solver itself
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "dubtour/kernel.hpp"
+
+namespace dubtour {
+
+// ---- constants of the search ----
+
+// First half-width of the bracket kept around a refined event (radians of heading), widened
+// tenfold until the two sides are on either side of the event.
+constexpr double kEventHalfWidth = 1e-11;
+// Knots this far inside an existence event carry the sign of the (square-root) slope there.
+constexpr double kNudge = 1e-6;
+// Knots closer than this are one cluster when looking for a word pair's discrete minimum.
+constexpr double kNeighbourGap = 1e-7;
+// Existence margin at which the side of an appearing word is placed.
+constexpr double kExistMargin = 1e-14;
+// Rounds of event search (each looks between the knots the previous one added).
+constexpr int kEventRounds = 4;
+// An event is left unrefined when its cell's floor is above the best knot by more than this
+// (relative to 1 + the best length).
+constexpr double kFloorSlack = 1e-7;
+
+// Kinds of event; kPruned is added to the kind of an event left unrefined (its cell cannot hold
+// the optimum): the pairs with its word are then only not smooth across that cell.
+enum EventKind : int { kWrap = 0, kExist = 1, kPruned = 2 };
+
+// x mod y with Python's sign convention (the result has the sign of y), as the search has
+// always wrapped headings.
+inline double py_mod(double x, double y) {
+    double m = std::fmod(x, y);
+    if (m != 0.0) {
+        if ((y < 0.0) != (m < 0.0)) m += y;
+    } else {
+        m = std::copysign(0.0, y);
+    }
+    return m;
+}
+
+// ---- the problem ----
+
+// The entry A and exit B of the constraint segment at one heading.
+struct Ends {
+    double ax, ay, bx, by;
+};
+
+struct TourProblem {
+    Pose start, goal;        // the fixed ends (with their headings' cosines and sines)
+    double tx, ty;           // the target T
+    double r;                // turning radius
+    double la, lb;           // approach (before T) and depart (after T) lengths
+    double window_lo;        // allowed headings: the CCW arc from window_lo ...
+    double window_span;      // ... of this length (2 pi: any heading)
+    WordSet allowed;
+
+    // u = (c, s) the heading's direction.
+    Ends ends(double c, double s) const {
+        return {tx - la * c, ty - la * s, tx + lb * c, ty + lb * s};
+    }
+
+    double lever(int leg) const { return leg == 0 ? la : lb; }
+
+    bool inside(double alpha) const {
+        if (window_span >= kTwoPi) return true;
+        const double off = py_mod(alpha - window_lo, kTwoPi);
+        return off <= window_span + 1e-15 || off >= kTwoPi - 1e-15;
+    }
+};
+
+// Both legs' word tables at one heading (leg 0 inbound, 1 outbound).
+using LegTables = std::array<WordTable, 2>;
+
+// One leg's table at heading alpha (c, s its cosine and sine), for the `allowed` words only.
+inline WordTable evaluate_leg(const TourProblem& pr, WordSet allowed, double alpha, double c,
+                              double s, int leg) {
+    const Ends e = pr.ends(c, s);
+    if (leg == 0) return pair_words(pr.start, Pose{e.ax, e.ay, alpha, c, s}, pr.r, allowed);
+    return pair_words(Pose{e.bx, e.by, alpha, c, s}, pr.goal, pr.r, allowed);
+}
+
+inline LegTables evaluate_both(const TourProblem& pr, WordSet allowed, double alpha) {
+    const double c = std::cos(alpha), s = std::sin(alpha);
+    return {evaluate_leg(pr, allowed, alpha, c, s, 0), evaluate_leg(pr, allowed, alpha, c, s, 1)};
+}
+
+inline bool exists(const WordTable& t, int w) { return t.seg[w].t == t.seg[w].t; }
+
+// The segment seg (0, 1, 2: t, p, q) of word w.
+inline double segment(const WordTable& t, int w, int seg) {
+    const Segments& s = t.seg[w];
+    return seg == 0 ? s.t : (seg == 1 ? s.p : s.q);
+}
+
+// d(length of word w of the leg)/d(alpha), from the costate (NaN where it is undefined).
+inline double leg_slope(const TourProblem& pr, double alpha, const WordTable& t, int leg, int w) {
+    const double c = std::cos(alpha), s = std::sin(alpha);
+    if (leg == 0) {
+        // the end state (A, alpha) moves by (la (sin, -cos), 1) per radian of alpha
+        const Costate k = costate({pr.start.x, pr.start.y, pr.start.h}, w, t.seg[w], pr.r);
+        return pr.la * (k.lx * s - k.ly * c) + k.lh;
+    }
+    // the start state (B, alpha) moves by (lb (-sin, cos), 1); the gradient with respect to a
+    // start state follows from invariance under rigid motions
+    const Ends e = pr.ends(c, s);
+    const Costate k = costate({e.bx, e.by, alpha}, w, t.seg[w], pr.r);
+    const double g0h = -k.lh + k.lx * (pr.goal.y - e.by) - k.ly * (pr.goal.x - e.bx);
+    return pr.lb * (k.lx * s - k.ly * c) + g0h;
+}
+
+// ---- knots and events ----
+
+// A heading the solver has evaluated.
+struct Knot {
+    double alpha;
+    LegTables tab;
+    std::uint64_t sig;                           // see signature() in tour_solver.cpp
+    std::array<std::array<double, kWords>, 2> len;  // every word's length (inf where absent)
+    double total;                                // L
+    std::array<int, 2> best;                     // each leg's best word
+};
+
+// A wrap of segment `seg` of word `word` of leg `leg` through 0 / 2 pi, or the word appearing
+// (kind kExist); lo and hi are the knots just before and just after it (for a pruned event, the
+// ends of its cell).
+struct Event {
+    int kind, leg, word, seg;
+    double lo, hi;
+};
+
+struct TourSolution {
+    double alpha = kNaN;     // best heading in [0, 2 pi), NaN where no tour exists
+    double total = kInf;     // its length L
+    bool at_event = false;   // a breakpoint (one-sided limit at an event), else stationary
+    std::int64_t evaluations = 0;  // headings evaluated (a leg's evaluation counts as one)
+};
+
+// ---- the root finder ----
+
+inline bool same_sign(double a, double b) {
+    return (a > 0.0 && b > 0.0) || (a < 0.0 && b < 0.0) || (a == 0.0 && b == 0.0);
+}
+
+// Root of f in [lo, hi] (f(lo) f(hi) < 0) by Illinois-modified regula falsi; f(x, c, s) is
+// given the cosine and sine of x too. Each step adds one to `count`. Returns the end with the
+// smaller |f|.
+template <class F>
+double illinois(F&& f, double lo, double hi, double flo, double fhi, double xtol,
+                std::int64_t& count) {
+    int side = 0;
+    for (int it = 0; it < 60; ++it) {
+        if (!(hi - lo > xtol * std::max(1.0, std::fabs(hi)) && flo != 0.0 && fhi != 0.0)) break;
+        double x = hi - fhi * (hi - lo) / (fhi - flo);
+        if (!(x > lo && x < hi)) x = 0.5 * (lo + hi);  // also NaN
+        const double c = std::cos(x), s = std::sin(x);
+        ++count;
+        const double fx = f(x, c, s);
+        if (same_sign(fx, fhi)) {  // the root is left of x: x replaces hi
+            if (side == 1) flo *= 0.5;
+            fhi = fx;
+            hi = x;
+            side = 1;
+        } else {
+            if (side == -1) fhi *= 0.5;
+            flo = fx;
+            lo = x;
+            side = -1;
+        }
+    }
+    return std::fabs(flo) <= std::fabs(fhi) ? lo : hi;
+}
+
+// Where the difference of the lengths of words wa and wb of a leg changes sign in [lo, hi]
+// (a change of the leg's best word without an event); flo, fhi that difference at the ends.
+inline double word_change(const TourProblem& pr, int leg, int wa, int wb, double lo, double hi,
+                          double flo, double fhi, std::int64_t& count) {
+    WordSet two = WordSet::none();
+    two.bits = static_cast<std::uint8_t>((1u << wa) | (1u << wb));
+    return illinois(
+        [&](double x, double c, double s) {
+            const WordTable t = evaluate_leg(pr, two, x, c, s, leg);
+            return (t.seg[wa].sum() - t.seg[wb].sum()) * pr.r;
+        },
+        lo, hi, flo, fhi, 1e-12, count);
+}
+
+// ---- the solver ----
+
+// Every store the solver works in, for one problem at a time; they grow as a problem needs and
+// keep their room for the next one. After a solve that keeps its analysis, knots[order[k]] for
+// k < order.size() are the knots in heading order and `events` every event.
+class Workspace {
+  public:
+    std::vector<Knot> knots;
+    std::vector<int> order;
+    std::vector<Event> events;
+    std::vector<double> roots;
+    std::vector<double> ka;      // the knots' headings by rank
+    std::vector<double> sides;   // the sides of the refined events, sorted
+    // per leg, by rank (one more than the knots): events opening minus closing at a knot, and
+    // the running count of the (interval, event) pairs before it
+    std::array<std::vector<std::array<int, kWords>>, 2> cover, cum;
+};
+
+// The best heading of one problem on a grid of `grid` cells. With `keep`, every event is
+// refined (no pruning) and the workspace keeps the knots and events (the analysis).
+TourSolution solve(const TourProblem& pr, int grid, bool keep, Workspace& ws);
+
+}  // namespace dubtour

@@ -1,0 +1,321 @@
+// The touring solver for NumPy: a set of problems (TourProblems, built once from the arrays of
+// a dubtour.tour_exact.TourSet) and drivers that evaluate, bound and solve them, writing into the
+// caller's arrays. The GIL is released while they run; solve_many splits its problems between
+// threads, one Workspace each.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "dubtour/parallel.hpp"
+#include "dubtour/tour.hpp"
+#include "dubtour/tour_floors.hpp"
+
+namespace nb = nanobind;
+using namespace dubtour;
+using namespace nb::literals;
+
+namespace {
+
+using CArray = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
+using Array = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
+using CFlags = nb::ndarray<const bool, nb::c_contig, nb::device::cpu>;
+using Flags = nb::ndarray<bool, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using CIndex = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Index = nb::ndarray<std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+
+// Problems per thread below which solve_many stays on fewer threads.
+constexpr std::size_t kMinProblemsPerThread = 16;
+
+void need(bool ok, const std::string& what) {
+    if (!ok) throw std::invalid_argument(what);
+}
+
+template <class A>
+void need_size(const A& a, std::size_t n, const char* name) {
+    need(a.size() == n, std::string(name) + ": expected " + std::to_string(n) + " values");
+}
+
+// Many problems with their fixed ends' cosines and sines worked out once.
+struct TourProblems {
+    std::vector<TourProblem> items;
+
+    TourProblems(const CArray& start, const CArray& goal, const CArray& target,
+                 const CArray& radius, const CArray& approach, const CArray& depart,
+                 const CFlags& allowed, const CArray& window_lo, const CArray& window_span) {
+        const std::size_t n = radius.size();
+        need_size(start, 3 * n, "start");
+        need_size(goal, 3 * n, "goal");
+        need_size(target, 2 * n, "target");
+        need_size(approach, n, "approach");
+        need_size(depart, n, "depart");
+        need_size(allowed, kWords * n, "allowed");
+        need_size(window_lo, n, "window_lo");
+        need_size(window_span, n, "window_span");
+        items.resize(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            const double* s = start.data() + 3 * i;
+            const double* g = goal.data() + 3 * i;
+            WordSet set = WordSet::none();
+            for (int w = 0; w < kWords; ++w)
+                if (allowed.data()[kWords * i + w]) set.bits |= static_cast<std::uint8_t>(1u << w);
+            items[i] = TourProblem{Pose::of(s[0], s[1], s[2]),
+                                   Pose::of(g[0], g[1], g[2]),
+                                   target.data()[2 * i],
+                                   target.data()[2 * i + 1],
+                                   radius.data()[i],
+                                   approach.data()[i],
+                                   depart.data()[i],
+                                   window_lo.data()[i],
+                                   window_span.data()[i],
+                                   set};
+        }
+    }
+
+    std::size_t size() const { return items.size(); }
+
+    // Problem pid[i], checked.
+    const TourProblem& at(const CIndex& pid, std::size_t i) const {
+        const std::int64_t p = pid(i);
+        if (p < 0 || static_cast<std::size_t>(p) >= items.size())
+            throw std::out_of_range("pid: problem " + std::to_string(p) + " out of range");
+        return items[static_cast<std::size_t>(p)];
+    }
+
+    void check(const CIndex& pid) const {
+        for (std::size_t i = 0; i < pid.shape(0); ++i) at(pid, i);
+    }
+};
+
+void put_table(const WordTable& t, double* tab, double* marg) {
+    for (int w = 0; w < kWords; ++w) {
+        tab[3 * w] = t.seg[w].t;
+        tab[3 * w + 1] = t.seg[w].p;
+        tab[3 * w + 2] = t.seg[w].q;
+        if (marg) marg[w] = t.margin[w];
+    }
+}
+
+WordTable get_table(const double* tab, const double* marg) {
+    WordTable t;
+    for (int w = 0; w < kWords; ++w) {
+        t.seg[w] = {tab[3 * w], tab[3 * w + 1], tab[3 * w + 2]};
+        t.margin[w] = marg ? marg[w] : kNaN;
+    }
+    return t;
+}
+
+// Both legs' tables (n, 2, 6, 3) and margins (n, 2, 6) of problem pid[i] at heading alpha[i].
+void evaluate(const TourProblems& ps, const CIndex& pid, const CArray& alpha, Array tab,
+              Array marg) {
+    const std::size_t n = alpha.size();
+    need_size(pid, n, "pid");
+    need_size(tab, n * 2 * kWords * 3, "tab");
+    need_size(marg, n * 2 * kWords, "marg");
+    ps.check(pid);
+    nb::gil_scoped_release release;
+    for (std::size_t i = 0; i < n; ++i) {
+        const TourProblem& pr = ps.at(pid, i);
+        const LegTables t = evaluate_both(pr, pr.allowed, alpha.data()[i]);
+        for (int leg = 0; leg < 2; ++leg)
+            put_table(t[leg], tab.data() + (2 * i + leg) * kWords * 3,
+                      marg.data() + (2 * i + leg) * kWords);
+    }
+}
+
+// d(word length)/d(alpha) of every word of both legs into out (n, 2, 6), from the tables.
+void slopes(const TourProblems& ps, const CIndex& pid, const CArray& alpha, const CArray& tab,
+            Array out) {
+    const std::size_t n = alpha.size();
+    need_size(pid, n, "pid");
+    need_size(tab, n * 2 * kWords * 3, "tab");
+    need_size(out, n * 2 * kWords, "out");
+    ps.check(pid);
+    nb::gil_scoped_release release;
+    for (std::size_t i = 0; i < n; ++i) {
+        const TourProblem& pr = ps.at(pid, i);
+        for (int leg = 0; leg < 2; ++leg) {
+            const WordTable t = get_table(tab.data() + (2 * i + leg) * kWords * 3, nullptr);
+            for (int w = 0; w < kWords; ++w)
+                out.data()[(2 * i + leg) * kWords + w] = leg_slope(pr, alpha.data()[i], t, leg, w);
+        }
+    }
+}
+
+void word_changes(const TourProblems& ps, const CIndex& pid, const CIndex& leg, const CIndex& wa,
+                  const CIndex& wb, const CArray& lo, const CArray& hi, const CArray& flo,
+                  const CArray& fhi, Array root, Index count) {
+    const std::size_t n = root.size();
+    for (const CIndex* a : {&pid, &leg, &wa, &wb}) need_size(*a, n, "word_changes");
+    for (const CArray* a : {&lo, &hi, &flo, &fhi}) need_size(*a, n, "word_changes");
+    need_size(count, n, "count");
+    ps.check(pid);
+    for (std::size_t i = 0; i < n; ++i)
+        need(leg(i) >= 0 && leg(i) < 2 && wa(i) >= 0 && wa(i) < kWords && wb(i) >= 0 &&
+                 wb(i) < kWords,
+             "word_changes: leg or word out of range");
+    nb::gil_scoped_release release;
+    for (std::size_t i = 0; i < n; ++i) {
+        std::int64_t c = 0;
+        root.data()[i] = word_change(ps.at(pid, i), static_cast<int>(leg(i)),
+                                     static_cast<int>(wa(i)), static_cast<int>(wb(i)), lo.data()[i],
+                                     hi.data()[i], flo.data()[i], fhi.data()[i], c);
+        count.data()[i] = c;
+    }
+}
+
+// The pruning bounds of cells [lo, hi] from both legs' tables at their ends: each word's floor
+// into word (n, 2, 6) and the floor of L over the tours using it into cell (n, 2, 6).
+void floors_many(const TourProblems& ps, const CIndex& pid, const CArray& lo, const CArray& hi,
+                 const CArray& tab_lo, const CArray& tab_hi, const CArray& marg_lo,
+                 const CArray& marg_hi, Array word, Array cell) {
+    const std::size_t n = lo.size();
+    need_size(pid, n, "pid");
+    need_size(hi, n, "hi");
+    for (const CArray* a : {&tab_lo, &tab_hi}) need_size(*a, n * 2 * kWords * 3, "tab");
+    for (const CArray* a : {&marg_lo, &marg_hi}) need_size(*a, n * 2 * kWords, "marg");
+    need_size(word, n * 2 * kWords, "word");
+    need_size(cell, n * 2 * kWords, "cell");
+    ps.check(pid);
+    nb::gil_scoped_release release;
+    for (std::size_t i = 0; i < n; ++i) {
+        const TourProblem& pr = ps.at(pid, i);
+        LegTables a, b;
+        for (int leg = 0; leg < 2; ++leg) {
+            const std::size_t j = 2 * i + leg;
+            a[leg] = get_table(tab_lo.data() + j * kWords * 3, marg_lo.data() + j * kWords);
+            b[leg] = get_table(tab_hi.data() + j * kWords * 3, marg_hi.data() + j * kWords);
+        }
+        const floors::CellFloors cf = floors::cell_floors(pr, a, b, lo.data()[i], hi.data()[i]);
+        for (int leg = 0; leg < 2; ++leg)
+            for (int w = 0; w < kWords; ++w) {
+                const std::size_t j = (2 * i + leg) * kWords + w;
+                word.data()[j] =
+                    floors::word_floor(pr, a[leg], b[leg], hi.data()[i] - lo.data()[i], leg, w);
+                cell.data()[j] = cf.tours_with(pr, leg, w);
+            }
+    }
+}
+
+// The entry states A and exit states B (n, 3) of problem pid[i] at heading alpha[i].
+void ends_many(const TourProblems& ps, const CIndex& pid, const CArray& alpha, Array a, Array b) {
+    const std::size_t n = alpha.size();
+    need_size(pid, n, "pid");
+    need_size(a, 3 * n, "a");
+    need_size(b, 3 * n, "b");
+    ps.check(pid);
+    nb::gil_scoped_release release;
+    for (std::size_t i = 0; i < n; ++i) {
+        const double x = alpha.data()[i];
+        const Ends e = ps.at(pid, i).ends(std::cos(x), std::sin(x));
+        double* pa = a.data() + 3 * i;
+        double* pb = b.data() + 3 * i;
+        pa[0] = e.ax, pa[1] = e.ay, pa[2] = x;
+        pb[0] = e.bx, pb[1] = e.by, pb[2] = x;
+    }
+}
+
+// Every problem's best heading, length and kind into alpha, total and at_event; the headings
+// evaluated are added to evals.
+void solve_many(const TourProblems& ps, int grid, Array alpha, Array total, Flags at_event,
+                Index evals, unsigned workers) {
+    const std::size_t n = ps.size();
+    need(grid >= 1, "grid must be >= 1");
+    need_size(alpha, n, "alpha");
+    need_size(total, n, "total");
+    need_size(at_event, n, "at_event");
+    need_size(evals, n, "evals");
+    nb::gil_scoped_release release;
+    parallel_for(n, workers, kMinProblemsPerThread, [&](std::size_t lo, std::size_t hi) {
+        Workspace ws;
+        for (std::size_t i = lo; i < hi; ++i) {
+            const TourSolution s = solve(ps.items[i], grid, false, ws);
+            alpha.data()[i] = s.alpha;
+            total.data()[i] = s.total;
+            at_event.data()[i] = s.at_event;
+            evals.data()[i] += s.evaluations;
+        }
+    });
+}
+
+template <class T>
+nb::ndarray<nb::numpy, T> to_numpy(std::vector<T>&& v, std::initializer_list<std::size_t> shape) {
+    auto* owned = new std::vector<T>(std::move(v));
+    nb::capsule del(owned, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
+    return nb::ndarray<nb::numpy, T>(owned->data(), shape, del);
+}
+
+// One problem, every event refined: (alpha, total, at_event, evaluations, knot headings (K,),
+// knot tables (K, 2, 6, 3) in heading order, events (E, 6): kind, leg, word, segment, lo, hi).
+// With keep false, the pruned search and no knots or events.
+nb::tuple solve_one(const TourProblems& ps, std::size_t i, int grid, bool keep) {
+    need(i < ps.size(), "problem out of range");
+    need(grid >= 1, "grid must be >= 1");
+    Workspace ws;
+    TourSolution s;
+    std::vector<double> kal, ktab, ev;
+    {
+        nb::gil_scoped_release release;
+        s = solve(ps.items[i], grid, keep, ws);
+        if (keep) {
+            for (int o : ws.order) {
+                const Knot& k = ws.knots[o];
+                kal.push_back(k.alpha);
+                for (int leg = 0; leg < 2; ++leg)
+                    for (int w = 0; w < kWords; ++w)
+                        for (int seg = 0; seg < 3; ++seg)
+                            ktab.push_back(segment(k.tab[leg], w, seg));
+            }
+            for (const Event& e : ws.events)
+                for (double x : {double(e.kind), double(e.leg), double(e.word), double(e.seg), e.lo,
+                                 e.hi})
+                    ev.push_back(x);
+        }
+    }
+    const std::size_t m = kal.size(), ne = ev.size() / 6;
+    return nb::make_tuple(s.alpha, s.total, s.at_event, s.evaluations,
+                          to_numpy(std::move(kal), {m}),
+                          to_numpy(std::move(ktab), {m, 2, std::size_t(kWords), 3}),
+                          to_numpy(std::move(ev), {ne, 6}));
+}
+
+}  // namespace
+
+void bind_tour(nb::module_& m) {
+    m.attr("EVENT_HALF_WIDTH") = kEventHalfWidth;
+    m.attr("NUDGE") = kNudge;
+    m.attr("NEIGHBOUR_GAP") = kNeighbourGap;
+    m.attr("EXIST_MARGIN") = kExistMargin;
+    m.attr("EVENT_ROUNDS") = kEventRounds;
+    m.attr("FLOOR_SLACK") = kFloorSlack;
+    m.attr("KIND_WRAP") = int(kWrap);
+    m.attr("KIND_EXIST") = int(kExist);
+    m.attr("PRUNED") = int(kPruned);
+    nb::class_<TourProblems>(m, "TourProblems",
+                             "Single-target touring problems, as the solver takes them.")
+        .def(nb::init<const CArray&, const CArray&, const CArray&, const CArray&, const CArray&,
+                      const CArray&, const CFlags&, const CArray&, const CArray&>(),
+             "start"_a, "goal"_a, "target"_a, "radius"_a, "approach"_a, "depart"_a, "allowed"_a,
+             "window_lo"_a, "window_span"_a)
+        .def("__len__", &TourProblems::size);
+    m.def("tour_evaluate", &evaluate, "problems"_a, "pid"_a, "alpha"_a, "tab"_a, "marg"_a,
+          "Both legs' tables (n, 2, 6, 3) and margins (n, 2, 6) at the headings.");
+    m.def("tour_slopes", &slopes, "problems"_a, "pid"_a, "alpha"_a, "tab"_a, "out"_a,
+          "d(word length)/d(alpha) of every word of both legs into out (n, 2, 6).");
+    m.def("tour_word_changes", &word_changes, "problems"_a, "pid"_a, "leg"_a, "wa"_a, "wb"_a,
+          "lo"_a, "hi"_a, "flo"_a, "fhi"_a, "root"_a, "count"_a,
+          "Where a leg's word wa stops being shorter than wb, by Illinois.");
+    m.def("tour_floors", &floors_many, "problems"_a, "pid"_a, "lo"_a, "hi"_a, "tab_lo"_a,
+          "tab_hi"_a, "marg_lo"_a, "marg_hi"_a, "word"_a, "cell"_a,
+          "The pruning bounds of cells [lo, hi] (word floors and tour floors, (n, 2, 6)).");
+    m.def("tour_ends", &ends_many, "problems"_a, "pid"_a, "alpha"_a, "a"_a, "b"_a,
+          "Entry and exit states (n, 3) of the constraint segment.");
+    m.def("tour_solve_many", &solve_many, "problems"_a, "grid"_a, "alpha"_a, "total"_a,
+          "at_event"_a, "evals"_a, "workers"_a = 0,
+          "Every problem's best heading, length and kind (pruned search), on threads.");
+    m.def("tour_solve_one", &solve_one, "problems"_a, "i"_a, "grid"_a, "keep"_a,
+          "One problem: (alpha, total, at_event, evaluations, knot headings, knot tables, "
+          "events).");
+}

@@ -1,0 +1,494 @@
+// The exact single-target solver, one problem at a time.
+//
+// For a fixed pair of words (one per leg) the tour length is smooth in alpha except at that
+// pair's own events: an arc of a word wrapping through 0 / 2 pi (its length jumps by 2 pi r) or
+// the word appearing or disappearing. L(alpha) is the minimum over word pairs, so its global
+// minimum is the best of (a) the stationary points of every pair on its smooth pieces and (b) the
+// one-sided limits at every event. The search runs in four phases, one method each of Search:
+//
+// 1. place_knots: both legs on a grid of headings, plus the ends of a heading window and the
+//    closed-form headings where a leg's two same-side turning circles come closest (there it
+//    collapses to one arc): these are the knots;
+// 2. search_events: brackets each event between neighbouring knots and refines it by the
+//    Illinois method on a function that is smooth through it (the signed arc for a wrap, the
+//    existence margin for an appearance), puts a knot on either side of it, and looks again
+//    between the new knots (two events of a word can share a cell), in up to kEventRounds
+//    rounds; an event whose cell cannot hold the optimum (tour_floors.hpp) is only recorded as
+//    pruned. Then nudge_knots puts a knot just inside every appearance;
+// 3. search_stationary: brackets every sign change of the closed-form dL/dalpha of each word
+//    pair that is best at a knot and at a discrete local minimum there, on a smooth piece, and
+//    refines the root;
+// 4. best_of_all: the best knot or root inside the window; among equals, a stationary root.
+#include <algorithm>
+#include <cmath>
+
+#include "dubtour/tour.hpp"
+#include "dubtour/tour_floors.hpp"
+
+namespace dubtour {
+namespace {
+
+// Bits of a knot's signature per word: whether it exists, and for each turning segment whether
+// it is past half a turn. Word w of leg l starts at bit l * kSigLeg + kSigAt[w] and has
+// kSigWidth[w] bits.
+constexpr int kSigAt[kWords] = {0, 3, 6, 9, 12, 16};
+constexpr int kSigWidth[kWords] = {3, 3, 3, 3, 4, 4};
+constexpr int kSigLeg = 20;
+
+// What the event search compares between neighbouring knots: where two knots' signatures agree
+// on a word, it has no event between them (an arc can only wrap between knots where it is past
+// half a turn at one and not at the other; a word can only appear where it exists at one).
+std::uint64_t signature(const LegTables& tab) {
+    std::uint64_t sig = 0;
+    int bit = 0;
+    for (int leg = 0; leg < 2; ++leg)
+        for (int w = 0; w < kWords; ++w) {
+            if (exists(tab[leg], w)) sig |= std::uint64_t{1} << bit;
+            ++bit;
+            for (int seg = 0; seg < 3; ++seg)
+                if (kCurvature[w][seg] != 0.0) {
+                    if (segment(tab[leg], w, seg) > kPi) sig |= std::uint64_t{1} << bit;
+                    ++bit;
+                }
+        }
+    return sig;
+}
+
+// The smooth function whose sign change is the event: the signed arc, or the existence margin
+// (the kernel's existence test is margin >= -kExistTol: the event is where that changes).
+double event_value(int kind, int w, int seg, const WordTable& t) {
+    if (kind == kExist) return t.margin[w] + kExistTol;
+    const double arc = segment(t, w, seg);
+    return arc > kPi ? arc - kTwoPi : arc;
+}
+
+// Which side of its event a heading is on: the word exists / the arc is past half a turn.
+bool event_side(int kind, int w, int seg, const WordTable& t) {
+    const double arc = segment(t, w, seg);
+    if (kind == kExist) return arc == arc;
+    return arc > kPi;
+}
+
+// The first index of sorted a[:n] whose item is not below x.
+int lower_bound_of(const std::vector<double>& a, int n, double x) {
+    return static_cast<int>(std::lower_bound(a.begin(), a.begin() + n, x) - a.begin());
+}
+
+class Search {
+  public:
+    Search(const TourProblem& pr, int grid, bool keep, Workspace& ws)
+        : pr_(pr), grid_(grid), keep_(keep), ws_(ws) {}
+
+    TourSolution run() {
+        ws_.order.clear();
+        ws_.events.clear();
+        ws_.roots.clear();
+        place_knots();
+        search_events();
+        nudge_knots();
+        search_stationary();
+        return best_of_all();
+    }
+
+  private:
+    const TourProblem& pr_;
+    const int grid_;
+    const bool keep_;
+    Workspace& ws_;
+    int nk_ = 0;               // knots stored
+    std::int64_t count_ = 0;   // headings evaluated
+    double best_ = kInf;       // the best knot in the window so far
+
+    Knot& knot(int i) { return ws_.knots[i]; }
+
+    // Evaluate at x into slot i of the knot store (a new slot at the end, or the last one
+    // again): the tables, the signature, every word's length, L and each leg's best word.
+    Knot& put(int i, double x) {
+        if (static_cast<std::size_t>(i) >= ws_.knots.size()) ws_.knots.resize(i + 1);
+        Knot& k = ws_.knots[i];
+        k.tab = evaluate_both(pr_, pr_.allowed, x);
+        ++count_;
+        k.alpha = x;
+        k.sig = signature(k.tab);
+        double b[2] = {kInf, kInf};
+        k.best = {0, 0};
+        for (int leg = 0; leg < 2; ++leg)
+            for (int w = 0; w < kWords; ++w) {
+                double v = k.tab[leg].seg[w].sum() * pr_.r;
+                if (v != v) v = kInf;
+                k.len[leg][w] = v;
+                if (v < b[leg]) {
+                    b[leg] = v;
+                    k.best[leg] = w;
+                }
+            }
+        k.total = b[0] + b[1] + (pr_.la + pr_.lb);
+        return k;
+    }
+
+    void add(double x) { put(nk_++, x); }
+
+    // Insert the knots stored from `start` to nk_ into the order (knots by heading, each
+    // heading once: a heading already there keeps its first knot; knots stay in their slots).
+    void insert_knots(int start) {
+        std::vector<int>& order = ws_.order;
+        for (int j = start; j < nk_; ++j) {
+            const double x = knot(j).alpha;
+            const auto at = std::lower_bound(order.begin(), order.end(), x,
+                                             [&](int o, double v) { return knot(o).alpha < v; });
+            if (at != order.end() && knot(*at).alpha == x) continue;
+            order.insert(at, j);
+        }
+    }
+
+    // ---- 1. knots ----
+
+    void place_knots() {
+        for (int i = 0; i <= grid_; ++i) add(kTwoPi * i / grid_);
+        if (pr_.window_span < kTwoPi) {
+            add(pr_.window_lo);
+            add(py_mod(pr_.window_lo + pr_.window_span, kTwoPi));
+        }
+        const double r = pr_.r;
+        for (double side : {1.0, -1.0}) {  // left circles, right circles
+            for (int end = 0; end < 2; ++end) {
+                const Pose& f = end == 0 ? pr_.start : pr_.goal;
+                const double lever = end == 0 ? -pr_.la : pr_.lb;
+                // fixed centre - T = rot(alpha) (lever, side r) at the closest approach
+                const double wx = f.x - side * r * std::sin(f.h) - pr_.tx;
+                const double wy = f.y + side * r * std::cos(f.h) - pr_.ty;
+                const double a0 =
+                    py_mod(std::atan2(wy, wx) - std::atan2(side * r, lever), kTwoPi);
+                for (double off : {-10 * kNeighbourGap, 0.0, 10 * kNeighbourGap})
+                    add(py_mod(a0 + off, kTwoPi));
+            }
+        }
+        insert_knots(0);
+        for (int k = 0; k < nk_; ++k)
+            if (pr_.inside(knot(k).alpha)) best_ = std::min(best_, knot(k).total);
+    }
+
+    // ---- 2. events ----
+
+    // The events in rounds: each round looks between neighbouring knots where one of them is
+    // new since the last round.
+    void search_events() {
+        int fresh = 0;  // knots stored from here on are new since the last search
+        for (int round = 0; round < kEventRounds; ++round) {
+            const int known = static_cast<int>(ws_.events.size());
+            const int since = fresh;
+            fresh = nk_;
+            const int no = static_cast<int>(ws_.order.size());
+            for (int j = 0; j + 1 < no; ++j) {
+                const int i0 = ws_.order[j], i1 = ws_.order[j + 1];
+                if (i0 < since && i1 < since) continue;  // searched, nothing new came between
+                search_cell(i0, i1, known);
+            }
+            insert_knots(fresh);
+            if (static_cast<int>(ws_.events.size()) == known) break;
+        }
+    }
+
+    // The events between knots i0 and i1 (neighbours by heading); `known` events are from
+    // earlier rounds.
+    void search_cell(int i0, int i1, int known) {
+        const std::uint64_t differ = knot(i0).sig ^ knot(i1).sig;
+        if (differ == 0) return;  // no event of any word here
+        bool have_floors = false;  // the cell's floors, worked out for its first event
+        floors::CellFloors cf{};
+        for (int leg = 0; leg < 2; ++leg) {
+            for (int w = 0; w < kWords; ++w) {
+                const std::uint64_t bits =
+                    (differ >> (leg * kSigLeg + kSigAt[w])) & ((1u << kSigWidth[w]) - 1);
+                if (bits == 0) continue;
+                const bool e0 = exists(knot(i0).tab[leg], w), e1 = exists(knot(i1).tab[leg], w);
+                for (int seg = 0; seg < 3; ++seg) {
+                    int kind;
+                    if (e0 != e1) {
+                        if (seg > 0) break;
+                        kind = kExist;
+                    } else if (e0 && kCurvature[w][seg] != 0.0 &&
+                               std::fabs(segment(knot(i1).tab[leg], w, seg) -
+                                         segment(knot(i0).tab[leg], w, seg)) > kPi) {
+                        kind = kWrap;
+                    } else {
+                        continue;
+                    }
+                    const double lo = knot(i0).alpha, hi = knot(i1).alpha;
+                    // brackets already refined are found again between their two sides
+                    bool seen_lo = false, seen_hi = false;
+                    for (int e = 0; e < known; ++e) {
+                        seen_lo = seen_lo || ws_.events[e].lo == lo;
+                        seen_hi = seen_hi || ws_.events[e].hi == hi;
+                    }
+                    if (seen_lo && seen_hi) continue;
+                    const double flo = event_value(kind, w, seg, knot(i0).tab[leg]);
+                    const double fhi = event_value(kind, w, seg, knot(i1).tab[leg]);
+                    // a wrap bracket whose arc merely crossed pi has no sign change here
+                    if (!(std::isfinite(flo) && std::isfinite(fhi)) ||
+                        ((flo > 0) == (fhi > 0) && (flo < 0) == (fhi < 0)))
+                        continue;
+                    if (!keep_) {  // the breakpoint report (keep) needs every event refined
+                        if (!have_floors) {
+                            cf = floors::cell_floors(pr_, knot(i0).tab, knot(i1).tab, lo, hi);
+                            have_floors = true;
+                        }
+                        const double slack = kFloorSlack * (1.0 + std::fabs(best_));
+                        if (cf.tours_with(pr_, leg, w) > best_ + slack) {
+                            ws_.events.push_back({kind + kPruned, leg, w, seg, lo, hi});
+                            continue;
+                        }
+                    }
+                    refine_event(Event{kind, leg, w, seg, lo, hi}, flo, fhi);
+                }
+            }
+        }
+    }
+
+    // Refine the event bracketed by ev.lo, ev.hi (f = flo, fhi there), put a knot on either side
+    // and record it with those sides.
+    void refine_event(Event ev, double flo, double fhi) {
+        const int kind = ev.kind, leg = ev.leg, w = ev.word, seg = ev.seg;
+        const double lo = ev.lo, hi = ev.hi;
+        // an appearance needs only the margins, which cost no transcendental call
+        const WordSet words = kind == kExist ? WordSet::none() : WordSet::only(w);
+        const double root = illinois(
+            [&](double x, double c, double s) {
+                return event_value(kind, w, seg, evaluate_leg(pr_, words, x, c, s, leg));
+            },
+            lo, hi, flo, fhi, 1e-13, count_);
+        // Sides: where a word appears its length grows like the square root of the margin, so
+        // its side goes where the margin is kExistMargin, not a fixed heading offset away. Each
+        // side must show the state of its own end of the bracket; one that does not (it fell in
+        // the snap band, or the root is a little off) moves out tenfold.
+        double near = kEventHalfWidth;
+        const double slope = std::fabs((fhi - flo) / (hi - lo));
+        if (kind == kExist) {
+            near = std::min(std::max(kExistMargin / slope, 1e-15), kEventHalfWidth);
+        } else {
+            // an arc within kWrapSnap below a full turn is snapped to 0: the side below the
+            // wrap starts out of that band
+            near = std::max(kEventHalfWidth, 2.0 * kWrapSnap / slope);
+        }
+        if (!std::isfinite(near)) near = kEventHalfWidth;
+        for (int which = 0; which < 2; ++which) {
+            const double fend = which == 0 ? flo : fhi;
+            bool want;
+            double width;
+            if (kind == kExist) {
+                want = fend >= 0;
+                width = (fhi > 0) == (which == 1) ? near : kEventHalfWidth;
+            } else {
+                want = fend < 0;
+                width = want ? near : kEventHalfWidth;
+            }
+            double x = 0.0;
+            for (int attempt = 0; attempt < 10; ++attempt) {
+                x = which == 0 ? std::max(root - width, lo) : std::min(root + width, hi);
+                const Knot& k = put(nk_, x);
+                if (event_side(kind, w, seg, k.tab[leg]) == want) break;
+                width *= 10.0;
+            }
+            if (pr_.inside(x)) best_ = std::min(best_, knot(nk_).total);
+            ++nk_;  // the last side tried is the knot kept
+            (which == 0 ? ev.lo : ev.hi) = x;
+        }
+        ws_.events.push_back(ev);
+    }
+
+    // Knots just inside every existence event.
+    void nudge_knots() {
+        const int start = nk_;
+        for (std::size_t e = 0; e < ws_.events.size(); ++e) {
+            const Event ev = ws_.events[e];
+            if (ev.kind != kExist) continue;
+            for (double x : {ev.lo - kNudge, ev.hi + kNudge})
+                if (0.0 < x && x < kTwoPi) add(x);
+        }
+        insert_knots(start);
+    }
+
+    // ---- 3. stationary points (from here on knots are addressed by rank) ----
+
+    // Per leg and word, cum[leg][k][w] counts the (interval, event) pairs before knot k where
+    // the interval between two knots lies within an event's sides: a pair of words is smooth
+    // between knots k0 < k1 where neither word's count changes. The sides of the refined
+    // events go into `sides`, sorted.
+    void count_cover(int m) {
+        for (int leg = 0; leg < 2; ++leg) {
+            ws_.cover[leg].assign(m + 1, {});
+            ws_.cum[leg].assign(m + 1, {});
+        }
+        ws_.sides.clear();
+        for (const Event& ev : ws_.events) {
+            ws_.cover[ev.leg][lower_bound_of(ws_.ka, m, ev.lo)][ev.word] += 1;
+            ws_.cover[ev.leg][lower_bound_of(ws_.ka, m, ev.hi)][ev.word] -= 1;
+            if (ev.kind < kPruned) {  // the ends of a pruned event's cell are ordinary knots
+                for (double x : {ev.lo, ev.hi})
+                    ws_.sides.insert(std::upper_bound(ws_.sides.begin(), ws_.sides.end(), x), x);
+            }
+        }
+        for (int leg = 0; leg < 2; ++leg)
+            for (int w = 0; w < kWords; ++w) {
+                int run = 0;
+                for (int k = 0; k < m; ++k) {
+                    run += ws_.cover[leg][k][w];
+                    ws_.cum[leg][k + 1][w] = ws_.cum[leg][k][w] + run;
+                }
+            }
+    }
+
+    // Is the word pair (w1, w2) free of events between the knots of ranks a and b?
+    bool smooth(int a, int b, int w1, int w2) const {
+        return ws_.cum[0][a][w1] == ws_.cum[0][b][w1] && ws_.cum[1][a][w2] == ws_.cum[1][b][w2];
+    }
+
+    double pair_slope(int rank, int w1, int w2) {
+        const Knot& k = knot(ws_.order[rank]);
+        return leg_slope(pr_, k.alpha, k.tab[0], 0, w1) + leg_slope(pr_, k.alpha, k.tab[1], 1, w2);
+    }
+
+    double pair_length(int rank, int w1, int w2) {
+        const Knot& k = knot(ws_.order[rank]);
+        return k.len[0][w1] + k.len[1][w2];
+    }
+
+    void search_stationary() {
+        const int m = static_cast<int>(ws_.order.size());
+        std::vector<double>& ka = ws_.ka;
+        ka.resize(m);
+        for (int k = 0; k < m; ++k) ka[k] = knot(ws_.order[k]).alpha;
+        double best = kInf;  // the best knot in the window: the optimum is at most this long
+        for (int k = 0; k < m; ++k)
+            if (pr_.inside(ka[k])) best = std::min(best, knot(ws_.order[k]).total);
+        count_cover(m);
+        const double bound = best + 1e-9 * (1.0 + std::fabs(best));
+        const double pair_rate = floors::csc_rate(pr_, 0) + floors::csc_rate(pr_, 1);
+        int n_left = 0, kr = 0;
+        for (int k = 0; k < m; ++k) {
+            // the word pairs best at this knot and its two neighbours
+            int pw1[3], pw2[3], npair = 0;
+            for (int n : {std::max(k - 1, 0), k, std::min(k + 1, m - 1)}) {
+                const Knot& kn = knot(ws_.order[n]);
+                bool fresh = true;
+                for (int q = 0; q < npair; ++q)
+                    fresh = fresh && !(pw1[q] == kn.best[0] && pw2[q] == kn.best[1]);
+                if (fresh) {
+                    pw1[npair] = kn.best[0];
+                    pw2[npair] = kn.best[1];
+                    ++npair;
+                }
+            }
+            // neighbours: the nearest knots at least kNeighbourGap away (closer ones, such as
+            // the two sides of an event, differ by rounding only, which must not fake a minimum)
+            while (n_left < m && ka[n_left] <= ka[k] - kNeighbourGap) ++n_left;
+            while (kr < m && ka[kr] < ka[k] + kNeighbourGap) ++kr;
+            const int kl = n_left - 1;
+            for (int q = 0; q < npair; ++q)
+                stationary_pair(k, kl, kr, pw1[q], pw2[q], bound, pair_rate);
+        }
+    }
+
+    // Bracket and refine a stationary point of the word pair (w1, w2) near the knot of rank k,
+    // whose neighbours have ranks kl (-1: none) and kr (m: none), if it is a discrete local
+    // minimum there that could come down to `bound`.
+    void stationary_pair(int k, int kl, int kr, int w1, int w2, double bound, double pair_rate) {
+        const int m = static_cast<int>(ws_.order.size());
+        const std::vector<double>& ka = ws_.ka;
+        const double f = pair_length(k, w1, w2);
+        if (!std::isfinite(f)) return;
+        double left = kInf, right = kInf;
+        // is the pair smooth all the way to the neighbour: no event of either word?
+        if (kl >= 0 && smooth(k, kl, w1, w2)) left = pair_length(kl, w1, w2);
+        if (kr < m && smooth(kr, k, w1, w2)) right = pair_length(kr, w1, w2);
+        if (!(f <= left && f <= right && (left < kInf || right < kInf))) return;
+        // a CSC pair's slope is at most pair_rate: drop the pairs that cannot come down to the
+        // best knot between the neighbours
+        if (w1 < RLR && w2 < RLR) {
+            double low = kInf;
+            if (left < kInf) low = 0.5 * (f + left - pair_rate * (ka[k] - ka[kl]));
+            if (right < kInf) low = std::min(low, 0.5 * (f + right - pair_rate * (ka[kr] - ka[k])));
+            if (low > bound) return;
+        }
+        // the parabola through the three knots bounds the dip: drop pairs that cannot come near
+        // the best knot even allowing twice that dip
+        if (left < kInf && right < kInf) {
+            const double ha = ka[k] - ka[kl], hb = ka[kr] - ka[k];
+            const double sa = (f - left) / ha, sb = (right - f) / hb;
+            const double curv = 2.0 * (sb - sa) / (ha + hb);
+            if (std::isfinite(curv) && curv > 0 && f - std::max(sa * sa, sb * sb) / curv > bound)
+                return;
+        }
+        const int kl2 = left < kInf ? kl : k;
+        const int kr2 = right < kInf ? kr : k;
+        const double dm = pair_slope(k, w1, w2);
+        const double dr = pair_slope(kr2, w1, w2);
+        double lo, hi, flo, fhi;
+        if (dm < 0 && dr > 0 && kr2 > k) {
+            lo = ka[k], hi = ka[kr2], flo = dm, fhi = dr;
+        } else {
+            const double dl = pair_slope(kl2, w1, w2);
+            if (!(dm > 0 && dl < 0 && kl2 < k)) return;
+            lo = ka[kl2], hi = ka[k], flo = dl, fhi = dm;
+        }
+        const WordSet one = WordSet::only(w1), two = WordSet::only(w2);
+        // a heading error e costs ~L'' e^2 / 2 in length: 1e-12 is far below the last digit
+        ws_.roots.push_back(illinois(
+            [&](double x, double c, double s) {
+                const WordTable t0 = evaluate_leg(pr_, one, x, c, s, 0);
+                const WordTable t1 = evaluate_leg(pr_, two, x, c, s, 1);
+                return leg_slope(pr_, x, t0, 0, w1) + leg_slope(pr_, x, t1, 1, w2);
+            },
+            lo, hi, flo, fhi, 1e-12, count_));
+    }
+
+    // ---- 4. the best knot or root; among equals a stationary root ----
+
+    TourSolution best_of_all() {
+        const int m = static_cast<int>(ws_.order.size());
+        const std::vector<double>& sides = ws_.sides;
+        const int ns = static_cast<int>(sides.size());
+        TourSolution out;
+        int at = 0;
+        for (int k = 0; k < m; ++k) {
+            const double x = ws_.ka[k];
+            if (!pr_.inside(x)) continue;
+            while (at < ns && sides[at] < x) ++at;
+            const bool side = at < ns && sides[at] == x;
+            const double v = knot(ws_.order[k]).total;
+            if (v < out.total || (v == out.total && out.at_event && !side)) {
+                out.alpha = x;
+                out.total = v;
+                out.at_event = side;
+            }
+        }
+        for (double x : ws_.roots) {
+            const LegTables tab = evaluate_both(pr_, pr_.allowed, x);
+            ++count_;
+            double b[2] = {kInf, kInf};
+            for (int leg = 0; leg < 2; ++leg)
+                for (int w = 0; w < kWords; ++w) {
+                    const double v = tab[leg].seg[w].sum() * pr_.r;
+                    if (v < b[leg]) b[leg] = v;  // NaN (absent) is never below
+                }
+            const double v = b[0] + b[1] + (pr_.la + pr_.lb);
+            if (!pr_.inside(x)) continue;
+            if (v < out.total || (v == out.total && out.at_event)) {
+                out.alpha = x;
+                out.total = v;
+                out.at_event = false;
+            }
+        }
+        out.alpha = py_mod(out.alpha, kTwoPi);
+        out.evaluations = count_;
+        return out;
+    }
+};
+
+}  // namespace
+
+TourSolution solve(const TourProblem& pr, int grid, bool keep, Workspace& ws) {
+    return Search(pr, grid, keep, ws).run();
+}
+
+}  // namespace dubtour
