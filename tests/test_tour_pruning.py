@@ -108,14 +108,15 @@ def test_one_problem_and_many_give_the_same_answers_in_reused_stores():
     ts = random_set(200, seed=9)
     problems = ts.problems()
     fresh = [_core.tour_solve_one(problems, i, 128, False)[:4] for i in range(ts.size)]
+    want = [np.array([f[k] for f in fresh]) for k in range(4)]
     for workers in (1, 2):
         alpha = np.empty(ts.size)
         total = np.empty(ts.size)
         at_event = np.zeros(ts.size, bool)
         evals = np.zeros(ts.size, np.int64)
         _core.tour_solve_many(problems, 128, alpha, total, at_event, evals, workers)
-        again = list(zip(alpha.tolist(), total.tolist(), at_event.tolist(), evals.tolist()))
-        assert [tuple(f) for f in fresh] == again
+        for got, ref in zip((alpha, total, at_event, evals), want, strict=True):
+            np.testing.assert_array_equal(got, ref)
 
 
 def test_the_stores_grow_for_a_finer_grid():

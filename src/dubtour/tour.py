@@ -32,7 +32,7 @@ from .errors import InvalidParameterError
 from .motion import TWO_PI
 from .path import DubinsPath, _path
 from .tour_exact import KIND_EXIST, Analysis, TourSet, analyse, solve_exact, word_changes
-from .validate import as_choice, as_length, as_point, as_radius, as_state, check_extent
+from .validate import as_choice, as_length, as_point, as_radius, as_state, as_workers, check_extent
 from .words import WORDS, WordsLike, parse_words, word_mask
 
 METHODS = ("exact", "paper", "grid")
@@ -426,7 +426,7 @@ def solve_tour(start, goal, target, radius: float, *, approach: float = 0.0, dep
 
 
 def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words="all",
-                grid: int = 128) -> dict[str, np.ndarray]:
+                grid: int = 128, workers: int | None = None) -> dict[str, np.ndarray]:
     """The exact solver on many problems at once; the same answers as :func:`solve_tour`.
 
     Arguments broadcast to N problems: ``start``/``goal`` (N, 3), ``target`` (N, 2),
@@ -434,7 +434,8 @@ def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words=
     sequence of N selections. Inputs must already be valid (``dubtour batch`` checks every row
     and reports bad ones instead of solving them). Returns arrays: ``heading``, ``length``,
     ``legs_length``, ``inbound_word`` and ``outbound_word`` (word strings, "" where no tour exists),
-    ``optimum`` ("stationary", "breakpoint" or "" where no tour exists).
+    ``optimum`` ("stationary", "breakpoint" or "" where no tour exists). ``workers``: threads
+    of the compiled solver (None: every core; the GIL is released while it runs).
 
     >>> out = solve_tours([[0, 0, 3 * np.pi / 2], [0, 0, np.pi / 2]],
     ...                   [[1, 0, 3 * np.pi / 2], [0, -1, -np.pi / 2]],
@@ -442,6 +443,7 @@ def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words=
     >>> out["heading"].round(4).tolist(), out["length"].round(4).tolist()
     ([0.9843, 0.3516], [11.9603, 12.4636])
     """
+    threads = as_workers(workers)
     s = np.asarray(start, dtype=float).reshape(-1, 3)
     n = max(s.shape[0], np.asarray(goal, dtype=float).reshape(-1, 3).shape[0],
             np.asarray(target, dtype=float).reshape(-1, 2).shape[0])
@@ -450,7 +452,7 @@ def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words=
     else:
         allowed = np.array([word_mask(w) for w in words])
     ts = TourSet.of(start, goal, target, radius, approach, depart, allowed)
-    alpha, _, at_event, _ = solve_exact(ts, grid)
+    alpha, _, at_event, _ = solve_exact(ts, grid, workers=threads)
     ok = np.isfinite(alpha)
     pid = np.flatnonzero(ok)
     heading = np.where(ok, alpha, np.nan)
