@@ -1,7 +1,8 @@
 """Shortest Dubins paths: the NumPy-facing API over the compiled kernel.
 
 The geometry itself lives in one place, the compiled core's kernel
-(``src/cpp/include/dubtour/kernel.hpp``, C++ built by ``pip install .``, one pair at a time): the six words' closed forms in the normalised frame of Shkel & Lumelsky / Walker,
+(``src/cpp/include/dubtour/kernel.hpp``, C++ built by ``pip install .``, one pair at a
+time): the six words' closed forms in the normalised frame of Shkel & Lumelsky / Walker,
 their existence margins, the flight of a segment and the costate. The functions here check
 and broadcast their inputs, call one of the kernel's array drivers, which writes straight
 into the output arrays (so memory does not grow with the batch beyond input and output), and
@@ -15,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from . import _core as kernel
-from .errors import InvalidStateError
 from ._core import COINCIDE, EXIST_TOL, TANGENT_CLAMP, WRAP_SNAP
+from .errors import InvalidStateError
 from .motion import advance
 from .validate import as_radius, as_states, as_workers, check_extent
 from .words import CURVATURE, WORDS, WordsLike, word_mask
