@@ -125,19 +125,16 @@ class TourSet:
         """The problems ``rows`` (a slice or index array) as a new set."""
         return TourSet(*(getattr(self, k)[rows].copy() for k in self.__dataclass_fields__))
 
-    def problems(self) -> _core.TourProblems:
-        """The problems as the compiled solver takes them (built once per size of the set)."""
-        core = getattr(self, "_core", None)
-        if core is None or len(core) != self.size:
-            def c(x):
-                return np.ascontiguousarray(x, dtype=float)
+    def problems(self) -> tuple:
+        """The problems as the compiled solver reads them, in place: a tuple of contiguous
+        arrays (start, goal, target, radius, approach, depart, allowed, window_lo,
+        window_span); the fields themselves where they are contiguous already."""
+        def c(x):
+            return np.ascontiguousarray(x, dtype=float)
 
-            core = _core.TourProblems(c(self.start), c(self.goal), c(self.target),
-                                      c(self.radius), c(self.approach), c(self.depart),
-                                      np.ascontiguousarray(self.allowed, dtype=bool),
-                                      c(self.window_lo), c(self.window_span))
-            self._core = core
-        return core
+        return (c(self.start), c(self.goal), c(self.target), c(self.radius), c(self.approach),
+                c(self.depart), np.ascontiguousarray(self.allowed, dtype=bool),
+                c(self.window_lo), c(self.window_span))
 
     def inside(self, pid, alpha):
         """Is each heading within its problem's window."""

@@ -38,13 +38,25 @@ void need_size(const A& a, std::size_t n, const char* name) {
     need(a.size() == n, std::string(name) + ": expected " + std::to_string(n) + " values");
 }
 
-// Many problems with their fixed ends' cosines and sines worked out once.
+// Many problems as the arrays of a TourSet (a tuple: start (P, 3), goal (P, 3), target (P, 2),
+// radius, approach, depart (P,), allowed (P, 6), window_lo, window_span (P,)), read in place:
+// a problem is assembled when it is used.
 struct TourProblems {
-    std::vector<TourProblem> items;
+    CArray start, goal, target, radius, approach, depart;
+    CFlags allowed;
+    CArray window_lo, window_span;
 
-    TourProblems(const CArray& start, const CArray& goal, const CArray& target,
-                 const CArray& radius, const CArray& approach, const CArray& depart,
-                 const CFlags& allowed, const CArray& window_lo, const CArray& window_span) {
+    explicit TourProblems(const nb::tuple& t) {
+        need(nb::len(t) == 9, "problems: expected the tuple of TourSet.problems()");
+        start = nb::cast<CArray>(t[0]);
+        goal = nb::cast<CArray>(t[1]);
+        target = nb::cast<CArray>(t[2]);
+        radius = nb::cast<CArray>(t[3]);
+        approach = nb::cast<CArray>(t[4]);
+        depart = nb::cast<CArray>(t[5]);
+        allowed = nb::cast<CFlags>(t[6]);
+        window_lo = nb::cast<CArray>(t[7]);
+        window_span = nb::cast<CArray>(t[8]);
         const std::size_t n = radius.size();
         need_size(start, 3 * n, "start");
         need_size(goal, 3 * n, "goal");
@@ -54,38 +66,38 @@ struct TourProblems {
         need_size(allowed, kWords * n, "allowed");
         need_size(window_lo, n, "window_lo");
         need_size(window_span, n, "window_span");
-        items.resize(n);
-        for (std::size_t i = 0; i < n; ++i) {
-            const double* s = start.data() + 3 * i;
-            const double* g = goal.data() + 3 * i;
-            WordSet set = WordSet::none();
-            for (int w = 0; w < kWords; ++w)
-                if (allowed.data()[kWords * i + w]) set.bits |= static_cast<std::uint8_t>(1u << w);
-            items[i] = TourProblem{Pose::of(s[0], s[1], s[2]),
-                                   Pose::of(g[0], g[1], g[2]),
-                                   target.data()[2 * i],
-                                   target.data()[2 * i + 1],
-                                   radius.data()[i],
-                                   approach.data()[i],
-                                   depart.data()[i],
-                                   window_lo.data()[i],
-                                   window_span.data()[i],
-                                   set};
-        }
     }
 
-    std::size_t size() const { return items.size(); }
+    std::size_t size() const { return radius.size(); }
 
-    // Problem pid[i], checked.
-    const TourProblem& at(const CIndex& pid, std::size_t i) const {
-        const std::int64_t p = pid(i);
-        if (p < 0 || static_cast<std::size_t>(p) >= items.size())
-            throw std::out_of_range("pid: problem " + std::to_string(p) + " out of range");
-        return items[static_cast<std::size_t>(p)];
+    TourProblem operator[](std::size_t i) const {
+        const double* s = start.data() + 3 * i;
+        const double* g = goal.data() + 3 * i;
+        WordSet set = WordSet::none();
+        for (int w = 0; w < kWords; ++w)
+            if (allowed.data()[kWords * i + w]) set.bits |= static_cast<std::uint8_t>(1u << w);
+        return TourProblem{Pose::of(s[0], s[1], s[2]),
+                           Pose::of(g[0], g[1], g[2]),
+                           target.data()[2 * i],
+                           target.data()[2 * i + 1],
+                           radius.data()[i],
+                           approach.data()[i],
+                           depart.data()[i],
+                           window_lo.data()[i],
+                           window_span.data()[i],
+                           set};
+    }
+
+    // Problem pid[i] (the caller has checked the indices).
+    TourProblem at(const CIndex& pid, std::size_t i) const {
+        return (*this)[static_cast<std::size_t>(pid(i))];
     }
 
     void check(const CIndex& pid) const {
-        for (std::size_t i = 0; i < pid.shape(0); ++i) at(pid, i);
+        for (std::size_t i = 0; i < pid.shape(0); ++i)
+            if (pid(i) < 0 || static_cast<std::size_t>(pid(i)) >= size())
+                throw std::out_of_range("pid: problem " + std::to_string(pid(i)) +
+                                        " out of range");
     }
 };
 
@@ -108,8 +120,9 @@ WordTable get_table(const double* tab, const double* marg) {
 }
 
 // Both legs' tables (n, 2, 6, 3) and margins (n, 2, 6) of problem pid[i] at heading alpha[i].
-void evaluate(const TourProblems& ps, const CIndex& pid, const CArray& alpha, Array tab,
+void evaluate(const nb::tuple& problems, const CIndex& pid, const CArray& alpha, Array tab,
               Array marg) {
+    const TourProblems ps(problems);
     const std::size_t n = alpha.size();
     need_size(pid, n, "pid");
     need_size(tab, n * 2 * kWords * 3, "tab");
@@ -117,7 +130,7 @@ void evaluate(const TourProblems& ps, const CIndex& pid, const CArray& alpha, Ar
     ps.check(pid);
     nb::gil_scoped_release release;
     for (std::size_t i = 0; i < n; ++i) {
-        const TourProblem& pr = ps.at(pid, i);
+        const TourProblem pr = ps.at(pid, i);
         const LegTables t = evaluate_both(pr, pr.allowed, alpha.data()[i]);
         for (int leg = 0; leg < 2; ++leg)
             put_table(t[leg], tab.data() + (2 * i + leg) * kWords * 3,
@@ -126,8 +139,9 @@ void evaluate(const TourProblems& ps, const CIndex& pid, const CArray& alpha, Ar
 }
 
 // d(word length)/d(alpha) of every word of both legs into out (n, 2, 6), from the tables.
-void slopes(const TourProblems& ps, const CIndex& pid, const CArray& alpha, const CArray& tab,
+void slopes(const nb::tuple& problems, const CIndex& pid, const CArray& alpha, const CArray& tab,
             Array out) {
+    const TourProblems ps(problems);
     const std::size_t n = alpha.size();
     need_size(pid, n, "pid");
     need_size(tab, n * 2 * kWords * 3, "tab");
@@ -135,7 +149,7 @@ void slopes(const TourProblems& ps, const CIndex& pid, const CArray& alpha, cons
     ps.check(pid);
     nb::gil_scoped_release release;
     for (std::size_t i = 0; i < n; ++i) {
-        const TourProblem& pr = ps.at(pid, i);
+        const TourProblem pr = ps.at(pid, i);
         for (int leg = 0; leg < 2; ++leg) {
             const WordTable t = get_table(tab.data() + (2 * i + leg) * kWords * 3, nullptr);
             for (int w = 0; w < kWords; ++w)
@@ -144,9 +158,10 @@ void slopes(const TourProblems& ps, const CIndex& pid, const CArray& alpha, cons
     }
 }
 
-void word_changes(const TourProblems& ps, const CIndex& pid, const CIndex& leg, const CIndex& wa,
+void word_changes(const nb::tuple& problems, const CIndex& pid, const CIndex& leg, const CIndex& wa,
                   const CIndex& wb, const CArray& lo, const CArray& hi, const CArray& flo,
                   const CArray& fhi, Array root, Index count) {
+    const TourProblems ps(problems);
     const std::size_t n = root.size();
     for (const CIndex* a : {&pid, &leg, &wa, &wb}) need_size(*a, n, "word_changes");
     for (const CArray* a : {&lo, &hi, &flo, &fhi}) need_size(*a, n, "word_changes");
@@ -168,9 +183,10 @@ void word_changes(const TourProblems& ps, const CIndex& pid, const CIndex& leg, 
 
 // The pruning bounds of cells [lo, hi] from both legs' tables at their ends: each word's floor
 // into word (n, 2, 6) and the floor of L over the tours using it into cell (n, 2, 6).
-void floors_many(const TourProblems& ps, const CIndex& pid, const CArray& lo, const CArray& hi,
+void floors_many(const nb::tuple& problems, const CIndex& pid, const CArray& lo, const CArray& hi,
                  const CArray& tab_lo, const CArray& tab_hi, const CArray& marg_lo,
                  const CArray& marg_hi, Array word, Array cell) {
+    const TourProblems ps(problems);
     const std::size_t n = lo.size();
     need_size(pid, n, "pid");
     need_size(hi, n, "hi");
@@ -181,7 +197,7 @@ void floors_many(const TourProblems& ps, const CIndex& pid, const CArray& lo, co
     ps.check(pid);
     nb::gil_scoped_release release;
     for (std::size_t i = 0; i < n; ++i) {
-        const TourProblem& pr = ps.at(pid, i);
+        const TourProblem pr = ps.at(pid, i);
         LegTables a, b;
         for (int leg = 0; leg < 2; ++leg) {
             const std::size_t j = 2 * i + leg;
@@ -200,7 +216,8 @@ void floors_many(const TourProblems& ps, const CIndex& pid, const CArray& lo, co
 }
 
 // The entry states A and exit states B (n, 3) of problem pid[i] at heading alpha[i].
-void ends_many(const TourProblems& ps, const CIndex& pid, const CArray& alpha, Array a, Array b) {
+void ends_many(const nb::tuple& problems, const CIndex& pid, const CArray& alpha, Array a, Array b) {
+    const TourProblems ps(problems);
     const std::size_t n = alpha.size();
     need_size(pid, n, "pid");
     need_size(a, 3 * n, "a");
@@ -219,8 +236,9 @@ void ends_many(const TourProblems& ps, const CIndex& pid, const CArray& alpha, A
 
 // Every problem's best heading, length and kind into alpha, total and at_event; the headings
 // evaluated are added to evals.
-void solve_many(const TourProblems& ps, int grid, Array alpha, Array total, Flags at_event,
+void solve_many(const nb::tuple& problems, int grid, Array alpha, Array total, Flags at_event,
                 Index evals, unsigned workers) {
+    const TourProblems ps(problems);
     const std::size_t n = ps.size();
     need(grid >= 1, "grid must be >= 1");
     need_size(alpha, n, "alpha");
@@ -231,7 +249,7 @@ void solve_many(const TourProblems& ps, int grid, Array alpha, Array total, Flag
     parallel_for(n, workers, kMinProblemsPerThread, [&](std::size_t lo, std::size_t hi) {
         Workspace ws;
         for (std::size_t i = lo; i < hi; ++i) {
-            const TourSolution s = solve(ps.items[i], grid, false, ws);
+            const TourSolution s = solve(ps[i], grid, false, ws);
             alpha.data()[i] = s.alpha;
             total.data()[i] = s.total;
             at_event.data()[i] = s.at_event;
@@ -250,7 +268,8 @@ nb::ndarray<nb::numpy, T> to_numpy(std::vector<T>&& v, std::initializer_list<std
 // One problem, every event refined: (alpha, total, at_event, evaluations, knot headings (K,),
 // knot tables (K, 2, 6, 3) in heading order, events (E, 6): kind, leg, word, segment, lo, hi).
 // With keep false, the pruned search and no knots or events.
-nb::tuple solve_one(const TourProblems& ps, std::size_t i, int grid, bool keep) {
+nb::tuple solve_one(const nb::tuple& problems, std::size_t i, int grid, bool keep) {
+    const TourProblems ps(problems);
     need(i < ps.size(), "problem out of range");
     need(grid >= 1, "grid must be >= 1");
     Workspace ws;
@@ -258,7 +277,7 @@ nb::tuple solve_one(const TourProblems& ps, std::size_t i, int grid, bool keep) 
     std::vector<double> kal, ktab, ev;
     {
         nb::gil_scoped_release release;
-        s = solve(ps.items[i], grid, keep, ws);
+        s = solve(ps[i], grid, keep, ws);
         if (keep) {
             for (int o : ws.order) {
                 const Knot& k = ws.knots[o];
@@ -293,13 +312,6 @@ void bind_tour(nb::module_& m) {
     m.attr("KIND_WRAP") = int(kWrap);
     m.attr("KIND_EXIST") = int(kExist);
     m.attr("PRUNED") = int(kPruned);
-    nb::class_<TourProblems>(m, "TourProblems",
-                             "Single-target touring problems, as the solver takes them.")
-        .def(nb::init<const CArray&, const CArray&, const CArray&, const CArray&, const CArray&,
-                      const CArray&, const CFlags&, const CArray&, const CArray&>(),
-             "start"_a, "goal"_a, "target"_a, "radius"_a, "approach"_a, "depart"_a, "allowed"_a,
-             "window_lo"_a, "window_span"_a)
-        .def("__len__", &TourProblems::size);
     m.def("tour_evaluate", &evaluate, "problems"_a, "pid"_a, "alpha"_a, "tab"_a, "marg"_a,
           "Both legs' tables (n, 2, 6, 3) and margins (n, 2, 6) at the headings.");
     m.def("tour_slopes", &slopes, "problems"_a, "pid"_a, "alpha"_a, "tab"_a, "out"_a,
