@@ -25,6 +25,7 @@ nanobind_add_module(_core NB_STATIC NOMINSIZE
   src/cpp/python/module.cpp
   src/cpp/python/kernel_bindings.cpp
   src/cpp/python/tour_bindings.cpp
+  src/cpp/python/chain_bindings.cpp
   src/cpp/tour_solver.cpp
 )
 target_include_directories(_core PRIVATE src/cpp/include)

@@ -18,12 +18,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import _core as kernel
 from .dubins import shortest_length
 from .errors import InvalidParameterError
 from .motion import TWO_PI, advance, wrap_heading
 from .path import DubinsPath, shortest_path
 from .tour_exact import TourSet, solve_exact
-from .validate import as_length, as_radius, as_state
+from .validate import as_length, as_radius, as_state, as_states, check_extent
 from .words import WordsLike, parse_words, word_mask
 
 
@@ -121,30 +122,34 @@ class _Chain:
 
 
 def _dynamic_programme(chain: _Chain, cands: list[np.ndarray]) -> np.ndarray:
-    """Best headings over the candidate sets (a shortest path through the layered graph)."""
+    """Best headings over the candidate sets (a shortest path through the layered graph).
+
+    The programme is compiled (``src/cpp/include/dubtour/chain.hpp``): a min-plus sweep over
+    the layers that works out each link's samples x samples Dubins lengths as it goes, on
+    threads with the GIL released; ties go to the first candidate, as NumPy's argmin.
+    """
     n = len(cands)
-    cost = chain.dist(chain.start[None], chain.entry(0, cands[0]))
-    back = []
-    for i in range(1, n):
-        b = chain.exit(i - 1, cands[i - 1])  # (K, 3)
-        a = chain.entry(i, cands[i])  # (M, 3)
-        link = chain.dist(b[:, None, :], a[None, :, :])  # (K, M)
-        total = cost[:, None] + link
-        k = np.argmin(total, axis=0)
-        back.append(k)
-        cost = total[k, np.arange(total.shape[1])]
-    cost = cost + chain.dist(chain.exit(n - 1, cands[n - 1]), chain.goal[None])
-    if not np.isfinite(cost.min()):
+    cands = [np.ascontiguousarray(c, dtype=float) for c in cands]
+    # the states the links join, checked as the kernel's NumPy API checks its inputs
+    entries = np.concatenate([chain.entry(i, c) for i, c in enumerate(cands)])
+    exits = np.concatenate([chain.exit(i, c) for i, c in enumerate(cands)])
+    check_extent(chain.radius, "start, goal", as_states(exits, "start")[:, :2],
+                 as_states(entries, "goal")[:, :2])
+    sizes = np.array([c.size for c in cands])
+    offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    choice = np.empty(n, dtype=np.int64)
+    cost = kernel.chain_programme(
+        np.ascontiguousarray(chain.start, dtype=float),
+        np.ascontiguousarray(chain.goal, dtype=float), float(chain.radius),
+        word_mask(chain.words), np.ascontiguousarray(chain.txy, dtype=float),
+        np.ascontiguousarray(chain.la, dtype=float), np.ascontiguousarray(chain.lb, dtype=float),
+        np.concatenate(cands), offsets, choice)
+    chain.evaluations[0] += int(sizes[0] + np.dot(sizes[:-1], sizes[1:]) + sizes[-1])
+    if not np.isfinite(cost):
         raise InvalidParameterError(
             f"words: no mission exists with words {','.join(chain.words)} through these "
             "targets in this order"
         )
-    k = int(np.argmin(cost))
-    choice = [k]
-    for i in range(n - 1, 0, -1):
-        k = int(back[i - 1][k])
-        choice.append(k)
-    choice.reverse()
     return np.array([cands[i][choice[i]] for i in range(n)])
 
 
