@@ -159,3 +159,20 @@ def test_the_bindings_refuse_bad_indices_and_grids():
         _core.tour_solve_one(ts.problems(), 0, 0, False)
     with pytest.raises(ValueError, match="range"):
         _core.tour_solve_one(ts.problems(), 3, 128, False)
+
+
+def test_python_threads_can_solve_at_once():
+    """The drivers release the GIL and share no state: two Python threads solving the same
+    problems at once get the answers of one solve."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    ts = random_set(200, seed=505)
+    want = solve_exact(ts.take(slice(None)), 128, workers=1)[:3]
+
+    def run(_):
+        return solve_exact(ts.take(slice(None)), 128, workers=1)[:3]
+
+    with ThreadPoolExecutor(2) as pool:
+        for got in pool.map(run, range(4)):
+            for g, w in zip(got, want, strict=True):
+                np.testing.assert_array_equal(g, w)
