@@ -67,8 +67,8 @@ def test_programme_reaches_the_exhaustive_optimum(words):
         alphas = [c[k] for c, k in zip(cands, choice, strict=True)]
         assert _total(start, goal, targets, radius, w, alphas) == pytest.approx(best, rel=1e-12)
         assert cost == pytest.approx(best, rel=1e-12)
-        assert 0 < evaluations <= sum(len(a) * len(b) for a, b in zip(cands, cands[1:])) + \
-            len(cands[0]) + len(cands[-1])
+        links = sum(len(a) * len(b) for a, b in zip(cands[:-1], cands[1:], strict=True))
+        assert 0 < evaluations <= links + len(cands[0]) + len(cands[-1])
 
 
 def test_threads_give_the_one_thread_choice():

@@ -24,7 +24,7 @@ from .errors import InvalidParameterError
 from .motion import TWO_PI, advance, wrap_heading
 from .path import DubinsPath, shortest_path
 from .tour_exact import TourSet, solve_exact
-from .validate import as_length, as_radius, as_state
+from .validate import as_length, as_radius, as_state, as_states, check_extent
 from .words import WordsLike, parse_words, word_mask
 
 
@@ -125,6 +125,11 @@ def _dynamic_programme(chain: _Chain, cands: list[np.ndarray]) -> np.ndarray:
     """Best headings over the candidate sets: a shortest path through the layered graph,
     worked out by the compiled core (``chain.hpp``: every link's pairs, skipping those that
     their straight-line distance already rules out, the layers shared between all cores)."""
+    # the states the links join, checked as the kernel's NumPy API checks its inputs
+    entries = np.concatenate([chain.entry(i, c) for i, c in enumerate(cands)])
+    exits = np.concatenate([chain.exit(i, c) for i, c in enumerate(cands)])
+    check_extent(chain.radius, "start, goal", as_states(exits, "start")[:, :2],
+                 as_states(entries, "goal")[:, :2])
     flat = np.ascontiguousarray(np.concatenate(cands), dtype=float)
     offsets = np.concatenate([[0], np.cumsum([len(c) for c in cands])]).astype(np.int64)
     targets = np.ascontiguousarray(np.column_stack([chain.txy, chain.la, chain.lb]), dtype=float)
