@@ -116,7 +116,7 @@ struct WordTable {
 // negative) remainder is clamped to 0. NaN stays NaN.
 inline double mod2pi(double x) {
     double out = x - std::floor((x + kWrapSnap) * kInvTwoPi) * kTwoPi;
-    return out < 0.0 ? 0.0 : out;
+    return out <= 0.0 ? 0.0 : out;  // and -0.0 (from x = -0.0) is 0.0
 }
 
 // ---- the pieces of the closed forms ----
