@@ -131,16 +131,6 @@ radius_option = click.option(
 )
 
 
-def _first_run_note() -> None:
-    """Say so before the solver is compiled (the first run after an install), not after a
-    silent half minute."""
-    from .tour_exact import compiled_on_disk
-
-    if not compiled_on_disk():
-        click.echo("dubtour: compiling the solver for this machine (first run only, about "
-                   "half a minute)...", err=True)
-
-
 EXIT_STATUS = """Exit status: 0 solved (and every output written); 1 solved, but some rows carry an
 error (batch only; the output is complete); 2 bad input, no feasible answer, or an output
 that could not be written (nothing half-written is left)."""
@@ -316,7 +306,6 @@ def tour(start, goal, target, radius, approach, depart, words, method, as_json, 
     check_output(plot_cost, "--plot-cost", PLOT_SUFFIXES)
     if plot and plot_cost and os.path.abspath(plot) == os.path.abspath(plot_cost):
         raise click.BadParameter(f"{plot!r} is also the --plot file", param_hint="--plot-cost")
-    _first_run_note()
     result = solve_tour(start, goal, target, radius, approach=approach, depart=depart,
                         words=words, method=method)
     pictures = [name for name in (plot, plot_cost) if name]
@@ -347,7 +336,6 @@ def demo(out, no_plots):
     """Reproduce the paper's Section VI: table of printed vs computed optima, and figures."""
     from . import demo as paper
 
-    _first_run_note()
     data = paper.rows()
     click.echo("Wong, Kapila & Vaidyanathan (CDC 2004), Section VI: la = 1, lb = -0.5, r = 1\n")
     click.echo(paper.table(data))
@@ -525,7 +513,6 @@ def plan(mission, out, formats, spacing, plot, as_json):
     spec = load_mission(mission)
     for warning in spec.warnings:
         echo(f"warning: {warning}", err=True)
-    _first_run_note()
     skipped = []
     if formats is None:
         chosen = spec.available_formats()

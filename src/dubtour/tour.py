@@ -43,6 +43,7 @@ from .validate import (
     as_radius,
     as_state,
     as_states,
+    as_workers,
     check_extent,
 )
 from .words import WORDS, WordsLike, parse_words, word_mask
@@ -503,7 +504,7 @@ def _tour_set(start, goal, target, radius, approach, depart, words) -> tuple[Tou
 
 
 def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words="all",
-                grid: int = 128) -> dict[str, np.ndarray]:
+                grid: int = 128, workers: int | None = None) -> dict[str, np.ndarray]:
     """The exact solver on many problems at once; the same answers as :func:`solve_tour`.
 
     Arguments broadcast to N problems: ``start``/``goal`` (N, 3), ``target`` (N, 2),
@@ -513,7 +514,8 @@ def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words=
     checks every row first and reports bad ones instead of solving them. Returns arrays:
     ``heading``, ``length``, ``legs_length``, ``inbound_word`` and ``outbound_word`` (word
     strings, "" where no tour exists), ``optimum`` ("stationary", "breakpoint" or "" where no
-    tour exists).
+    tour exists). ``workers``: threads of the compiled solver (None: every core; the GIL is
+    released while it runs).
 
     >>> out = solve_tours([[0, 0, 3 * np.pi / 2], [0, 0, np.pi / 2]],
     ...                   [[1, 0, 3 * np.pi / 2], [0, -1, -np.pi / 2]],
@@ -521,9 +523,10 @@ def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words=
     >>> out["heading"].round(4).tolist(), out["length"].round(4).tolist()
     ([0.9843, 0.3516], [11.9603, 12.4636])
     """
+    threads = as_workers(workers)
     ts, n = _tour_set(start, goal, target, radius, approach, depart, words)
     grid = as_count(grid, "grid", 8, MAX_GRID, "bracketing cells")
-    alpha, _, at_event, _ = solve_exact(ts, grid)
+    alpha, _, at_event, _ = solve_exact(ts, grid, workers=threads)
     ok = np.isfinite(alpha)
     pid = np.flatnonzero(ok)
     heading = np.where(ok, alpha, np.nan)

@@ -330,3 +330,17 @@ def as_speed(value: Any, length: float, radius: float, name: str = "speed") -> f
             f"{radius:.6g}: the {'durations' if not np.isfinite(duration) else 'turn rates'} "
             f"overflow double precision")
     return speed
+
+
+def as_workers(value: Any, name: str = "workers") -> int:
+    """A thread count for the compiled core: None means every core (0 to the core), else an
+    integer >= 1.
+
+    >>> as_workers(None), as_workers(2)
+    (0, 2)
+    """
+    if value is None:
+        return 0
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InvalidParameterError(f"{name} must be None or an integer >= 1, got {value!r}")
+    return int(min(value, 1024))

@@ -33,7 +33,7 @@ def solve_payload(payload: dict, grid: int = DEFAULT_GRID) -> dict:
         return solve_tours(payload["start"][rows], payload["goal"][rows],
                            payload["target"][rows], payload["radius"][rows],
                            approach=payload["approach"][rows], depart=payload["depart"][rows],
-                           words=w, grid=grid)
+                           words=w, grid=grid, workers=1)  # the pool's threads share the cores
 
     try:
         out = one(np.arange(n))
@@ -53,7 +53,6 @@ def solve_payload(payload: dict, grid: int = DEFAULT_GRID) -> dict:
     out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     out["failed"] = failed
     return out
-
 
 
 class Threads:

@@ -1,0 +1,51 @@
+# The compiled core of dubtour: C++17 headers under src/cpp/include (the geometry and the solvers,
+# no Python in them) and one nanobind extension module, dubtour._core, that wraps them.
+cmake_minimum_required(VERSION 3.18...3.31)
+project(dubtour_core LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(DUBTOUR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# Where a development build puts the module (default: next to the Python sources).
+set(DUBTOUR_OUTPUT_DIR "${CMAKE_CURRENT_SOURCE_DIR}/src/dubtour" CACHE PATH
+    "Directory of the module in a development (non-pip) build")
+
+find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module)
+if(NOT SKBUILD)
+  execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+                  OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
+endif()
+find_package(nanobind CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+
+# NOMINSIZE: nanobind otherwise compiles with -Os, which halves the kernel's speed (coordinator)
+nanobind_add_module(_core NB_STATIC NOMINSIZE
+  src/cpp/python/module.cpp
+  src/cpp/python/kernel_bindings.cpp
+  src/cpp/python/tour_bindings.cpp
+  src/cpp/python/chain_bindings.cpp
+  src/cpp/tour_solver.cpp
+)
+target_include_directories(_core PRIVATE src/cpp/include)
+target_link_libraries(_core PRIVATE Threads::Threads)
+# IEEE arithmetic everywhere: no fused multiply-adds, so that every build of the kernel (and
+# every instruction set it is compiled for) rounds the same way.
+target_compile_options(_core PRIVATE -Wall -Wextra -ffp-contract=off -fno-math-errno)
+if(DUBTOUR_SANITIZE)
+  target_compile_options(_core PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
+                         -fno-sanitize-recover=undefined)
+  target_link_options(_core PRIVATE -fsanitize=address,undefined)
+endif()
+
+if(SKBUILD)
+  install(TARGETS _core LIBRARY DESTINATION dubtour)
+else()
+  # A development build (cmake -S . -B build/dev -G Ninja && cmake --build build/dev) puts the
+  # module next to the Python sources, for PYTHONPATH=src.
+  set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${DUBTOUR_OUTPUT_DIR}")
+endif()
