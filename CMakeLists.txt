@@ -20,10 +20,26 @@ endif()
 find_package(nanobind CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 
-nanobind_add_module(_core NB_STATIC
+# NOMINSIZE: nanobind otherwise compiles with -Os, which halves the kernel's speed (coordinator)
+nanobind_add_module(_core NB_STATIC NOMINSIZE
   src/cpp/python/module.cpp
   src/cpp/python/kernel_bindings.cpp
+  src/cpp/simd/kernel_batch.cpp
+  src/cpp/simd/kernel_batch_baseline.cpp
+  src/cpp/simd/kernel_batch_avx2.cpp
+  src/cpp/simd/kernel_batch_avx512.cpp
 )
+# The block kernel once per instruction set; which one runs is decided at run time
+# (dubtour/simd/batch.hpp). Everything else is built for the x86-64 baseline: never
+# -march=native, so a wheel runs on any x86-64 CPU.
+# (-Wno-psabi: the kernel's 64-byte vector values are passed between functions of internal
+# linkage only, so the note that their calling convention differs without AVX-512 is moot.)
+set_source_files_properties(src/cpp/simd/kernel_batch_baseline.cpp PROPERTIES
+                            COMPILE_OPTIONS "-Wno-psabi")
+set_source_files_properties(src/cpp/simd/kernel_batch_avx2.cpp PROPERTIES
+                            COMPILE_OPTIONS "-mavx2;-mfma;-Wno-psabi")
+set_source_files_properties(src/cpp/simd/kernel_batch_avx512.cpp PROPERTIES
+                            COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-mfma")
 target_include_directories(_core PRIVATE src/cpp/include)
 target_link_libraries(_core PRIVATE Threads::Threads)
 # IEEE arithmetic everywhere: no fused multiply-adds, so that every build of the kernel (and

@@ -4,12 +4,17 @@
 // the long ones split their pairs between threads.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "dubtour/kernel.hpp"
 #include "dubtour/parallel.hpp"
+#include "dubtour/simd/batch.hpp"
 
 namespace nb = nanobind;
 using namespace dubtour;
@@ -89,18 +94,53 @@ void tables(const CArray& q0, const CArray& q1, const CArray& r, const Flags& al
     });
 }
 
+simd::Level level_of(const std::string& name) {
+    if (name.empty()) return simd::active_level();
+    simd::Level level;
+    if (!simd::parse_level(name.c_str(), level))
+        throw std::invalid_argument("simd: expected avx512, avx2, baseline or scalar, got " + name);
+    if (!simd::supported(level))
+        throw std::invalid_argument("simd: this CPU does not run " + name);
+    return level;
+}
+
+// Full blocks of eight pairs go to the block kernel of the chosen SIMD level (the process's,
+// or `simd`), the rest of each thread's slice and the lanes a block flags to the scalar kernel.
 void shortest(const CArray& q0, const CArray& q1, const CArray& r, const Flags& allowed, Array out,
-              unsigned workers) {
+              unsigned workers, const std::string& simd_name) {
     const std::size_t n = out.size();
     const StateRows a(q0, n, "q0"), b(q1, n, "q1");
     const Radii rr(r, n);
     const WordSet flags = word_set(allowed);
+    const simd::Level level = level_of(simd_name);
+    const simd::Rows rows{a.data, a.step, b.data, b.step, rr.data, rr.step};
     double* o = out.data();
     nb::gil_scoped_release release;
     parallel_for(n, workers, kMinPairsPerThread, [&](std::size_t lo, std::size_t hi) {
-        for (std::size_t i = lo; i < hi; ++i)
-            o[i] = pair_shortest(a.pose(i), b.pose(i), rr[i], flags) * rr[i];
+        simd::shortest(rows, flags.bits, o, lo, hi, level);
     });
+}
+
+// shortest on one thread, and a 1 in redone at every pair a block handed to the scalar kernel.
+void shortest_redone(const CArray& q0, const CArray& q1, const CArray& r, const Flags& allowed,
+                     Array out, nb::ndarray<std::uint8_t, nb::ndim<1>, nb::c_contig, nb::device::cpu> redone,
+                     const std::string& simd_name) {
+    const std::size_t n = out.size();
+    if (redone.shape(0) != n) throw std::invalid_argument("redone: expected n flags");
+    const StateRows a(q0, n, "q0"), b(q1, n, "q1");
+    const Radii rr(r, n);
+    const WordSet flags = word_set(allowed);
+    const simd::Level level = level_of(simd_name);
+    const simd::Rows rows{a.data, a.step, b.data, b.step, rr.data, rr.step};
+    nb::gil_scoped_release release;
+    std::fill(redone.data(), redone.data() + n, std::uint8_t{0});
+    simd::shortest(rows, flags.bits, out.data(), 0, n, level, redone.data());
+}
+
+std::vector<std::string> simd_levels() {
+    std::vector<std::string> out;
+    for (simd::Level l : simd::supported_levels()) out.emplace_back(simd::level_name(l));
+    return out;
 }
 
 void margins_many(const CArray& q0, const CArray& q1, const CArray& r, Array out) {
@@ -172,7 +212,17 @@ void bind_kernel(nb::module_& m) {
     m.def("tables", &tables, "q0"_a, "q1"_a, "r"_a, "allowed"_a, "out"_a, "margins"_a,
           "Every word's normalised (t, p, q) into out (n, 6, 3), existence margins into (n, 6).");
     m.def("shortest", &shortest, "q0"_a, "q1"_a, "r"_a, "allowed"_a, "out"_a, "workers"_a = 1,
-          "Shortest length over the allowed words of every pair into out (inf if none).");
+          "simd"_a = "",
+          "Shortest length over the allowed words of every pair into out (inf if none); simd\n"
+          "names the block kernel (avx512, avx2, baseline, or scalar for the reference kernel\n"
+          "alone; default: simd_level()).");
+    m.def("simd_level", [] { return std::string(simd::level_name(simd::active_level())); },
+          "The SIMD level shortest uses by default: DUBTOUR_SIMD if set, else the best the CPU runs.");
+    m.def("simd_levels", &simd_levels, "The SIMD levels this CPU runs, lowest first.");
+    m.def("shortest_redone", &shortest_redone, "q0"_a, "q1"_a, "r"_a, "allowed"_a, "out"_a,
+          "redone"_a, "simd"_a = "",
+          "shortest on one thread, marking in redone (uint8, n) the pairs of full blocks that\n"
+          "the block kernel handed to the scalar kernel (a diagnostic of its flags).");
     m.def("margins_many", &margins_many, "q0"_a, "q1"_a, "r"_a, "out"_a,
           "Each word's existence margin of every pair into out (n, 6).");
     m.def("mod2pi_many", &mod2pi_many, "x"_a, "out"_a, "mod2pi of every element.");

@@ -1,0 +1,14 @@
+// The block kernel compiled for baseline (flags in CMakeLists.txt); see dubtour/simd/batch.hpp.
+#define DUBTOUR_SIMD_ISA isa_baseline
+#include "dubtour/simd/batch.hpp"
+#include "dubtour/simd/block.hpp"
+
+namespace dubtour::simd {
+
+void shortest_blocks_baseline(const Rows& rows, unsigned bits, double* out, std::size_t blocks,
+                           ScalarPair scalar, unsigned char* redone) {
+    isa_baseline::shortest_blocks_impl(rows.q0, rows.s0, rows.q1, rows.s1, rows.r, rows.sr, bits,
+                                      out, blocks, scalar, redone);
+}
+
+}  // namespace dubtour::simd
