@@ -123,19 +123,18 @@ struct Middle {
     M exists, zone;
 };
 
-inline Middle middle_arc(V c, V eps_c) {
+inline Middle middle_arc(V c, V eps_c, V zone_hi, V near) {
     const V m = 1.0 - vabs(c);
-    const V zone_hi = 8.0 * (eps_c / kTau) * (eps_c / kTau) + 2.0 * eps_c;
     Middle out;
     out.exists = ~(vabs(c) > 1.0 + kExistTol);
     out.zone = (m >= -kExistTol - 2.0 * eps_c) & (m <= zone_hi);
     V pc = vmin(vmax(c, splat(-1.0)), splat(1.0));
     pc = sel(pc < kTangentClamp - 1.0, splat(-1.0), pc);
     out.p = sel(pc >= 1.0, splat(0.0), kTwoPi - vacos(pc));
-    // in the zone (near -1: the length is continuous there) acos moves by at most ~sqrt(2 dc)
-    const V far = eps_c * vsqrt(2.0 / vmax(m, zone_hi));
-    const V near = 1.5 * vsqrt(2.0 * eps_c);
-    out.dp = sel(out.zone, near, far) + (kAtan2Err + 2.0 * kE * kPi);
+    // outside the zone the middle arc moves by at most eps_c sqrt(2 / m) <= kTau / 2 (zone_hi
+    // is where that bound reaches kTau / 2); in the zone (near -1: the length is continuous
+    // there) acos moves by at most ~sqrt(2 dc), `near`
+    out.dp = sel(out.zone, near, splat(0.5 * kTau)) + (kAtan2Err + 2.0 * kE * kPi);
     return out;
 }
 
@@ -157,7 +156,7 @@ inline V shortest_lanes(const Lanes& in, unsigned bits, M& redo) {
     const V ca = c0 * ux + s0 * uy, sa = s0 * ux - c0 * uy;
     const V cb = c1 * ux + s1 * uy, sb = s1 * ux - c1 * uy;
     redo |= ~((vabs(h0) <= kHeadingMax) & (vabs(h1) <= kHeadingMax) & (in.r > 0.0) &
-              (in.r < kInf) & (d < 1e150));
+              (in.r < kInf) & (d < 1e30));
 
     // straights() and existence()
     const V dm = sa - sb, y = cb - ca;
@@ -182,7 +181,7 @@ inline V shortest_lanes(const Lanes& in, unsigned bits, M& redo) {
         const M coincide = s.p < kCoincide;
         redo |= vabs(s.p - kCoincide) <= eps_side;
         s.theta = sel(coincide, h0, vatan2(tx * uy + ty * ux, tx * ux - ty * uy));
-        s.dtheta = sel(coincide, splat(0.0), eps_side / s.p + 6.0 * kE + kAtan2Err);
+        s.dtheta = sel(coincide, splat(0.0), eps_side * recip_over(s.p) + 6.0 * kE + kAtan2Err);
         s.flips = M{};
         s.rel0 = add<kChecked>(s.theta, -h0, s.dtheta, s.flips);
         return s;
@@ -216,7 +215,7 @@ inline V shortest_lanes(const Lanes& in, unsigned bits, M& redo) {
         const V yy = -sign * (ca + cb);
         const V fx = x * p - sign * 2.0 * yy, fy = yy * p + sign * 2.0 * x;
         const V theta = vatan2(fx * uy + fy * ux, fx * ux - fy * uy);
-        const V dp = sel(p > 0.0, eps_p2 / p, splat(0.0));
+        const V dp = sel(p > 0.0, eps_p2 * recip_over(p), splat(0.0));
         const V dtheta = 2.0 * kTrigErr + 8.0 * kE + kAtan2Err + 0.5 * dp;
         const V t = mod2pi(sign * add<kChecked>(theta, -h0, dtheta, w.near), dtheta, w.wrap);
         const V q = mod2pi(sign * add<kChecked>(theta, -h1, dtheta, w.near), dtheta, w.wrap);
@@ -226,10 +225,12 @@ inline V shortest_lanes(const Lanes& in, unsigned bits, M& redo) {
     if (bits & (1u << LSR)) word[LSR] = mixed_word(mixed + y2, 1.0);
     if (bits & (1u << RSL)) word[RSL] = mixed_word(mixed - y2, -1.0);
     // RLR and LRL: ccc() from the middle arc, u the same side's theta - h0 up to sign
+    const V zone_hi = 8.0 * (eps_c / kTau) * (eps_c / kTau) + 2.0 * eps_c;
+    const V near = 1.5 * vsqrt(2.0 * eps_c);
     auto ccc_word = [&](V c, const Side& sd, V u, V ab) {
         Word w;
         w.near = sd.flips;
-        const Middle mid = middle_arc(c, eps_c);
+        const Middle mid = middle_arc(c, eps_c, zone_hi, near);
         const V dt = sd.dtheta + 0.5 * mid.dp;
         const V t = mod2pi(add<kChecked>(u, 0.5 * mid.p, dt, w.near), dt, w.wrap);
         const V a1 = add<kChecked>(ab, -t, dt, w.near);
@@ -275,13 +276,9 @@ inline void shortest_blocks_impl(const double* q0, std::size_t s0, const double*
         const double* a = q0 + i0 * s0;
         const double* g = q1 + i0 * s1;
         Lanes in;
-        in.x0 = load(a, s0);
-        in.y0 = load(a + 1, s0);
-        in.h0 = load(a + 2, s0);
-        in.x1 = load(g, s1);
-        in.y1 = load(g + 1, s1);
-        in.h1 = load(g + 2, s1);
-        in.r = load(r + i0 * sr, sr);
+        load_rows(a, s0, in.x0, in.y0, in.h0);
+        load_rows(g, s1, in.x1, in.y1, in.h1);
+        in.r = load_radii(r + i0 * sr, sr);
         M redo{};
         const bool large = any(vmax(vabs(in.h0), vabs(in.h1)) > kSmallHeading);
         const V len = large ? shortest_lanes<true>(in, bits, redo)

@@ -2,7 +2,9 @@
 //
 // Polynomials fitted for dubtour by tools/fit_simd_poly.py (Chebyshev interpolation of the
 // exact remainders in long double, rounded to double; run it to see the coefficients and the
-// errors below come out again). Evaluated by Horner in double, no fused multiply-add.
+// errors below come out again). Evaluated by Horner in double, with fused multiply-adds where
+// the instruction set has them (AVX2, AVX-512: the bounds below hold for both; the tests check
+// every level).
 //
 // Error bounds, measured by the script on 2^20 points of each reduced interval against
 // long-double truth, and tested through the bindings against libm (tests/test_core_simd.py):
@@ -59,7 +61,7 @@ constexpr double kTanEighthPi = 0.41421356237309503;
 template <int N>
 inline V horner(const double (&c)[N], V w) {
     V out = splat(c[N - 1]);
-    for (int i = N - 2; i >= 0; --i) out = out * w + c[i];
+    for (int i = N - 2; i >= 0; --i) out = fmadd(out, w, splat(c[i]));
     return out;
 }
 

@@ -85,10 +85,70 @@ inline V vfloor(V x) {
 #endif
 }
 
-// kLanes strided doubles: p[0], p[step], ... (step 0 broadcasts one value).
-inline V load(const double* p, std::size_t step) {
+// a * b + c, fused where the instruction set has FMA (used only inside the polynomials, whose
+// error bounds hold either way; everything that must round as the scalar kernel does is
+// compiled with -ffp-contract=off and written without it).
+inline V fmadd(V a, V b, V c) {
+#if defined(__AVX512F__)
+    return (V)_mm512_fmadd_pd((__m512d)a, (__m512d)b, (__m512d)c);
+#elif defined(__FMA__)
+    return (V)_mm256_fmadd_pd((__m256d)a, (__m256d)b, (__m256d)c);
+#else
+    return a * b + c;
+#endif
+}
+
+// A bound from above on 1 / x for 1e-30 < x < 1e30 (a relative error below 1e-3, at a
+// fraction of a division's cost): for error estimates, never for results.
+inline V recip_over(V x) {
+#if defined(__AVX512F__)
+    return 1.001 * (V)_mm512_mask_rcp14_pd((__m512d)x, 0xff, (__m512d)x);
+#elif defined(__AVX__)
+    return 1.001 * (V)_mm256_cvtps_pd(_mm_rcp_ps(_mm256_cvtpd_ps((__m256d)x)));
+#else
+    return 1.001 * (V)_mm_cvtps_pd(_mm_rcp_ps(_mm_cvtpd_ps((__m128d)x)));
+#endif
+}
+
+// (x, y, h) of kLanes rows of three doubles from p: row i at p + 3 i (step 3, three
+// contiguous loads and shuffles) or one row for every lane (step 0).
+inline void load_rows(const double* p, std::size_t step, V& x, V& y, V& h) {
+    if (step == 0) {
+        x = splat(p[0]);
+        y = splat(p[1]);
+        h = splat(p[2]);
+        return;
+    }
+    V a, b, c;
+    __builtin_memcpy(&a, p, sizeof(V));
+    __builtin_memcpy(&b, p + kLanes, sizeof(V));
+    __builtin_memcpy(&c, p + 2 * kLanes, sizeof(V));
+#if defined(__AVX512F__)
+    const V tx = __builtin_shufflevector(a, b, 0, 3, 6, 9, 12, 15, 0, 0);
+    const V ty = __builtin_shufflevector(a, b, 1, 4, 7, 10, 13, 0, 0, 0);
+    const V th = __builtin_shufflevector(a, b, 2, 5, 8, 11, 14, 0, 0, 0);
+    x = __builtin_shufflevector(tx, c, 0, 1, 2, 3, 4, 5, 10, 13);
+    y = __builtin_shufflevector(ty, c, 0, 1, 2, 3, 4, 8, 11, 14);
+    h = __builtin_shufflevector(th, c, 0, 1, 2, 3, 4, 9, 12, 15);
+#elif defined(__AVX__)
+    const V tx = __builtin_shufflevector(a, b, 0, 3, 6, 0);
+    const V ty = __builtin_shufflevector(a, b, 1, 4, 7, 0);
+    const V th = __builtin_shufflevector(a, b, 2, 5, 0, 0);
+    x = __builtin_shufflevector(tx, c, 0, 1, 2, 5);
+    y = __builtin_shufflevector(ty, c, 0, 1, 2, 6);
+    h = __builtin_shufflevector(th, c, 0, 1, 4, 7);
+#else
+    x = __builtin_shufflevector(a, b, 0, 3);
+    y = __builtin_shufflevector(a, c, 1, 2);
+    h = __builtin_shufflevector(b, c, 0, 3);
+#endif
+}
+
+// kLanes radii: r[0], r[step], ... (step 0 or 1).
+inline V load_radii(const double* r, std::size_t step) {
+    if (step == 0) return splat(r[0]);
     V out;
-    for (int i = 0; i < kLanes; ++i) out[i] = p[static_cast<std::size_t>(i) * step];
+    __builtin_memcpy(&out, r, sizeof(V));
     return out;
 }
 
