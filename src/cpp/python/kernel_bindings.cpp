@@ -15,6 +15,7 @@
 #include "dubtour/kernel.hpp"
 #include "dubtour/parallel.hpp"
 #include "dubtour/simd/batch.hpp"
+#include "dubtour/simd/bounds.hpp"
 
 namespace nb = nanobind;
 using namespace dubtour;
@@ -137,6 +138,23 @@ void shortest_redone(const CArray& q0, const CArray& q1, const CArray& r, const 
     simd::shortest(rows, flags.bits, out.data(), 0, n, level, redone.data());
 }
 
+// The block kernel's sin/cos/atan2/acos of one SIMD level over arrays (fn: "sin", "cos",
+// "atan2" (y = x, x = y), "acos"), for the tests of their error bounds.
+void simd_math(const std::string& fn, const CArray& x, const CArray& y, Array out,
+               const std::string& simd_name) {
+    const char* names[] = {"sin", "cos", "atan2", "acos"};
+    int f = -1;
+    for (int i = 0; i < 4; ++i)
+        if (fn == names[i]) f = i;
+    if (f < 0) throw std::invalid_argument("fn: expected sin, cos, atan2 or acos");
+    const simd::Level level = level_of(simd_name);
+    if (level == simd::Level::scalar) throw std::invalid_argument("simd: scalar has no block math");
+    if (x.size() != out.size() || (f == 2 && y.size() != x.size()))
+        throw std::invalid_argument("simd_math: arrays of unequal length");
+    nb::gil_scoped_release release;
+    simd::math(level, f, x.data(), f == 2 ? y.data() : nullptr, out.data(), x.size());
+}
+
 std::vector<std::string> simd_levels() {
     std::vector<std::string> out;
     for (simd::Level l : simd::supported_levels()) out.emplace_back(simd::level_name(l));
@@ -219,6 +237,11 @@ void bind_kernel(nb::module_& m) {
     m.def("simd_level", [] { return std::string(simd::level_name(simd::active_level())); },
           "The SIMD level shortest uses by default: DUBTOUR_SIMD if set, else the best the CPU runs.");
     m.def("simd_levels", &simd_levels, "The SIMD levels this CPU runs, lowest first.");
+    m.def("simd_math", &simd_math, "fn"_a, "x"_a, "y"_a, "out"_a, "simd"_a = "",
+          "The block kernel's sin, cos, atan2(x, y) or acos of x into out, at one SIMD level.");
+    m.attr("SIMD_SINCOS_ERR") = simd::kSinCosErr;
+    m.attr("SIMD_ATAN2_ERR") = simd::kAtan2Err;
+    m.attr("SIMD_ACOS_ERR") = simd::kAcosErr;
     m.def("shortest_redone", &shortest_redone, "q0"_a, "q1"_a, "r"_a, "allowed"_a, "out"_a,
           "redone"_a, "simd"_a = "",
           "shortest on one thread, marking in redone (uint8, n) the pairs of full blocks that\n"

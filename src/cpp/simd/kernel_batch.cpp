@@ -89,4 +89,12 @@ void shortest(const Rows& rows, unsigned bits, double* out, std::size_t lo, std:
                              bits);
 }
 
+void math(Level level, int fn, const double* x, const double* y, double* out, std::size_t n) {
+    switch (level) {
+        case Level::avx512: math_avx512(fn, x, y, out, n); break;
+        case Level::avx2: math_avx2(fn, x, y, out, n); break;
+        default: math_baseline(fn, x, y, out, n);
+    }
+}
+
 }  // namespace dubtour::simd

@@ -11,4 +11,8 @@ void shortest_blocks_avx512(const Rows& rows, unsigned bits, double* out, std::s
                                       out, blocks, scalar, redone);
 }
 
+void math_avx512(int fn, const double* x, const double* y, double* out, std::size_t n) {
+    isa_avx512::eval_many(fn, x, y, out, n);
+}
+
 }  // namespace dubtour::simd

@@ -11,4 +11,8 @@ void shortest_blocks_baseline(const Rows& rows, unsigned bits, double* out, std:
                                       out, blocks, scalar, redone);
 }
 
+void math_baseline(int fn, const double* x, const double* y, double* out, std::size_t n) {
+    isa_baseline::eval_many(fn, x, y, out, n);
+}
+
 }  // namespace dubtour::simd

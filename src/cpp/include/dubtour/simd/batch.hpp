@@ -54,4 +54,10 @@ void shortest_blocks_avx2(const Rows& rows, unsigned bits, double* out, std::siz
 void shortest_blocks_avx512(const Rows& rows, unsigned bits, double* out, std::size_t blocks,
                             ScalarPair scalar, unsigned char* redone);
 
+// The block kernel's sin, cos, atan2 and acos over arrays (tests of their error bounds).
+void math_baseline(int fn, const double* x, const double* y, double* out, std::size_t n);
+void math_avx2(int fn, const double* x, const double* y, double* out, std::size_t n);
+void math_avx512(int fn, const double* x, const double* y, double* out, std::size_t n);
+void math(Level level, int fn, const double* x, const double* y, double* out, std::size_t n);
+
 }  // namespace dubtour::simd

@@ -57,7 +57,10 @@ constexpr double kTrigErr = 5.0 * kE;
 // bounds above: the tests' 1e-12 (1 + L) with a margin of four.
 constexpr double kTau = 2.5e-13;
 constexpr double kWrapPad = 1e-13;
-constexpr double kHeadingMax = 1e5;
+// The most a lane's normalised length may differ from the scalar kernel's is
+// kBudget (1 / r + L): the tests' 1e-12 (1 + r L) on the scaled length, with a margin of four.
+constexpr double kBudget = 2.5e-13;
+using simd::kHeadingMax;
 constexpr double kSmallHeading = 64.0;
 constexpr double kFlipUlp = 3e-14;
 
@@ -112,10 +115,20 @@ struct Side {
 // One word's normalised length (inf where absent or excluded), the length its flags are
 // judged by (cand: as if it existed, where its existence is uncertain), and its flags: near,
 // where the scalar length could differ by up to reach; wrap, by up to a full turn more or less.
+// dlen bounds how far an unflagged len may be from the scalar kernel's.
 struct Word {
-    V len = V{} + kInf, cand = V{} + kInf, reach = V{} + 1e-10;
+    V len = V{} + kInf, cand = V{} + kInf, reach = V{} + 1e-10, dlen{};
     M near{}, wrap{};
 };
+
+// What one different rounding of a sum of magnitude |x| costs, where it is not checked: in
+// the checked path, sums past kFlipUlp are flagged instead (add_checked).
+template <bool kChecked>
+inline V flip_cost(V x) {
+    const V ax = vabs(x);
+    if constexpr (kChecked) return sel(ax * kE > kFlipUlp, splat(0.0), kE * ax);
+    return kE * ax;
+}
 
 // The middle arc of RLR or LRL from its cosine, as ccc_middle, with its error dp and flags.
 struct Middle {
@@ -156,7 +169,7 @@ inline V shortest_lanes(const Lanes& in, unsigned bits, M& redo) {
     const V ca = c0 * ux + s0 * uy, sa = s0 * ux - c0 * uy;
     const V cb = c1 * ux + s1 * uy, sb = s1 * ux - c1 * uy;
     redo |= ~((vabs(h0) <= kHeadingMax) & (vabs(h1) <= kHeadingMax) & (in.r > 0.0) &
-              (in.r < kInf) & (d < 1e30));
+              (in.r > 1e-30) & (in.r < 1e30) & (d < 1e30));
 
     // straights() and existence()
     const V dm = sa - sb, y = cb - ca;
@@ -196,9 +209,13 @@ inline V shortest_lanes(const Lanes& in, unsigned bits, M& redo) {
         Word w;
         w.near = sd.flips;
         const V t = mod2pi(sign_t * sd.rel0, sd.dtheta, w.wrap);
-        const V q = mod2pi(sign_q * add<kChecked>(sd.theta, -h1, sd.dtheta, w.near), sd.dtheta,
-                           w.wrap);
+        const V q_arg = add<kChecked>(sd.theta, -h1, sd.dtheta, w.near);
+        const V q = mod2pi(sign_q * q_arg, sd.dtheta, w.wrap);
         w.len = w.cand = (t + sd.p) + q;
+        // theta cancels from t + q (or both are frozen by a large heading's rounding): the
+        // straight's error, a rounding of each turn, of the sum
+        w.dlen = eps_side + 2.0 * (flip_cost<kChecked>(sd.rel0) + flip_cost<kChecked>(q_arg)) +
+                 4.0 * kE * w.len;
         return w;
     };
     if (bits & (1u << LSL)) word[LSL] = csc(sl, 1.0, -1.0);
@@ -217,9 +234,17 @@ inline V shortest_lanes(const Lanes& in, unsigned bits, M& redo) {
         const V theta = vatan2(fx * uy + fy * ux, fx * ux - fy * uy);
         const V dp = sel(p > 0.0, eps_p2 * recip_over(p), splat(0.0));
         const V dtheta = 2.0 * kTrigErr + 8.0 * kE + kAtan2Err + 0.5 * dp;
-        const V t = mod2pi(sign * add<kChecked>(theta, -h0, dtheta, w.near), dtheta, w.wrap);
-        const V q = mod2pi(sign * add<kChecked>(theta, -h1, dtheta, w.near), dtheta, w.wrap);
+        const V t_arg = add<kChecked>(theta, -h0, dtheta, w.near);
+        const V q_arg = add<kChecked>(theta, -h1, dtheta, w.near);
+        const V t = mod2pi(sign * t_arg, dtheta, w.wrap);
+        const V q = mod2pi(sign * q_arg, dtheta, w.wrap);
         w.len = w.cand = sel(exists, (t + p) + q, splat(kInf));
+        // t and q follow theta, which follows p so that the length moves by only
+        // p^2 / (4 + p^2) dp; but a large heading's rounding may freeze t and q: dp in full
+        const V follow = kChecked ? dp : (p * p) * recip_over(4.0 + p * p) * dp;
+        w.dlen = follow + 2.0 * (dtheta - 0.5 * dp) +
+                 2.0 * (flip_cost<kChecked>(t_arg) + flip_cost<kChecked>(q_arg)) +
+                 4.0 * kE * (t + p + q);
         return w;
     };
     if (bits & (1u << LSR)) word[LSR] = mixed_word(mixed + y2, 1.0);
@@ -232,15 +257,23 @@ inline V shortest_lanes(const Lanes& in, unsigned bits, M& redo) {
         w.near = sd.flips;
         const Middle mid = middle_arc(c, eps_c, zone_hi, near);
         const V dt = sd.dtheta + 0.5 * mid.dp;
-        const V t = mod2pi(add<kChecked>(u, 0.5 * mid.p, dt, w.near), dt, w.wrap);
+        const V t_arg = add<kChecked>(u, 0.5 * mid.p, dt, w.near);
+        const V t = mod2pi(t_arg, dt, w.wrap);
         const V a1 = add<kChecked>(ab, -t, dt, w.near);
-        const V q = mod2pi(add<kChecked>(a1, mid.p, dt + mid.dp, w.near), dt + mid.dp, w.wrap);
+        const V q_arg = add<kChecked>(a1, mid.p, dt + mid.dp, w.near);
+        const V q = mod2pi(q_arg, dt + mid.dp, w.wrap);
         const V length = (t + mid.p) + q;
+        // u cancels (the length is ab + 2 p up to wraps) or t and q are frozen: 2 dp at most
+        w.dlen = 2.0 * mid.dp +
+                 2.0 * (flip_cost<kChecked>(t_arg) + flip_cost<kChecked>(a1) +
+                        flip_cost<kChecked>(q_arg)) +
+                 4.0 * kE * length;
         w.reach = w.reach + 2.0 * mid.dp;
         // the zone, where the word may appear or vanish or its length move: near a middle arc
         // of pi (c < 0) the length is continuous, near a full turn (c > 0) it may snap to 0
+        // (a full turn snapped to 0 moves t and q by pi each: always redone)
         w.near |= mid.zone & (c < 0.0);
-        w.wrap |= mid.zone & (c >= 0.0);
+        redo |= mid.zone & (c >= 0.0);
         w.len = sel(mid.exists, length, splat(kInf));
         w.cand = sel(mid.zone, length, w.len);
         return w;
@@ -250,12 +283,16 @@ inline V shortest_lanes(const Lanes& in, unsigned bits, M& redo) {
 
     V best = splat(kInf);
     for (int i = 0; i < kWords; ++i) best = vmin(best, word[i].len);
+    // the budget: the tests' bound 1e-12 (1 + L) on the scaled length, with a margin of four
+    const V tol = kBudget * (recip_over(in.r) * (1.0 - 2e-3) + best);
     // A word's flags matter only where it could be (or stop being) the shortest: a rounding
     // or a middle arc near pi moves its length by less than its reach, a wrap by a full turn.
     for (int i = 0; i < kWords; ++i) {
         if (!(bits & (1u << i))) continue;
         const Word& w = word[i];
-        redo |= (w.near & (w.cand - w.reach <= best)) |
+        const M relevant = w.cand - w.reach <= best;
+        redo |= relevant & (w.dlen > tol);
+        redo |= (w.near & relevant) |
                 (w.wrap & (w.cand - (kTwoPi + w.reach) <= best));
     }
     return best;

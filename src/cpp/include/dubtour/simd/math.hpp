@@ -13,11 +13,15 @@
 // and for the whole functions, on their full ranges (the reduction adds its own rounding):
 //   vsincos(h), |h| <= 1e5 .... |error| <= kSinCosErr absolute
 //   vatan2(y, x) .............. |error| <= kAtan2Err absolute (the octant steps round once more)
-//   vacos(c), |c| <= 1 ........ |error| <= kAtan2Err + ~2 ulp(pi) (atan2(sqrt((1-c)(1+c)), c))
+//   vacos(c), |c| <= 1 ........ |error| <= kAcosErr (atan2(sqrt((1-c)(1+c)), c))
+// (the bounds are in bounds.hpp, where the bindings read them for the tests).
 //
 // Same per-ISA rules as vec.hpp: internal linkage only.
 #pragma once
 
+#include <cstddef>
+
+#include "dubtour/simd/bounds.hpp"
 #include "dubtour/simd/vec.hpp"
 
 namespace dubtour {
@@ -25,8 +29,9 @@ namespace DUBTOUR_SIMD_ISA {
 namespace {
 
 // Absolute error bounds of the whole functions (what the block kernel's error analysis uses).
-constexpr double kSinCosErr = 2.5e-16;
-constexpr double kAtan2Err = 1.0e-15;
+using simd::kAcosErr;
+using simd::kAtan2Err;
+using simd::kSinCosErr;
 
 namespace coef {
 // fitted by tools/fit_simd_poly.py (Chebyshev interpolation in long double)
@@ -102,6 +107,27 @@ inline V vatan2(V y, V x) {
 // acos(c) for c in [-1, 1], as atan2(sqrt((1 - c)(1 + c)), c): near +-1 one factor is exact
 // and the root has a relative error of about an ulp, so there is no cancellation.
 inline V vacos(V c) { return vatan2(vsqrt((1.0 - c) * (1.0 + c)), c); }
+
+// The functions above over arrays, for the tests of their bounds: fn 0 sin, 1 cos, 2 atan2(y,
+// x), 3 acos(x). The last partial register is padded with copies of the first element.
+inline void eval_many(int fn, const double* x, const double* y, double* out, std::size_t n) {
+    for (std::size_t i = 0; i < n; i += kLanes) {
+        V a, b;
+        for (int k = 0; k < kLanes; ++k) {
+            const std::size_t j = i + static_cast<std::size_t>(k) < n ? i + k : 0;
+            a[k] = x[j];
+            b[k] = y ? y[j] : 0.0;
+        }
+        V s, c;
+        switch (fn) {
+            case 0: vsincos(a, s, c); break;
+            case 1: vsincos(a, c, s); break;
+            case 2: s = vatan2(a, b); break;
+            default: s = vacos(a); break;
+        }
+        for (int k = 0; k < kLanes && i + static_cast<std::size_t>(k) < n; ++k) out[i + k] = s[k];
+    }
+}
 
 }  // namespace
 }  // namespace DUBTOUR_SIMD_ISA
