@@ -19,6 +19,12 @@ always); headings uniform in [-pi, pi).
 
 Measured:
   a. dubtour.shortest_length (the compiled kernel, kernel.shortest) on --n pairs, ns per pair;
+  a'. the compiled core's batch driver, _core.shortest, at every SIMD level this CPU runs
+     (scalar: the reference kernel for every pair; baseline SSE2, avx2, avx512: the block
+     kernel, with the scalar kernel for flagged lanes and the tail) on one thread, and at the
+     default level on two threads (wall time: CPU time would add up both threads), each as a
+     ratio to the plain NumPy version (c) in the same run; and how many pairs the block kernel
+     handed to the scalar one;
   b. OMPL's DubinsStateSpace.distance called from Python on --ompl-n pairs, two states allocated
      once and reused (setXY and setYaw of both, then distance; the pairs are Python floats
      made beforehand); the loop with the setters only is timed too, and the distance call
@@ -33,7 +39,13 @@ Measured:
      of 5 wall times;
   f. peak memory of shortest_length (and of the plain version) beyond its input and output
      arrays, from tracemalloc, in a fresh process for each size.
-The kernel's answers are checked against OMPL to 1e-9 (1 + L) on a sample of the same pairs.
+The kernel's answers are checked against OMPL to 1e-9 (1 + L) on a sample of the same pairs,
+and every SIMD level against the scalar kernel on all of them.
+
+While the package does not import (the touring solver being ported to C++), the rows that need
+it (a, d, e, f and the old kernels) are left out, and _core is loaded from the built extension
+next to the sources (a development build: cmake -S . -B build/dev -G Ninja && cmake --build
+build/dev).
 """
 
 from __future__ import annotations
@@ -54,7 +66,34 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 from _common import cpu_model, random_pairs  # noqa: E402
 
-import dubtour  # noqa: E402
+try:
+    import dubtour
+except Exception:  # noqa: BLE001 - the package may not import yet; the core alone does
+    dubtour = None
+
+
+def load_core():
+    """dubtour._core from the package, else from the extension built next to the sources."""
+    if dubtour is not None:
+        from dubtour import _core
+
+        return _core
+    import glob
+    import importlib.util
+
+    src = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src",
+                       "dubtour")
+    found = sorted(glob.glob(os.path.join(src, "_core*.so")))
+    if not found:
+        raise SystemExit("dubtour._core is not built (cmake --build build/dev)")
+    spec = importlib.util.spec_from_file_location("_core", found[0])
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+core = load_core()
+ALL_WORDS = np.ones(6, dtype=bool)
 
 RADIUS = 2.5
 TWO_PI = 2.0 * np.pi
@@ -221,20 +260,55 @@ def scalar_call_us(fn, repeats: int) -> float:
 
 def machine() -> dict:
     model = cpu_model()
-    import numba
+    try:
+        import numba
 
+        numba_version = numba.__version__
+    except ImportError:
+        numba_version = None
     return {"cpu": model, "cores": os.cpu_count(), "python": platform.python_version(),
-            "numpy": np.__version__, "numba": numba.__version__, "dubtour": dubtour.__version__,
-            "load_average": os.getloadavg()}
+            "numpy": np.__version__, "numba": numba_version,
+            "dubtour": getattr(dubtour, "__version__", None), "simd": core.simd_level(),
+            "simd_levels": core.simd_levels(), "load_average": os.getloadavg()}
+
+
+def core_shortest(q0, q1, simd: str, workers: int = 1, out=None) -> np.ndarray:
+    out = np.empty(q0.shape[0]) if out is None else out
+    core.shortest(q0, q1, np.array([RADIUS]), ALL_WORDS, out, workers, simd)
+    return out
+
+
+def measure_core(q0: np.ndarray, q1: np.ndarray, args, row: dict) -> None:
+    """_core.shortest at every SIMD level on one thread, and the default on two (wall)."""
+    n = q0.shape[0]
+    out = np.empty(n)
+    ref = core_shortest(q0, q1, "scalar")
+    row["core"] = {}
+    for simd in core.simd_levels():
+        core_shortest(q0[:1000], q1[:1000], simd)
+        cpu, wall = best_of(lambda s=simd: core_shortest(q0, q1, s, 1, out), args.repeats)
+        got = core_shortest(q0, q1, simd)
+        redone = np.zeros(n, dtype=np.uint8)
+        if simd != "scalar":
+            core.shortest_redone(q0, q1, np.array([RADIUS]), ALL_WORDS, np.empty(n), redone,
+                                 simd)
+        row["core"][simd] = {"ns": (cpu / n * 1e9, wall / n * 1e9),
+                             "max_rel_vs_scalar": float(np.max(np.abs(got - ref) / (1 + ref))),
+                             "redone": float(redone.mean())}
+    level = core.simd_level()
+    cpu, wall = best_of(lambda: core_shortest(q0, q1, level, 2, out), args.repeats)
+    row["core"][f"{level} x2"] = {"ns": (cpu / n * 1e9, wall / n * 1e9), "threads": 2}
 
 
 def measure(q0: np.ndarray, q1: np.ndarray, args, space, old, numpy_kernel) -> dict:
     """Timings (ns per pair: CPU, wall) of the three implementations and the OMPL check."""
     n = q0.shape[0]
     row: dict = {}
-    dubtour.shortest_length(q0[:1000], q1[:1000], RADIUS)  # warm up (compile or load cache)
-    cpu, wall = best_of(lambda: dubtour.shortest_length(q0, q1, RADIUS), args.repeats)
-    row["dubtour"] = (cpu / n * 1e9, wall / n * 1e9)
+    if dubtour is not None:
+        dubtour.shortest_length(q0[:1000], q1[:1000], RADIUS)  # warm up
+        cpu, wall = best_of(lambda: dubtour.shortest_length(q0, q1, RADIUS), args.repeats)
+        row["dubtour"] = (cpu / n * 1e9, wall / n * 1e9)
+    measure_core(q0, q1, args, row)
     cpu, wall = best_of(lambda: plain_numpy_lengths(q0, q1, RADIUS), max(3, args.repeats // 2))
     row["plain_numpy"] = (cpu / n * 1e9, wall / n * 1e9)
     cpu, wall = best_of(lambda: plain_numpy_chunked(q0, q1, RADIUS), max(3, args.repeats // 2))
@@ -246,7 +320,8 @@ def measure(q0: np.ndarray, q1: np.ndarray, args, space, old, numpy_kernel) -> d
     if old is not None:
         cpu, wall = best_of(lambda: old.shortest_length(q0, q1, RADIUS), max(3, args.repeats // 2))
         row["dubtour_5071f33"] = (cpu / n * 1e9, wall / n * 1e9)
-    fast = dubtour.shortest_length(q0, q1, RADIUS)
+    fast = (dubtour.shortest_length(q0, q1, RADIUS) if dubtour is not None
+            else core_shortest(q0, q1, core.simd_level()))
     plain = plain_numpy_lengths(q0, q1, RADIUS)
     row["plain_vs_dubtour_max_rel"] = float(np.max(np.abs(plain - fast) / (1 + fast)))
     if space is None:
@@ -284,28 +359,32 @@ def main(argv=None) -> int:
     memory_sizes = [10**6] if args.quick else [10**6, 10**7]
 
     space = ompl_space()
-    from check_kernel import old_kernel  # next to this file, on sys.path when run as a script
+    old = numpy_kernel = None
+    if dubtour is not None:
+        from check_kernel import old_kernel  # next to this file, on sys.path as a script
 
-    old = old_kernel()  # the kernel before the speed work, from git, if this is a checkout
-    numpy_kernel = old_kernel("6bc4556")  # the last NumPy kernel, replaced by kernel.py
+        old = old_kernel()  # the kernel before the speed work, from git, if this is a checkout
+        numpy_kernel = old_kernel("6bc4556")  # the last NumPy kernel, replaced by kernel.py
     res = {"machine": machine(), "n": args.n, "ompl_n": args.ompl_n, "repeats": args.repeats,
            "radius": RADIUS, "distributions": {}}
     m = res["machine"]
     print(f"{m['cpu']}, {m['cores']} cores, Python {m['python']}, NumPy {m['numpy']}, "
-          f"Numba {m['numba']}, "
+          f"Numba {m['numba']}, SIMD {m['simd']} (of {', '.join(m['simd_levels'])}), "
           f"load average {m['load_average'][0]:.2f}")
     print(f"{args.n} pairs, best of {args.repeats}; ns per pair, CPU time (wall time)\n")
     for name, half_width in DISTRIBUTIONS.items():
         q0, q1 = pairs(args.n, half_width, seed=1 if name == "near" else 2)
         res["distributions"][name] = measure(q0, q1, args, space, old, numpy_kernel)
 
-    res["scalar_us"] = scalar_call_us(dubtour.shortest_length, 5)
-    if old is not None:
-        res["scalar_us_5071f33"] = scalar_call_us(old.shortest_length, 5)
-    res["cold_start_s"] = cold_start()
-    res["memory"] = {str(n): {w: peak_memory(n, w) for w in ("dubtour", "plain_numpy")
-                              if w == "dubtour" or n <= 10**6}
-                     for n in memory_sizes}
+    if dubtour is not None:
+        res["scalar_us"] = scalar_call_us(dubtour.shortest_length, 5)
+        if old is not None:
+            res["scalar_us_5071f33"] = scalar_call_us(old.shortest_length, 5)
+        res["cold_start_s"] = cold_start()
+        res["memory"] = {str(n): {w: peak_memory(n, w) for w in ("dubtour", "plain_numpy")
+                                  if w == "dubtour" or n <= 10**6}
+                         for n in memory_sizes}
+    res["load_average_after"] = os.getloadavg()
     report(res)
     if args.json:
         with open(args.json, "w") as fh:
@@ -330,6 +409,34 @@ def report(res: dict) -> None:
         if any(v is None for v in vals):
             continue
         print(f"{label:24s}" + "".join(f"{cell(v):>20s}" for v in vals))
+    dists = list(res["distributions"].values())
+    for key in dists[0]["core"]:
+        vals = [r["core"][key]["ns"] for r in dists]
+        print(f"{'_core.shortest ' + key:24s}" + "".join(f"{cell(v):>20s}" for v in vals))
+    print("ratio to plain NumPy (all words), CPU time; two threads: wall time")
+    for key in dists[0]["core"]:
+        col = 1 if dists[0]["core"][key].get("threads") else 0
+        vals = [r["core"][key]["ns"][col] / r["plain_numpy"][col] for r in dists]
+        print(f"{'  ' + key:24s}" + "".join(f"{v:19.3f}x" for v in vals))
+    for name, r in res["distributions"].items():
+        for key, c in r["core"].items():
+            if "redone" in c and key != "scalar":
+                print(f"check {name}, {key}: max |L - L_scalar| / (1 + L) = "
+                      f"{c['max_rel_vs_scalar']:.1e}; pairs redone by the scalar kernel "
+                      f"{100 * c['redone']:.3f}%")
+    level = f"{res['machine']['simd']}"
+    if "ompl_distance_only" in dists[0]:
+        vals = [r["ompl_distance_only"][0] / r["core"][level]["ns"][0] for r in dists]
+        print(f"{'OMPL distance / ' + level:24s}" + "".join(f"{v:19.2f}x" for v in vals))
+    for name, r in res["distributions"].items():
+        if "ompl_check" in r:
+            c = r["ompl_check"]
+            print(f"check {name}: {c['pairs']} pairs vs OMPL, max |L - L_ompl| / (1 + L) = "
+                  f"{c['max_rel']:.1e}, {c['over_1e-9']} over 1e-9; plain NumPy vs dubtour "
+                  f"max {r['plain_vs_dubtour_max_rel']:.1e}")
+    print(f"load average after: {res['load_average_after'][0]:.2f}")
+    if "dubtour" not in dists[0]:
+        return
     for label, key in (("plain NumPy / dubtour", "plain_numpy"),
                        ("plain 16k / dubtour", "plain_numpy_16k"),
                        ("NumPy kernel / dubtour", "dubtour_numpy_6bc4556"),
@@ -339,12 +446,6 @@ def report(res: dict) -> None:
                 for r in res["distributions"].values()]
         if None not in vals:
             print(f"{label:24s}" + "".join(f"{v:19.2f}x" for v in vals))
-    for name, r in res["distributions"].items():
-        if "ompl_check" in r:
-            c = r["ompl_check"]
-            print(f"check {name}: {c['pairs']} pairs vs OMPL, max |L - L_ompl| / (1 + L) = "
-                  f"{c['max_rel']:.1e}, {c['over_1e-9']} over 1e-9; plain NumPy vs dubtour "
-                  f"max {r['plain_vs_dubtour_max_rel']:.1e}")
     print(f"\nscalar call (one pair): {res['scalar_us']:.1f} us"
           + (f" (5071f33: {res['scalar_us_5071f33']:.1f} us)" if "scalar_us_5071f33" in res
              else ""))
