@@ -247,8 +247,12 @@ inline V shortest_lanes(const Lanes& in, unsigned bits, M& redo) {
                  4.0 * kE * (t + p + q);
         return w;
     };
-    if (bits & (1u << LSR)) word[LSR] = mixed_word(mixed + y2, 1.0);
-    if (bits & (1u << RSL)) word[RSL] = mixed_word(mixed - y2, -1.0);
+    // A word absent from every lane, by more than its error, is skipped (inf, no flags): far
+    // pairs rarely have CCC words, and a block's worth of pairs often lacks LSR or RSL.
+    const V p2_lsr = mixed + y2, p2_rsl = mixed - y2;
+    auto some_mixed = [&](V p2) { return any(~(p2 + kExistTol < -eps_p2)); };
+    if ((bits & (1u << LSR)) && some_mixed(p2_lsr)) word[LSR] = mixed_word(p2_lsr, 1.0);
+    if ((bits & (1u << RSL)) && some_mixed(p2_rsl)) word[RSL] = mixed_word(p2_rsl, -1.0);
     // RLR and LRL: ccc() from the middle arc, u the same side's theta - h0 up to sign
     const V zone_hi = 8.0 * (eps_c / kTau) * (eps_c / kTau) + 2.0 * eps_c;
     const V near = 1.5 * vsqrt(2.0 * eps_c);
@@ -278,8 +282,11 @@ inline V shortest_lanes(const Lanes& in, unsigned bits, M& redo) {
         w.cand = sel(mid.zone, length, w.len);
         return w;
     };
-    if (bits & (1u << RLR)) word[RLR] = ccc_word((ccc + x2) * 0.125, sr, -sr.rel0, h0 - h1);
-    if (bits & (1u << LRL)) word[LRL] = ccc_word((ccc - x2) * 0.125, sl, sl.rel0, h1 - h0);
+    const V c_rlr = (ccc + x2) * 0.125, c_lrl = (ccc - x2) * 0.125;
+    auto some_ccc = [&](V c) { return any(~(vabs(c) > 1.0 + kExistTol + 2.0 * eps_c)); };
+    if ((bits & (1u << RLR)) && some_ccc(c_rlr))
+        word[RLR] = ccc_word(c_rlr, sr, -sr.rel0, h0 - h1);
+    if ((bits & (1u << LRL)) && some_ccc(c_lrl)) word[LRL] = ccc_word(c_lrl, sl, sl.rel0, h1 - h0);
 
     V best = splat(kInf);
     for (int i = 0; i < kWords; ++i) best = vmin(best, word[i].len);

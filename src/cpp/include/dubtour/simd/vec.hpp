@@ -49,9 +49,13 @@ inline V vmin(V a, V b) { return a < b ? a : b; }
 inline V vmax(V a, V b) { return a > b ? a : b; }
 
 inline bool any(M m) {
-    std::int64_t r = 0;
-    for (int i = 0; i < kLanes; ++i) r |= m[i];
-    return r != 0;
+#if defined(__AVX512F__)
+    return _mm512_test_epi64_mask((__m512i)m, (__m512i)m) != 0;
+#elif defined(__AVX__)
+    return _mm256_movemask_pd((__m256d)m) != 0;
+#else
+    return _mm_movemask_pd((__m128d)m) != 0;
+#endif
 }
 
 inline V vsqrt(V x) {
