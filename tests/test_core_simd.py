@@ -1,6 +1,6 @@
 """The SIMD batch kernel of ``_core.shortest`` against the scalar reference kernel.
 
-Every SIMD level this CPU runs is checked on more than 10^6 pairs, most of them adversarial
+Every SIMD level this CPU runs is checked on more than 10^6 pairs, about half adversarial
 (near-tangent circles, coincident circles, coincident positions, arcs of exactly 0 and 2 pi,
 headings up to +-1e5, radii from 1e-3 to 1e3, CCC words at the edge of existence): lengths
 within 1e-12 (1 + L) of the scalar kernel and of the same kind (absent words give inf in
@@ -107,7 +107,7 @@ def _near(rng, n, centre):
 
 
 def adversarial_pairs(rng, n):
-    """Mixtures of the kernel's edge cases, about n pairs in all (see the module docstring)."""
+    """Mixtures of the kernel's edge cases, 11 n / 12 pairs (see the module docstring)."""
     parts = []
     m = n // 12
     for first, second, centre in ((True, False, 2.0), (False, True, 2.0), (True, True, 4.0),
@@ -198,7 +198,7 @@ def check_against_scalar(q0, q1, r, simd, allowed=ALL):
 
 @pytest.fixture(scope="module")
 def million():
-    """1.2 million pairs: 600k adversarial, 600k random (near and far); half of each with
+    """1.15 million pairs: 550k adversarial, 600k random (near and far); half of each with
     headings turned up to +-1e5."""
     rng = np.random.default_rng(20261215)
     qa0, qa1, ra = adversarial_pairs(rng, 600_000)

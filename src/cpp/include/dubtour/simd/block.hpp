@@ -1,41 +1,55 @@
-// The batch shortest length of a register of pairs at once: pair_shortest (kernel.hpp) over lanes.
+// The batch shortest length of a register of pairs at once: pair_shortest (kernel.hpp) over
+// lanes.
 //
 // Every word is solved in every lane, without branches (a word's absence is a select, not an
-// early return), with the same arithmetic as the scalar kernel, operation for operation: the
-// frame, the straights, the existence quantities, mod2pi, the word sums and their minimum.
-// Only the transcendentals differ: sincos, atan2 and acos are the polynomials of math.hpp
-// instead of libm, so a lane's cosines and angles are off the scalar kernel's by a few units
-// in the last place. Away from the kernel's discontinuities that moves a length by far less
-// than kTau; at a discontinuity it could change the answer's kind (a word existing or not, an
-// arc of 0 or of a full turn, a straight clamped or not). So each lane also carries a mask,
-// `redo`, of every place where the inputs' error could reach across one, and the driver
-// recomputes those lanes with the scalar kernel: the answers are the scalar kernel's in kind,
-// and within kTau radii (times r) of it in value.
+// early return; only a word absent from every lane of a register is skipped), with the same
+// arithmetic as the scalar kernel, operation for operation: the frame, the straights, the
+// existence quantities, mod2pi, the word sums and their minimum. Only the transcendentals
+// differ: sincos, atan2 and acos are the polynomials of math.hpp instead of libm, so a lane's
+// cosines and angles are off the scalar kernel's by a few units in the last place. Away from
+// the kernel's discontinuities that moves a length by far less than the budget; at a
+// discontinuity it could change the answer's kind (a word existing or not, an arc of 0 or of a
+// full turn, a straight clamped or not). So each lane also carries a mask, `redo`, of every
+// place where the inputs' error could reach across one, or push the length past the budget,
+// and the driver recomputes those lanes with the scalar kernel: the answers are the scalar
+// kernel's in kind, and within the budget of it in value.
+//
+// The budget, per lane: kBudget (1 / r + L) radii, so that the scaled length r L is within
+// 1e-12 (1 + r L) of the scalar kernel's (the tests' bound) with a margin of four.
 //
 // The error bookkeeping (e = 2^-52; all bounds absolute, in radii or radians):
 //   ca, sa, cb, sb ......... kTrigErr: sincos (kSinCosErr) against libm (half an ulp) through a
 //                            rotation by (ux, uy), plus a different rounding of each product
-//   tl, y and their p ...... kEpsSide = 4 kTrigErr + 4 e (d + 2)
-//   LSL/RSR direction ...... kEpsSide / p + 6 e (a vector of length p turned by its error,
-//                            plus atan2's kAtan2Err); none where the circles coincide (h0 then)
+//   tl, y and their p ...... eps_side = 4 kTrigErr + 4 e (d + 2)
+//   LSL/RSR direction ...... eps_side / p + 6 e + kAtan2Err (a vector of length p turned by its
+//                            error); none where the circles coincide (theta is h0 there)
 //   p^2 of LSR/RSL ......... eps_p2 = (8 + 4 d) kTrigErr + 4 e ((d + 2)^2 + 1)
-//   LSR/RSL straight ....... eps_p2 / p (p = sqrt(p^2)); its direction 2 kTrigErr + 8 e +
-//                            dp / 2 (the direction vector (x p - 2y, y p + 2x) has length >= 4)
-//   CCC cosine c ........... eps_c = eps_p2 / 8, middle arc eps_c sqrt(2 / m) + kAtan2Err + 2 e pi
-//                            with m = 1 - |c| (acos' slope is 1 / sqrt(1 - c^2) <= 1 / sqrt(m))
+//   LSR/RSL straight ....... dp = eps_p2 / p (p = sqrt(p^2)); its direction 2 kTrigErr + 8 e +
+//                            kAtan2Err + dp / 2 (the direction vector (x p - 2y, y p + 2x) has
+//                            length >= 4)
+//   CCC cosine c ........... eps_c = eps_p2 / 8; the middle arc moves by eps_c sqrt(2 / m) with
+//                            m = 1 - |c| (acos' slope is 1 / sqrt(1 - c^2) <= 1 / sqrt(m)),
+//                            at most kTau / 2 outside the zone below
+//   a word's length ........ Word::dlen: the straight's error (theta cancels from t + q of
+//                            LSL/RSR, and from the CCC sum ab + 2p; LSR/RSL's t and q follow p
+//                            so that the sum moves by p^2 / (4 + p^2) dp), plus a rounding of
+//                            each turn and of the sum; with large headings t and q may instead
+//                            be frozen by the rounding of theta - h, which leaves dp in full
 // and the answer's kind is kept by flagging, per lane:
-//   - headings beyond 1e5 rad, a radius not finite and positive, d not finite: scalar outright;
-//   - LSL/RSR: p within kEpsSide of kCoincide (the direction switches to h0 there);
+//   - headings beyond 1e5 rad, a radius outside (1e-30, 1e30), d not below 1e30: scalar;
+//   - LSL/RSR: p within eps_side of kCoincide (the direction switches to h0 there);
 //   - LSR/RSL: p^2 within eps_p2 of -kExistTol (existence) or of kTangentClamp (the clamp);
-//   - RLR/LRL: m in [-kExistTol - 2 eps_c, 8 (eps_c / kTau)^2 + 2 eps_c], where the length (r
-//     (ab + 2 p) up to wraps) could move by more than kTau or the word appear or vanish, when
-//     c > 0 (near a middle arc of a full turn, snapped to 0) or when the word's length could
-//     be within reach of the shortest CSC word (otherwise it cannot be the answer either way);
-//   - every mod2pi whose input lies within its error (plus kWrapPad) of the wrap;
+//   - RLR/LRL, in the zone m in [-kExistTol - 2 eps_c, 8 (eps_c / kTau)^2 + 2 eps_c], where the
+//     word may appear or vanish or its middle arc move by more than kTau / 2: always when
+//     c >= 0 (a middle arc of a full turn snaps to 0 and moves t and q by pi each), else where
+//     the word's length could be the shortest;
+//   - every mod2pi whose input lies within its error (plus kWrapPad) of the wrap, where a turn
+//     more or less (of t and of q: two) could make or unmake the shortest word;
 //   - with headings above kSmallHeading rad (blocks with such a lane take the checked path):
 //     every sum of a heading and an inexact angle whose exact value lies within the angle's
-//     error of a rounding boundary (ulp(1e5) = 1.5e-11, so one rounding the other way would
-//     cost more than kTau); smaller roundings are in the bound.
+//     error of a rounding boundary, when that rounding is worth more than kFlipUlp
+//     (ulp(1e5) = 1.5e-11); smaller roundings are in dlen;
+//   - a word that could be the shortest whose dlen exceeds the budget.
 // tests/test_core_simd.py checks the result on >= 10^6 pairs, adversarial ones included.
 //
 // Same per-ISA rules as vec.hpp: internal linkage only; from kernel.hpp only its constants.
@@ -53,8 +67,8 @@ namespace {
 
 constexpr double kE = 2.220446049250313e-16;  // 2^-52
 constexpr double kTrigErr = 5.0 * kE;
-// The most an unflagged lane's normalised length may differ from the scalar kernel's, by the
-// bounds above: the tests' 1e-12 (1 + L) with a margin of four.
+// The zone of a CCC middle arc is where its error could exceed kTau / 2 (CCC lengths are at
+// least pi, so this is within every lane's budget).
 constexpr double kTau = 2.5e-13;
 constexpr double kWrapPad = 1e-13;
 // The most a lane's normalised length may differ from the scalar kernel's is
@@ -293,14 +307,15 @@ inline V shortest_lanes(const Lanes& in, unsigned bits, M& redo) {
     // the budget: the tests' bound 1e-12 (1 + L) on the scaled length, with a margin of four
     const V tol = kBudget * (recip_over(in.r) * (1.0 - 2e-3) + best);
     // A word's flags matter only where it could be (or stop being) the shortest: a rounding
-    // or a middle arc near pi moves its length by less than its reach, a wrap by a full turn.
+    // or a middle arc near pi moves its length by less than its reach, a wrap by a full turn
+    // (both t and q at once: two).
     for (int i = 0; i < kWords; ++i) {
         if (!(bits & (1u << i))) continue;
         const Word& w = word[i];
         const M relevant = w.cand - w.reach <= best;
         redo |= relevant & (w.dlen > tol);
         redo |= (w.near & relevant) |
-                (w.wrap & (w.cand - (kTwoPi + w.reach) <= best));
+                (w.wrap & (w.cand - (2.0 * kTwoPi + w.reach) <= best));
     }
     return best;
 }
