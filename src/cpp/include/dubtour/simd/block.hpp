@@ -78,12 +78,19 @@ using simd::kHeadingMax;
 constexpr double kSmallHeading = 64.0;
 constexpr double kFlipUlp = 3e-14;
 
-// The scalar kernel's mod2pi, and into flag the lanes where an input within delta of x could
-// wrap the other way (the raw remainder within delta of -kWrapSnap or of 2 pi - kWrapSnap).
-inline V mod2pi(V x, V delta, M& flag) {
+// Where a remainder of mod2pi is clear of the wrap for an input error delta (plus kWrapPad):
+// between lo and hi (worked out once for the turns that share an error).
+struct WrapPad {
+    V lo, hi;
+    explicit WrapPad(V delta)
+        : lo(delta + (kWrapPad - kWrapSnap)), hi(((kTwoPi - kWrapSnap) - kWrapPad) - delta) {}
+};
+
+// The scalar kernel's mod2pi, and into flag the lanes where an input within the pad's delta of
+// x could wrap the other way (the raw remainder near -kWrapSnap or 2 pi - kWrapSnap).
+inline V mod2pi(V x, const WrapPad& pad, M& flag) {
     const V raw = x - vfloor((x + kWrapSnap) * kInvTwoPi) * kTwoPi;
-    const V pad = delta + kWrapPad;
-    flag |= (raw < pad - kWrapSnap) | (raw > (kTwoPi - kWrapSnap) - pad);
+    flag |= (raw < pad.lo) | (raw > pad.hi);
     return sel(raw < 0.0, splat(0.0), raw);
 }
 
@@ -222,9 +229,10 @@ inline V shortest_lanes(const Lanes& in, unsigned bits, M& redo) {
     auto csc = [&](const Side& sd, double sign_t, double sign_q) {
         Word w;
         w.near = sd.flips;
-        const V t = mod2pi(sign_t * sd.rel0, sd.dtheta, w.wrap);
+        const WrapPad pad(sd.dtheta);
+        const V t = mod2pi(sign_t * sd.rel0, pad, w.wrap);
         const V q_arg = add<kChecked>(sd.theta, -h1, sd.dtheta, w.near);
-        const V q = mod2pi(sign_q * q_arg, sd.dtheta, w.wrap);
+        const V q = mod2pi(sign_q * q_arg, pad, w.wrap);
         w.len = w.cand = (t + sd.p) + q;
         // theta cancels from t + q (or both are frozen by a large heading's rounding): the
         // straight's error, a rounding of each turn, of the sum
@@ -250,8 +258,9 @@ inline V shortest_lanes(const Lanes& in, unsigned bits, M& redo) {
         const V dtheta = 2.0 * kTrigErr + 8.0 * kE + kAtan2Err + 0.5 * dp;
         const V t_arg = add<kChecked>(theta, -h0, dtheta, w.near);
         const V q_arg = add<kChecked>(theta, -h1, dtheta, w.near);
-        const V t = mod2pi(sign * t_arg, dtheta, w.wrap);
-        const V q = mod2pi(sign * q_arg, dtheta, w.wrap);
+        const WrapPad pad(dtheta);
+        const V t = mod2pi(sign * t_arg, pad, w.wrap);
+        const V q = mod2pi(sign * q_arg, pad, w.wrap);
         w.len = w.cand = sel(exists, (t + p) + q, splat(kInf));
         // t and q follow theta, which follows p so that the length moves by only
         // p^2 / (4 + p^2) dp; but a large heading's rounding may freeze t and q: dp in full
@@ -276,10 +285,10 @@ inline V shortest_lanes(const Lanes& in, unsigned bits, M& redo) {
         const Middle mid = middle_arc(c, eps_c, zone_hi, near);
         const V dt = sd.dtheta + 0.5 * mid.dp;
         const V t_arg = add<kChecked>(u, 0.5 * mid.p, dt, w.near);
-        const V t = mod2pi(t_arg, dt, w.wrap);
+        const V t = mod2pi(t_arg, WrapPad(dt), w.wrap);
         const V a1 = add<kChecked>(ab, -t, dt, w.near);
         const V q_arg = add<kChecked>(a1, mid.p, dt + mid.dp, w.near);
-        const V q = mod2pi(q_arg, dt + mid.dp, w.wrap);
+        const V q = mod2pi(q_arg, WrapPad(dt + mid.dp), w.wrap);
         const V length = (t + mid.p) + q;
         // u cancels (the length is ab + 2 p up to wraps) or t and q are frozen: 2 dp at most
         w.dlen = 2.0 * mid.dp +
