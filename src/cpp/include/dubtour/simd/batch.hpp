@@ -5,7 +5,8 @@
 // (src/cpp/simd/kernel_batch_*.cpp; the flags are set per source file in CMakeLists.txt, the
 // rest of the module is built for the baseline). The level is chosen once per process from
 // __builtin_cpu_supports, or forced by the environment variable DUBTOUR_SIMD=avx512|avx2|
-// baseline|scalar (a level the CPU lacks falls back to the best one below it). "scalar" is the
+// baseline|scalar (a level the CPU lacks falls back to the best one below it; another value is
+// ignored). _core.shortest(..., simd=NAME) picks one per call instead. "scalar" is the
 // reference: pair_shortest of kernel.hpp for every pair, as single-pair callers use it.
 #pragma once
 
