@@ -21,10 +21,16 @@ spread over its interval and reports the largest error against the long-double t
 units of the result's last place and absolutely. The C++ tests repeat that check through the
 bindings against libm (tests/test_core_simd.py).
 
+The three parts of pi/2 for the range reduction (Cody & Waite) are cut from 60 digits of pi in
+exact rational arithmetic (reduction_constants).
+
 No coefficient here is copied from anywhere: they come out of this script.
 """
 
 from __future__ import annotations
+
+import math
+from fractions import Fraction
 
 import numpy as np
 
@@ -141,6 +147,28 @@ def cpp(name: str, coeffs: list[float]) -> str:
     return f"constexpr double {name}[{len(coeffs)}] = {{\n    {body}}};"
 
 
+# pi to 60 digits, for the reduction constants (exact rational arithmetic below)
+PI_DIGITS = Fraction("3.141592653589793238462643383279502884197169399375105820974944")
+
+
+def _truncate(x: Fraction, bits: int) -> Fraction:
+    """x > 0 cut to its leading `bits` significant bits."""
+    e = math.floor(math.log2(x))
+    scale = Fraction(2) ** (bits - 1 - e)
+    return Fraction(math.floor(x * scale)) / scale
+
+
+def reduction_constants(bits: int = 33) -> tuple[float, float, float, float]:
+    """pi/2 as P1 + P2 + P3 (Cody & Waite): P1 and P2 of `bits` significant bits each, so that
+    k P1 and k P2 are exact in double for |k| < 2^(53 - bits), P3 the rest rounded; and the
+    remainder pi/2 - (P1 + P2 + P3)."""
+    half = PI_DIGITS / 2
+    p1 = _truncate(half, bits)
+    p2 = _truncate(half - p1, bits)
+    p3 = float(half - p1 - p2)
+    return float(p1), float(p2), p3, float(half - p1 - p2 - Fraction(p3))
+
+
 def main() -> None:
     quarter = PI / 4
     tan8 = np.tan(PI / 8)
@@ -155,6 +183,11 @@ def main() -> None:
     print(cpp("kCos", C))
     print("// A(w), atan z = z + z w A(w)")
     print(cpp("kAtan", A))
+    p1, p2, p3, rest = reduction_constants()
+    print(f"// pi/2 = P1 + P2 + P3 (+ {rest:.1e}); P1, P2 of 33 bits")
+    print(f"constexpr double kPio2_1 = {p1.hex()};")
+    print(f"constexpr double kPio2_2 = {p2.hex()};")
+    print(f"constexpr double kPio2_3 = {p3.hex()};")
     print()
     print("measured:", check_sin_cos(S, C), check_atan(A, float(tan8 * LD(1.0001))))
 
