@@ -142,12 +142,13 @@ struct Word {
     M near{}, wrap{};
 };
 
-// What one different rounding of a sum of magnitude |x| costs, where it is not checked: in
-// the checked path, sums past kFlipUlp are flagged instead (add_checked).
+// What one different rounding of a sum x costs where it is not checked: e |x| >= ulp(x). In
+// the checked path, sums whose ulp exceeds kFlipUlp are flagged instead (add_checked); e |x| / 2
+// < ulp(x), so where that exceeds kFlipUlp the sum was checked.
 template <bool kChecked>
 inline V flip_cost(V x) {
     const V ax = vabs(x);
-    if constexpr (kChecked) return sel(ax * kE > kFlipUlp, splat(0.0), kE * ax);
+    if constexpr (kChecked) return sel(0.5 * kE * ax > kFlipUlp, splat(0.0), kE * ax);
     return kE * ax;
 }
 
