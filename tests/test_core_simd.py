@@ -235,6 +235,17 @@ def test_simd_matches_scalar_for_word_subsets(simd):
 
 
 @pytest.mark.parametrize("simd", LEVELS)
+def test_simd_matches_scalar_with_moderate_headings(simd):
+    """Headings of tens to hundreds of radians: where a block takes the checked path and where
+    its roundings of theta - h are small enough to be counted instead of checked."""
+    rng = np.random.default_rng(7)
+    q0, q1, r = adversarial_pairs(rng, 240_000)
+    for hmax in (70.0, 300.0, 3000.0):
+        a0, a1 = with_large_headings(rng, q0, q1, fraction=0.7, hmax=hmax)
+        check_against_scalar(a0, a1, r, simd)
+
+
+@pytest.mark.parametrize("simd", LEVELS)
 def test_broadcast_rows_and_odd_lengths(simd):
     """One start for every goal, one radius for all, and lengths that leave a scalar tail."""
     rng = np.random.default_rng(9)
