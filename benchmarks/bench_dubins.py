@@ -73,7 +73,8 @@ except Exception:  # noqa: BLE001 - the package may not import yet; the core alo
 
 
 def load_core():
-    """dubtour._core from the package, else from the extension built next to the sources."""
+    """dubtour._core from the package, else the extension file itself: from the installed
+    package (found without running its __init__), else from the build next to the sources."""
     if dubtour is not None:
         from dubtour import _core
 
@@ -81,9 +82,12 @@ def load_core():
     import glob
     import importlib.util
 
-    src = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src",
-                       "dubtour")
-    found = sorted(glob.glob(os.path.join(src, "_core*.so")))
+    dirs = [os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src",
+                         "dubtour")]
+    spec = importlib.util.find_spec("dubtour")
+    if spec is not None and spec.submodule_search_locations:
+        dirs = list(spec.submodule_search_locations) + dirs
+    found = [f for d in dirs for f in sorted(glob.glob(os.path.join(d, "_core*.so")))]
     if not found:
         raise SystemExit("dubtour._core is not built (cmake --build build/dev)")
     spec = importlib.util.spec_from_file_location("_core", found[0])

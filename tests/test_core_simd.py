@@ -31,8 +31,13 @@ def _load_core():
         return _core
     except Exception:  # noqa: BLE001 - the package may not import yet; the module alone does
         pass
-    src = pathlib.Path(__file__).resolve().parents[1] / "src" / "dubtour"
-    found = sorted(glob.glob(str(src / "_core*.so")))
+    # the extension file itself: from the installed package (found without running its
+    # __init__), else from a development build next to the sources
+    dirs = [pathlib.Path(__file__).resolve().parents[1] / "src" / "dubtour"]
+    spec = importlib.util.find_spec("dubtour")
+    if spec is not None and spec.submodule_search_locations:
+        dirs = [pathlib.Path(d) for d in spec.submodule_search_locations] + dirs
+    found = [f for d in dirs for f in sorted(glob.glob(str(d / "_core*.so")))]
     if not found:
         pytest.skip("dubtour._core is not built", allow_module_level=True)
     spec = importlib.util.spec_from_file_location("_core", found[0])
