@@ -123,6 +123,10 @@ def shortest_table(q0, q1, radius, words: WordsLike = "all"):
 
     Returns ``(index, params)`` of shapes (...,) and (..., 3); index is -1 (and params NaN)
     where no allowed word exists. Ties go to the first word in :data:`WORDS` order.
+
+    >>> index, params = shortest_table([0, 0, 0], [4, 0, 0], 1.0)
+    >>> WORDS[int(index)], params.tolist()
+    ('LSL', [0.0, 4.0, 0.0])
     """
     table = segment_table(q0, q1, radius, words)
     total = table.sum(axis=-1)

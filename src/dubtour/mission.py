@@ -227,7 +227,12 @@ def _refine(chain: _Chain, targets, alpha: np.ndarray, sweeps: int, grid: int) -
 
 @dataclass(frozen=True)
 class MissionResult:
-    """The optimal mission: headings at every target, the legs, and their lengths."""
+    """The optimal mission: headings at every target, the legs, and their lengths.
+
+    >>> m = solve_mission((0, 0, 0), (10, 0, 0), [Target(3, 2), Target(6, -2)], 1.0)
+    >>> len(m.legs), len(m.headings), round(m.length - sum(leg.length for leg in m.legs), 12)
+    (3, 2, 0.0)
+    """
 
     length: float
     """Total: every leg plus every constraint segment."""

@@ -17,7 +17,11 @@ _NAMES = {"L": "left", "S": "straight", "R": "right"}
 
 @dataclass(frozen=True)
 class Segment:
-    """One constant-curvature piece of a path."""
+    """One constant-curvature piece of a path.
+
+    >>> shortest_path((0, 0, 0), (0, 2, np.pi), 1.0).segments[2]
+    Segment(type='L', length=3.141592653589793, curvature=1.0)
+    """
 
     type: str
     """``"L"``, ``"S"`` or ``"R"``."""
@@ -29,7 +33,11 @@ class Segment:
 
 @dataclass(frozen=True)
 class Control:
-    """One piece of the control history: a constant turn rate held for a duration."""
+    """One piece of the control history: a constant turn rate held for a duration.
+
+    >>> shortest_path((0, 0, 0), (0, 2, np.pi), 1.0).controls(speed=2.0)[2]
+    Control(turn_rate=2.0, duration=1.5707963267948966)
+    """
 
     turn_rate: float
     """omega in rad per time unit; positive turns left (counter-clockwise)."""
@@ -38,7 +46,11 @@ class Control:
 
 @dataclass(frozen=True)
 class TurningCircle:
-    """A circle the path turns on: centre, radius and sense (+1 left / CCW, -1 right / CW)."""
+    """A circle the path turns on: centre, radius and sense (+1 left / CCW, -1 right / CW).
+
+    >>> shortest_path((0, 0, 0), (0, 2, np.pi), 1.0).circles[0]
+    TurningCircle(x=0.0, y=1.0, radius=1.0, direction=1)
+    """
 
     x: float
     y: float

@@ -62,7 +62,14 @@ SEGMENT_NAMES = ("first arc", "middle", "last arc")
 
 @dataclass(frozen=True)
 class Breakpoint:
-    """A heading where L(alpha) is not smooth."""
+    """A heading where L(alpha) is not smooth.
+
+    >>> r = solve_tour((0, 0, np.pi / 2), (0, -1, -np.pi / 2), (0.5, -0.5), 1.0,
+    ...                approach=1.0, depart=-0.5, words="ccc")
+    >>> b = r.breakpoints[0]
+    >>> round(b.alpha, 4), b.leg, b.kind, b.word, round(b.left, 4), round(b.right, 4)
+    (0.3516, 'inbound', 'wrap', 'RLR', 12.4636, 18.2736)
+    """
 
     alpha: float
     """The heading, radians in [0, 2 pi); for a jump, on the side where L is lower (within
@@ -95,7 +102,13 @@ class Breakpoint:
 
 @dataclass(frozen=True)
 class TourProblem:
-    """A single-target touring problem; ``length(alpha)`` is the paper's L(alpha)."""
+    """A single-target touring problem; ``length(alpha)`` is the paper's L(alpha).
+
+    >>> p = TourProblem.build((0, 0, np.pi / 2), (0, -1, -np.pi / 2), (0.5, -0.5), 1.0,
+    ...                       approach=1.0, depart=-0.5, words="ccc")
+    >>> round(p.length(0.3516), 4)
+    12.4636
+    """
 
     start: np.ndarray
     goal: np.ndarray
@@ -216,7 +229,13 @@ class TourProblem:
 
 @dataclass(frozen=True)
 class TourResult:
-    """The optimal tour of one target."""
+    """The optimal tour of one target.
+
+    >>> r = solve_tour((0, 0, 3 * np.pi / 2), (1, 0, 3 * np.pi / 2), (-0.4, 0), 1.0,
+    ...                approach=1.0, depart=-0.5, words="ccc")
+    >>> round(r.heading, 4), round(r.length, 4), round(r.legs_length, 4), r.optimum
+    (0.9843, 11.9603, 11.4603, 'stationary')
+    """
 
     heading: float
     """alpha*, the heading along the constraint segment, radians in [0, 2 pi)."""
