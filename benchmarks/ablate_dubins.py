@@ -1,73 +1,53 @@
-"""What the compiled kernel's pruning is worth: ``kernel.shortest`` against the same kernel
-solving every word, timed in the same process, interleaved.
+"""What the kernel's pruning and its SIMD blocks are worth, timed in the same process.
 
     python benchmarks/ablate_dubins.py [--n 1000000] [--repeats 7]
 
-Variants (all compiled, one core, CPU ns per pair, best of --repeats, 10^6 "near" and "far"
-pairs as in bench_dubins.py):
-  - pruned: ``kernel.shortest`` as committed (lower bounds, the word of least bound solved
-    first, stop when no bound is below the best);
-  - every word: ``kernel.pair_table`` of each pair and the minimum of its six sums, the way
-    the kernel worked before the pruning;
-  - frame only: the frame and the existence quantities, no word solved (a floor: what every
-    variant pays before its first atan2).
-The variants give the same lengths (checked here bit for bit).
-
-The NumPy kernel's own speed-ups (sin and cos through tan(theta/2), work arrays, chunk
-size, ...) were measured by the earlier version of this script; that kernel is gone (see
-docs/benchmarks.md), so they are not repeated.
+Variants (the compiled core, one thread, CPU ns per pair, best of --repeats, 10^6 "near" and
+"far" pairs as in bench_dubins.py):
+  - every word: the scalar kernel's full table of each pair (``_core.tables``, every word
+    solved) and the minimum of its six sums, the way the kernel worked before the pruning;
+  - pruned: the scalar kernel's shortest length (``_core.shortest(simd="scalar")``: lower
+    bounds, the word of least bound solved first, stop when no bound is below the best);
+  - SIMD: the block kernel at the level this CPU runs (``_core.simd_level()``), every word
+    of a register of pairs without branches, flagged lanes redone by the scalar kernel.
+Every word and pruned give the same lengths (checked here bit for bit); SIMD is checked to
+1e-12 (1 + L).
 """
 
 from __future__ import annotations
 
+import argparse
 import os
+import sys
+import time
 
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ[_var] = "1"
+import numpy as np
 
-import argparse  # noqa: E402
-import math  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-
-import numpy as np  # noqa: E402
-from numba import njit  # noqa: E402
-
-from dubtour import kernel  # noqa: E402
+from dubtour import _core
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_dubins import DISTRIBUTIONS, RADIUS, pairs  # noqa: E402
 
 
-@njit(cache=True)
 def every_word(q0, q1, r, allowed, out):
-    flags = kernel.as_flags(allowed)
-    for i in range(q0.shape[0]):
-        h0, h1 = q0[i, 2], q1[i, 2]
-        tab, _ = kernel.pair_words_sc(q0[i, 0], q0[i, 1], h0, math.cos(h0), math.sin(h0),
-                                      q1[i, 0], q1[i, 1], h1, math.cos(h1), math.sin(h1), r[i],
-                                      flags)
-        best = math.inf
-        for w in range(6):
-            s = tab[3 * w] + tab[3 * w + 1] + tab[3 * w + 2]
-            if s < best:
-                best = s
-        out[i] = best * r[i]
+    n = q0.shape[0]
+    tab = np.empty((n, 6, 3))
+    _core.tables(q0, q1, r, allowed, tab, np.empty((n, 6)))
+    total = tab.sum(axis=2)
+    np.min(np.where(np.isnan(total), np.inf, total), axis=1, out=out)
+    out *= r
 
 
-@njit(cache=True)
-def frame_only(q0, q1, r, allowed, out):
-    for i in range(q0.shape[0]):
-        h0, h1 = q0[i, 2], q1[i, 2]
-        d, ux, uy, ca, sa, cb, sb = kernel._frame(q0[i, 0], q0[i, 1], math.cos(h0),
-                                                  math.sin(h0), q1[i, 0], q1[i, 1],
-                                                  math.cos(h1), math.sin(h1), r[i])
-        a, b, c, e = kernel._exist(d, ca, sa, cb, sb)
-        out[i] = a + b + c + e + ux + uy
+def pruned(q0, q1, r, allowed, out):
+    _core.shortest(q0, q1, r, allowed, out, 1, "scalar")
 
 
-VARIANTS = (("pruned (kernel.shortest)", kernel.shortest), ("every word", every_word),
-            ("frame only (no word)", frame_only))
+def simd(q0, q1, r, allowed, out):
+    _core.shortest(q0, q1, r, allowed, out, 1, _core.simd_level())
+
+
+VARIANTS = (("every word (table + min)", every_word), ("pruned (scalar)", pruned),
+            (f"SIMD ({_core.simd_level()})", simd))
 
 
 def main(argv=None) -> int:
@@ -81,8 +61,6 @@ def main(argv=None) -> int:
         q0, q1 = pairs(args.n, half_width, seed=1 if name == "near" else 2)
         r = np.full(args.n, RADIUS)
         outs = [np.empty(args.n) for _ in VARIANTS]
-        for (_label, fn), out in zip(VARIANTS, outs, strict=True):
-            fn(q0[:100], q1[:100], r[:100], allowed, out[:100])  # compile / load the cache
         best = [float("inf")] * len(VARIANTS)
         for _ in range(args.repeats):
             for i, (_label, fn) in enumerate(VARIANTS):
@@ -90,9 +68,12 @@ def main(argv=None) -> int:
                 fn(q0, q1, r, allowed, outs[i])
                 best[i] = min(best[i], time.process_time() - t0)
         same = np.array_equal(outs[0], outs[1])
-        ok &= same
-        print(f"{name} ({args.n} pairs, CPU ns per pair, best of {args.repeats}); pruned and "
-              f"every word bit-identical: {same}")
+        fin = np.isfinite(outs[1])
+        close = bool(np.array_equal(fin, np.isfinite(outs[2])) and np.all(
+            np.abs(outs[2][fin] - outs[1][fin]) <= 1e-12 * (1 + outs[1][fin])))
+        ok &= same and close
+        print(f"{name} ({args.n} pairs, CPU ns per pair, best of {args.repeats}); every word and "
+              f"pruned bit-identical: {same}; SIMD within 1e-12 (1 + L): {close}")
         for (label, _fn), t in zip(VARIANTS, best, strict=True):
             print(f"  {label:28s} {t / args.n * 1e9:7.1f}")
     return 0 if ok else 1

@@ -6,9 +6,8 @@
 
 One core: the thread pools of NumPy's BLAS are set to one thread before NumPy is imported (the
 kernel uses none, but a benchmark should not depend on that), and nothing here is parallel.
-The kernel is compiled by Numba on its first call and cached on disk; every timing below is
-taken after a warm-up call, so compilation (or loading the cache) is never timed, except in
-the cold-start row, which is a fresh process by design.
+The kernel is compiled ahead of time (the C++ core); every timing below is taken after a
+warm-up call, except in the cold-start row, which is a fresh process by design.
 The machine this runs on is shared and noisy, so every timing is the best of several repeats,
 both as CPU time of this process (what the code costs: time spent waiting for the CPU is not
 counted) and as wall time. Ratios use the CPU times of the same run.
@@ -41,11 +40,6 @@ Measured:
      arrays, from tracemalloc, in a fresh process for each size.
 The kernel's answers are checked against OMPL to 1e-9 (1 + L) on a sample of the same pairs,
 and every SIMD level against the scalar kernel on all of them.
-
-While the package does not import (the touring solver being ported to C++), the rows that need
-it (a, d, e, f and the old kernels) are left out, and _core is loaded from the built extension
-next to the sources (a development build: cmake -S . -B build/dev -G Ninja && cmake --build
-build/dev).
 """
 
 from __future__ import annotations
@@ -66,37 +60,9 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 from _common import cpu_model, random_pairs  # noqa: E402
 
-try:
-    import dubtour
-except Exception:  # noqa: BLE001 - the package may not import yet; the core alone does
-    dubtour = None
+import dubtour  # noqa: E402
+from dubtour import _core as core  # noqa: E402
 
-
-def load_core():
-    """dubtour._core from the package, else the extension file itself: from the installed
-    package (found without running its __init__), else from the build next to the sources."""
-    if dubtour is not None:
-        from dubtour import _core
-
-        return _core
-    import glob
-    import importlib.util
-
-    dirs = [os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src",
-                         "dubtour")]
-    spec = importlib.util.find_spec("dubtour")
-    if spec is not None and spec.submodule_search_locations:
-        dirs = list(spec.submodule_search_locations) + dirs
-    found = [f for d in dirs for f in sorted(glob.glob(os.path.join(d, "_core*.so")))]
-    if not found:
-        raise SystemExit("dubtour._core is not built (cmake --build build/dev)")
-    spec = importlib.util.spec_from_file_location("_core", found[0])
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-core = load_core()
 ALL_WORDS = np.ones(6, dtype=bool)
 
 RADIUS = 2.5
@@ -264,14 +230,8 @@ def scalar_call_us(fn, repeats: int) -> float:
 
 def machine() -> dict:
     model = cpu_model()
-    try:
-        import numba
-
-        numba_version = numba.__version__
-    except ImportError:
-        numba_version = None
     return {"cpu": model, "cores": os.cpu_count(), "python": platform.python_version(),
-            "numpy": np.__version__, "numba": numba_version,
+            "numpy": np.__version__,
             "dubtour": getattr(dubtour, "__version__", None), "simd": core.simd_level(),
             "simd_levels": core.simd_levels(), "load_average": os.getloadavg()}
 
@@ -310,7 +270,8 @@ def measure(q0: np.ndarray, q1: np.ndarray, args, space, old, numpy_kernel) -> d
     row: dict = {}
     if dubtour is not None:
         dubtour.shortest_length(q0[:1000], q1[:1000], RADIUS)  # warm up
-        cpu, wall = best_of(lambda: dubtour.shortest_length(q0, q1, RADIUS), args.repeats)
+        cpu, wall = best_of(lambda: dubtour.shortest_length(q0, q1, RADIUS, workers=1),
+                            args.repeats)
         row["dubtour"] = (cpu / n * 1e9, wall / n * 1e9)
     measure_core(q0, q1, args, row)
     cpu, wall = best_of(lambda: plain_numpy_lengths(q0, q1, RADIUS), max(3, args.repeats // 2))
@@ -373,7 +334,7 @@ def main(argv=None) -> int:
            "radius": RADIUS, "distributions": {}}
     m = res["machine"]
     print(f"{m['cpu']}, {m['cores']} cores, Python {m['python']}, NumPy {m['numpy']}, "
-          f"Numba {m['numba']}, SIMD {m['simd']} (of {', '.join(m['simd_levels'])}), "
+          f"SIMD {m['simd']} (of {', '.join(m['simd_levels'])}), "
           f"load average {m['load_average'][0]:.2f}")
     print(f"{args.n} pairs, best of {args.repeats}; ns per pair, CPU time (wall time)\n")
     for name, half_width in DISTRIBUTIONS.items():
