@@ -145,12 +145,12 @@ def per_problem(sample: int, seed: int = 99) -> float:
     return sample / (time.perf_counter() - t0)
 
 
-def one_chunk(n: int, profile: bool) -> tuple[float, str]:
+def one_chunk(n: int, profile: bool, workers: int | None = 1) -> tuple[float, str]:
     p = problems(n, 7)
     call = dict(start=np.c_[p["start_x"], p["start_y"], p["start_heading"]],
                 goal=np.c_[p["goal_x"], p["goal_y"], p["goal_heading"]],
                 target=np.c_[p["target_x"], p["target_y"]], radius=p["radius"])
-    kw = dict(approach=p["approach"], depart=p["depart"])
+    kw = dict(approach=p["approach"], depart=p["depart"], workers=workers)
     dubtour.solve_tours(*(v[:2] for v in call.values()), approach=kw["approach"][:2],
                         depart=kw["depart"][:2])  # warm up (loads the compiled solver)
     t0 = time.perf_counter()
@@ -201,6 +201,10 @@ def main() -> None:
     rate, prof = one_chunk(size, args.profile)
     report["one_chunk_one_core"] = rate
     print(f"solve_tours, one chunk of {size}, one core: {rate:,.0f} tours/s", flush=True)
+    every, _ = one_chunk(8 * size, False, None)
+    report["one_call_every_core"] = every
+    print(f"solve_tours, one call of {8 * size}, every core (threads): {every:,.0f} tours/s",
+          flush=True)
     loop = per_problem(args.sample)
     report["solve_tour_loop"] = loop
     print(f"solve_tour in a loop ({args.sample} problems, one core): {loop:,.0f} tours/s",

@@ -8,7 +8,8 @@ report, which is worked out on first access), the paper's hybrid algorithm, and 
 solver (solve_tours) on the same problems, per tour. Reports the median and the quartiles of
 the wall time per problem, the median number of L evaluations, how often each method's
 length exceeds exact's, and the exact/grid speed ratio measured in the same run. Run on one
-core: thread pools are limited to one thread before NumPy is imported.
+core: thread pools are limited to one thread before NumPy is imported, and the compiled
+core is asked for one thread (workers=1).
 """
 
 from __future__ import annotations
@@ -81,7 +82,7 @@ def main() -> None:
     lb = np.array([p[4] for p in probs])
     dubtour.solve_tours(s[:2], g[:2], t[:2], 1.0, approach=la[:2], depart=lb[:2])  # warm up
     t0 = time.perf_counter()
-    batch = dubtour.solve_tours(s, g, t, 1.0, approach=la, depart=lb)
+    batch = dubtour.solve_tours(s, g, t, 1.0, approach=la, depart=lb, workers=1)
     batch_time = (time.perf_counter() - t0) / len(probs)
     # The same 10^4-heading grid, batched like solve_tours: every problem's grid through the
     # vectorised kernel, 20 problems (2 x 200,000 pairs) a call.
@@ -93,8 +94,8 @@ def main() -> None:
             u = np.stack([np.cos(alpha), np.sin(alpha)], axis=1)
             a = np.concatenate([tp - lap * u, alpha[:, None]], axis=1)
             b = np.concatenate([tp + lbp * u, alpha[:, None]], axis=1)
-            total = (dubtour.shortest_length(sp, a, 1.0) + dubtour.shortest_length(b, gp, 1.0)
-                     + lap + lbp)
+            total = (dubtour.shortest_length(sp, a, 1.0, workers=1)
+                     + dubtour.shortest_length(b, gp, 1.0, workers=1) + lap + lbp)
             grid_best.append(total.min())
     grid_batch_time = (time.perf_counter() - t0) / len(probs)
 
