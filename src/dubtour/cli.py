@@ -18,7 +18,7 @@ import numpy as np
 from . import __version__
 from .atomic import atomic_files
 from .dubins import candidate_lengths
-from .errors import DubtourError, OutputError
+from .errors import DubtourError, OutputError, install_hint
 from .path import shortest_path
 from .tour import METHODS, solve_tour
 from .validate import MAX_HEADING, as_step, heading_bound_text, printable
@@ -611,8 +611,8 @@ def batch(input_path, output, resume, workers, chunk_size, scheduler, grid):
     try:
         from . import batch as engine
     except ImportError as exc:
-        raise click.UsageError(f"dubtour batch needs pyarrow: pip install 'dubtour[batch]' "
-                               f"({exc})") from None
+        raise click.UsageError(f"dubtour batch needs the batch extra ({exc}): "
+                               f"{install_hint('batch')}") from None
     try:
         summary = engine.run(input_path, output, resume=resume, workers=workers,
                              chunk_size=chunk_size, scheduler=scheduler, grid=grid)

@@ -74,3 +74,27 @@ class OutputError(OSError):
     """An output file cannot be written: its folder is missing or read-only, the name is a
     folder, the disk is full... The message names the file. Not a :class:`DubtourError`:
     the input was fine; the command line reports it with exit status 2 all the same."""
+
+
+def install_hint(extra: str) -> str:
+    """How to install an optional extra of dubtour, right whether dubtour was installed from
+    a checkout or from a wheel: the extra's own requirements, read from the installed
+    metadata (dubtour is not on PyPI, so ``pip install 'dubtour[batch]'`` would not find it),
+    and the checkout form.
+
+    >>> install_hint("batch").startswith("pip install ")
+    True
+    """
+    import shlex
+    from importlib import metadata
+
+    try:
+        requires = metadata.requires("dubtour") or []
+    except metadata.PackageNotFoundError:  # run from the sources without an install
+        requires = []
+    marker = f'extra == "{extra}"'
+    packages = [r.split(";")[0].strip() for r in requires if marker in r.replace("'", '"')]
+    checkout = f"pip install '.[{extra}]' in a dubtour checkout"
+    if not packages:
+        return checkout
+    return f"pip install {' '.join(shlex.quote(p) for p in packages)} (or {checkout})"

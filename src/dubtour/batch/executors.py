@@ -10,6 +10,7 @@ import os
 
 import numpy as np
 
+from ..errors import install_hint
 from ..tour import solve_tours
 from .errors import BatchError
 
@@ -108,8 +109,8 @@ class Dask:
             import dask
             import distributed
         except ImportError:
-            raise BatchError("--scheduler needs dask.distributed: pip install "
-                             "'dubtour[batch]'") from None
+            raise BatchError("--scheduler needs dask.distributed: "
+                             f"{install_hint('batch')}") from None
         self.distributed = distributed
         timeout = min(CONNECT_TIMEOUT, dask.utils.parse_timedelta(
             dask.config.get("distributed.comm.timeouts.connect"), default="seconds"))
