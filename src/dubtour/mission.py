@@ -201,6 +201,12 @@ class MissionResult:
     goal: np.ndarray
     evaluations: int
     words: tuple[str, ...]
+    order: tuple[int, ...] = ()
+    """Indices into the targets as given, in flight order (``targets`` is in flight order)."""
+    lower_bound: float | None = None
+    """A certified lower bound on the optimum, or None where none is certified."""
+    gap: float | None = None
+    """(length - lower_bound) / length, or None without a bound."""
 
     @property
     def legs_length(self) -> float:
@@ -326,8 +332,14 @@ def _stations(length: float, step: float) -> np.ndarray:
 
 def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "all",
                   samples: int | None = None, refine: bool = True, sweeps: int = 50,
-                  grid: int = 64, rounds: int = 3) -> MissionResult:
+                  grid: int = 64, rounds: int = 3, order: str = "given", seed: int = 0,
+                  time_limit: float | None = None) -> MissionResult:
     """Shortest tour from ``start`` through ``targets`` (in this order) to ``goal``.
+
+    ``order="optimize"`` chooses the order too (see :mod:`dubtour.order`; ``seed`` and
+    ``time_limit`` steer that search); the result's ``order`` maps its flight order to the
+    targets as given. ``goal=None`` returns to the start state; ``start=None, goal=None``
+    asks for a closed tour without depot (it starts and ends at the first target's entry).
 
     ``samples`` headings per free target feed the dynamic programme (default 360 up to 150
     targets, 72 beyond, where the programme's cost, samples^2 per link, would dominate);
@@ -340,8 +352,14 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     >>> len(r.legs), r.length > 10
     (3, True)
     """
-    q0 = as_state(start, "start")
-    q1 = as_state(goal, "goal")
+    from .order import ORDER_MODES, solve_ordered
+
+    if order not in ORDER_MODES:
+        raise InvalidParameterError(f"order: expected one of {ORDER_MODES}, got {order!r}")
+    if start is None and goal is not None:
+        raise InvalidParameterError("start: None (a closed tour) needs goal=None too")
+    q0 = None if start is None else as_state(start, "start")
+    q1 = q0 if goal is None else as_state(goal, "goal")
     r = as_radius(radius)
     if not isinstance(r, float):
         raise InvalidParameterError(f"radius: expected one number, got shape {np.shape(r)}")
@@ -356,6 +374,11 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
         samples = 360 if len(targets) <= 150 else 72
     if not isinstance(samples, int | np.integer) or samples < 4:
         raise InvalidParameterError(f"samples: expected an integer >= 4, got {samples!r}")
+    if order == "optimize" or q0 is None:
+        return solve_ordered(q0, q1, targets, r, order=order, seed=seed, time_limit=time_limit,
+                             words=words, chain_options=dict(
+                                 samples=samples, refine=refine, sweeps=sweeps, grid=grid,
+                                 rounds=rounds))
     chain = _Chain(q0, q1, np.array([[t.x, t.y] for t in targets], dtype=float),
                    np.array([t.approach for t in targets], dtype=float),
                    np.array([t.depart for t in targets], dtype=float), r, parse_words(words))
@@ -387,4 +410,4 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
         raise InvalidParameterError("words: no mission exists with these words")
     total = sum(leg.length for leg in legs) + float(np.sum(chain.la + chain.lb))
     return MissionResult(total, alpha, legs, list(zip(a, b, strict=True)), targets, r, q0, q1,
-                         chain.evaluations[0], chain.words)
+                         chain.evaluations[0], chain.words, order=tuple(range(n)))

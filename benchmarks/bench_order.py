@@ -1,0 +1,150 @@
+"""Which routing solver orders the targets: LKH-3 (elkai), PyVRP, OR-Tools, on Dubins GTSPs.
+
+    python benchmarks/bench_order.py [--sizes 10,20,50] [--headings 8] [--budget 1.0] [--seed 0]
+
+Each instance: ``n`` targets uniform in a square of side 2 r sqrt(n) (about 2 r apart, where the
+Dubins order differs most from the straight-line one), free headings, start = goal = origin
+heading east; ``--headings`` sampled headings per target; the sampled graph is built once by
+dubtour.order.build_graph. Every solver gets the same graph and the same time budget (LKH-3:
+one run with TIME_LIMIT, which leaves out its set-up, so the others then get LKH's wall time
+when it is longer; PyVRP: MaxRuntime; OR-Tools: guided local search with a time limit);
+its order is priced the same way (the layered programme over the sampled headings, so a
+solver's heading choice does not count, only its order). For n <= 12 the exact optimum over
+orders (Held–Karp) is given too. Single thread for NumPy; the solvers are single-threaded.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+
+import numpy as np  # noqa: E402
+
+from dubtour import Target  # noqa: E402
+from dubtour.order import _lkh_order, build_graph, exact_order, order_cost  # noqa: E402
+
+SCALE = 1000.0  # integer costs for PyVRP and OR-Tools: 1/1000 of a radius
+
+
+def instance(n: int, seed: int):
+    rng = np.random.default_rng(seed)
+    side = 2.0 * np.sqrt(n)
+    targets = [Target(*rng.uniform(-side / 2, side / 2, 2)) for _ in range(n)]
+    start = np.array([0.0, 0.0, 0.0])
+    return start, targets
+
+
+def matrix(graph):
+    """Depot 0, then the nodes: integer costs, a large number for the forbidden arcs."""
+    N = len(graph.target)
+    big = 10 ** 9
+    W = np.full((N + 1, N + 1), big, dtype=np.int64)
+    link = np.where(np.isfinite(graph.link), np.rint(graph.link * SCALE), big)
+    W[1:, 1:] = link
+    W[0, 1:] = np.rint(graph.first * SCALE)
+    W[1:, 0] = np.rint(graph.last * SCALE)
+    np.fill_diagonal(W, 0)
+    return W
+
+
+def decode(graph, nodes):
+    seen = []
+    for v in nodes:
+        t = int(graph.target[v])
+        if t not in seen:
+            seen.append(t)
+    return seen
+
+
+def run_lkh(graph, budget, seed):
+    return _lkh_order(graph, seed, runs=1, time_limit=budget)
+
+
+def run_pyvrp(graph, budget, seed):
+    import pyvrp
+    from pyvrp.stop import MaxRuntime
+
+    W = matrix(graph)
+    N = len(graph.target)
+    locations = [pyvrp.Location(0.0, 0.0) for _ in range(N + 1)]
+    groups = [pyvrp.ClientGroup([int(v) for v in nodes]) for nodes in graph.nodes]
+    clients = [pyvrp.Client(location=v + 1, required=False, group=int(graph.target[v]))
+               for v in range(N)]
+    data = pyvrp.ProblemData(locations, clients, [pyvrp.Depot(0)],
+                             [pyvrp.VehicleType(1, start_depot=0, end_depot=0)],
+                             [W], [np.zeros_like(W)], groups)
+    res = pyvrp.solve(data, MaxRuntime(budget), seed=seed, display=False)
+    route = res.best.routes()[0]
+    return decode(graph, [a.idx for a in route if a.is_client()])
+
+
+def run_ortools(graph, budget, seed):
+    from ortools.constraint_solver import pywrapcp, routing_enums_pb2
+
+    W = matrix(graph)
+    N = len(graph.target)
+    manager = pywrapcp.RoutingIndexManager(N + 1, 1, 0)
+    routing = pywrapcp.RoutingModel(manager)
+    cb = routing.RegisterTransitMatrix(W.tolist())
+    routing.SetArcCostEvaluatorOfAllVehicles(cb)
+    for nodes in graph.nodes:
+        routing.AddDisjunction([manager.NodeToIndex(int(v) + 1) for v in nodes], 10 ** 12, 1)
+    params = pywrapcp.DefaultRoutingSearchParameters()
+    params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    params.local_search_metaheuristic = (
+        routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH)
+    params.time_limit.FromMilliseconds(int(budget * 1000))
+    sol = routing.SolveWithParameters(params)
+    index = routing.Start(0)
+    visits = []
+    while not routing.IsEnd(index):
+        node = manager.IndexToNode(index)
+        if node:
+            visits.append(node - 1)
+        index = sol.Value(routing.NextVar(index))
+    return decode(graph, visits)
+
+
+SOLVERS = {"lkh": run_lkh, "pyvrp": run_pyvrp, "ortools": run_ortools}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="10,20,50")
+    ap.add_argument("--headings", type=int, default=8)
+    ap.add_argument("--budget", type=float, default=1.0)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--solvers", default=",".join(SOLVERS))
+    args = ap.parse_args()
+    print(f"load average {os.getloadavg()[0]:.2f}; headings {args.headings}; "
+          f"budget {args.budget} s")
+    print(f"{'n':>4} {'solver':>8} {'time s':>7} {'length':>10} {'vs best':>8}")
+    for n in (int(v) for v in args.sizes.split(",")):
+        start, targets = instance(n, args.seed)
+        graph = build_graph(start, start, targets, 1.0, "all", args.headings)
+        rows = []
+        if n <= 12:
+            t0 = time.perf_counter()
+            length, _ = exact_order(graph)
+            rows.append(("exact", time.perf_counter() - t0, length))
+        budget = args.budget
+        for name in args.solvers.split(","):
+            t0 = time.perf_counter()
+            order = SOLVERS[name](graph, budget, args.seed)
+            dt = time.perf_counter() - t0
+            if name == "lkh":  # LKH's limit leaves out its set-up: match its wall time
+                budget = max(budget, dt)
+            assert sorted(order) == list(range(n)), (name, order)
+            rows.append((name, dt, order_cost(graph, order)[0]))
+        best = min(r[2] for r in rows)
+        for name, dt, length in rows:
+            print(f"{n:>4} {name:>8} {dt:>7.2f} {length:>10.4f} "
+                  f"{100 * (length / best - 1):>7.2f}%")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,556 @@
+"""Choosing the order: the Dubins travelling salesman problem with tactical targets.
+
+:func:`solve_mission` with ``order="optimize"`` (or a closed tour without a depot) comes here.
+The method, in the order it runs:
+
+1. **Heading sets.** Every target gets a set of candidate headings: ``k`` uniform ones when its
+   heading is free, a ``k``-point grid over its window (ends included), its one heading when
+   fixed. A *node* is a (target, heading) pair; it has an entry state A and an exit state B.
+2. **Link costs.** The shortest Dubins length from every node's exit to every other target's
+   node entries, in one batch (plus the start row and the goal column).
+3. **The order over the nodes** (a generalised TSP: one node per target). Up to
+   :data:`EXACT_TARGETS` targets, an exact Held–Karp programme over (subset, last node), so the
+   order and headings are optimal *over the sampled headings*; beyond, LKH-3 (through
+   ``elkai``) on the Noon–Bean transformation of the GTSP into an asymmetric TSP, then
+   relocation moves of one to three consecutive targets, each move priced exactly on the
+   sampled graph (the best heading of every moved target, neighbours fixed) and every accepted
+   move followed by a programme over the sampled headings of the whole new order.
+4. **Continuous headings.** The fixed-order chain solver (``solve_mission(..., order="given")``)
+   on the order found. The sampled tour is kept if it is shorter still, so the answer is never
+   above the best tour over the sampled headings that step 3 found.
+
+Deterministic for a given ``seed`` when ``time_limit`` is None (LKH-3 runs with that seed and a
+fixed number of trials); with a ``time_limit`` the search stops at the first check past it, so
+the answer depends on the machine's speed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dubins import shortest_length
+from .errors import InvalidParameterError
+from .motion import TWO_PI
+
+EXACT_TARGETS = 8
+"""Up to this many targets the order is searched exhaustively (Held–Karp) over the samples."""
+
+ORDER_MODES = ("given", "optimize")
+
+
+def heading_set(target, k: int) -> np.ndarray:
+    """Candidate headings of ``target``: ``k`` uniform, a ``k``-point grid over its window, or
+    its fixed heading.
+
+    >>> from dubtour import Target
+    >>> heading_set(Target(0, 0), 4).round(4).tolist()
+    [0.0, 1.5708, 3.1416, 4.7124]
+    >>> heading_set(Target(0, 0, window=(0.0, 1.0)), 3).tolist()
+    [0.0, 0.5, 1.0]
+    """
+    lo, span = target.span()
+    if target.heading is not None or span == 0.0:
+        return np.array([lo % TWO_PI])
+    if span >= TWO_PI:
+        return np.arange(k) * (TWO_PI / k)
+    return (lo + np.linspace(0.0, span, k)) % TWO_PI
+
+
+@dataclass
+class Graph:
+    """The sampled problem: nodes (target, heading) and the Dubins lengths between them.
+
+    ``link[u, v]`` is the leg from node u's exit to node v's entry (inf within one target);
+    ``first[v]`` the leg from the start to v's entry, ``last[u]`` from u's exit to the goal
+    (both None for a closed tour without depot); ``fixed`` the constant part of every tour
+    (the constraint segments).
+    """
+
+    target: np.ndarray
+    heading: np.ndarray
+    nodes: list[np.ndarray]
+    link: np.ndarray
+    first: np.ndarray | None
+    last: np.ndarray | None
+    fixed: float
+    loop: np.ndarray
+    """``loop[v]``: from v's exit back to its own entry (a closed tour of one target)."""
+
+    @property
+    def n(self) -> int:
+        return len(self.nodes)
+
+
+def build_graph(start, goal, targets: Sequence, radius: float, words, k: int) -> Graph:
+    """Sample headings (``k`` per free target) and price every link in one batch."""
+    heads = [heading_set(t, k) for t in targets]
+    target = np.concatenate([np.full(len(h), i) for i, h in enumerate(heads)])
+    heading = np.concatenate(heads)
+    nodes, at = [], 0
+    for h in heads:
+        nodes.append(np.arange(at, at + len(h)))
+        at += len(h)
+    txy = np.array([[t.x, t.y] for t in targets], dtype=float)
+    la = np.array([t.approach for t in targets], dtype=float)
+    lb = np.array([t.depart for t in targets], dtype=float)
+    u = np.stack([np.cos(heading), np.sin(heading)], axis=-1)
+    entry = np.column_stack([txy[target] - la[target, None] * u, heading])
+    exit_ = np.column_stack([txy[target] + lb[target, None] * u, heading])
+    link = np.asarray(shortest_length(exit_[:, None, :], entry[None, :, :], radius, words),
+                      dtype=float).reshape(len(heading), len(heading))
+    link[target[:, None] == target[None, :]] = np.inf
+    first = last = None
+    if start is not None:
+        first = np.asarray(shortest_length(np.asarray(start, dtype=float)[None], entry,
+                                           radius, words), dtype=float).reshape(-1)
+        last = np.asarray(shortest_length(exit_, np.asarray(goal, dtype=float)[None], radius,
+                                          words), dtype=float).reshape(-1)
+    loop = np.asarray(shortest_length(exit_, entry, radius, words), dtype=float).reshape(-1)
+    return Graph(target, heading, nodes, link, first, last, float(np.sum(la + lb)), loop)
+
+
+# --- pricing a fixed order on the graph ---------------------------------------------------
+
+
+def order_cost(graph: Graph, order: Sequence[int]) -> tuple[float, np.ndarray]:
+    """Best tour over the sampled headings for a fixed order: (length, node per position).
+
+    A shortest path through the layers of the order (for a closed tour, one per node of the
+    first target, closing on that node).
+    """
+    order = list(order)
+    layers = [graph.nodes[i] for i in order]
+    if graph.first is not None:
+        sources = [None]
+    else:
+        sources = list(layers[0])
+    best, best_nodes = np.inf, None
+    for s in sources:
+        if s is None:
+            cost = graph.first[layers[0]]
+            rest = layers
+            head = []
+        else:
+            cost = np.array([0.0])
+            rest = [np.array([s])] + layers[1:]
+            head = []
+        back = []
+        for a, b in zip(rest[:-1], rest[1:], strict=True):
+            total = cost[:, None] + graph.link[np.ix_(a, b)]
+            k = np.argmin(total, axis=0)
+            back.append(k)
+            cost = total[k, np.arange(len(b))]
+        end = graph.last[rest[-1]] if s is None else graph.link[rest[-1], s]
+        if len(rest) == 1 and s is not None:
+            end = graph.loop[[s]]
+        cost = cost + end
+        j = int(np.argmin(cost))
+        if cost[j] < best:
+            picks = [j]
+            for k in reversed(back):
+                picks.append(int(k[picks[-1]]))
+            picks.reverse()
+            best = float(cost[j])
+            best_nodes = np.array(head + [int(r[p]) for r, p in zip(rest, picks, strict=True)])
+    return best + graph.fixed, best_nodes
+
+
+# --- exact search over orders (small n) -----------------------------------------------------
+
+
+def exact_order(graph: Graph) -> tuple[float, list[int]]:
+    """Held–Karp over (subset of targets, last node): the optimal order over the samples.
+
+    For a closed tour the first target is fixed (a cycle has no start) and the programme is
+    run for each of its nodes at once.
+    """
+    n = graph.n
+    t_of = graph.target
+    bit = 1 << t_of
+    if graph.first is not None:
+        src = np.array([0])  # one source: the depot
+        init = graph.first[None, :].copy()  # (S, N)
+        close = graph.last[:, None]  # (N, S)
+        mask0 = 0
+        start_mask_of = bit  # each node starts its own subset
+    else:
+        src = graph.nodes[0]
+        init = graph.link[src, :].copy()
+        init[:, graph.nodes[0]] = np.inf
+        close = graph.link[:, src]
+        mask0 = 1
+        start_mask_of = bit | 1
+    S, N = init.shape
+    full = (1 << n) - 1
+    dp = np.full((1 << n, S, N), np.inf)
+    par = np.full((1 << n, S, N), -1, dtype=np.int32)
+    for v in range(N):
+        if graph.first is None and t_of[v] == 0:
+            continue
+        dp[start_mask_of[v], :, v] = init[:, v]
+    for mask in range(1, full + 1):
+        if mask0 and not mask & 1:
+            continue
+        row = dp[mask]
+        if not np.isfinite(row).any():
+            continue
+        inside = (mask >> t_of) & 1
+        alive = np.flatnonzero(inside & np.isfinite(row).any(axis=0))
+        out = np.flatnonzero(inside == 0)
+        if out.size == 0 or alive.size == 0:
+            continue
+        cand = row[:, alive, None] + graph.link[np.ix_(alive, out)][None]  # (S, A, O)
+        k = np.argmin(cand, axis=1)
+        val = np.take_along_axis(cand, k[:, None, :], axis=1)[:, 0, :]
+        new = mask | bit[out]
+        cur = dp[new, :, out].T  # (S, O)
+        better = val < cur
+        ss, oo = np.nonzero(better)
+        dp[new[oo], ss, out[oo]] = val[ss, oo]
+        par[new[oo], ss, out[oo]] = alive[k[ss, oo]]
+    final = dp[full] + close.T  # (S, N)
+    if not np.isfinite(final).any():
+        return np.inf, []
+    s, v = np.unravel_index(int(np.argmin(final)), final.shape)
+    length = float(final[s, v])
+    seq, mask = [int(v)], full
+    while True:
+        u = int(par[mask, s, seq[-1]])
+        mask ^= 1 << int(t_of[seq[-1]])
+        if u < 0:
+            break
+        seq.append(u)
+    seq.reverse()
+    order = [int(t_of[u]) for u in seq]
+    if graph.first is None:
+        order = [0] + order
+    return length + graph.fixed, order
+
+
+# --- LKH-3 on the Noon-Bean transformation --------------------------------------------------
+
+
+def _lkh_order(graph: Graph, seed: int, runs: int, time_limit: float | None) -> list[int]:
+    """A GTSP order from LKH-3 (elkai) on the Noon–Bean asymmetric TSP."""
+    from elkai import _elkai  # elkai's DistanceMatrix has no seed; its core takes LKH params
+
+    n, N = graph.n, len(graph.target)
+    depot = graph.first is not None
+    big = graph.link[np.isfinite(graph.link)]
+    if depot:
+        big = np.concatenate([big, graph.first[np.isfinite(graph.first)],
+                              graph.last[np.isfinite(graph.last)]])
+    cmax = float(big.max()) if big.size else 1.0
+    clusters = n + int(depot)
+    # Integer costs for LKH: every arc below 2e7 so that LKH's precision factor (100) fits
+    # in 32 bits. Resolution: cmax / scale_max of one link.
+    scale_max = max(1000.0, 2e7 / (4.0 * (clusters + 1)))
+    scale = scale_max / max(cmax, 1e-300)
+    M = int(scale_max * (clusters + 1)) + 1
+    inf = 3 * M
+    dim = N + int(depot)
+    succ = np.empty(N, dtype=np.int64)  # successor of a node in its cluster's cycle
+    for nodes in graph.nodes:
+        succ[nodes] = np.roll(nodes, -1)
+
+    def scaled(c):
+        return np.where(np.isfinite(c), np.rint(c * scale), inf).astype(np.int64)
+
+    W = np.full((dim, dim), inf, dtype=np.int64)
+    W[:N, :N] = scaled(graph.link[succ, :]) + M  # leave node's cluster via succ's costs
+    same = graph.target[:, None] == graph.target[None, :]
+    W[:N, :N][same] = inf
+    W[np.arange(N), succ] = np.where(succ != np.arange(N), 0, inf)
+    if depot:
+        W[N, :N] = scaled(graph.first) + M
+        W[:N, N] = scaled(graph.last[succ]) + M
+    W = np.minimum(W, inf)
+    np.fill_diagonal(W, 0)
+    params = f"RUNS = {runs}\nPROBLEM_FILE = :stdin:\nSEED = {int(seed) + 1}\n"
+    if time_limit is not None:
+        params += f"TIME_LIMIT = {max(time_limit, 0.01):.3f}\n"
+    if dim < 3:
+        tour = list(range(dim))
+    else:
+        body = "\n".join(" ".join(map(str, row)) for row in W.tolist())
+        problem = (f"TYPE : ATSP\nDIMENSION : {dim}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
+                   f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{body}\nEOF\n")
+        tour = [i - 1 for i in _elkai.solve_problem(params, problem)]
+    if depot:
+        at = tour.index(N)
+        tour = tour[at + 1:] + tour[:at]
+    seen: list[int] = []
+    for node in tour:  # a cluster's entry node is its first one on the tour
+        t = int(graph.target[node])
+        if t not in seen:
+            seen.append(t)
+    if not depot:
+        at = seen.index(0)
+        seen = seen[at:] + seen[:at]
+    return seen
+
+
+# --- relocation moves priced on the graph --------------------------------------------------
+
+
+def improve(graph: Graph, order: list[int], deadline: float | None, max_moves: int = 10_000
+            ) -> tuple[float, list[int]]:
+    """Move blocks of 1 to 3 consecutive targets elsewhere while that shortens the tour.
+
+    Each candidate move is priced exactly on the sampled graph with the headings of the
+    untouched targets fixed (the moved block keeps its internal headings, its ends are joined
+    by the best sampled leg); the best move is taken, and the whole order is then priced by the
+    layered programme (which can only do better than the priced move).
+    """
+    best, nodes = order_cost(graph, order)
+    n = len(order)
+    if n < 3:
+        return best, order
+    for _ in range(max_moves):
+        if deadline is not None and time.monotonic() > deadline:
+            break
+        found = None
+        for size in (1, 2, 3):
+            trial = _best_relocation(graph, order, nodes, size)
+            if trial is not None and (found is None or trial[0] < found[0]):
+                found = trial
+        if found is None or found[0] >= -1e-12 * max(1.0, best):
+            break
+        _, i, size, j = found
+        block = order[i:i + size]
+        rest = order[:i] + order[i + size:]
+        new_order = rest[:j] + block + rest[j:]
+        length, new_nodes = order_cost(graph, new_order)
+        if length >= best - 1e-12 * max(1.0, best):
+            break
+        best, order, nodes = length, new_order, new_nodes
+    return best, order
+
+
+def _best_relocation(graph: Graph, order, nodes, size):
+    """(gain, i, size, j): move order[i:i+size] to position j of the remaining order."""
+    n = len(order)
+    closed = graph.first is None
+    link = graph.link
+    best = None
+    for i in range(n - size + 1):
+        if closed and i == 0:
+            continue  # the closed tour keeps target order[0] first (rotation)
+        a = nodes[i]
+        b = nodes[i + size - 1]
+        inner_prev = nodes[i - 1] if i > 0 else None
+        inner_next = nodes[i + size] if i + size < n else None
+        if closed and inner_next is None:
+            inner_next = nodes[0]
+        # removal gain: prev -> a ... b -> next becomes prev -> next (best heading of none:
+        # neighbours keep theirs)
+        c_in = graph.first[a] if inner_prev is None else link[inner_prev, a]
+        c_out = (graph.last[b] if inner_next is None else link[b, inner_next])
+        if inner_prev is None:
+            c_join = graph.first[inner_next] if inner_next is not None else 0.0
+        elif inner_next is None:
+            c_join = graph.last[inner_prev]
+        else:
+            c_join = link[inner_prev, inner_next]
+        removed = c_join - c_in - c_out
+        if not np.isfinite(removed):
+            continue
+        rest_nodes = np.concatenate([nodes[:i], nodes[i + size:]])
+        m = len(rest_nodes)
+        # insertion between rest[j-1] and rest[j], j = 0..m (0: after the start)
+        heads_a = graph.nodes[int(graph.target[a])] if size == 1 else np.array([a])
+        prev_c = np.empty((m + 1, len(heads_a)))
+        next_c = np.empty((m + 1, len(heads_a)))
+        old = np.empty(m + 1)
+        for j in range(m + 1):
+            p = rest_nodes[j - 1] if j > 0 else (rest_nodes[-1] if closed else None)
+            q = rest_nodes[j] if j < m else (rest_nodes[0] if closed else None)
+            prev_c[j] = graph.first[heads_a] if p is None else link[p, heads_a]
+            if size == 1:
+                next_c[j] = graph.last[heads_a] if q is None else link[heads_a, q]
+            else:
+                next_c[j] = graph.last[b] if q is None else link[b, q]
+            if p is None:
+                old[j] = graph.first[q] if q is not None else 0.0
+            elif q is None:
+                old[j] = graph.last[p]
+            else:
+                old[j] = link[p, q]
+        add = np.min(prev_c + next_c, axis=1) - old
+        if closed:
+            add[0] = np.inf  # equivalent to j = m in a cycle
+        add[i] = np.inf  # back where it was
+        j = int(np.argmin(add))
+        gain = removed + add[j]
+        if np.isfinite(gain) and (best is None or gain < best[0]):
+            best = (float(gain), i, size, j)
+    return best
+
+
+# --- the driver -----------------------------------------------------------------------------
+
+
+def choose_order(start, goal, targets: Sequence, radius: float, words, *, seed: int = 0,
+                 time_limit: float | None = None, headings: int | None = None
+                 ) -> tuple[list[int], float, np.ndarray]:
+    """The order search: (order, length over the samples, the sampled heading per position).
+
+    ``start=None`` (and so ``goal=None``) asks for a closed tour without depot.
+    """
+    t0 = time.monotonic()
+    deadline = None if time_limit is None else t0 + float(time_limit)
+    n = len(targets)
+    if headings is None:
+        headings = 32 if n <= EXACT_TARGETS else (16 if n <= 50 else 8)
+    graph = build_graph(start, goal, targets, radius, words, headings)
+    if n == 1:
+        length, nodes = order_cost(graph, [0])
+        return [0], length, graph.heading[nodes]
+    if n <= EXACT_TARGETS:
+        length, order = exact_order(graph)
+        if not np.isfinite(length):
+            raise InvalidParameterError("words: no tour exists with these words through "
+                                        "these targets")
+    else:
+        left = None if deadline is None else max(0.05, 0.6 * (deadline - time.monotonic()))
+        order = _lkh_order(graph, seed, runs=1, time_limit=left)
+        length, order = improve(graph, order, deadline)
+    length, nodes = order_cost(graph, order)
+    return order, length, graph.heading[nodes]
+
+
+def check_targets(targets: Sequence) -> None:
+    """Refuse two targets that are the same (same point, segment and heading freedom)."""
+    seen: dict[tuple, int] = {}
+    for i, t in enumerate(targets):
+        key = (float(t.x), float(t.y), float(t.approach), float(t.depart), t.heading,
+               None if t.window is None else tuple(float(v) for v in t.window))
+        if key in seen:
+            raise InvalidParameterError(
+                f"targets[{i}]: the same target as targets[{seen[key]}] ({t.x!r}, {t.y!r}); "
+                "give each target once")
+        seen[key] = i
+
+
+def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, seed: int,
+                  time_limit: float | None, words, chain_options: dict):
+    """:func:`dubtour.solve_mission` for ``order="optimize"`` and for closed tours.
+
+    ``start`` and ``goal`` are states or None (validated by the caller; ``goal=None`` with a
+    start has already become the start). Returns a :class:`dubtour.MissionResult` whose
+    ``targets``, ``headings`` and ``segments`` are in flight order and ``order`` maps them to
+    the targets as given.
+    """
+    from .mission import solve_mission
+
+    targets = list(targets)
+    if order == "optimize":
+        check_targets(targets)
+        seq, sampled, alpha = choose_order(start, goal, targets, radius, words, seed=seed,
+                                           time_limit=time_limit)
+    else:
+        seq = list(range(len(targets)))
+        graph = build_graph(start, goal, targets, radius, words, 32)
+        sampled, nodes = order_cost(graph, seq)
+        alpha = graph.heading[nodes]
+    flown = [targets[i] for i in seq]
+    if start is not None:
+        result = solve_mission(start, goal, flown, radius, words=words, **chain_options)
+        sampled_result = _fixed_headings(start, goal, flown, radius, words, alpha)
+    else:
+        result = _closed_chain(flown, radius, words, alpha, chain_options)
+        sampled_result = _closed_fixed(flown, radius, words, alpha)
+    if sampled_result is not None and sampled_result.length < result.length:
+        result = sampled_result
+    return dataclasses.replace(result, order=tuple(int(i) for i in seq))
+
+
+def _fixed(t, alpha):
+    return dataclasses.replace(t, heading=float(alpha), window=None)
+
+
+def _fixed_headings(start, goal, flown, radius, words, alpha):
+    """The mission with every heading fixed at ``alpha`` (the sampled tour itself)."""
+    from .mission import solve_mission
+
+    try:
+        res = solve_mission(start, goal, [_fixed(t, a) for t, a in
+                                          zip(flown, alpha, strict=True)], radius,
+                            words=words, refine=False)
+    except InvalidParameterError:
+        return None
+    return dataclasses.replace(res, targets=list(flown))
+
+
+def _closed_chain(flown, radius, words, alpha, chain_options):
+    """A closed tour in a fixed order: the chain from the first target back to it.
+
+    The first target's heading is held (the chain's start is its exit, the goal its entry)
+    while the chain solver chooses the others; then the anchor moves to the middle of the
+    tour, whose heading is held in turn, so the first target's heading is chosen too. Each
+    step solves its sub-problem by the chain solver and keeps the tour if it is shorter.
+    """
+    from .mission import solve_mission
+
+    n = len(flown)
+    alpha = np.asarray(alpha, dtype=float).copy()
+    best = None
+    anchors = [0] if n == 1 else [0, n // 2, 0]
+    for anchor in anchors:
+        rot = [(anchor + j) % n for j in range(n)]
+        a = alpha[anchor]
+        t = flown[anchor]
+        u = np.array([np.cos(a), np.sin(a)])
+        entry = np.array([t.x - t.approach * u[0], t.y - t.approach * u[1], a])
+        exit_ = np.array([t.x + t.depart * u[0], t.y + t.depart * u[1], a])
+        if n == 1:
+            res = _closed_one(flown[0], radius, words, a)
+        else:
+            rest = [flown[i] for i in rot[1:]]
+            part = solve_mission(exit_, entry, rest, radius, words=words, **chain_options)
+            res = _as_closed(flown, rot, [a] + list(part.headings), radius, words)
+        if res is None:
+            continue
+        if best is None or res.length < best.length - 1e-12 * max(1.0, best.length):
+            best = res
+            alpha = np.asarray(best.headings, dtype=float).copy()
+    if best is None:
+        raise InvalidParameterError("words: no closed tour exists with these words through "
+                                    "these targets")
+    return best
+
+
+def _closed_fixed(flown, radius, words, alpha):
+    return _as_closed(flown, list(range(len(flown))), list(alpha), radius, words)
+
+
+def _closed_one(t, radius, words, a):
+    return _as_closed([t], [0], [a], radius, words)
+
+
+def _as_closed(flown, rot, alpha_rot, radius, words):
+    """The closed tour in flight order (from flown[0]) with headings given in ``rot`` order.
+
+    Represented as a mission whose start and goal are both the first target's entry state:
+    legs[0] is the empty path there, legs[-1] closes the tour.
+    """
+    from .mission import solve_mission
+
+    n = len(flown)
+    alpha = np.empty(n)
+    for pos, i in enumerate(rot):
+        alpha[i] = alpha_rot[pos]
+    fixed = [_fixed(t, a) for t, a in zip(flown, alpha, strict=True)]
+    t = flown[0]
+    a = alpha[0] % TWO_PI
+    entry = (t.x - t.approach * np.cos(a), t.y - t.approach * np.sin(a), a)
+    try:
+        res = solve_mission(entry, entry, fixed, radius, words=words, refine=False)
+    except InvalidParameterError:
+        return None
+    return dataclasses.replace(res, targets=list(flown))
