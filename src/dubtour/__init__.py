@@ -25,6 +25,7 @@ from .errors import (
 )
 from .mission import MissionResult, Target, solve_mission
 from .path import Control, DubinsPath, Segment, TurningCircle, candidates, shortest_path
+from .team import TeamResult, Vehicle, solve_team
 from .tour import Breakpoint, TourProblem, TourResult, solve_tour, solve_tours
 from .words import FAMILIES, WORDS, parse_words
 
@@ -44,9 +45,11 @@ __all__ = [
     "Segment",
     "Target",
     "TourProblem",
+    "TeamResult",
     "TourResult",
     "TurningCircle",
     "UnknownWordError",
+    "Vehicle",
     "__version__",
     "candidate_lengths",
     "candidates",
@@ -57,6 +60,7 @@ __all__ = [
     "shortest_path",
     "shortest_table",
     "solve_mission",
+    "solve_team",
     "solve_tour",
     "solve_tours",
 ]

@@ -67,8 +67,8 @@ class Graph:
 
     ``link[u, v]`` is the leg from node u's exit to node v's entry (inf within one target);
     ``first[v]`` the leg from the start to v's entry, ``last[u]`` from u's exit to the goal
-    (both None for a closed tour without depot); ``fixed`` the constant part of every tour
-    (the constraint segments).
+    (both None for a closed tour without depot); ``segment[i]`` target i's constraint
+    segment (approach + depart), flown whatever the headings.
     """
 
     target: np.ndarray
@@ -77,13 +77,18 @@ class Graph:
     link: np.ndarray
     first: np.ndarray | None
     last: np.ndarray | None
-    fixed: float
+    segment: np.ndarray
     loop: np.ndarray
     """``loop[v]``: from v's exit back to its own entry (a closed tour of one target)."""
 
     @property
     def n(self) -> int:
         return len(self.nodes)
+
+    @property
+    def fixed(self) -> float:
+        """The constraint segments of all the targets."""
+        return float(np.sum(self.segment))
 
 
 def build_graph(start, goal, targets: Sequence, radius: float, words, k: int) -> Graph:
@@ -111,7 +116,7 @@ def build_graph(start, goal, targets: Sequence, radius: float, words, k: int) ->
         last = np.asarray(shortest_length(exit_, np.asarray(goal, dtype=float)[None], radius,
                                           words), dtype=float).reshape(-1)
     loop = np.asarray(shortest_length(exit_, entry, radius, words), dtype=float).reshape(-1)
-    return Graph(target, heading, nodes, link, first, last, float(np.sum(la + lb)), loop)
+    return Graph(target, heading, nodes, link, first, last, la + lb, loop)
 
 
 # --- pricing a fixed order on the graph ---------------------------------------------------
@@ -157,7 +162,7 @@ def order_cost(graph: Graph, order: Sequence[int]) -> tuple[float, np.ndarray]:
             picks.reverse()
             best = float(cost[j])
             best_nodes = np.array(head + [int(r[p]) for r, p in zip(rest, picks, strict=True)])
-    return best + graph.fixed, best_nodes
+    return best + float(np.sum(graph.segment[order])), best_nodes
 
 
 # --- exact search over orders (small n) -----------------------------------------------------

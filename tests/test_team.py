@@ -1,0 +1,138 @@
+"""Teams: every target once by exactly one vehicle, endurance held, objectives that differ."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from test_order import recompute, reference
+
+from dubtour import InvalidParameterError, Target, Vehicle, shortest_length, solve_team
+
+
+def check(res, vehicles, targets):
+    """Every target once, lengths recomputed, endurance met, totals consistent."""
+    seen = sorted(i for r in res.routes for i in r.order)
+    assert seen == list(range(len(targets)))
+    assert len(res.routes) == len(vehicles)
+    for r, v in zip(res.routes, vehicles, strict=True):
+        assert r.radius == v.radius
+        assert [targets[i] for i in r.order] == r.targets
+        goal = v.start if v.goal is None else v.goal
+        if r.order:
+            assert r.length == pytest.approx(recompute(r, v.start, goal), rel=1e-9)
+        else:
+            assert r.length == pytest.approx(shortest_length(v.start, goal, v.radius), abs=1e-9)
+        if v.endurance is not None:
+            assert r.length <= v.endurance * (1 + 1e-9)
+    assert res.length == pytest.approx(sum(r.length for r in res.routes))
+    assert res.makespan == pytest.approx(max(res.times))
+
+
+def brute_force(vehicles, targets, objective):
+    """Every split of the targets, each route the exact sampled optimum (test_order's)."""
+    best = np.inf
+    m = len(vehicles)
+    for split in itertools.product(range(m), repeat=len(targets)):
+        lengths, times = [], []
+        for v, veh in enumerate(vehicles):
+            mine = [t for t, s in zip(targets, split, strict=True) if s == v]
+            goal = veh.start if veh.goal is None else veh.goal
+            if mine:
+                length = reference(veh.start, goal, mine, veh.radius)
+            else:
+                length = float(shortest_length(veh.start, goal, veh.radius))
+            if veh.endurance is not None and length > veh.endurance:
+                break
+            lengths.append(length)
+            times.append(length / (veh.speed or 1.0))
+        else:
+            best = min(best, sum(lengths) if objective == "total" else max(times))
+    return best
+
+
+@pytest.mark.parametrize("objective", ["total", "makespan"])
+def test_small_team_at_or_below_brute_force(objective):
+    rng = np.random.default_rng(5)
+    targets = [Target(*rng.uniform(-4, 4, 2), approach=float(rng.uniform(0, 0.5)))
+               for _ in range(4)]
+    vehicles = [Vehicle((-3.0, 0.0, 0.0), radius=1.0, name="a"),
+                Vehicle((3.0, 1.0, np.pi), (3.0, -1.0, 0.0), radius=0.6, speed=1.5)]
+    res = solve_team(vehicles, targets, objective=objective)
+    check(res, vehicles, targets)
+    ref = brute_force(vehicles, targets, objective)
+    got = res.length if objective == "total" else res.makespan
+    assert got <= ref * (1 + 1e-9)
+
+
+def ring_case():
+    targets = [Target(8 * np.cos(a), 8 * np.sin(a)) for a in np.arange(8) * np.pi / 4]
+    vehicles = [Vehicle((0.0, 0.0, 0.0), radius=1.0, name="a"),
+                Vehicle((0.0, 0.0, 0.0), radius=1.0, name="b")]
+    return vehicles, targets
+
+
+def test_min_sum_and_min_max_differ_where_they_should():
+    # A ring of targets around a shared depot: one vehicle flying out, round and back is the
+    # shortest total (about 2 r_ring + 2 pi r_ring); two vehicles, each out, round half of it
+    # and back, fly more in all but nearly halve the longest mission.
+    vehicles, targets = ring_case()
+    total = solve_team(vehicles, targets, objective="total")
+    span = solve_team(vehicles, targets, objective="makespan")
+    check(total, vehicles, targets)
+    check(span, vehicles, targets)
+    assert sorted(len(r.order) for r in total.routes) == [0, 8]
+    assert min(len(r.order) for r in span.routes) >= 1
+    assert total.length < span.length
+    assert span.makespan < 0.7 * total.makespan
+
+
+def test_small_endurance_gets_fewer_targets():
+    rng = np.random.default_rng(2)
+    targets = [Target(*rng.uniform(-6, 6, 2)) for _ in range(8)]
+    free = [Vehicle((0.0, 0.0, 0.0), radius=1.0, name="long"),
+            Vehicle((0.0, 0.0, np.pi), radius=1.0, name="short")]
+    even = solve_team(free, targets, objective="makespan")
+    check(even, free, targets)
+    limit = 0.5 * even.routes[1].length
+    tight = [free[0], Vehicle((0.0, 0.0, np.pi), radius=1.0, endurance=limit, name="short")]
+    res = solve_team(tight, targets, objective="makespan")
+    check(res, tight, targets)
+    assert len(res.routes[1].order) < len(res.routes[0].order)
+    assert len(res.routes[1].order) < len(even.routes[1].order)
+
+
+def test_more_vehicles_than_targets_is_fine():
+    targets = [Target(3.0, 0.0), Target(-3.0, 1.0)]
+    vehicles = [Vehicle((0.0, 0.0, 0.0), radius=1.0),
+                Vehicle((0.0, 5.0, 0.0), (4.0, 5.0, 0.0), radius=1.0),
+                Vehicle((0.0, -5.0, 0.0), radius=1.0)]
+    res = solve_team(vehicles, targets)
+    check(res, vehicles, targets)
+    empty = [r for r in res.routes if not r.order]
+    assert empty and all(len(r.legs) == 1 for r in empty)
+
+
+def test_endurance_errors_name_the_vehicle_and_shortfall():
+    targets = [Target(10.0, 0.0), Target(-10.0, 0.0)]
+    with pytest.raises(InvalidParameterError, match=r"targets\[0\].*vehicles\[0\] \('a'\)"):
+        solve_team([Vehicle((0, 0, 0), radius=1.0, endurance=5.0, name="a")], targets)
+    with pytest.raises(InvalidParameterError, match=r"vehicles\[0\] \('a'\)\.endurance.*over"):
+        solve_team([Vehicle((0, 0, 0), radius=1.0, endurance=30.0, name="a")], targets)
+    with pytest.raises(InvalidParameterError, match=r"vehicles\[1\]\.endurance.*short"):
+        solve_team([Vehicle((0, 0, 0), radius=1.0),
+                    Vehicle((0, 0, 0), (50, 0, 0), radius=1.0, endurance=10.0)], targets)
+
+
+def test_bad_input_names_the_field():
+    t = [Target(1, 1), Target(2, 2)]
+    v = [Vehicle((0, 0, 0), radius=1.0)]
+    with pytest.raises(InvalidParameterError, match="objective"):
+        solve_team(v, t, objective="fastest")
+    with pytest.raises(InvalidParameterError, match=r"targets\[2\]"):
+        solve_team(v, t + [Target(1, 1)])
+    with pytest.raises(InvalidParameterError, match=r"vehicles\[0\]\.speed"):
+        solve_team([Vehicle((0, 0, 0), radius=1.0, speed=-1.0)], t)
+    with pytest.raises(InvalidParameterError, match="vehicles"):
+        solve_team([], t)
