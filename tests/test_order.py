@@ -203,3 +203,10 @@ def test_bad_input_names_the_field():
         solve_mission(None, (0, 0, 0), t, 1.0)
     with pytest.raises(InvalidParameterError, match=r"targets\[2\].*targets\[0\]"):
         solve_mission((0, 0, 0), None, t + [Target(1, 1)], 1.0, order="optimize")
+
+
+def test_unreachable_target_is_named():
+    # CCC words exist only within 4 r: the far target cannot be reached with them
+    targets = [Target(1.0, 0.5), Target(30.0, 0.0, window=(0.0, 1.0)), Target(0.5, -1.0)]
+    with pytest.raises(InvalidParameterError, match=r"targets\[1\].*window"):
+        solve_mission((0, 0, 0), None, targets, 1.0, words="ccc", order="optimize")

@@ -293,6 +293,9 @@ class MissionResult:
             "headings": self.headings.tolist(),
             "headings_deg": np.degrees(self.headings).tolist(),
             "evaluations": self.evaluations,
+            "order": list(self.order),
+            "lower_bound": self.lower_bound,
+            "gap": self.gap,
             "targets": [
                 {"name": t.name, "x": t.x, "y": t.y, "approach": t.approach, "depart": t.depart,
                  "heading": float(h), "entry": a.tolist(), "exit": b.tolist()}

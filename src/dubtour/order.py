@@ -36,6 +36,7 @@ import numpy as np
 from .dubins import shortest_length
 from .errors import InvalidParameterError
 from .motion import TWO_PI
+from .words import parse_words
 
 EXACT_TARGETS = 8
 """Up to this many targets the order is searched exhaustively (Held–Karp) over the samples."""
@@ -277,6 +278,11 @@ def _lkh_order(graph: Graph, seed: int, runs: int, time_limit: float | None) -> 
     W = np.minimum(W, inf)
     np.fill_diagonal(W, 0)
     params = f"RUNS = {runs}\nPROBLEM_FILE = :stdin:\nSEED = {int(seed) + 1}\n"
+    if dim > 200:
+        # LKH's defaults (an ascent of dimension/2 periods, dimension trials) cost 8.6 s at
+        # 50 targets x 16 headings; a short ascent and 4 trials a target, 1.6 s, 0.8 % longer
+        # on that instance (measured while tuning, one run)
+        params += f"INITIAL_PERIOD = 100\nMAX_TRIALS = {4 * n}\n"
     if time_limit is not None:
         params += f"TIME_LIMIT = {max(time_limit, 0.01):.3f}\n"
     if dim < 3:
@@ -407,12 +413,14 @@ def choose_order(start, goal, targets: Sequence, radius: float, words, *, seed: 
 
     ``start=None`` (and so ``goal=None``) asks for a closed tour without depot.
     """
+    words = parse_words(words)
     t0 = time.monotonic()
     deadline = None if time_limit is None else t0 + float(time_limit)
     n = len(targets)
     if headings is None:
         headings = 32 if n <= EXACT_TARGETS else (16 if n <= 50 else 8)
     graph = build_graph(start, goal, targets, radius, words, headings)
+    check_reachable(graph, targets, words)
     if n == 1:
         length, nodes = order_cost(graph, [0])
         return [0], length, graph.heading[nodes]
@@ -427,6 +435,26 @@ def choose_order(start, goal, targets: Sequence, radius: float, words, *, seed: 
         length, order = improve(graph, order, deadline)
     length, nodes = order_cost(graph, order)
     return order, length, graph.heading[nodes]
+
+
+def check_reachable(graph: Graph, targets: Sequence, words) -> None:
+    """Refuse a target that no sampled leg reaches or leaves (only with restricted words)."""
+    for i, nodes in enumerate(graph.nodes):
+        into = graph.link[:, nodes]
+        out = graph.link[nodes, :]
+        if graph.first is not None:
+            into = np.vstack([into, graph.first[None, nodes]])
+            out = np.hstack([out, graph.last[nodes, None]])
+        elif graph.n == 1:
+            into = out = graph.loop[nodes]
+        for what, costs in (("reaches", into), ("leaves", out)):
+            if not np.isfinite(costs).any():
+                t = targets[i]
+                how = ("its heading" if t.heading is not None else
+                       "its window" if t.window is not None else "any heading")
+                raise InvalidParameterError(
+                    f"targets[{i}]: no path with words {','.join(words)} {what} it with "
+                    f"{how} (from the start, the goal or any other target)")
 
 
 def check_targets(targets: Sequence) -> None:
@@ -454,6 +482,7 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
     from .mission import solve_mission
 
     targets = list(targets)
+    words = parse_words(words)
     if order == "optimize":
         check_targets(targets)
         seq, sampled, alpha = choose_order(start, goal, targets, radius, words, seed=seed,
