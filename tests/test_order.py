@@ -141,7 +141,9 @@ def test_at_or_below_the_exact_sampled_optimum(seed, n, start, goal):
         if t.window is not None:
             lo, hi = t.window
             assert (a - lo) % TWO_PI <= (hi - lo) % TWO_PI + 1e-9
-    assert res.lower_bound is None and res.gap is None
+    # certified over all orders and headings, so below the sampled optimum too
+    assert res.lower_bound is not None and res.lower_bound <= ref
+    assert res.gap == pytest.approx((res.length - res.lower_bound) / res.length)
 
 
 def same(p, q) -> bool:

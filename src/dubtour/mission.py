@@ -355,7 +355,7 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     >>> len(r.legs), r.length > 10
     (3, True)
     """
-    from .order import ORDER_MODES, solve_ordered
+    from .order import ORDER_MODES, fixed_order_bound, solve_ordered, with_bound
 
     if order not in ORDER_MODES:
         raise InvalidParameterError(f"order: expected one of {ORDER_MODES}, got {order!r}")
@@ -412,5 +412,6 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     if any(leg is None for leg in legs):  # pragma: no cover - the programme checked this
         raise InvalidParameterError("words: no mission exists with these words")
     total = sum(leg.length for leg in legs) + float(np.sum(chain.la + chain.lb))
-    return MissionResult(total, alpha, legs, list(zip(a, b, strict=True)), targets, r, q0, q1,
-                         chain.evaluations[0], chain.words, order=tuple(range(n)))
+    result = MissionResult(total, alpha, legs, list(zip(a, b, strict=True)), targets, r, q0,
+                           q1, chain.evaluations[0], chain.words, order=tuple(range(n)))
+    return with_bound(result, fixed_order_bound(q0, q1, targets, r))

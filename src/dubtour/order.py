@@ -120,6 +120,172 @@ def build_graph(start, goal, targets: Sequence, radius: float, words, k: int) ->
     return Graph(target, heading, nodes, link, first, last, la + lb, loop)
 
 
+# --- certified lower bounds ----------------------------------------------------------------
+
+BOUND_INTERVALS = 64
+"""Heading intervals per free target (or window) in the lower bound."""
+
+
+def _turn(h0, h1):
+    return np.abs((h1 - h0 + np.pi) % TWO_PI - np.pi)
+
+
+def _link_bound(radius, p0, h0, w0, r0, p1, h1, w1, r1):
+    """The bound of :func:`bound_graph` for legs from (p0, h0 +- w0, position within r0) to
+    (p1, h1 +- w1, within r1), broadcasting."""
+    dist = np.hypot(p1[..., 0] - p0[..., 0], p1[..., 1] - p0[..., 1]) - r0 - r1
+    rot = radius * (_turn(h0, h1) - w0 - w1)
+    return np.maximum(np.maximum(dist, rot), 0.0)
+
+
+@dataclass
+class _Intervals:
+    target: np.ndarray
+    c: np.ndarray
+    w: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    rho_a: np.ndarray
+    rho_b: np.ndarray
+    nodes: list[np.ndarray]
+
+
+def _intervals(targets: Sequence, k: int) -> _Intervals:
+    cs, ws = [], []
+    for t in targets:
+        lo, span = t.span()
+        if t.heading is not None or span == 0.0:
+            cs.append(np.array([lo % TWO_PI]))
+            ws.append(np.zeros(1))
+        else:
+            span = min(span, TWO_PI)
+            cs.append((lo + (np.arange(k) + 0.5) * span / k) % TWO_PI)
+            ws.append(np.full(k, 0.5 * span / k))
+    target = np.concatenate([np.full(len(c), i) for i, c in enumerate(cs)])
+    c = np.concatenate(cs)
+    w = np.concatenate(ws)
+    nodes, at = [], 0
+    for cc in cs:
+        nodes.append(np.arange(at, at + len(cc)))
+        at += len(cc)
+    txy = np.array([[t.x, t.y] for t in targets], dtype=float)
+    la = np.array([t.approach for t in targets], dtype=float)[target]
+    lb = np.array([t.depart for t in targets], dtype=float)[target]
+    u = np.stack([np.cos(c), np.sin(c)], axis=-1)
+    chord = 2.0 * np.sin(np.minimum(w, np.pi / 2) / 2.0)
+    return _Intervals(target, c, w, txy[target] - la[:, None] * u, txy[target] + lb[:, None] * u,
+                      np.abs(la) * chord, np.abs(lb) * chord, nodes)
+
+
+def bound_graph(start, goal, targets: Sequence, radius: float, k: int = BOUND_INTERVALS
+                ) -> Graph:
+    """A graph whose tours are lower bounds: nodes are heading *intervals*, links bounds.
+
+    Every target's allowed headings are covered by ``k`` intervals (its fixed heading by one
+    of width 0). For a leg from heading interval I (centre c, half-width w) at target i to
+    J (c', w') at target j, every Dubins path is at least as long as
+
+    - the straight-line distance between its ends: the exit B_i(a) lies within
+      2 |depart_i| sin(w / 2) of B_i(c) for a in I, the entry A_j(b) within
+      2 approach_j sin(w' / 2) of A_j(c'), so |A_j(c') - B_i(c)| less both radii;
+    - r times the heading change it must make (its curvature is at most 1 / r): at least
+      r (|c' - c| wrapped to [0, pi] - w - w').
+
+    The larger of the two, clipped at 0, is the link's bound, valid for every pair of
+    headings in I x J; so any programme over the intervals (fixed order: a layered shortest
+    path; free order: Held–Karp) is at or below the length of every tour with those targets,
+    in that order or any, over all continuous headings and with any word set. The relaxation
+    is loose where turning and distance interact (a U-turn in little room), so the gap it
+    certifies is an upper bound on the true one. The full graph has (n k)^2 links: for a
+    fixed order use :func:`fixed_order_bound`, which prices only consecutive targets.
+    """
+    iv = _intervals(targets, k)
+    c, w = iv.c, iv.w
+    link = _link_bound(radius, iv.B[:, None], c[:, None], w[:, None], iv.rho_b[:, None],
+                       iv.A[None], c[None], w[None], iv.rho_a[None])
+    link[iv.target[:, None] == iv.target[None, :]] = np.inf
+    loop = _link_bound(radius, iv.B, c, w, iv.rho_b, iv.A, c, 0.0 * w, iv.rho_a)
+    first = last = None
+    if start is not None:
+        s, g = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+        first = _link_bound(radius, s[None, :2], s[2], 0.0, 0.0, iv.A, c, w, iv.rho_a)
+        last = _link_bound(radius, iv.B, c, w, iv.rho_b, g[None, :2], g[2], 0.0, 0.0)
+    seg = np.array([t.approach + t.depart for t in targets], dtype=float)
+    return Graph(iv.target, c, iv.nodes, link, first, last, seg, loop)
+
+
+def _certified(value: float) -> float | None:
+    """A bound from floating-point sums, moved down by a margin for rounding."""
+    if not np.isfinite(value):
+        return None
+    return float(value - 1e-12 * max(1.0, abs(value)) * 16)
+
+
+def fixed_order_bound(start, goal, flown: Sequence, radius: float,
+                      k: int = BOUND_INTERVALS) -> float | None:
+    """A certified lower bound on every tour through ``flown`` in this order (see
+    :func:`bound_graph`); ``start=None`` for a closed tour.
+
+    >>> from dubtour import Target
+    >>> lb = fixed_order_bound((0, 0, 0), (10, 0, 0), [Target(5, 0)], 1.0)
+    >>> 9.99 < lb <= 10.0
+    True
+    """
+    iv = _intervals(flown, k)
+    seg = float(sum(t.approach + t.depart for t in flown))
+
+    def leg(i, j):  # nodes of target i (exits) to nodes of target j (entries)
+        a, b = iv.nodes[i], iv.nodes[j]
+        return _link_bound(radius, iv.B[a][:, None], iv.c[a][:, None], iv.w[a][:, None],
+                           iv.rho_b[a][:, None], iv.A[b][None], iv.c[b][None], iv.w[b][None],
+                           iv.rho_a[b][None])
+
+    n = len(flown)
+    if start is None:
+        if n == 1:
+            a = iv.nodes[0]
+            return _certified(float(np.min(_link_bound(
+                radius, iv.B[a], iv.c[a], iv.w[a], iv.rho_b[a], iv.A[a], iv.c[a], 0.0,
+                iv.rho_a[a]))) + seg)
+        # a cycle: the first target's interval is a source and must be the sink
+        cost = np.where(np.eye(len(iv.nodes[0]), dtype=bool), 0.0, np.inf)  # (S, K0)
+        for i in range(n - 1):
+            cost = np.min(cost[:, :, None] + leg(i, i + 1)[None], axis=1)
+        close = leg(n - 1, 0)  # (K_last, K0)
+        total = np.min(cost[:, :, None] + close[None], axis=1)  # (S, K0)
+        return _certified(float(np.min(np.diagonal(total))) + seg)
+    s, g = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    a = iv.nodes[0]
+    cost = _link_bound(radius, s[None, :2], s[2], 0.0, 0.0, iv.A[a], iv.c[a], iv.w[a],
+                       iv.rho_a[a])
+    for i in range(n - 1):
+        cost = np.min(cost[:, None] + leg(i, i + 1), axis=0)
+    b = iv.nodes[n - 1]
+    cost = cost + _link_bound(radius, iv.B[b], iv.c[b], iv.w[b], iv.rho_b[b], g[None, :2],
+                              g[2], 0.0, 0.0)
+    return _certified(float(np.min(cost)) + seg)
+
+
+def free_order_bound(start, goal, targets: Sequence, radius: float, k: int = 32
+                     ) -> float | None:
+    """A certified lower bound over every order (Held–Karp over the interval graph), for at
+    most :data:`EXACT_TARGETS` targets; None beyond."""
+    if len(targets) > EXACT_TARGETS:
+        return None
+    graph = bound_graph(start, goal, targets, radius, k)
+    if len(targets) == 1:
+        return _certified(order_cost(graph, [0])[0])
+    return _certified(exact_order(graph)[0])
+
+
+def with_bound(result, bound: float | None):
+    """``result`` with ``lower_bound`` and ``gap`` = (length - bound) / length set."""
+    if bound is None:
+        return result
+    gap = (result.length - bound) / result.length if result.length > 0 else 0.0
+    return dataclasses.replace(result, lower_bound=bound, gap=float(gap))
+
+
 # --- pricing a fixed order on the graph ---------------------------------------------------
 
 
@@ -501,7 +667,12 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
         sampled_result = _closed_fixed(flown, radius, words, alpha)
     if sampled_result is not None and sampled_result.length < result.length:
         result = sampled_result
-    return dataclasses.replace(result, order=tuple(int(i) for i in seq))
+    # a bound carried by a sub-result holds for its sub-problem only (an order, or headings)
+    result = dataclasses.replace(result, order=tuple(int(i) for i in seq), lower_bound=None,
+                                 gap=None)
+    if order == "optimize":
+        return with_bound(result, free_order_bound(start, goal, targets, radius))
+    return with_bound(result, fixed_order_bound(start, goal, flown, radius))
 
 
 def _fixed(t, alpha):

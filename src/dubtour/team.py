@@ -41,8 +41,10 @@ from .order import (
     build_graph,
     check_targets,
     exact_order,
+    fixed_order_bound,
     improve,
     order_cost,
+    with_bound,
 )
 from .path import shortest_path
 from .validate import as_radius, as_state
@@ -398,4 +400,5 @@ def _finish(rt: _Route, vehicle: Vehicle, ends, targets, words, endurance) -> Mi
     chain = solve_mission(q0, q1, flown, r, words=words)
     sampled = _fixed_headings(q0, q1, flown, r, words, rt.graph.heading[rt.nodes])
     best = chain if sampled is None or chain.length <= sampled.length else sampled
-    return dataclasses.replace(best, order=tuple(rt.order))
+    best = dataclasses.replace(best, order=tuple(rt.order), lower_bound=None, gap=None)
+    return with_bound(best, fixed_order_bound(q0, q1, flown, r))
