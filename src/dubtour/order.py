@@ -20,8 +20,11 @@ The method, in the order it runs:
    above the best tour over the sampled headings that step 3 found.
 
 Deterministic for a given ``seed`` when ``time_limit`` is None (LKH-3 runs with that seed and a
-fixed number of trials); with a ``time_limit`` the search stops at the first check past it, so
-the answer depends on the machine's speed.
+fixed number of trials). ``time_limit`` (seconds) bounds the order search: LKH-3 gets 60 % of
+it (its own TIME_LIMIT, which leaves out its set-up), the moves stop at the first check past
+it, and the chain's programme drops to 72 headings unless ``samples`` is given; the chain
+solve itself is not interrupted, so the whole call can run past the limit. With a limit the
+answer depends on the machine's speed.
 """
 
 from __future__ import annotations
@@ -92,9 +95,14 @@ class Graph:
         return float(np.sum(self.segment))
 
 
-def build_graph(start, goal, targets: Sequence, radius: float, words, k: int) -> Graph:
-    """Sample headings (``k`` per free target) and price every link in one batch."""
+def build_graph(start, goal, targets: Sequence, radius: float, words, k: int,
+                extra: Sequence[np.ndarray] | None = None) -> Graph:
+    """Sample headings (``k`` per free target, plus ``extra[i]`` for target i) and price every
+    link in one batch."""
     heads = [heading_set(t, k) for t in targets]
+    if extra is not None:
+        heads = [np.concatenate([h, np.asarray(e, dtype=float) % TWO_PI])
+                 for h, e in zip(heads, extra, strict=True)]
     target = np.concatenate([np.full(len(h), i) for i, h in enumerate(heads)])
     heading = np.concatenate(heads)
     nodes, at = [], 0
@@ -444,7 +452,7 @@ def _lkh_order(graph: Graph, seed: int, runs: int, time_limit: float | None) -> 
     W = np.minimum(W, inf)
     np.fill_diagonal(W, 0)
     params = f"RUNS = {runs}\nPROBLEM_FILE = :stdin:\nSEED = {int(seed) + 1}\n"
-    if dim > 200:
+    if dim > 500:
         # LKH's defaults (an ascent of dimension/2 periods, dimension trials) cost 8.6 s at
         # 50 targets x 16 headings; a short ascent and 4 trials a target, 1.6 s, 0.8 % longer
         # on that instance (measured while tuning, one run)
@@ -572,6 +580,12 @@ def _best_relocation(graph: Graph, order, nodes, size):
 # --- the driver -----------------------------------------------------------------------------
 
 
+def default_headings(n: int) -> int:
+    """Sampled headings per free target for ``n`` targets: 32 up to EXACT_TARGETS, 16 up to
+    50, 8 beyond (the LKH-3 graph has n x headings nodes)."""
+    return 32 if n <= EXACT_TARGETS else (16 if n <= 50 else 8)
+
+
 def choose_order(start, goal, targets: Sequence, radius: float, words, *, seed: int = 0,
                  time_limit: float | None = None, headings: int | None = None
                  ) -> tuple[list[int], float, np.ndarray]:
@@ -584,7 +598,7 @@ def choose_order(start, goal, targets: Sequence, radius: float, words, *, seed: 
     deadline = None if time_limit is None else t0 + float(time_limit)
     n = len(targets)
     if headings is None:
-        headings = 32 if n <= EXACT_TARGETS else (16 if n <= 50 else 8)
+        headings = default_headings(n)
     graph = build_graph(start, goal, targets, radius, words, headings)
     check_reachable(graph, targets, words)
     if n == 1:
@@ -637,7 +651,7 @@ def check_targets(targets: Sequence) -> None:
 
 
 def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, seed: int,
-                  time_limit: float | None, words, chain_options: dict):
+                  time_limit: float | None, words, chain_options: dict, rounds: int = 3):
     """:func:`dubtour.solve_mission` for ``order="optimize"`` and for closed tours.
 
     ``start`` and ``goal`` are states or None (validated by the caller; ``goal=None`` with a
@@ -645,10 +659,13 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
     ``targets``, ``headings`` and ``segments`` are in flight order and ``order`` maps them to
     the targets as given.
     """
-    from .mission import solve_mission
-
     targets = list(targets)
     words = parse_words(words)
+    if time_limit is not None and chain_options.get("samples") is None:
+        # the chain's default programme (360 headings) costs ~9 s at 100 targets on the
+        # Numba core, 72 headings ~2 s for a length 1e-4 longer (one instance, one run)
+        chain_options = dict(chain_options, samples=72)
+    deadline = None if time_limit is None else time.monotonic() + float(time_limit)
     if order == "optimize":
         check_targets(targets)
         seq, sampled, alpha = choose_order(start, goal, targets, radius, words, seed=seed,
@@ -658,21 +675,56 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
         graph = build_graph(start, goal, targets, radius, words, 32)
         sampled, nodes = order_cost(graph, seq)
         alpha = graph.heading[nodes]
-    flown = [targets[i] for i in seq]
+    result = _chain(start, goal, [targets[i] for i in seq], radius, words, alpha,
+                    chain_options)
+    if order == "optimize" and len(targets) >= 3:
+        # The chain's continuous headings join the samples: the current tour is then a tour
+        # of the graph, and moves priced there can only find shorter orders, which the chain
+        # solves in turn while that helps.
+        k = default_headings(len(targets))
+        for _ in range(rounds):
+            if deadline is not None and time.monotonic() > deadline:
+                break
+            extra = [np.zeros(0)] * len(targets)
+            for pos, i in enumerate(seq):
+                extra[i] = np.array([result.headings[pos]])
+            graph = build_graph(start, goal, targets, radius, words, k, extra)
+            length, trial = improve(graph, list(seq), deadline)
+            tol = 1e-9 * max(1.0, result.length)
+            if length >= result.length - tol or trial == seq:
+                break
+            nodes = order_cost(graph, trial)[1]
+            candidate = _chain(start, goal, [targets[i] for i in trial], radius, words,
+                               graph.heading[nodes], chain_options)
+            if candidate.length >= result.length - tol:
+                break
+            result, seq = candidate, trial
+    # a bound carried by a sub-result holds for its sub-problem only (an order, or headings)
+    result = dataclasses.replace(result, order=tuple(int(i) for i in seq), lower_bound=None,
+                                 gap=None)
+    if order == "optimize":
+        return with_bound(result, free_order_bound(start, goal, targets, radius))
+    return with_bound(result, fixed_order_bound(start, goal, [targets[i] for i in seq],
+                                                radius))
+
+
+def _chain(start, goal, flown, radius, words, alpha, chain_options):
+    """The chain solver on a fixed order, or the tour with headings ``alpha`` if shorter."""
     if start is not None:
-        result = solve_mission(start, goal, flown, radius, words=words, **chain_options)
+        result = _given(start, goal, flown, radius, words, chain_options)
         sampled_result = _fixed_headings(start, goal, flown, radius, words, alpha)
     else:
         result = _closed_chain(flown, radius, words, alpha, chain_options)
         sampled_result = _closed_fixed(flown, radius, words, alpha)
     if sampled_result is not None and sampled_result.length < result.length:
         result = sampled_result
-    # a bound carried by a sub-result holds for its sub-problem only (an order, or headings)
-    result = dataclasses.replace(result, order=tuple(int(i) for i in seq), lower_bound=None,
-                                 gap=None)
-    if order == "optimize":
-        return with_bound(result, free_order_bound(start, goal, targets, radius))
-    return with_bound(result, fixed_order_bound(start, goal, flown, radius))
+    return result
+
+
+def _given(start, goal, flown, radius, words, chain_options):
+    from .mission import solve_mission
+
+    return solve_mission(start, goal, flown, radius, words=words, **chain_options)
 
 
 def _fixed(t, alpha):
