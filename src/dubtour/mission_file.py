@@ -84,7 +84,7 @@ _ORIGIN = ("lat", "lon", "alt")
 _STATE = ("x", "y", "lat", "lon", "heading", "course")
 _TARGET = ("name", "x", "y", "lat", "lon", "approach", "depart", "heading", "course", "window",
            "course_window")
-_PLANNER = ("words", "samples", "refine")
+_PLANNER = ("words", "samples", "refine", "order", "seed")
 
 _NEEDS: dict[str, tuple[str, ...]] = {
     "plan": ("origin", "vehicle.altitude", "vehicle.speed"),
@@ -142,6 +142,9 @@ class MissionSpec:
     refine: bool = True
     origin_alt: float | None = field(default=None)
     """``origin.alt`` as the file gives it (m above sea level), None when it gives none."""
+    order: str = "given"
+    """``planner.order``: "given" (fly the targets as listed) or "optimize"."""
+    seed: int = 0
 
     @property
     def name(self) -> str:
@@ -151,7 +154,8 @@ class MissionSpec:
     def solve(self) -> MissionResult:
         """Solve the mission with its planner settings (see :func:`dubtour.solve_mission`)."""
         return solve_mission(self.start, self.goal, self.targets, self.vehicle.radius,
-                             words=self.words, samples=self.samples, refine=self.refine)
+                             words=self.words, samples=self.samples, refine=self.refine,
+                             order=self.order, seed=self.seed)
 
     def course_deg(self, x, y, heading):
         """Compass course in degrees of a math heading at local (x, y).
@@ -253,7 +257,8 @@ class MissionSpec:
             "start": state(self.start),
             "goal": state(self.goal),
             "targets": targets,
-            "planner": {"words": self.words, "samples": self.samples, "refine": self.refine},
+            "planner": {"words": self.words, "samples": self.samples, "refine": self.refine,
+                        "order": self.order, "seed": self.seed},
         }
 
     def _with_latlon(self, doc: dict, x: float, y: float) -> dict:
@@ -504,6 +509,17 @@ class _Reader:
             self.fail("planner.refine", f"expected true or false, got {_kind(refine)}")
         return words, samples, refine
 
+    def ordering(self, value: dict) -> tuple[str, int]:
+        """``planner.order`` and ``planner.seed`` (the table's keys were checked already)."""
+        order = value.get("order", "given")
+        if order not in ("given", "optimize"):
+            self.fail("planner.order", f"expected \"given\" (fly the targets as listed) or "
+                                       f"\"optimize\" (choose the order), got {_kind(order)}")
+        seed = value.get("seed", 0)
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            self.fail("planner.seed", f"expected an integer >= 0, got {_kind(seed)}")
+        return order, seed
+
     def mission(self, doc: dict) -> MissionSpec:
         top = self.table(doc, "", _TOP, "a mission")
         for key in ("vehicle", "start", "goal", "targets"):
@@ -527,8 +543,9 @@ class _Reader:
             seen[t.name] = k
         words, samples, refine = (self.planner(top["planner"]) if "planner" in top
                                   else ("all", 72, True))
+        order, seed = (self.ordering(top["planner"]) if "planner" in top else ("given", 0))
         return MissionSpec(self.path, vehicle, origin, start, goal, targets, words, samples,
-                           refine, origin_alt)
+                           refine, origin_alt, order, seed)
 
 
 _LINE = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
