@@ -91,3 +91,34 @@ def test_no_bound_beyond_the_exact_size():
     targets = random_targets(rng, 10, kinds=False)
     res = solve_mission((0, 0, 0), None, targets, 1.0, order="optimize")
     assert res.lower_bound is None and res.gap is None
+
+
+def test_link_bound_below_dubins_on_random_pairs():
+    # point to point, exact headings, and headings/positions anywhere in their interval/disk
+    from dubtour.order import _link_bound
+
+    rng = np.random.default_rng(0)
+    n = 200_000
+    p0 = rng.uniform(-4, 4, (n, 2))
+    p1 = p0 + rng.normal(0, 1, (n, 2)) * rng.choice([0.3, 1.0, 3.0, 10.0], (n, 1))
+    h0, h1 = rng.uniform(0, TWO_PI, n), rng.uniform(0, TWO_PI, n)
+    w0, w1 = rng.uniform(0, 0.3, n) * (rng.random(n) < 0.7), rng.uniform(0, 0.3, n)
+    r0, r1 = rng.uniform(0, 0.5, n) * (rng.random(n) < 0.5), rng.uniform(0, 0.5, n)
+    radius = 1.0
+    bound = _link_bound(radius, p0, h0, w0, r0, p1, h1, w1, r1)
+    # an actual leg with headings in the intervals and ends in the disks
+    a = h0 + rng.uniform(-1, 1, n) * w0
+    b = h1 + rng.uniform(-1, 1, n) * w1
+    ang0, ang1 = rng.uniform(0, TWO_PI, n), rng.uniform(0, TWO_PI, n)
+    q0 = np.column_stack([p0 + (r0 * rng.random(n))[:, None] * np.column_stack(
+        [np.cos(ang0), np.sin(ang0)]), a])
+    q1 = np.column_stack([p1 + (r1 * rng.random(n))[:, None] * np.column_stack(
+        [np.cos(ang1), np.sin(ang1)]), b])
+    length = shortest_length(q0, q1, radius)
+    assert np.all(length >= bound - 1e-9)
+    # and at the centres with zero widths: the bound is non-trivial beyond the distance
+    exact = _link_bound(radius, p0, h0, 0.0, 0.0, p1, h1, 0.0, 0.0)
+    d = np.hypot(*(p1 - p0).T)
+    assert np.all(shortest_length(np.column_stack([p0, h0]), np.column_stack([p1, h1]),
+                                  radius) >= exact - 1e-9)
+    assert np.mean(exact > d + 0.1) > 0.3

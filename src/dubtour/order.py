@@ -140,10 +140,38 @@ def _turn(h0, h1):
 
 def _link_bound(radius, p0, h0, w0, r0, p1, h1, w1, r1):
     """The bound of :func:`bound_graph` for legs from (p0, h0 +- w0, position within r0) to
-    (p1, h1 +- w1, within r1), broadcasting."""
-    dist = np.hypot(p1[..., 0] - p0[..., 0], p1[..., 1] - p0[..., 1]) - r0 - r1
-    rot = radius * (_turn(h0, h1) - w0 - w1)
-    return np.maximum(np.maximum(dist, rot), 0.0)
+    (p1, h1 +- w1, within r1), broadcasting.
+
+    With d the distance between the actual ends, phi the direction from one to the other, and
+    a (b) how far the start (end) heading is from phi (wrapped to [0, pi]): the heading is at
+    least a - s / r from phi at arc length s (curvature at most 1 / r), so
+    d = integral of cos(heading - phi) ds <= r sin a + (L - r a) once L >= r a, and
+    <= r sin a before. Hence L >= d + r (a - sin a) when d > r sin a; and with both ends,
+    L >= d + r (a - sin a) + r (b - sin b) when d > r min(sin a + b, sin b + a) (which rules
+    out L < r (a + b)). The lower ends of d, a and b over the intervals and disks go in
+    (every step holds for any a' <= a): d >= |p1 - p0| - r0 - r1; phi is within
+    asin((r0 + r1) / |p1 - p0|) of the centres' direction; a >= |h0 - phi| - w0 - that.
+    """
+    vx = p1[..., 0] - p0[..., 0]
+    vy = p1[..., 1] - p0[..., 1]
+    dc = np.hypot(vx, vy)
+    spread = r0 + r1
+    d = np.maximum(dc - spread, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dphi = np.where(dc > spread, np.arcsin(np.clip(spread / np.where(dc > 0, dc, 1.0),
+                                                       0.0, 1.0)), np.pi)
+    phi = np.arctan2(vy, vx)
+    a = np.clip(_turn(h0, phi) - w0 - dphi, 0.0, np.pi)
+    b = np.clip(_turn(phi, h1) - w1 - dphi, 0.0, np.pi)
+    r = radius
+    ea = r * (a - np.sin(a))
+    eb = r * (b - np.sin(b))
+    rot = r * (_turn(h0, h1) - w0 - w1)
+    one_a = np.where(d > r * np.sin(a), d + ea, 0.0)
+    one_b = np.where(d > r * np.sin(b), d + eb, 0.0)
+    both = np.where(d > r * np.minimum(np.sin(a) + b, np.sin(b) + a), d + ea + eb, 0.0)
+    out = np.maximum(np.maximum(d, rot), np.maximum(np.maximum(one_a, one_b), both))
+    return np.maximum(out, 0.0)
 
 
 @dataclass
@@ -197,9 +225,12 @@ def bound_graph(start, goal, targets: Sequence, radius: float, k: int = BOUND_IN
       2 |depart_i| sin(w / 2) of B_i(c) for a in I, the entry A_j(b) within
       2 approach_j sin(w' / 2) of A_j(c'), so |A_j(c') - B_i(c)| less both radii;
     - r times the heading change it must make (its curvature is at most 1 / r): at least
-      r (|c' - c| wrapped to [0, pi] - w - w').
+      r (|c' - c| wrapped to [0, pi] - w - w');
+    - the distance plus what turning onto the line between the ends costs:
+      d + r (a - sin a) + r (b - sin b), where a and b are how far the end headings are from
+      that line's direction (conditions and proof in :func:`_link_bound`).
 
-    The larger of the two, clipped at 0, is the link's bound, valid for every pair of
+    The largest, clipped at 0, is the link's bound, valid for every pair of
     headings in I x J; so any programme over the intervals (fixed order: a layered shortest
     path; free order: Held–Karp) is at or below the length of every tour with those targets,
     in that order or any, over all continuous headings and with any word set. The relaxation
