@@ -527,12 +527,13 @@ def improve(graph: Graph, order: list[int], deadline: float | None, max_moves: i
     n = len(order)
     if n < 3:
         return best, order
+    X = _extended(graph)
     for _ in range(max_moves):
         if deadline is not None and time.monotonic() > deadline:
             break
         found = None
         for size in (1, 2, 3):
-            trial = _best_relocation(graph, order, nodes, size)
+            trial = _best_relocation(graph, order, nodes, size, X)
             if trial is not None and (found is None or trial[0] < found[0]):
                 found = trial
         if found is None or found[0] >= -1e-12 * max(1.0, best):
@@ -548,56 +549,49 @@ def improve(graph: Graph, order: list[int], deadline: float | None, max_moves: i
     return best, order
 
 
-def _best_relocation(graph: Graph, order, nodes, size):
+def _extended(graph: Graph) -> np.ndarray:
+    """The link matrix with the depot as one more node (index N): its row is the start's
+    legs, its column the goal's (a closed tour has no depot: the extra row stays inf)."""
+    N = len(graph.target)
+    X = np.full((N + 1, N + 1), np.inf)
+    X[:N, :N] = graph.link
+    if graph.first is not None:
+        X[N, :N] = graph.first
+        X[:N, N] = graph.last
+        X[N, N] = 0.0
+    return X
+
+
+def _best_relocation(graph: Graph, order, nodes, size, X=None):
     """(gain, i, size, j): move order[i:i+size] to position j of the remaining order."""
+    if X is None:
+        X = _extended(graph)
     n = len(order)
+    D = len(graph.target)
     closed = graph.first is None
-    link = graph.link
+    nodes = np.asarray(nodes)
     best = None
     for i in range(n - size + 1):
         if closed and i == 0:
             continue  # the closed tour keeps target order[0] first (rotation)
         a = nodes[i]
         b = nodes[i + size - 1]
-        inner_prev = nodes[i - 1] if i > 0 else None
-        inner_next = nodes[i + size] if i + size < n else None
-        if closed and inner_next is None:
-            inner_next = nodes[0]
-        # removal gain: prev -> a ... b -> next becomes prev -> next (best heading of none:
-        # neighbours keep theirs)
-        c_in = graph.first[a] if inner_prev is None else link[inner_prev, a]
-        c_out = (graph.last[b] if inner_next is None else link[b, inner_next])
-        if inner_prev is None:
-            c_join = graph.first[inner_next] if inner_next is not None else 0.0
-        elif inner_next is None:
-            c_join = graph.last[inner_prev]
-        else:
-            c_join = link[inner_prev, inner_next]
-        removed = c_join - c_in - c_out
+        p_i = nodes[i - 1] if i > 0 else D
+        q_i = nodes[i + size] if i + size < n else (nodes[0] if closed else D)
+        # removal: prev -> a ... b -> next becomes prev -> next, neighbours keep headings
+        removed = X[p_i, q_i] - X[p_i, a] - X[b, q_i]
         if not np.isfinite(removed):
             continue
-        rest_nodes = np.concatenate([nodes[:i], nodes[i + size:]])
-        m = len(rest_nodes)
-        # insertion between rest[j-1] and rest[j], j = 0..m (0: after the start)
-        heads_a = graph.nodes[int(graph.target[a])] if size == 1 else np.array([a])
-        prev_c = np.empty((m + 1, len(heads_a)))
-        next_c = np.empty((m + 1, len(heads_a)))
-        old = np.empty(m + 1)
-        for j in range(m + 1):
-            p = rest_nodes[j - 1] if j > 0 else (rest_nodes[-1] if closed else None)
-            q = rest_nodes[j] if j < m else (rest_nodes[0] if closed else None)
-            prev_c[j] = graph.first[heads_a] if p is None else link[p, heads_a]
-            if size == 1:
-                next_c[j] = graph.last[heads_a] if q is None else link[heads_a, q]
-            else:
-                next_c[j] = graph.last[b] if q is None else link[b, q]
-            if p is None:
-                old[j] = graph.first[q] if q is not None else 0.0
-            elif q is None:
-                old[j] = graph.last[p]
-            else:
-                old[j] = link[p, q]
-        add = np.min(prev_c + next_c, axis=1) - old
+        rest = np.concatenate([nodes[:i], nodes[i + size:]])
+        # insertion between P[j] and Q[j], j = 0..m (0: after the start)
+        P = np.concatenate([[rest[-1] if closed else D], rest])
+        Q = np.concatenate([rest, [rest[0] if closed else D]])
+        if size == 1:
+            heads = graph.nodes[int(graph.target[a])]
+            cost = X[np.ix_(P, heads)] + X[np.ix_(heads, Q)].T
+            add = np.min(cost, axis=1) - X[P, Q]
+        else:
+            add = X[P, a] + X[b, Q] - X[P, Q]
         if closed:
             add[0] = np.inf  # equivalent to j = m in a cycle
         add[i] = np.inf  # back where it was
@@ -788,7 +782,7 @@ def _closed_chain(flown, radius, words, alpha, chain_options):
     n = len(flown)
     alpha = np.asarray(alpha, dtype=float).copy()
     best = None
-    anchors = [0] if n == 1 else [0, n // 2, 0]
+    anchors = [0] if n == 1 else [0, n // 2]
     for anchor in anchors:
         rot = [(anchor + j) % n for j in range(n)]
         a = alpha[anchor]
