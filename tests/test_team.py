@@ -6,7 +6,7 @@ import itertools
 
 import numpy as np
 import pytest
-from test_order import recompute, reference
+from test_order import random_targets, recompute, reference
 
 from dubtour import InvalidParameterError, Target, Vehicle, shortest_length, solve_team
 
@@ -136,3 +136,41 @@ def test_bad_input_names_the_field():
         solve_team([Vehicle((0, 0, 0), radius=1.0, speed=-1.0)], t)
     with pytest.raises(InvalidParameterError, match="vehicles"):
         solve_team([], t)
+
+
+@pytest.mark.parametrize("objective", ["total", "makespan"])
+def test_tactical_targets_in_a_team(objective):
+    # windows, fixed headings and segments, three vehicles with different radii and goals
+    rng = np.random.default_rng(21)
+    targets = random_targets(rng, 5)
+    vehicles = [Vehicle((-3.0, -3.0, 0.5), radius=1.0, name="a"),
+                Vehicle((3.0, 3.0, 4.0), (3.0, -3.0, 1.0), radius=0.7, speed=1.2, name="b"),
+                Vehicle((0.0, 4.0, 3.0), radius=1.3, endurance=25.0, name="c")]
+    res = solve_team(vehicles, targets, objective=objective)
+    check(res, vehicles, targets)
+    for route in res.routes:
+        for t, a in zip(route.targets, route.headings, strict=True):
+            if t.heading is not None:
+                assert np.isclose(np.cos(a - t.heading), 1.0)
+            if t.window is not None:
+                lo, hi = t.window
+                assert (a - lo) % (2 * np.pi) <= (hi - lo) % (2 * np.pi) + 1e-9
+        if route.order:
+            assert route.lower_bound is not None and route.lower_bound <= route.length
+    got = res.length if objective == "total" else res.makespan
+    assert got <= brute_force(vehicles, targets, objective) * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("seed", [300, 301, 302])
+@pytest.mark.parametrize("objective", ["total", "makespan"])
+def test_random_teams_at_or_below_brute_force(seed, objective):
+    rng = np.random.default_rng(seed)
+    targets = random_targets(rng, 5)
+    vehicles = [Vehicle(tuple(rng.uniform(-3, 3, 2)) + (1.0,), radius=1.0),
+                Vehicle(tuple(rng.uniform(-3, 3, 2)) + (2.0,), radius=0.6, speed=1.5)]
+    res = solve_team(vehicles, targets, objective=objective, seed=seed)
+    check(res, vehicles, targets)
+    got = res.length if objective == "total" else res.makespan
+    assert got <= brute_force(vehicles, targets, objective) * (1 + 1e-9)
+    again = solve_team(vehicles, targets, objective=objective, seed=seed)
+    assert again.length == res.length and again.assignment == res.assignment

@@ -163,7 +163,8 @@ def _floor(q0, q1, t: Target) -> float:
 
 def solve_team(vehicles: Sequence[Vehicle], targets: Sequence[Target], *,
                objective: str = "total", seed: int = 0, time_limit: float | None = None,
-               words="all", headings: int | None = None) -> TeamResult:
+               words="all", headings: int | None = None, kicks: int | None = None
+               ) -> TeamResult:
     """Split ``targets`` between ``vehicles`` and plan every vehicle's mission.
 
     Every target is visited once, by exactly one vehicle; a vehicle may get none (it then flies
@@ -209,6 +210,8 @@ def solve_team(vehicles: Sequence[Vehicle], targets: Sequence[Target], *,
 
     _construct(routes, targets, key)
     _local_search(routes, key, seed, deadline)
+    _perturbed_search(routes, key, seed, deadline, kicks if kicks is not None else
+                      (20 if n <= 30 else 5))
     lengths = np.array([rt.length for rt in routes])
     over = lengths - endurance
     if np.any(over > 1e-9 * np.maximum(1.0, endurance)):
@@ -293,13 +296,19 @@ def _construct(routes: list[_Route], targets, key):
 
 
 def _local_search(routes: list[_Route], key, seed, deadline):
-    """Move single targets between routes, improve each route's order, while either helps."""
-    for _ in range(1000):
+    """Move single targets between routes, swap pairs, reorder the routes that changed, while
+    any of it helps."""
+    dirty = set(range(len(routes)))
+    for _ in range(10_000):
         if deadline is not None and time.monotonic() > deadline:
             return
-        moved = _relocate_between(routes, key)
+        changed = _relocate_between(routes, key) or _swap_between(routes, key)
+        if changed:
+            dirty.update(changed)
+            continue
         improved = False
-        for rt in routes:
+        for v in sorted(dirty):
+            rt = routes[v]
             if len(rt.order) < 2:
                 continue
             length, order = _reorder(rt, seed, deadline)
@@ -307,8 +316,84 @@ def _local_search(routes: list[_Route], key, seed, deadline):
                 rt.order = order
                 rt.length, rt.nodes = rt.price(order)
                 improved = True
-        if not moved and not improved:
+        dirty = set()
+        if not improved:
             return
+
+
+def _snapshot(routes: list[_Route]):
+    return [(list(rt.order), rt.nodes.copy(), rt.length) for rt in routes]
+
+
+def _restore(routes: list[_Route], snap) -> None:
+    for rt, (order, nodes, length) in zip(routes, snap, strict=True):
+        rt.order, rt.nodes, rt.length = list(order), nodes.copy(), length
+
+
+def _perturbed_search(routes: list[_Route], key, seed: int, deadline, kicks: int) -> None:
+    """Iterated local search: move a few random targets to random vehicles (cheapest place
+    there), search again, keep the best; ``kicks`` times, seeded, so deterministic."""
+    rng = np.random.default_rng(seed)
+    best = _snapshot(routes)
+    best_key = key([rt.length for rt in routes])
+    n = sum(len(rt.order) for rt in routes)
+    m = len(routes)
+    if n == 0 or m < 2:
+        return
+    for _ in range(kicks):
+        if deadline is not None and time.monotonic() > deadline:
+            break
+        _restore(routes, best)
+        for t in rng.choice(n, size=min(3, n), replace=False):
+            t = int(t)
+            a = next(v for v, rt in enumerate(routes) if t in rt.order)
+            b = int(rng.choice([v for v in range(m) if v != a]))
+            ra, rb = routes[a], routes[b]
+            ra.order = [u for u in ra.order if u != t]
+            ra.length, ra.nodes = ra.price(ra.order)
+            _, j = _insertion(rb, t)
+            rb.order = rb.order[:j] + [t] + rb.order[j:]
+            rb.length, rb.nodes = rb.price(rb.order)
+        _local_search(routes, key, seed, deadline)
+        k = key([rt.length for rt in routes])
+        if k < best_key:
+            best, best_key = _snapshot(routes), k
+    _restore(routes, best)
+
+
+def _swap_between(routes: list[_Route], key) -> set[int]:
+    """Apply the best exchange of two targets between two routes; the routes changed."""
+    lengths = [rt.length for rt in routes]
+    current = key(lengths)
+    best = None
+    for a, ra in enumerate(routes):
+        for i, t in enumerate(ra.order):
+            without_t = _Route(ra.graph, ra.empty, ra.order[:i] + ra.order[i + 1:],
+                               np.zeros(0, dtype=int), 0.0)
+            without_t.length, without_t.nodes = without_t.price(without_t.order)
+            for b in range(a + 1, len(routes)):
+                rb = routes[b]
+                for k, u in enumerate(rb.order):
+                    without_u = _Route(rb.graph, rb.empty, rb.order[:k] + rb.order[k + 1:],
+                                       np.zeros(0, dtype=int), 0.0)
+                    without_u.length, without_u.nodes = without_u.price(without_u.order)
+                    add_u, ju = _insertion(without_t, u)
+                    add_t, jt = _insertion(without_u, t)
+                    trial = list(lengths)
+                    trial[a] = without_t.length + add_u + float(ra.graph.segment[u])
+                    trial[b] = without_u.length + add_t + float(rb.graph.segment[t])
+                    kk = key(trial)
+                    if kk < current and (best is None or kk < best[0]):
+                        best = (kk, a, b, without_t.order, u, ju, without_u.order, t, jt)
+    if best is None:
+        return set()
+    _, a, b, rest_a, u, ju, rest_b, t, jt = best
+    ra, rb = routes[a], routes[b]
+    ra.order = rest_a[:ju] + [u] + rest_a[ju:]
+    ra.length, ra.nodes = ra.price(ra.order)
+    rb.order = rest_b[:jt] + [t] + rest_b[jt:]
+    rb.length, rb.nodes = rb.price(rb.order)
+    return {a, b}
 
 
 def _reorder(rt: _Route, seed: int, deadline) -> tuple[float, list[int]]:
@@ -336,8 +421,8 @@ def _reorder(rt: _Route, seed: int, deadline) -> tuple[float, list[int]]:
     return length, order
 
 
-def _relocate_between(routes: list[_Route], key) -> bool:
-    """Apply the best single-target move from one route to another; True if one was made."""
+def _relocate_between(routes: list[_Route], key) -> set[int]:
+    """Apply the best single-target move from one route to another; the routes changed."""
     lengths = [rt.length for rt in routes]
     current = key(lengths)
     best = None
@@ -356,14 +441,14 @@ def _relocate_between(routes: list[_Route], key) -> bool:
                 if k < current and (best is None or k < best[0]):
                     best = (k, a, b, t, rest, j)
     if best is None:
-        return False
+        return set()
     _, a, b, t, rest, j = best
     ra, rb = routes[a], routes[b]
     ra.order = rest
     ra.length, ra.nodes = ra.price(rest)
     rb.order = rb.order[:j] + [t] + rb.order[j:]
     rb.length, rb.nodes = rb.price(rb.order)
-    return True
+    return {a, b}
 
 
 def _removal(rt: _Route, i: int) -> float:
