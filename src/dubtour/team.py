@@ -211,7 +211,13 @@ def solve_team(vehicles: Sequence[Vehicle], targets: Sequence[Target], *,
     _construct(routes, targets, key)
     _local_search(routes, key, seed, deadline)
     _perturbed_search(routes, key, seed, deadline, kicks if kicks is not None else
-                      (20 if n <= 30 else 5))
+                      (20 if n <= 12 else 5))
+    for rt in routes:  # LKH-3 on every long route, once
+        if len(rt.order) > EXACT_TARGETS:
+            length, order = _reorder(rt, seed, deadline, full=True)
+            if length < rt.length - 1e-12 * max(1.0, rt.length):
+                rt.order = order
+                rt.length, rt.nodes = rt.price(order)
     lengths = np.array([rt.length for rt in routes])
     over = lengths - endurance
     if np.any(over > 1e-9 * np.maximum(1.0, endurance)):
@@ -396,11 +402,14 @@ def _swap_between(routes: list[_Route], key) -> set[int]:
     return {a, b}
 
 
-def _reorder(rt: _Route, seed: int, deadline) -> tuple[float, list[int]]:
+def _reorder(rt: _Route, seed: int, deadline, full: bool = False
+             ) -> tuple[float, list[int]]:
     """A better order of the route's own targets over the samples: Held–Karp up to
-    EXACT_TARGETS targets; beyond, LKH-3 then relocation moves, or moves on the current order
-    when that is shorter."""
+    EXACT_TARGETS targets; beyond, relocation moves on the current order, after LKH-3 when
+    ``full`` (LKH's answer taken only when shorter)."""
     g = rt.graph
+    if len(rt.order) > EXACT_TARGETS and not full:
+        return improve(g, list(rt.order), deadline)
     sel = np.concatenate([g.nodes[t] for t in rt.order])
     sizes = [len(g.nodes[t]) for t in rt.order]
     edges = np.concatenate([[0], np.cumsum(sizes)])
