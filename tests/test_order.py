@@ -203,6 +203,10 @@ def test_bad_input_names_the_field():
         solve_mission((0, 0, 0), None, t, 1.0, order="best")
     with pytest.raises(InvalidParameterError, match="start"):
         solve_mission(None, (0, 0, 0), t, 1.0)
+    with pytest.raises(InvalidParameterError, match="seed"):
+        solve_mission((0, 0, 0), None, t, 1.0, order="optimize", seed=-1)
+    with pytest.raises(InvalidParameterError, match="time_limit"):
+        solve_mission((0, 0, 0), None, t, 1.0, order="optimize", time_limit=0)
     with pytest.raises(InvalidParameterError, match=r"targets\[2\].*targets\[0\]"):
         solve_mission((0, 0, 0), None, t + [Target(1, 1)], 1.0, order="optimize")
 

@@ -373,15 +373,15 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
         if not isinstance(t, Target):
             raise InvalidParameterError(f"targets[{i}]: expected a dubtour.Target, got {t!r}")
         t.check(f"targets[{i}]")
-    if samples is None:
-        samples = 360 if len(targets) <= 150 else 72
-    if not isinstance(samples, int | np.integer) or samples < 4:
-        raise InvalidParameterError(f"samples: expected an integer >= 4, got {samples!r}")
     if order == "optimize" or q0 is None:
         return solve_ordered(q0, q1, targets, r, order=order, seed=seed, time_limit=time_limit,
                              words=words, chain_options=dict(
                                  samples=samples, refine=refine, sweeps=sweeps, grid=grid,
                                  rounds=rounds))
+    if samples is None:
+        samples = 360 if len(targets) <= 150 else 72
+    if not isinstance(samples, int | np.integer) or samples < 4:
+        raise InvalidParameterError(f"samples: expected an integer >= 4, got {samples!r}")
     chain = _Chain(q0, q1, np.array([[t.x, t.y] for t in targets], dtype=float),
                    np.array([t.approach for t in targets], dtype=float),
                    np.array([t.depart for t in targets], dtype=float), r, parse_words(words))

@@ -483,7 +483,7 @@ def _lkh_order(graph: Graph, seed: int, runs: int, time_limit: float | None) -> 
     W = np.minimum(W, inf)
     np.fill_diagonal(W, 0)
     params = f"RUNS = {runs}\nPROBLEM_FILE = :stdin:\nSEED = {int(seed) + 1}\n"
-    if dim > 500:
+    if dim > 500 or time_limit is not None:
         # LKH's defaults (an ascent of dimension/2 periods, dimension trials) cost 8.6 s at
         # 50 targets x 16 headings; a short ascent and 4 trials a target, 1.6 s, 0.8 % longer
         # on that instance (measured while tuning, one run)
@@ -662,6 +662,18 @@ def check_reachable(graph: Graph, targets: Sequence, words) -> None:
                     f"{how} (from the start, the goal or any other target)")
 
 
+def check_search(seed, time_limit) -> None:
+    """``seed`` an integer >= 0, ``time_limit`` None or a positive number of seconds."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InvalidParameterError(f"seed: expected an integer >= 0, got {seed!r}")
+    if time_limit is not None:
+        ok = isinstance(time_limit, int | float | np.integer | np.floating) and not isinstance(
+            time_limit, bool) and np.isfinite(time_limit) and time_limit > 0
+        if not ok:
+            raise InvalidParameterError(f"time_limit: expected a positive number of seconds "
+                                        f"or None, got {time_limit!r}")
+
+
 def check_targets(targets: Sequence) -> None:
     """Refuse two targets that are the same (same point, segment and heading freedom)."""
     seen: dict[tuple, int] = {}
@@ -686,6 +698,7 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
     """
     targets = list(targets)
     words = parse_words(words)
+    check_search(seed, time_limit)
     if time_limit is not None and chain_options.get("samples") is None:
         # the chain's default programme (360 headings) costs ~9 s at 100 targets on the
         # Numba core, 72 headings ~2 s for a length 1e-4 longer (one instance, one run)

@@ -39,6 +39,7 @@ from .order import (
     Graph,
     _lkh_order,
     build_graph,
+    check_search,
     check_targets,
     exact_order,
     fixed_order_bound,
@@ -180,6 +181,7 @@ def solve_team(vehicles: Sequence[Vehicle], targets: Sequence[Target], *,
     [0, 1, 1]
     """
     vehicles, targets, ends = _checked(vehicles, targets, objective)
+    check_search(seed, time_limit)
     words = parse_words(words)
     deadline = None if time_limit is None else time.monotonic() + float(time_limit)
     n = len(targets)
