@@ -1,6 +1,13 @@
-"""Which routing solver orders the targets: LKH-3 (elkai), PyVRP, OR-Tools, on Dubins GTSPs.
+"""Which routing solver orders the targets: LKH-3 (elkai), PyVRP, OR-Tools, on Dubins GTSPs;
+and, with --end-to-end, what solve_mission(order="optimize") gives.
 
     python benchmarks/bench_order.py [--sizes 10,20,50] [--headings 8] [--budget 1.0] [--seed 0]
+    python benchmarks/bench_order.py --end-to-end [--sizes 10,20] [--spacings 1,2,4]
+
+End to end: targets uniform in a square of side s r sqrt(n) for each spacing s, start = goal =
+origin; time and length of solve_mission(order="optimize"), its certified gap where it has
+one, and how much shorter it is than the best straight-line order (LKH-3 on the Euclidean
+distances) flown with optimal headings (solve_mission on that order).
 
 Each instance: ``n`` targets uniform in a square of side 2 r sqrt(n) (about 2 r apart, where the
 Dubins order differs most from the straight-line one), free headings, start = goal = origin
@@ -112,6 +119,41 @@ def run_ortools(graph, budget, seed):
 SOLVERS = {"lkh": run_lkh, "pyvrp": run_pyvrp, "ortools": run_ortools}
 
 
+def straight_line_order(start, targets):
+    """The shortest Euclidean tour from the start through the targets (LKH-3, depot 0)."""
+    import elkai
+
+    pts = np.array([start[:2]] + [[t.x, t.y] for t in targets])
+    d = np.hypot(*(pts[:, None] - pts[None]).transpose(2, 0, 1))
+    tour = elkai.DistanceMatrix(np.rint(d * 1000).astype(int).tolist()).solve_tsp(runs=3)
+    tour = tour[:-1]
+    at = tour.index(0)
+    tour = tour[at:] + tour[:at]
+    return [i - 1 for i in tour[1:]]
+
+
+def end_to_end(sizes, spacings, seed):
+    from dubtour import solve_mission
+
+    print(f"{'n':>4} {'spacing':>7} {'time s':>7} {'length':>10} {'gap':>7} "
+          f"{'straight':>10} {'gain':>7}")
+    for n in sizes:
+        for spacing in spacings:
+            rng = np.random.default_rng(seed)
+            side = spacing * np.sqrt(n)
+            targets = [Target(*rng.uniform(-side / 2, side / 2, 2)) for _ in range(n)]
+            start = (0.0, 0.0, 0.0)
+            t0 = time.perf_counter()
+            res = solve_mission(start, None, targets, 1.0, order="optimize", seed=seed)
+            dt = time.perf_counter() - t0
+            order = straight_line_order(start, targets)
+            flat = solve_mission(start, None, [targets[i] for i in order], 1.0)
+            gap = "-" if res.gap is None else f"{100 * res.gap:.1f}%"
+            gain = 100 * (1 - res.length / flat.length)
+            print(f"{n:>4} {spacing:>7g} {dt:>7.2f} {res.length:>10.4f} {gap:>7} "
+                  f"{flat.length:>10.4f} {gain:>6.2f}%")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="10,20,50")
@@ -119,7 +161,14 @@ def main() -> None:
     ap.add_argument("--budget", type=float, default=1.0)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--solvers", default=",".join(SOLVERS))
+    ap.add_argument("--end-to-end", action="store_true")
+    ap.add_argument("--spacings", default="1,2,4")
     args = ap.parse_args()
+    if args.end_to_end:
+        print(f"load average {os.getloadavg()[0]:.2f}")
+        end_to_end([int(v) for v in args.sizes.split(",")],
+                   [float(v) for v in args.spacings.split(",")], args.seed)
+        return
     print(f"load average {os.getloadavg()[0]:.2f}; headings {args.headings}; "
           f"budget {args.budget} s")
     print(f"{'n':>4} {'solver':>8} {'time s':>7} {'length':>10} {'vs best':>8}")
