@@ -216,3 +216,42 @@ def test_unreachable_target_is_named():
     targets = [Target(1.0, 0.5), Target(30.0, 0.0, window=(0.0, 1.0)), Target(0.5, -1.0)]
     with pytest.raises(InvalidParameterError, match=r"targets\[1\].*window"):
         solve_mission((0, 0, 0), None, targets, 1.0, words="ccc", order="optimize")
+
+
+def wide_random_case(seed):
+    rng = np.random.default_rng(1000 + seed)
+    n = int(rng.integers(2, 7))
+    out = []
+    for _ in range(n):
+        x, y = rng.uniform(-2.5, 2.5, 2) * rng.choice([0.5, 1.0, 2.0])
+        la = float(rng.uniform(0, 1.0)) * (rng.random() < 0.6)
+        lb = float(rng.uniform(-la, 1.0)) * (rng.random() < 0.6)  # look-ahead: lb < 0
+        kind = rng.integers(0, 4)
+        if kind == 1:
+            lo = float(rng.uniform(-np.pi, np.pi))
+            out.append(Target(x, y, approach=la, depart=lb,
+                              window=(lo, lo + float(rng.uniform(0.2, 4.0)))))
+        elif kind == 2:
+            out.append(Target(x, y, approach=la, depart=lb,
+                              heading=float(rng.uniform(-np.pi, np.pi))))
+        else:
+            out.append(Target(x, y, approach=la, depart=lb))
+    shape = rng.integers(0, 3)
+    start = None if shape == 2 else tuple(rng.uniform(-3, 3, 2)) + (float(rng.uniform(0, 6)),)
+    goal = None if shape != 0 else tuple(rng.uniform(-3, 3, 2)) + (float(rng.uniform(0, 6)),)
+    radius = float(rng.choice([0.5, 1.0, 1.5]))
+    return out, start, goal, radius
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_wide_random_instances(seed):
+    """Two to six targets, look-ahead segments, windows, fixed headings, three radii, open,
+    back-to-start and closed: at or below the reference, recomputed, bounded below."""
+    targets, start, goal, radius = wide_random_case(seed)
+    res = solve_mission(start, goal, targets, radius, order="optimize", seed=seed)
+    assert sorted(res.order) == list(range(len(targets)))
+    back = goal if start is None or goal is not None else start
+    ref = reference(start, back, targets, radius)
+    assert res.length <= ref + 1e-9 * ref
+    assert res.length == pytest.approx(recompute(res, start, goal), rel=1e-9, abs=1e-9)
+    assert res.lower_bound is not None and res.lower_bound <= res.length
