@@ -255,3 +255,16 @@ def test_wide_random_instances(seed):
     assert res.length <= ref + 1e-9 * ref
     assert res.length == pytest.approx(recompute(res, start, goal), rel=1e-9, abs=1e-9)
     assert res.lower_bound is not None and res.lower_bound <= res.length
+
+
+@pytest.mark.parametrize("seed,n,closed", [(0, 9, False), (1, 10, True), (2, 11, False)])
+def test_lkh_path_near_the_exact_sampled_optimum(seed, n, closed):
+    # beyond the exhaustive size the order comes from LKH-3: within 0.5 % of the exact optimum
+    # over orders x 32 headings (the target; on these it is below it)
+    rng = np.random.default_rng(500 + seed)
+    targets = random_targets(rng, n)
+    start = None if closed else (0.0, 0.0, 0.0)
+    res = solve_mission(start, None, targets, 1.0, order="optimize", seed=seed)
+    assert sorted(res.order) == list(range(n))
+    assert res.length <= 1.005 * reference(start, start, targets, 1.0)
+    assert res.lower_bound is None

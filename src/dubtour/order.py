@@ -606,9 +606,11 @@ def _best_relocation(graph: Graph, order, nodes, size, X=None):
 
 
 def default_headings(n: int) -> int:
-    """Sampled headings per free target for ``n`` targets: 32 up to EXACT_TARGETS, 16 up to
-    50, 8 beyond (the LKH-3 graph has n x headings nodes)."""
-    return 32 if n <= EXACT_TARGETS else (16 if n <= 50 else 8)
+    """Sampled headings per free target for ``n`` targets: 32 up to 12, 16 up to 50, 8 beyond
+    (the LKH-3 graph has n x headings nodes). At 10 targets, 16 headings led LKH-3 to an order
+    3.7 % above the exact optimum over 32 (one closed instance of four tried); with 32 it
+    found that optimum."""
+    return 32 if n <= 12 else (16 if n <= 50 else 8)
 
 
 def choose_order(start, goal, targets: Sequence, radius: float, words, *, seed: int = 0,

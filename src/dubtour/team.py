@@ -41,6 +41,7 @@ from .order import (
     build_graph,
     check_search,
     check_targets,
+    default_headings,
     exact_order,
     fixed_order_bound,
     improve,
@@ -185,7 +186,7 @@ def solve_team(vehicles: Sequence[Vehicle], targets: Sequence[Target], *,
     words = parse_words(words)
     deadline = None if time_limit is None else time.monotonic() + float(time_limit)
     n = len(targets)
-    k = headings or (32 if n <= EXACT_TARGETS else (16 if n <= 50 else 8))
+    k = headings or default_headings(n)
     endurance = np.array([np.inf if v.endurance is None else float(v.endurance)
                           for v in vehicles])
     speed = np.array([float(v.speed or 1.0) for v in vehicles])
