@@ -18,6 +18,12 @@ The method, in the order it runs:
 4. **Continuous headings.** The fixed-order chain solver (``solve_mission(..., order="given")``)
    on the order found. The sampled tour is kept if it is shorter still, so the answer is never
    above the best tour over the sampled headings that step 3 found.
+5. **Rounds.** The chain's headings join the samples (so the current tour is a tour of the new
+   graph), relocation moves run again there, and the chain solves any shorter order found; up
+   to 3 rounds while they help.
+6. **Lower bound.** :func:`bound_graph`: heading intervals and link floors that no flyable
+   leg beats; over all orders (Held–Karp) up to :data:`EXACT_TARGETS` targets, else None;
+   every fixed order always (:func:`fixed_order_bound`).
 
 Deterministic for a given ``seed`` when ``time_limit`` is None (LKH-3 runs with that seed and a
 fixed number of trials). ``time_limit`` (seconds) bounds the order search: LKH-3 gets 60 % of
