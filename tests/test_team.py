@@ -112,6 +112,9 @@ def test_more_vehicles_than_targets_is_fine():
     check(res, vehicles, targets)
     empty = [r for r in res.routes if not r.order]
     assert empty and all(len(r.legs) == 1 for r in empty)
+    import json
+
+    json.dumps(res.to_dict(), allow_nan=False)
 
 
 def test_endurance_errors_name_the_vehicle_and_shortfall():
@@ -174,3 +177,14 @@ def test_random_teams_at_or_below_brute_force(seed, objective):
     assert got <= brute_force(vehicles, targets, objective) * (1 + 1e-9)
     again = solve_team(vehicles, targets, objective=objective, seed=seed)
     assert again.length == res.length and again.assignment == res.assignment
+
+
+def test_to_dict_is_json():
+    import json
+
+    vehicles, targets = ring_case()
+    res = solve_team(vehicles, targets, objective="makespan")
+    doc = json.loads(json.dumps(res.to_dict(), allow_nan=False))
+    assert doc["makespan"] == pytest.approx(res.makespan)
+    assert [v["name"] for v in doc["vehicles"]] == ["a", "b"]
+    assert sorted(i for v in doc["vehicles"] for i in v["mission"]["order"]) == list(range(8))

@@ -95,6 +95,19 @@ class TeamResult:
         return [r.length / (v.speed or 1.0) for r, v in zip(self.routes, self.vehicles,
                                                              strict=True)]
 
+    def to_dict(self) -> dict:
+        """A JSON-ready summary: the totals, and each vehicle with its mission."""
+        return {
+            "objective": self.objective,
+            "length": self.length,
+            "makespan": self.makespan,
+            "assignment": self.assignment,
+            "vehicles": [
+                {"name": v.name, "radius": v.radius, "speed": v.speed,
+                 "endurance": v.endurance, "time": t, "mission": r.to_dict(speed=v.speed)}
+                for v, r, t in zip(self.vehicles, self.routes, self.times, strict=True)],
+        }
+
     @property
     def assignment(self) -> list[int]:
         """For each target as given, the index of the vehicle that visits it."""
