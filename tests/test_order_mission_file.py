@@ -91,3 +91,120 @@ def test_bad_order_settings_are_named(tmp_path, line, key):
         MISSION.replace("seed = 2", line)
     with pytest.raises(MissionFileError, match=key):
         load_mission(write(tmp_path, text))
+
+
+TEAM = """\
+[[vehicle]]
+name = "alpha"
+radius = "100 m"
+speed = "20 m/s"
+start = { x = "0 m", y = "0 m", heading = "0 deg" }
+
+[[vehicle]]
+name = "bravo"
+radius = "80 m"
+speed = "25 m/s"
+endurance = "6 km"
+start = { x = "2000 m", y = "0 m", heading = "180 deg" }
+goal = { x = "2000 m", y = "500 m", heading = "0 deg" }
+
+[[targets]]
+name = "west"
+x = "300 m"
+y = "200 m"
+
+[[targets]]
+name = "west2"
+x = "500 m"
+y = "-300 m"
+
+[[targets]]
+name = "east"
+x = "1700 m"
+y = "200 m"
+approach = "50 m"
+
+[[targets]]
+name = "east2"
+x = "1800 m"
+y = "-250 m"
+
+[planner]
+objective = "makespan"
+seed = 1
+"""
+
+
+def test_team_file_loads_and_solves(tmp_path):
+    from dubtour.mission_file import TeamSpec
+
+    spec = load_mission(write(tmp_path, TEAM))
+    assert isinstance(spec, TeamSpec)
+    assert [v.name for v in spec.vehicles] == ["alpha", "bravo"]
+    assert spec.vehicles[0].goal is None and spec.vehicles[1].endurance == 6000.0
+    assert spec.objective == "makespan" and spec.seed == 1
+    team = spec.solve()
+    assert sorted(i for r in team.routes for i in r.order) == [0, 1, 2, 3]
+    assert team.routes[1].length <= 6000.0
+    sub = spec.mission_for(1, team.routes[1])
+    assert sub.name == "mission-bravo" and sub.goal == spec.vehicles[1].goal
+
+
+def test_plan_writes_one_set_of_files_per_vehicle(tmp_path):
+    path = write(tmp_path, TEAM)
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, ["plan", str(path), "--out", str(out), "--format",
+                                       "json,csv"])
+    assert result.exit_code == 0, result.output
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["mission-alpha.csv", "mission-alpha.json", "mission-bravo.csv",
+                     "mission-bravo.json", "mission.json"]
+    team = json.loads((out / "mission.json").read_text())
+    assert len(team["assignment"]) == 4 and set(team["assignment"]) <= {0, 1}
+    assert [v["name"] for v in team["vehicles"]] == ["alpha", "bravo"]
+    seen = []
+    for name in ("alpha", "bravo"):
+        doc = json.loads((out / f"mission-{name}.json").read_text())
+        seen += doc["order"]
+        assert [row["name"] for row in doc["per_target"]] == [
+            ["west", "west2", "east", "east2"][i] for i in doc["order"]]
+    assert sorted(seen) == [0, 1, 2, 3]
+    assert "makespan" in result.output
+
+
+@pytest.mark.parametrize("edit,key", [
+    ('name = "bravo"', "vehicle[1].name"),
+    ('radius = "80 m"', "vehicle[1].radius"),
+    ('start = { x = "2000 m", y = "0 m", heading = "180 deg" }', "vehicle[1].start"),
+    ('endurance = "6 km"', "vehicle[1].endurance"),
+    ('objective = "makespan"', "planner.objective"),
+])
+def test_bad_team_files_are_named(tmp_path, edit, key):
+    bad = {'name = "bravo"': 'name = "alpha"', 'radius = "80 m"': 'radius = "-80 m"',
+           'start = { x = "2000 m", y = "0 m", heading = "180 deg" }': "",
+           'endurance = "6 km"': "endurance = 6000",
+           'objective = "makespan"': 'objective = "fastest"'}[edit]
+    with pytest.raises(MissionFileError, match=key.replace("[", r"\[").replace("]", r"\]")):
+        load_mission(write(tmp_path, TEAM.replace(edit, bad)))
+
+
+def test_team_file_refuses_a_shared_start(tmp_path):
+    text = TEAM + '\n[start]\nx = "0 m"\ny = "0 m"\nheading = "0 deg"\n'
+    with pytest.raises(MissionFileError, match="start"):
+        load_mission(write(tmp_path, text))
+
+
+def test_geographic_team_writes_every_format(tmp_path):
+    text = TEAM.replace('speed = "20 m/s"', 'speed = "20 m/s"\naltitude = "100 m"').replace(
+        'speed = "25 m/s"', 'speed = "25 m/s"\naltitude = "120 m"')
+    text = '[origin]\nlat = 47.37\nlon = 8.54\n\n' + text
+    path = write(tmp_path, text)
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, ["plan", str(path), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    names = {p.name for p in out.iterdir()}
+    for vehicle in ("alpha", "bravo"):
+        for suffix in (".plan", ".waypoints", ".kml", ".geojson", ".csv", ".json"):
+            assert f"mission-{vehicle}{suffix}" in names
+    plan = json.loads((out / "mission-bravo.plan").read_text())
+    assert plan["mission"]["items"]

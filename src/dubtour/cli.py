@@ -371,7 +371,7 @@ def plan(mission, out, formats, spacing, plot, as_json):
     Example: dubtour plan examples/geographic.toml --out flight --plot flight/mission.png
     """
     from .export import render
-    from .mission_file import OUTPUT_SUFFIXES, load_mission, summary_rows
+    from .mission_file import OUTPUT_SUFFIXES, TeamSpec, load_mission, summary_rows
     from .units import parse_length
 
     if plot and os.path.dirname(os.path.abspath(plot)) == os.path.abspath(out):
@@ -396,42 +396,65 @@ def plan(mission, out, formats, spacing, plot, as_json):
         if reasons:
             raise click.UsageError("; ".join(reasons))
         chosen = formats
-    result = spec.solve()
-    rows = summary_rows(spec, result)
-    paths = {f: os.path.join(out, spec.name + OUTPUT_SUFFIXES[f]) for f in chosen}
-    track = spec.track(result, step) if any(f != "json" for f in chosen) else None
-    doc = result.to_dict(speed=spec.vehicle.speed)
-    doc["courses_deg"] = [row["course_deg"] for row in rows]
-    doc["per_target"] = rows
-    doc["mission"] = spec.to_dict()
-    doc["outputs"] = {f: os.path.basename(p) for f, p in paths.items()}
-    if track is not None:
-        doc["waypoints"] = {"spacing_m": step, "count": len(track)}
+    if isinstance(spec, TeamSpec):
+        if plot:
+            raise click.UsageError("--plot: not yet for a team mission ([[vehicle]] tables)")
+        team = spec.solve()
+        units = [(spec.mission_for(i, route), route) for i, route in enumerate(team.routes)]
+    else:
+        team = None
+        units = [(spec, spec.solve())]
     texts = {}
-    for f in chosen:
-        if f == "json":
-            continue
-        texts[paths[f]] = render(spec.track_for(track, f), f)
-    if "json" in chosen:
-        texts[paths["json"]] = json.dumps(doc, indent=2, allow_nan=False) + "\n"
+    reports = []
+    for sub, result in units:
+        rows = summary_rows(sub, result)
+        paths = {f: os.path.join(out, sub.name + OUTPUT_SUFFIXES[f]) for f in chosen}
+        track = sub.track(result, step) if any(f != "json" for f in chosen) else None
+        doc = result.to_dict(speed=sub.vehicle.speed)
+        doc["courses_deg"] = [row["course_deg"] for row in rows]
+        doc["per_target"] = rows
+        doc["mission"] = sub.to_dict()
+        doc["outputs"] = {f: os.path.basename(p) for f, p in paths.items()}
+        if track is not None:
+            doc["waypoints"] = {"spacing_m": step, "count": len(track)}
+        for f in chosen:
+            if f == "json":
+                continue
+            texts[paths[f]] = render(sub.track_for(track, f), f)
+        if "json" in chosen:
+            texts[paths["json"]] = json.dumps(doc, indent=2, allow_nan=False) + "\n"
+        reports.append((sub, result, rows, track, paths, doc))
+    if team is not None and "json" in chosen:
+        summary = os.path.join(out, spec.name + OUTPUT_SUFFIXES["json"])
+        texts[summary] = json.dumps(team.to_dict(), indent=2, allow_nan=False) + "\n"
     if texts or plot:
         os.makedirs(out, exist_ok=True)
 
     def draw(filename):
         from .plot import plot_mission
 
-        plot_mission(result, filename)
+        plot_mission(units[0][1], filename)
 
     _write_all(texts, plot, draw)
     echo = (lambda text: click.echo(text, err=True)) if as_json else click.echo
     if as_json:
-        click.echo(json.dumps(doc, indent=2, allow_nan=False))
-    else:
-        _echo_plan(spec, result, rows, echo)
-    if track is not None:
-        echo(f"{len(track)} waypoints every {step:g} m")
-    if paths:
-        echo(f"wrote {', '.join(os.path.basename(p) for p in paths.values())} to {out}")
+        docs = [r[-1] for r in reports]
+        click.echo(json.dumps(docs[0] if team is None else
+                              {"team": team.to_dict(), "missions": docs},
+                              indent=2, allow_nan=False))
+    if team is not None:
+        echo(f"{spec.path}: {len(spec.targets)} targets over {len(team.routes)} vehicles, "
+             f"objective {team.objective}: total {team.length:.3f} m, makespan "
+             f"{team.makespan:.1f}"
+             + (" s" if all(v.speed for v in team.vehicles) else
+                " (a vehicle without a speed counts 1 m/s)"))
+    for sub, result, rows, track, paths, _ in reports:
+        if not as_json:
+            _echo_plan(sub, result, rows, echo)
+        if track is not None:
+            echo(f"{len(track)} waypoints every {step:g} m")
+        if paths:
+            echo(f"wrote {', '.join(os.path.basename(p) for p in paths.values())} to {out}")
     if plot:
         echo(f"wrote {plot}")
     if skipped:

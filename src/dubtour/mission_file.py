@@ -84,7 +84,8 @@ _ORIGIN = ("lat", "lon", "alt")
 _STATE = ("x", "y", "lat", "lon", "heading", "course")
 _TARGET = ("name", "x", "y", "lat", "lon", "approach", "depart", "heading", "course", "window",
            "course_window")
-_PLANNER = ("words", "samples", "refine", "order", "seed")
+_PLANNER = ("words", "samples", "refine", "order", "seed", "objective")
+_TEAM_VEHICLE = ("name",) + _VEHICLE + ("endurance", "start", "goal")
 
 _NEEDS: dict[str, tuple[str, ...]] = {
     "plan": ("origin", "vehicle.altitude", "vehicle.speed"),
@@ -272,6 +273,79 @@ class MissionSpec:
 # Reading
 
 
+@dataclass(frozen=True)
+class TeamVehicle:
+    """One ``[[vehicle]]`` of a team mission, in SI units."""
+
+    name: str
+    vehicle: Vehicle
+    start: tuple[float, float, float]
+    goal: tuple[float, float, float] | None
+    """None: back to the start."""
+    endurance: float | None
+    """The longest mission it can fly, m (None: unlimited)."""
+
+
+@dataclass(frozen=True)
+class TeamSpec:
+    """A mission file with ``[[vehicle]]`` tables: the targets split between the vehicles.
+
+    :meth:`solve` runs :func:`dubtour.solve_team`; :meth:`mission_for` gives each vehicle's
+    route as a :class:`MissionSpec` named ``<file stem>-<vehicle name>``, so every summary and
+    export works per vehicle.
+    """
+
+    path: Path
+    vehicles: list[TeamVehicle]
+    origin: LocalFrame | None
+    targets: list[Target]
+    words: str = "all"
+    samples: int = 72
+    refine: bool = True
+    origin_alt: float | None = None
+    objective: str = "total"
+    seed: int = 0
+
+    @property
+    def name(self) -> str:
+        return self.path.stem
+
+    def solve(self):
+        """Split the targets and plan every vehicle (see :func:`dubtour.solve_team`)."""
+        from .team import Vehicle as TeamMember
+        from .team import solve_team
+
+        team = [TeamMember(v.start, v.goal, radius=v.vehicle.radius, speed=v.vehicle.speed,
+                           endurance=v.endurance, name=v.name) for v in self.vehicles]
+        return solve_team(team, self.targets, objective=self.objective, seed=self.seed,
+                          words=self.words)
+
+    def mission_for(self, i: int, route: MissionResult | None = None) -> MissionSpec:
+        """Vehicle ``i``'s mission (its route's targets in flight order when given)."""
+        v = self.vehicles[i]
+        targets = list(route.targets) if route is not None else list(self.targets)
+        return MissionSpec(self.path.with_name(f"{self.path.stem}-{v.name}.toml"), v.vehicle,
+                           self.origin, v.start, v.start if v.goal is None else v.goal,
+                           targets, self.words, self.samples, self.refine, self.origin_alt)
+
+    def missing_keys(self, fmt: str) -> tuple[str, ...]:
+        keys: list[str] = []
+        for i in range(len(self.vehicles)):
+            keys += [k for k in self.mission_for(i).missing_keys(fmt) if k not in keys]
+        return tuple(keys)
+
+    def missing_for(self, formats) -> list[str]:
+        out: list[str] = []
+        for i, v in enumerate(self.vehicles):
+            out += [f"vehicle {v.name!r}: {why}" for why in self.mission_for(i).missing_for(
+                formats)]
+        return out
+
+    def available_formats(self) -> tuple[str, ...]:
+        sets = [set(self.mission_for(i).available_formats()) for i in range(len(self.vehicles))]
+        return tuple(f for f in OUTPUT_FORMATS if all(f in s for s in sets))
+
+
 def _kind(value: Any) -> str:
     """What a TOML value is, in the words of the TOML specification."""
     if isinstance(value, bool):
@@ -337,32 +411,32 @@ class _Reader:
 
     # ----------------------------------------------------------------------------------- parts
 
-    def vehicle(self, value: Any) -> Vehicle:
-        t = self.table(value, "vehicle", _VEHICLE, "a table [vehicle]")
-        speed = (self.quantity(t["speed"], "speed", "vehicle.speed", positive=True)
+    def vehicle(self, value: Any, key: str = "vehicle") -> Vehicle:
+        t = self.table(value, key, _VEHICLE, f"a table [{key}]")
+        speed = (self.quantity(t["speed"], "speed", f"{key}.speed", positive=True)
                  if "speed" in t else None)
-        altitude = (self.quantity(t["altitude"], "length", "vehicle.altitude")
+        altitude = (self.quantity(t["altitude"], "length", f"{key}.altitude")
                     if "altitude" in t else None)
-        source = self.only_one(t, "vehicle", ("radius", "turn_rate", "bank_angle"))
+        source = self.only_one(t, key, ("radius", "turn_rate", "bank_angle"))
         if source is None:
-            self.fail("vehicle.radius",
+            self.fail(f"{key}.radius",
                       "missing: give the minimum turning radius (e.g. radius = \"150 m\"), or "
                       "speed with turn_rate (e.g. \"12 deg/s\") or bank_angle (e.g. \"25 deg\")")
         if source == "radius":
-            radius = self.quantity(t["radius"], "length", "vehicle.radius", positive=True)
+            radius = self.quantity(t["radius"], "length", f"{key}.radius", positive=True)
             return Vehicle(radius, speed, altitude, "radius")
         if speed is None:
-            self.fail("vehicle.speed",
+            self.fail(f"{key}.speed",
                       f"missing: the turning radius is worked out from speed and {source}, so "
                       f"give the speed too (e.g. speed = {_EXAMPLES['speed']})")
         if source == "turn_rate":
-            rate = self.quantity(t["turn_rate"], "turn rate", "vehicle.turn_rate",
+            rate = self.quantity(t["turn_rate"], "turn rate", f"{key}.turn_rate",
                                  positive=True)
             radius = units.radius_from_turn_rate(speed, rate)
         else:
-            bank = self.quantity(t["bank_angle"], "angle", "vehicle.bank_angle")
+            bank = self.quantity(t["bank_angle"], "angle", f"{key}.bank_angle")
             if not 0.0 < bank < 0.5 * math.pi:
-                self.fail("vehicle.bank_angle",
+                self.fail(f"{key}.bank_angle",
                           f"expected an angle strictly between 0 and 90 deg, got "
                           f"{t['bank_angle']!r}")
             radius = units.radius_from_bank_angle(speed, bank)
@@ -520,17 +594,55 @@ class _Reader:
             self.fail("planner.seed", f"expected an integer >= 0, got {_kind(seed)}")
         return order, seed
 
-    def mission(self, doc: dict) -> MissionSpec:
-        top = self.table(doc, "", _TOP, "a mission")
-        for key in ("vehicle", "start", "goal", "targets"):
-            if key not in top:
-                what = "[[targets]] tables" if key == "targets" else f"a [{key}] table"
-                self.fail(key, f"missing: the mission needs {what} (see docs/mission-file.md)")
-        vehicle = self.vehicle(top["vehicle"])
+    def team(self, top: dict) -> TeamSpec:
+        """A mission with ``[[vehicle]]`` tables, each with its own start (and goal)."""
+        for key in ("start", "goal"):
+            if key in top:
+                self.fail(key, "with [[vehicle]] tables each vehicle gives its own start (and "
+                               "goal), as vehicle.start = { x = ..., y = ..., heading = ... }")
+        if "targets" not in top:
+            self.fail("targets", "missing: the mission needs [[targets]] tables (see "
+                                 "docs/mission-file.md)")
         origin, origin_alt = (self.origin(top["origin"]) if "origin" in top else (None, None))
-        start = self.state(top["start"], "start", origin)
-        goal = self.state(top["goal"], "goal", origin)
-        raw = top["targets"]
+        vehicles: list[TeamVehicle] = []
+        for k, value in enumerate(top["vehicle"]):
+            key = f"vehicle[{k}]"
+            t = self.table(value, key, _TEAM_VEHICLE, "a table [[vehicle]]")
+            name = t.get("name", f"V{k + 1}")
+            if not isinstance(name, str) or not name:
+                self.fail(f"{key}.name", f"expected a non-empty string, got {_kind(name)}")
+            if any(v.name == name for v in vehicles):
+                self.fail(f"{key}.name", f"{name!r} is already the name of another vehicle; "
+                                         "names must differ")
+            vehicle = self.vehicle({n: t[n] for n in _VEHICLE if n in t}, key)
+            if "start" not in t:
+                self.fail(f"{key}.start", "missing: every vehicle needs its start, e.g. "
+                                          "start = { x = \"0 m\", y = \"0 m\", heading = "
+                                          "\"90 deg\" }")
+            start = self.state(t["start"], f"{key}.start", origin)
+            goal = self.state(t["goal"], f"{key}.goal", origin) if "goal" in t else None
+            endurance = (self.quantity(t["endurance"], "length", f"{key}.endurance",
+                                       positive=True) if "endurance" in t else None)
+            vehicles.append(TeamVehicle(name, vehicle, start, goal, endurance))
+        if not vehicles:
+            self.fail("vehicle", "expected one or more [[vehicle]] tables, got an empty array")
+        targets = self.targets(top["targets"], origin)
+        words, samples, refine = (self.planner(top["planner"]) if "planner" in top
+                                  else ("all", 72, True))
+        planner = top.get("planner", {})
+        objective = planner.get("objective", "total")
+        if objective not in ("total", "makespan"):
+            self.fail("planner.objective", f"expected \"total\" (shortest in all) or "
+                                           f"\"makespan\" (soonest done), got "
+                                           f"{_kind(objective)}")
+        if planner.get("order", "optimize") != "optimize":
+            self.fail("planner.order", "a team mission always chooses the order (and the "
+                                       "split); leave order out or give \"optimize\"")
+        _, seed = self.ordering(planner)
+        return TeamSpec(self.path, vehicles, origin, targets, words, samples, refine,
+                        origin_alt, objective, seed)
+
+    def targets(self, raw: Any, origin) -> list[Target]:
         if not isinstance(raw, list) or not raw:
             got = "an empty array" if isinstance(raw, list) else _kind(raw)
             self.fail("targets", f"expected one or more [[targets]] tables, got {got}")
@@ -541,6 +653,24 @@ class _Reader:
                 self.fail(f"targets[{k}].name", f"{t.name!r} is already the name of "
                                                 f"targets[{seen[t.name]}]; names must differ")
             seen[t.name] = k
+        return targets
+
+    def mission(self, doc: dict) -> MissionSpec | TeamSpec:
+        top = self.table(doc, "", _TOP, "a mission")
+        if isinstance(top.get("vehicle"), list):
+            return self.team(top)
+        if "objective" in top.get("planner", {}):
+            self.fail("planner.objective", "only for a team: give [[vehicle]] tables, or "
+                                           "leave objective out")
+        for key in ("vehicle", "start", "goal", "targets"):
+            if key not in top:
+                what = "[[targets]] tables" if key == "targets" else f"a [{key}] table"
+                self.fail(key, f"missing: the mission needs {what} (see docs/mission-file.md)")
+        vehicle = self.vehicle(top["vehicle"])
+        origin, origin_alt = (self.origin(top["origin"]) if "origin" in top else (None, None))
+        start = self.state(top["start"], "start", origin)
+        goal = self.state(top["goal"], "goal", origin)
+        targets = self.targets(top["targets"], origin)
         words, samples, refine = (self.planner(top["planner"]) if "planner" in top
                                   else ("all", 72, True))
         order, seed = (self.ordering(top["planner"]) if "planner" in top else ("given", 0))
@@ -551,8 +681,9 @@ class _Reader:
 _LINE = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
 
 
-def load_mission(path: str | os.PathLike) -> MissionSpec:
-    """Read the mission file at ``path`` (TOML) into a :class:`MissionSpec`.
+def load_mission(path: str | os.PathLike) -> MissionSpec | TeamSpec:
+    """Read the mission file at ``path`` (TOML) into a :class:`MissionSpec` (a
+    :class:`TeamSpec` when it has ``[[vehicle]]`` tables).
 
     Raises :class:`~dubtour.errors.MissionFileError` for an unreadable file, a TOML syntax
     error (with its line and column) and every schema error (with the key path).
