@@ -204,7 +204,26 @@ def test_geographic_team_writes_every_format(tmp_path):
     assert result.exit_code == 0, result.output
     names = {p.name for p in out.iterdir()}
     for vehicle in ("alpha", "bravo"):
-        for suffix in (".plan", ".waypoints", ".kml", ".geojson", ".csv", ".json"):
+        for suffix in (".plan", ".waypoints", ".csv", ".json"):
             assert f"mission-{vehicle}{suffix}" in names
+    assert {"mission.kml", "mission.geojson", "mission.json"} <= names
+    assert not any(n.startswith("mission-") and n.endswith((".kml", ".geojson")) for n in names)
     plan = json.loads((out / "mission-bravo.plan").read_text())
     assert plan["mission"]["items"]
+    # one GeoJSON: every vehicle's track and targets, each feature naming its vehicle
+    features = json.loads((out / "mission.geojson").read_text())["features"]
+    tracks = [f for f in features if f["properties"]["kind"] == "track"]
+    assert sorted(f["properties"]["vehicle"] for f in tracks) == ["alpha", "bravo"]
+    targets = [f["properties"]["name"] for f in features if f["properties"]["kind"] == "target"]
+    assert sorted(targets) == ["east", "east2", "west", "west2"]
+    # one KML: a folder per vehicle with its track and its targets
+    import xml.etree.ElementTree as ET
+
+    ns = {"k": "http://www.opengis.net/kml/2.2"}
+    root = ET.parse(out / "mission.kml").getroot()
+    folders = root.findall("k:Document/k:Folder", ns)
+    assert [f.find("k:name", ns).text for f in folders] == ["alpha", "bravo"]
+    marks = sum(len(f.findall("k:Placemark", ns)) for f in folders)
+    assert marks == 2 + 4
+    doc = json.loads((out / "mission-alpha.json").read_text())
+    assert not any(v.endswith((".kml", ".geojson")) for v in doc["outputs"].values())

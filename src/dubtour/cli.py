@@ -371,7 +371,15 @@ def plan(mission, out, formats, spacing, plot, as_json):
     Example: dubtour plan examples/geographic.toml --out flight --plot flight/mission.png
     """
     from .export import render
-    from .mission_file import OUTPUT_SUFFIXES, TeamSpec, load_mission, summary_rows
+    from .mission_file import (
+        COMBINED_FORMATS,
+        OUTPUT_SUFFIXES,
+        TeamSpec,
+        load_mission,
+        summary_rows,
+        team_geojson,
+        team_kml,
+    )
     from .units import parse_length
 
     if plot and os.path.dirname(os.path.abspath(plot)) == os.path.abspath(out):
@@ -400,15 +408,18 @@ def plan(mission, out, formats, spacing, plot, as_json):
         if plot:
             raise click.UsageError("--plot: not yet for a team mission ([[vehicle]] tables)")
         team = spec.solve()
-        units = [(spec.mission_for(i, route), route) for i, route in enumerate(team.routes)]
+        units = [(spec.mission_for(i, route), route, v.name)
+                 for i, (route, v) in enumerate(zip(team.routes, spec.vehicles, strict=True))]
     else:
         team = None
-        units = [(spec, spec.solve())]
+        units = [(spec, spec.solve(), "")]
     texts = {}
     reports = []
-    for sub, result in units:
+    combined: dict[str, list[tuple[str, str]]] = {}
+    for sub, result, vehicle_name in units:
         rows = summary_rows(sub, result)
-        paths = {f: os.path.join(out, sub.name + OUTPUT_SUFFIXES[f]) for f in chosen}
+        paths = {f: os.path.join(out, sub.name + OUTPUT_SUFFIXES[f]) for f in chosen
+                 if team is None or f not in COMBINED_FORMATS}
         track = sub.track(result, step) if any(f != "json" for f in chosen) else None
         doc = result.to_dict(speed=sub.vehicle.speed)
         doc["courses_deg"] = [row["course_deg"] for row in rows]
@@ -420,10 +431,17 @@ def plan(mission, out, formats, spacing, plot, as_json):
         for f in chosen:
             if f == "json":
                 continue
-            texts[paths[f]] = render(sub.track_for(track, f), f)
+            text = render(sub.track_for(track, f), f)
+            if f in paths:
+                texts[paths[f]] = text
+            else:  # one file for the whole team
+                combined.setdefault(f, []).append((vehicle_name, text))
         if "json" in chosen:
             texts[paths["json"]] = json.dumps(doc, indent=2, allow_nan=False) + "\n"
         reports.append((sub, result, rows, track, paths, doc))
+    joiners = {"kml": team_kml, "geojson": team_geojson}
+    for f, parts in combined.items():
+        texts[os.path.join(out, spec.name + OUTPUT_SUFFIXES[f])] = joiners[f](parts)
     if team is not None and "json" in chosen:
         summary = os.path.join(out, spec.name + OUTPUT_SUFFIXES["json"])
         texts[summary] = json.dumps(team.to_dict(), indent=2, allow_nan=False) + "\n"
@@ -455,6 +473,9 @@ def plan(mission, out, formats, spacing, plot, as_json):
             echo(f"{len(track)} waypoints every {step:g} m")
         if paths:
             echo(f"wrote {', '.join(os.path.basename(p) for p in paths.values())} to {out}")
+    if combined:
+        echo(f"wrote {', '.join(spec.name + OUTPUT_SUFFIXES[f] for f in combined)} (every "
+             f"vehicle) to {out}")
     if plot:
         echo(f"wrote {plot}")
     if skipped:

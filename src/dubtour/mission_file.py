@@ -346,6 +346,44 @@ class TeamSpec:
         return tuple(f for f in OUTPUT_FORMATS if all(f in s for s in sets))
 
 
+COMBINED_FORMATS = ("kml", "geojson")
+"""Formats a team mission writes as one file for all its vehicles."""
+
+
+def team_kml(parts: list[tuple[str, str]]) -> str:
+    """One KML document with a folder per vehicle, from (vehicle name, one-vehicle KML) pairs.
+
+    Each folder holds what that vehicle's own KML holds (its track and its targets).
+    """
+    import xml.etree.ElementTree as ET
+
+    ns = "http://www.opengis.net/kml/2.2"
+    ET.register_namespace("", ns)
+    root = ET.Element(f"{{{ns}}}kml")
+    doc = ET.SubElement(root, f"{{{ns}}}Document")
+    for name, text in parts:
+        folder = ET.SubElement(doc, f"{{{ns}}}Folder")
+        ET.SubElement(folder, f"{{{ns}}}name").text = name
+        for child in ET.fromstring(text).find(f"{{{ns}}}Document"):
+            if child.tag != f"{{{ns}}}name":
+                folder.append(child)
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
+
+
+def team_geojson(parts: list[tuple[str, str]]) -> str:
+    """One FeatureCollection of every vehicle's features, each carrying ``vehicle``."""
+    import json
+
+    features = []
+    for name, text in parts:
+        for feature in json.loads(text)["features"]:
+            feature["properties"]["vehicle"] = name
+            features.append(feature)
+    return json.dumps({"type": "FeatureCollection", "features": features}, indent=2,
+                      allow_nan=False) + "\n"
+
+
 def _kind(value: Any) -> str:
     """What a TOML value is, in the words of the TOML specification."""
     if isinstance(value, bool):
