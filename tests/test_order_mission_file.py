@@ -227,3 +227,13 @@ def test_geographic_team_writes_every_format(tmp_path):
     assert marks == 2 + 4
     doc = json.loads((out / "mission-alpha.json").read_text())
     assert not any(v.endswith((".kml", ".geojson")) for v in doc["outputs"].values())
+
+
+def test_team_plot(tmp_path):
+    pytest.importorskip("matplotlib")
+    path = write(tmp_path, TEAM)
+    picture = tmp_path / "team.png"
+    result = CliRunner().invoke(main, ["plan", str(path), "--out", str(tmp_path / "out"),
+                                       "--format", "json", "--plot", str(picture)])
+    assert result.exit_code == 0, result.output
+    assert picture.stat().st_size > 1000

@@ -405,8 +405,6 @@ def plan(mission, out, formats, spacing, plot, as_json):
             raise click.UsageError("; ".join(reasons))
         chosen = formats
     if isinstance(spec, TeamSpec):
-        if plot:
-            raise click.UsageError("--plot: not yet for a team mission ([[vehicle]] tables)")
         team = spec.solve()
         units = [(spec.mission_for(i, route), route, v.name)
                  for i, (route, v) in enumerate(zip(team.routes, spec.vehicles, strict=True))]
@@ -450,8 +448,12 @@ def plan(mission, out, formats, spacing, plot, as_json):
 
     def draw(filename):
         from .plot import plot_mission
+        from .team import plot_team
 
-        plot_mission(units[0][1], filename)
+        if team is None:
+            plot_mission(units[0][1], filename)
+        else:
+            plot_team(team, filename)
 
     _write_all(texts, plot, draw)
     echo = (lambda text: click.echo(text, err=True)) if as_json else click.echo

@@ -133,6 +133,24 @@ class _Route:
         return order_cost(self.graph, order)
 
 
+def plot_team(result: TeamResult, filename, title: str | None = None) -> None:
+    """Write a picture of a team's missions: one panel per vehicle, as
+    :func:`dubtour.plot.plot_mission` draws a mission."""
+    from .plot import _draw_mission, _pyplot, save_figure
+
+    plt = _pyplot()
+    m = len(result.routes)
+    fig, axes = plt.subplots(1, m, figsize=(6 * m, 6), squeeze=False)
+    for i, (ax, route, v) in enumerate(zip(axes[0], result.routes, result.vehicles,
+                                           strict=True)):
+        name = v.name or f"vehicle {i}"
+        _draw_mission(ax, route, f"{name}: {len(route.order)} targets, L = "
+                                 f"{route.length:.6g}, r = {route.radius:g}")
+    fig.suptitle(title or f"{result.objective}: total {result.length:.6g}, makespan "
+                          f"{result.makespan:.6g}", fontsize=10)
+    save_figure(fig, filename)
+
+
 def _checked(vehicles, targets, objective):
     vehicles = list(vehicles)
     if not vehicles:
