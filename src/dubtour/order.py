@@ -26,11 +26,12 @@ The method, in the order it runs:
    every fixed order always (:func:`fixed_order_bound`).
 
 Deterministic for a given ``seed`` when ``time_limit`` is None (LKH-3 runs with that seed and a
-fixed number of trials). ``time_limit`` (seconds) bounds the order search: LKH-3 gets 60 % of
-it (its own TIME_LIMIT, which leaves out its set-up), the moves stop at the first check past
-it, and the chain's programme drops to 72 headings unless ``samples`` is given; the chain
-solve itself is not interrupted, so the whole call can run past the limit. With a limit the
-answer depends on the machine's speed.
+fixed number of trials). ``time_limit`` (seconds) bounds the order search: LKH-3 runs (its
+own TIME_LIMIT, 30 % of what is left, which leaves out its set-up) from seed, seed + 1, ...
+while half the limit is left, the best kept; the moves stop at the first check past it, and
+the chain's programme drops to 72 headings unless ``samples`` is given; the chain solve itself
+is not interrupted, so the whole call can run past the limit. With a limit the answer depends
+on the machine's speed.
 """
 
 from __future__ import annotations
@@ -643,9 +644,18 @@ def choose_order(start, goal, targets: Sequence, radius: float, words, *, seed: 
             raise InvalidParameterError("words: no tour exists with these words through "
                                         "these targets")
     else:
-        left = None if deadline is None else max(0.05, 0.6 * (deadline - time.monotonic()))
+        left = None if deadline is None else max(0.05, 0.3 * (deadline - time.monotonic()))
         order = _lkh_order(graph, seed, runs=1, time_limit=left)
         length, order = improve(graph, order, deadline)
+        # anytime: while half the limit is left, more LKH-3 runs from other seeds
+        run = 1
+        while deadline is not None and deadline - time.monotonic() > 0.5 * float(time_limit):
+            left = 0.3 * (deadline - time.monotonic())
+            trial_length, trial = improve(graph, _lkh_order(graph, seed + run, runs=1,
+                                                            time_limit=left), deadline)
+            run += 1
+            if trial_length < length:
+                length, order = trial_length, trial
     length, nodes = order_cost(graph, order)
     return order, length, graph.heading[nodes]
 
