@@ -372,7 +372,8 @@ def _restore(routes: list[_Route], snap) -> None:
 
 def _perturbed_search(routes: list[_Route], key, seed: int, deadline, kicks: int) -> None:
     """Iterated local search: move a few random targets to random vehicles (cheapest place
-    there), search again, keep the best; ``kicks`` times, seeded, so deterministic."""
+    there), search again, keep the best; ``kicks`` times, seeded, so deterministic; with a
+    ``deadline``, as many times as fit before it instead."""
     rng = np.random.default_rng(seed)
     best = _snapshot(routes)
     best_key = key([rt.length for rt in routes])
@@ -380,9 +381,11 @@ def _perturbed_search(routes: list[_Route], key, seed: int, deadline, kicks: int
     m = len(routes)
     if n == 0 or m < 2:
         return
-    for _ in range(kicks):
+    done = 0
+    while done < kicks or deadline is not None:  # with a deadline: kick until it passes
         if deadline is not None and time.monotonic() > deadline:
             break
+        done += 1
         _restore(routes, best)
         for t in rng.choice(n, size=min(3, n), replace=False):
             t = int(t)
