@@ -493,7 +493,15 @@ def plan(mission, out, formats, spacing, plot, as_json):
     Example: dubtour plan examples/geographic.toml --out flight --plot flight/mission.png
     """
     from .export import render
-    from .mission_file import OUTPUT_SUFFIXES, load_mission, summary_rows
+    from .mission_file import (
+        COMBINED_FORMATS,
+        OUTPUT_SUFFIXES,
+        TeamSpec,
+        load_mission,
+        summary_rows,
+        team_geojson,
+        team_kml,
+    )
     from .units import parse_length
 
     if plot and os.path.dirname(os.path.abspath(plot)) == os.path.abspath(out):
@@ -522,37 +530,65 @@ def plan(mission, out, formats, spacing, plot, as_json):
         if reasons:
             raise click.UsageError("; ".join(reasons), click.get_current_context())
         chosen = formats
-    paths = {f: os.path.join(out, spec.name + OUTPUT_SUFFIXES[f]) for f in chosen}
-    _check_outputs({**{f"--out ({f})": p for f, p in paths.items()},
-                    **({"--plot": plot} if plot else {})}, mission)
-    result = spec.solve()
-    try:
-        as_step(step, float(np.sum(result.piece_lengths())), "--spacing")
-    except DubtourError as exc:
-        raise click.BadParameter(exc.reason,
-                                 param_hint="--spacing") from None
-    rows = summary_rows(spec, result)
-    track = spec.track(result, step) if any(f != "json" for f in chosen) else None
-    doc = result.to_dict(speed=spec.vehicle.speed)
-    doc["courses_deg"] = [row["course_deg"] for row in rows]
-    doc["per_target"] = rows
-    doc["mission"] = spec.to_dict()
-    doc["outputs"] = {f: os.path.basename(p) for f, p in paths.items()}
-    if track is not None:
-        doc["waypoints"] = {"spacing_m": step, "count": len(track)}
+    if isinstance(spec, TeamSpec):
+        team = spec.solve()
+        units = [(spec.mission_for(i, route), route, v.name)
+                 for i, (route, v) in enumerate(zip(team.routes, spec.vehicles, strict=True))]
+    else:
+        planned = {f: os.path.join(out, spec.name + OUTPUT_SUFFIXES[f]) for f in chosen}
+        _check_outputs({**{f"--out ({f})": p for f, p in planned.items()},
+                        **({"--plot": plot} if plot else {})}, mission)
+        team = None
+        units = [(spec, spec.solve(), "")]
     texts = {}
-    for f in chosen:
-        if f == "json":
-            continue
-        texts[paths[f]] = render(spec.track_for(track, f), f)
-    if "json" in chosen:
-        texts[paths["json"]] = json.dumps(doc, indent=2, allow_nan=False) + "\n"
+    reports = []
+    combined: dict[str, list[tuple[str, str]]] = {}
+    for sub, result, vehicle_name in units:
+        try:
+            as_step(step, float(np.sum(result.piece_lengths())), "--spacing")
+        except DubtourError as exc:
+            raise click.BadParameter(exc.reason, param_hint="--spacing") from None
+        rows = summary_rows(sub, result)
+        paths = {f: os.path.join(out, sub.name + OUTPUT_SUFFIXES[f]) for f in chosen
+                 if team is None or f not in COMBINED_FORMATS}
+        track = sub.track(result, step) if any(f != "json" for f in chosen) else None
+        doc = result.to_dict(speed=sub.vehicle.speed)
+        doc["courses_deg"] = [row["course_deg"] for row in rows]
+        doc["per_target"] = rows
+        doc["mission"] = sub.to_dict()
+        doc["outputs"] = {f: os.path.basename(p) for f, p in paths.items()}
+        if track is not None:
+            doc["waypoints"] = {"spacing_m": step, "count": len(track)}
+        for f in chosen:
+            if f == "json":
+                continue
+            text = render(sub.track_for(track, f), f)
+            if f in paths:
+                texts[paths[f]] = text
+            else:  # one file for the whole team
+                combined.setdefault(f, []).append((vehicle_name, text))
+        if "json" in chosen:
+            texts[paths["json"]] = json.dumps(doc, indent=2, allow_nan=False) + "\n"
+        reports.append((sub, result, rows, track, paths, doc))
+    joiners = {"kml": team_kml, "geojson": team_geojson}
+    for f, parts in combined.items():
+        texts[os.path.join(out, spec.name + OUTPUT_SUFFIXES[f])] = joiners[f](parts)
+    if team is not None and "json" in chosen:
+        summary = os.path.join(out, spec.name + OUTPUT_SUFFIXES["json"])
+        texts[summary] = json.dumps(team.to_dict(), indent=2, allow_nan=False) + "\n"
+    if team is not None:  # the names are known once the routes are
+        _check_outputs({**{f"--out ({os.path.basename(t)})": t for t in texts},
+                        **({"--plot": plot} if plot else {})}, mission)
     created = _make_folder(out) if texts or plot else []
 
     def draw(filename):
         from .plot import plot_mission
+        from .team import plot_team
 
-        plot_mission(result, filename)
+        if team is None:
+            plot_mission(units[0][1], filename)
+        else:
+            plot_team(team, filename)
 
     try:
         _write_all(texts, plot, draw)
@@ -560,14 +596,26 @@ def plan(mission, out, formats, spacing, plot, as_json):
         _remove_folders(created)
         raise
     if as_json:
-        echo(json.dumps(doc, indent=2, allow_nan=False))
+        docs = [r[-1] for r in reports]
+        echo(json.dumps(docs[0] if team is None else {"team": team.to_dict(), "missions": docs},
+                        indent=2, allow_nan=False))
     say = (lambda text: echo(text, err=True)) if as_json else echo
-    if not as_json:
-        _echo_plan(spec, result, rows, say)
-    if track is not None:
-        say(f"{len(track)} waypoints every {step:g} m")
-    if paths:
-        say(f"wrote {', '.join(os.path.basename(p) for p in paths.values())} to {out}")
+    if team is not None:
+        say(f"{spec.path}: {len(spec.targets)} targets over {len(team.routes)} vehicles, "
+            f"objective {team.objective}: total {team.length:.3f} m, makespan "
+            f"{team.makespan:.1f}"
+            + (" s" if all(v.speed for v in team.vehicles) else
+               " (a vehicle without a speed counts 1 m/s)"))
+    for sub, result, rows, track, paths, _ in reports:
+        if not as_json:
+            _echo_plan(sub, result, rows, say)
+        if track is not None:
+            say(f"{len(track)} waypoints every {step:g} m")
+        if paths:
+            say(f"wrote {', '.join(os.path.basename(p) for p in paths.values())} to {out}")
+    if combined:
+        say(f"wrote {', '.join(spec.name + OUTPUT_SUFFIXES[f] for f in combined)} (every "
+            f"vehicle) to {out}")
     if plot:
         say(f"wrote {plot}")
     if skipped:

@@ -85,7 +85,8 @@ _ORIGIN = ("lat", "lon", "alt")
 _STATE = ("x", "y", "lat", "lon", "heading", "course")
 _TARGET = ("name", "x", "y", "lat", "lon", "approach", "depart", "heading", "course", "window",
            "course_window")
-_PLANNER = ("words", "samples", "refine")
+_PLANNER = ("words", "samples", "refine", "order", "seed", "objective")
+_TEAM_VEHICLE = ("name",) + _VEHICLE + ("endurance", "start", "goal")
 
 _NEEDS: dict[str, tuple[str, ...]] = {
     "plan": ("origin", "vehicle.altitude", "vehicle.speed"),
@@ -162,6 +163,9 @@ class MissionSpec:
     refine: bool = True
     origin_alt: float | None = field(default=None)
     """``origin.alt`` as the file gives it (m above sea level), None when it gives none."""
+    order: str = "given"
+    """``planner.order``: "given" (fly the targets as listed) or "optimize"."""
+    seed: int = 0
     warnings: tuple[str, ...] = ()
     """What the file allows but should be looked at (printed by ``dubtour plan``)."""
 
@@ -173,7 +177,8 @@ class MissionSpec:
     def solve(self) -> MissionResult:
         """Solve the mission with its planner settings (see :func:`dubtour.solve_mission`)."""
         return solve_mission(self.start, self.goal, self.targets, self.vehicle.radius,
-                             words=self.words, samples=self.samples, refine=self.refine)
+                             words=self.words, samples=self.samples, refine=self.refine,
+                             order=self.order, seed=self.seed)
 
     def course_deg(self, x, y, heading):
         """Compass course in degrees of a math heading at local (x, y).
@@ -275,7 +280,8 @@ class MissionSpec:
             "start": state(self.start),
             "goal": state(self.goal),
             "targets": targets,
-            "planner": {"words": self.words, "samples": self.samples, "refine": self.refine},
+            "planner": {"words": self.words, "samples": self.samples, "refine": self.refine,
+                        "order": self.order, "seed": self.seed},
         }
 
     def _with_latlon(self, doc: dict, x: float, y: float) -> dict:
@@ -287,6 +293,119 @@ class MissionSpec:
 
 # --------------------------------------------------------------------------------------------
 # Reading
+
+
+@dataclass(frozen=True)
+class TeamVehicle:
+    """One ``[[vehicle]]`` of a team mission, in SI units."""
+
+    name: str
+    vehicle: Vehicle
+    start: tuple[float, float, float]
+    goal: tuple[float, float, float] | None
+    """None: back to the start."""
+    endurance: float | None
+    """The longest mission it can fly, m (None: unlimited)."""
+
+
+@dataclass(frozen=True)
+class TeamSpec:
+    """A mission file with ``[[vehicle]]`` tables: the targets split between the vehicles.
+
+    :meth:`solve` runs :func:`dubtour.solve_team`; :meth:`mission_for` gives each vehicle's
+    route as a :class:`MissionSpec` named ``<file stem>-<vehicle name>``, so every summary and
+    export works per vehicle.
+    """
+
+    path: Path
+    vehicles: list[TeamVehicle]
+    origin: LocalFrame | None
+    targets: list[Target]
+    words: str = "all"
+    samples: int = 72
+    refine: bool = True
+    origin_alt: float | None = None
+    objective: str = "total"
+    seed: int = 0
+    warnings: tuple[str, ...] = ()
+    """What the file allows but should be looked at (printed by ``dubtour plan``)."""
+
+    @property
+    def name(self) -> str:
+        return self.path.stem
+
+    def solve(self):
+        """Split the targets and plan every vehicle (see :func:`dubtour.solve_team`)."""
+        from .team import Vehicle as TeamMember
+        from .team import solve_team
+
+        team = [TeamMember(v.start, v.goal, radius=v.vehicle.radius, speed=v.vehicle.speed,
+                           endurance=v.endurance, name=v.name) for v in self.vehicles]
+        return solve_team(team, self.targets, objective=self.objective, seed=self.seed,
+                          words=self.words)
+
+    def mission_for(self, i: int, route: MissionResult | None = None) -> MissionSpec:
+        """Vehicle ``i``'s mission (its route's targets in flight order when given)."""
+        v = self.vehicles[i]
+        targets = list(route.targets) if route is not None else list(self.targets)
+        return MissionSpec(self.path.with_name(f"{self.path.stem}-{v.name}.toml"), v.vehicle,
+                           self.origin, v.start, v.start if v.goal is None else v.goal,
+                           targets, self.words, self.samples, self.refine, self.origin_alt)
+
+    def missing_keys(self, fmt: str) -> tuple[str, ...]:
+        keys: list[str] = []
+        for i in range(len(self.vehicles)):
+            keys += [k for k in self.mission_for(i).missing_keys(fmt) if k not in keys]
+        return tuple(keys)
+
+    def missing_for(self, formats) -> list[str]:
+        out: list[str] = []
+        for i, v in enumerate(self.vehicles):
+            out += [f"vehicle {v.name!r}: {why}" for why in self.mission_for(i).missing_for(
+                formats)]
+        return out
+
+    def available_formats(self) -> tuple[str, ...]:
+        sets = [set(self.mission_for(i).available_formats()) for i in range(len(self.vehicles))]
+        return tuple(f for f in OUTPUT_FORMATS if all(f in s for s in sets))
+
+
+COMBINED_FORMATS = ("kml", "geojson")
+"""Formats a team mission writes as one file for all its vehicles."""
+
+
+def team_kml(parts: list[tuple[str, str]]) -> str:
+    """One KML document with a folder per vehicle, from (vehicle name, one-vehicle KML) pairs.
+
+    Each folder holds what that vehicle's own KML holds (its track and its targets).
+    """
+    import xml.etree.ElementTree as ET
+
+    ns = "http://www.opengis.net/kml/2.2"
+    ET.register_namespace("", ns)
+    root = ET.Element(f"{{{ns}}}kml")
+    doc = ET.SubElement(root, f"{{{ns}}}Document")
+    for name, text in parts:
+        folder = ET.SubElement(doc, f"{{{ns}}}Folder")
+        ET.SubElement(folder, f"{{{ns}}}name").text = name
+        for child in ET.fromstring(text).find(f"{{{ns}}}Document"):
+            if child.tag != f"{{{ns}}}name":
+                folder.append(child)
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
+
+
+def team_geojson(parts: list[tuple[str, str]]) -> str:
+    """One FeatureCollection of every vehicle's features, each carrying ``vehicle``."""
+    import json
+
+    features = []
+    for name, text in parts:
+        for feature in json.loads(text)["features"]:
+            feature["properties"]["vehicle"] = name
+            features.append(feature)
+    return json.dumps({"type": "FeatureCollection", "features": features}, indent=2,
+                      allow_nan=False) + "\n"
 
 
 def _kind(value: Any) -> str:
@@ -362,48 +481,48 @@ class _Reader:
 
     # ----------------------------------------------------------------------------------- parts
 
-    def vehicle(self, value: Any) -> Vehicle:
-        t = self.table(value, "vehicle", _VEHICLE, "a table [vehicle]")
-        speed = (self.quantity(t["speed"], "speed", "vehicle.speed", positive=True)
+    def vehicle(self, value: Any, key: str = "vehicle") -> Vehicle:
+        t = self.table(value, key, _VEHICLE, f"a table [{key}]")
+        speed = (self.quantity(t["speed"], "speed", f"{key}.speed", positive=True)
                  if "speed" in t else None)
         if speed is not None and not SPEED_RANGE[0] <= speed <= SPEED_RANGE[1]:
-            self.fail("vehicle.speed", f"{t['speed']!r} is {speed:.6g} m/s; expected a speed "
+            self.fail(f"{key}.speed", f"{t['speed']!r} is {speed:.6g} m/s; expected a speed "
                                        f"from {SPEED_RANGE[0]:g} to {SPEED_RANGE[1]:g} m/s")
-        altitude = (self.quantity(t["altitude"], "length", "vehicle.altitude")
+        altitude = (self.quantity(t["altitude"], "length", f"{key}.altitude")
                     if "altitude" in t else None)
         if altitude is not None:
-            self.bounded(altitude, t["altitude"], "vehicle.altitude", MAX_ALTITUDE)
-        source = self.only_one(t, "vehicle", ("radius", "turn_rate", "bank_angle"))
+            self.bounded(altitude, t["altitude"], f"{key}.altitude", MAX_ALTITUDE)
+        source = self.only_one(t, key, ("radius", "turn_rate", "bank_angle"))
         if source is None:
-            self.fail("vehicle.radius",
+            self.fail(f"{key}.radius",
                       "missing: give the minimum turning radius (e.g. radius = \"150 m\"), or "
                       "speed with turn_rate (e.g. \"12 deg/s\") or bank_angle (e.g. \"25 deg\")")
         if source == "radius":
-            radius = self.quantity(t["radius"], "length", "vehicle.radius", positive=True)
-            self.turn(radius, "vehicle.radius", t["radius"])
+            radius = self.quantity(t["radius"], "length", f"{key}.radius", positive=True)
+            self.turn(radius, f"{key}.radius", t["radius"])
             return Vehicle(radius, speed, altitude, "radius")
         if speed is None:
-            self.fail("vehicle.speed",
+            self.fail(f"{key}.speed",
                       f"missing: the turning radius is worked out from speed and {source}, so "
                       f"give the speed too (e.g. speed = {_EXAMPLES['speed']})")
         if source == "turn_rate":
-            rate = self.quantity(t["turn_rate"], "turn rate", "vehicle.turn_rate",
+            rate = self.quantity(t["turn_rate"], "turn rate", f"{key}.turn_rate",
                                  positive=True)
             radius = units.radius_from_turn_rate(speed, rate)
         else:
-            bank = self.quantity(t["bank_angle"], "angle", "vehicle.bank_angle")
+            bank = self.quantity(t["bank_angle"], "angle", f"{key}.bank_angle")
             if not 0.0 < bank < 0.5 * math.pi:
-                self.fail("vehicle.bank_angle",
+                self.fail(f"{key}.bank_angle",
                           f"expected an angle strictly between 0 and 90 deg, got "
                           f"{t['bank_angle']!r}")
             radius = units.radius_from_bank_angle(speed, bank)
-        self.turn(float(radius), f"vehicle.{source}", t[source])
+        self.turn(float(radius), f"{key}.{source}", t[source])
         return Vehicle(float(radius), speed, altitude, source)
 
     def turn(self, radius: float, key: str, given: Any) -> None:
         """Refuse a turning radius that no mission of this file could fly."""
         if not (math.isfinite(radius) and 0.0 < radius <= MAX_DISTANCE):
-            what = "is" if key == "vehicle.radius" else "gives a turning radius of"
+            what = "is" if key.endswith(".radius") else "gives a turning radius of"
             self.fail(key, f"{given!r} {what} {radius:.6g} m; a turning radius must be "
                            f"positive and at most {MAX_DISTANCE / 1e3:,.0f} km (the extent of "
                            f"the planner's flat frame)")
@@ -564,17 +683,70 @@ class _Reader:
             self.fail("planner.refine", f"expected true or false, got {_kind(refine)}")
         return words, samples, refine
 
-    def mission(self, doc: dict) -> MissionSpec:
-        top = self.table(doc, "", _TOP, "a mission")
-        for key in ("vehicle", "start", "goal", "targets"):
-            if key not in top:
-                what = "[[targets]] tables" if key == "targets" else f"a [{key}] table"
-                self.fail(key, f"missing: the mission needs {what} (see docs/mission-file.md)")
-        vehicle = self.vehicle(top["vehicle"])
+    def ordering(self, value: dict) -> tuple[str, int]:
+        """``planner.order`` and ``planner.seed`` (the table's keys were checked already)."""
+        order = value.get("order", "given")
+        if order not in ("given", "optimize"):
+            self.fail("planner.order", f"expected \"given\" (fly the targets as listed) or "
+                                       f"\"optimize\" (choose the order), got {_kind(order)}")
+        seed = value.get("seed", 0)
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            self.fail("planner.seed", f"expected an integer >= 0, got {_kind(seed)}")
+        return order, seed
+
+    def team(self, top: dict) -> TeamSpec:
+        """A mission with ``[[vehicle]]`` tables, each with its own start (and goal)."""
+        for key in ("start", "goal"):
+            if key in top:
+                self.fail(key, "with [[vehicle]] tables each vehicle gives its own start (and "
+                               "goal), as vehicle.start = { x = ..., y = ..., heading = ... }")
+        if "targets" not in top:
+            self.fail("targets", "missing: the mission needs [[targets]] tables (see "
+                                 "docs/mission-file.md)")
         origin, origin_alt = (self.origin(top["origin"]) if "origin" in top else (None, None))
-        start = self.state(top["start"], "start", origin)
-        goal = self.state(top["goal"], "goal", origin)
-        raw = top["targets"]
+        vehicles: list[TeamVehicle] = []
+        for k, value in enumerate(top["vehicle"]):
+            key = f"vehicle[{k}]"
+            t = self.table(value, key, _TEAM_VEHICLE, "a table [[vehicle]]")
+            name = t.get("name", f"V{k + 1}")
+            if not isinstance(name, str) or not name:
+                self.fail(f"{key}.name", f"expected a non-empty string, got {_kind(name)}")
+            if any(v.name == name for v in vehicles):
+                self.fail(f"{key}.name", f"{name!r} is already the name of another vehicle; "
+                                         "names must differ")
+            vehicle = self.vehicle({n: t[n] for n in _VEHICLE if n in t}, key)
+            if "start" not in t:
+                self.fail(f"{key}.start", "missing: every vehicle needs its start, e.g. "
+                                          "start = { x = \"0 m\", y = \"0 m\", heading = "
+                                          "\"90 deg\" }")
+            start = self.state(t["start"], f"{key}.start", origin)
+            goal = self.state(t["goal"], f"{key}.goal", origin) if "goal" in t else None
+            endurance = (self.quantity(t["endurance"], "length", f"{key}.endurance",
+                                       positive=True) if "endurance" in t else None)
+            vehicles.append(TeamVehicle(name, vehicle, start, goal, endurance))
+        if not vehicles:
+            self.fail("vehicle", "expected one or more [[vehicle]] tables, got an empty array")
+        targets = self.targets(top["targets"], origin)
+        words, samples, refine = (self.planner(top["planner"]) if "planner" in top
+                                  else ("all", 72, True))
+        planner = top.get("planner", {})
+        objective = planner.get("objective", "total")
+        if objective not in ("total", "makespan"):
+            self.fail("planner.objective", f"expected \"total\" (shortest in all) or "
+                                           f"\"makespan\" (soonest done), got "
+                                           f"{_kind(objective)}")
+        if planner.get("order", "optimize") != "optimize":
+            self.fail("planner.order", "a team mission always chooses the order (and the "
+                                       "split); leave order out or give \"optimize\"")
+        _, seed = self.ordering(planner)
+        warnings: list[str] = []
+        for v in vehicles:
+            warnings += [w for w in self.extent(origin, v.start, v.goal or v.start, targets)
+                         if w not in warnings]
+        return TeamSpec(self.path, vehicles, origin, targets, words, samples, refine,
+                        origin_alt, objective, seed, tuple(warnings))
+
+    def targets(self, raw: Any, origin) -> list[Target]:
         if not isinstance(raw, list) or not raw:
             got = "an empty array" if isinstance(raw, list) else _kind(raw)
             self.fail("targets", f"expected one or more [[targets]] tables, got {got}")
@@ -585,11 +757,30 @@ class _Reader:
                 self.fail(f"targets[{k}].name", f"{t.name!r} is already the name of "
                                                 f"targets[{seen[t.name]}]; names must differ")
             seen[t.name] = k
+        return targets
+
+    def mission(self, doc: dict) -> MissionSpec | TeamSpec:
+        top = self.table(doc, "", _TOP, "a mission")
+        if isinstance(top.get("vehicle"), list):
+            return self.team(top)
+        if "objective" in top.get("planner", {}):
+            self.fail("planner.objective", "only for a team: give [[vehicle]] tables, or "
+                                           "leave objective out")
+        for key in ("vehicle", "start", "goal", "targets"):
+            if key not in top:
+                what = "[[targets]] tables" if key == "targets" else f"a [{key}] table"
+                self.fail(key, f"missing: the mission needs {what} (see docs/mission-file.md)")
+        vehicle = self.vehicle(top["vehicle"])
+        origin, origin_alt = (self.origin(top["origin"]) if "origin" in top else (None, None))
+        start = self.state(top["start"], "start", origin)
+        goal = self.state(top["goal"], "goal", origin)
+        targets = self.targets(top["targets"], origin)
         words, samples, refine = (self.planner(top["planner"]) if "planner" in top
                                   else ("all", 72, True))
         warnings = self.extent(origin, start, goal, targets)
+        order, seed = (self.ordering(top["planner"]) if "planner" in top else ("given", 0))
         return MissionSpec(self.path, vehicle, origin, start, goal, targets, words, samples,
-                           refine, origin_alt, tuple(warnings))
+                           refine, origin_alt, order, seed, tuple(warnings))
 
     def extent(self, origin: LocalFrame | None, start, goal, targets: list[Target]
                ) -> list[str]:
@@ -659,8 +850,9 @@ MAX_FILE_BYTES = 64 * 2**20
 _LINE = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
 
 
-def load_mission(path: str | os.PathLike) -> MissionSpec:
-    """Read the mission file at ``path`` (TOML) into a :class:`MissionSpec`.
+def load_mission(path: str | os.PathLike) -> MissionSpec | TeamSpec:
+    """Read the mission file at ``path`` (TOML) into a :class:`MissionSpec` (a
+    :class:`TeamSpec` when it has ``[[vehicle]]`` tables).
 
     Raises :class:`~dubtour.errors.MissionFileError` for an unreadable file, a TOML syntax
     error (with its line and column) and every schema error (with the key path).

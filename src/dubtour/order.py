@@ -1,0 +1,869 @@
+"""Choosing the order: the Dubins travelling salesman problem with tactical targets.
+
+:func:`solve_mission` with ``order="optimize"`` (or a closed tour without a depot) comes here.
+The method, in the order it runs:
+
+1. **Heading sets.** Every target gets a set of candidate headings: ``k`` uniform ones when its
+   heading is free, a ``k``-point grid over its window (ends included), its one heading when
+   fixed. A *node* is a (target, heading) pair; it has an entry state A and an exit state B.
+2. **Link costs.** The shortest Dubins length from every node's exit to every other target's
+   node entries, in one batch (plus the start row and the goal column).
+3. **The order over the nodes** (a generalised TSP: one node per target). Up to
+   :data:`EXACT_TARGETS` targets, an exact Held–Karp programme over (subset, last node), so the
+   order and headings are optimal *over the sampled headings*; beyond, LKH-3 (through
+   ``elkai``) on the Noon–Bean transformation of the GTSP into an asymmetric TSP, then
+   relocation moves of one to three consecutive targets, each move priced exactly on the
+   sampled graph (the best heading of every moved target, neighbours fixed) and every accepted
+   move followed by a programme over the sampled headings of the whole new order.
+4. **Continuous headings.** The fixed-order chain solver (``solve_mission(..., order="given")``)
+   on the order found. The sampled tour is kept if it is shorter still, so the answer is never
+   above the best tour over the sampled headings that step 3 found.
+5. **Rounds.** The chain's headings join the samples (so the current tour is a tour of the new
+   graph), relocation moves run again there, and the chain solves any shorter order found; up
+   to 3 rounds while they help.
+6. **Lower bound.** :func:`bound_graph`: heading intervals and link floors that no flyable
+   leg beats; over all orders (Held–Karp) up to :data:`EXACT_TARGETS` targets, else None;
+   every fixed order always (:func:`fixed_order_bound`).
+
+Deterministic for a given ``seed`` when ``time_limit`` is None (LKH-3 runs with that seed and a
+fixed number of trials). ``time_limit`` (seconds) bounds the order search: LKH-3 runs (its
+own TIME_LIMIT, 30 % of what is left, which leaves out its set-up) from seed, seed + 1, ...
+while half the limit is left, the best kept; the moves stop at the first check past it, and
+the chain's programme drops to 72 headings unless ``samples`` is given; the chain solve itself
+is not interrupted, so the whole call can run past the limit. With a limit the answer depends
+on the machine's speed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dubins import shortest_length
+from .errors import InvalidParameterError
+from .motion import TWO_PI
+from .words import parse_words
+
+EXACT_TARGETS = 8
+"""Up to this many targets the order is searched exhaustively (Held–Karp) over the samples."""
+
+ORDER_MODES = ("given", "optimize")
+
+
+def heading_set(target, k: int) -> np.ndarray:
+    """Candidate headings of ``target``: ``k`` uniform, a ``k``-point grid over its window, or
+    its fixed heading.
+
+    >>> from dubtour import Target
+    >>> heading_set(Target(0, 0), 4).round(4).tolist()
+    [0.0, 1.5708, 3.1416, 4.7124]
+    >>> heading_set(Target(0, 0, window=(0.0, 1.0)), 3).tolist()
+    [0.0, 0.5, 1.0]
+    """
+    lo, span = target.span()
+    if target.heading is not None or span == 0.0:
+        return np.array([lo % TWO_PI])
+    if span >= TWO_PI:
+        return np.arange(k) * (TWO_PI / k)
+    return (lo + np.linspace(0.0, span, k)) % TWO_PI
+
+
+@dataclass
+class Graph:
+    """The sampled problem: nodes (target, heading) and the Dubins lengths between them.
+
+    ``link[u, v]`` is the leg from node u's exit to node v's entry (inf within one target);
+    ``first[v]`` the leg from the start to v's entry, ``last[u]`` from u's exit to the goal
+    (both None for a closed tour without depot); ``segment[i]`` target i's constraint
+    segment (approach + depart), flown whatever the headings.
+    """
+
+    target: np.ndarray
+    heading: np.ndarray
+    nodes: list[np.ndarray]
+    link: np.ndarray
+    first: np.ndarray | None
+    last: np.ndarray | None
+    segment: np.ndarray
+    loop: np.ndarray
+    """``loop[v]``: from v's exit back to its own entry (a closed tour of one target)."""
+
+    @property
+    def n(self) -> int:
+        return len(self.nodes)
+
+    @property
+    def fixed(self) -> float:
+        """The constraint segments of all the targets."""
+        return float(np.sum(self.segment))
+
+
+def build_graph(start, goal, targets: Sequence, radius: float, words, k: int,
+                extra: Sequence[np.ndarray] | None = None) -> Graph:
+    """Sample headings (``k`` per free target, plus ``extra[i]`` for target i) and price every
+    link in one batch."""
+    heads = [heading_set(t, k) for t in targets]
+    if extra is not None:
+        heads = [np.concatenate([h, np.asarray(e, dtype=float) % TWO_PI])
+                 for h, e in zip(heads, extra, strict=True)]
+    target = np.concatenate([np.full(len(h), i) for i, h in enumerate(heads)])
+    heading = np.concatenate(heads)
+    nodes, at = [], 0
+    for h in heads:
+        nodes.append(np.arange(at, at + len(h)))
+        at += len(h)
+    txy = np.array([[t.x, t.y] for t in targets], dtype=float)
+    la = np.array([t.approach for t in targets], dtype=float)
+    lb = np.array([t.depart for t in targets], dtype=float)
+    u = np.stack([np.cos(heading), np.sin(heading)], axis=-1)
+    entry = np.column_stack([txy[target] - la[target, None] * u, heading])
+    exit_ = np.column_stack([txy[target] + lb[target, None] * u, heading])
+    link = np.asarray(shortest_length(exit_[:, None, :], entry[None, :, :], radius, words),
+                      dtype=float).reshape(len(heading), len(heading))
+    link[target[:, None] == target[None, :]] = np.inf
+    first = last = None
+    if start is not None:
+        first = np.asarray(shortest_length(np.asarray(start, dtype=float)[None], entry,
+                                           radius, words), dtype=float).reshape(-1)
+        last = np.asarray(shortest_length(exit_, np.asarray(goal, dtype=float)[None], radius,
+                                          words), dtype=float).reshape(-1)
+    loop = np.asarray(shortest_length(exit_, entry, radius, words), dtype=float).reshape(-1)
+    return Graph(target, heading, nodes, link, first, last, la + lb, loop)
+
+
+# --- certified lower bounds ----------------------------------------------------------------
+
+BOUND_INTERVALS = 64
+"""Heading intervals per free target (or window) in the lower bound."""
+
+
+def _turn(h0, h1):
+    return np.abs((h1 - h0 + np.pi) % TWO_PI - np.pi)
+
+
+def _link_bound(radius, p0, h0, w0, r0, p1, h1, w1, r1):
+    """The bound of :func:`bound_graph` for legs from (p0, h0 +- w0, position within r0) to
+    (p1, h1 +- w1, within r1), broadcasting.
+
+    With d the distance between the actual ends, phi the direction from one to the other, and
+    a (b) how far the start (end) heading is from phi (wrapped to [0, pi]): the heading is at
+    least a - s / r from phi at arc length s (curvature at most 1 / r), so
+    d = integral of cos(heading - phi) ds <= r sin a + (L - r a) once L >= r a, and
+    <= r sin a before. Hence L >= d + r (a - sin a) when d > r sin a; and with both ends,
+    L >= d + r (a - sin a) + r (b - sin b) when d > r min(sin a + b, sin b + a) (which rules
+    out L < r (a + b)). The lower ends of d, a and b over the intervals and disks go in
+    (every step holds for any a' <= a): d >= |p1 - p0| - r0 - r1; phi is within
+    asin((r0 + r1) / |p1 - p0|) of the centres' direction; a >= |h0 - phi| - w0 - that.
+    """
+    vx = p1[..., 0] - p0[..., 0]
+    vy = p1[..., 1] - p0[..., 1]
+    dc = np.hypot(vx, vy)
+    spread = r0 + r1
+    d = np.maximum(dc - spread, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dphi = np.where(dc > spread, np.arcsin(np.clip(spread / np.where(dc > 0, dc, 1.0),
+                                                       0.0, 1.0)), np.pi)
+    phi = np.arctan2(vy, vx)
+    a = np.clip(_turn(h0, phi) - w0 - dphi, 0.0, np.pi)
+    b = np.clip(_turn(phi, h1) - w1 - dphi, 0.0, np.pi)
+    r = radius
+    ea = r * (a - np.sin(a))
+    eb = r * (b - np.sin(b))
+    rot = r * (_turn(h0, h1) - w0 - w1)
+    one_a = np.where(d > r * np.sin(a), d + ea, 0.0)
+    one_b = np.where(d > r * np.sin(b), d + eb, 0.0)
+    both = np.where(d > r * np.minimum(np.sin(a) + b, np.sin(b) + a), d + ea + eb, 0.0)
+    out = np.maximum(np.maximum(d, rot), np.maximum(np.maximum(one_a, one_b), both))
+    return np.maximum(out, 0.0)
+
+
+@dataclass
+class _Intervals:
+    target: np.ndarray
+    c: np.ndarray
+    w: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    rho_a: np.ndarray
+    rho_b: np.ndarray
+    nodes: list[np.ndarray]
+
+
+def _intervals(targets: Sequence, k: int) -> _Intervals:
+    cs, ws = [], []
+    for t in targets:
+        lo, span = t.span()
+        if t.heading is not None or span == 0.0:
+            cs.append(np.array([lo % TWO_PI]))
+            ws.append(np.zeros(1))
+        else:
+            span = min(span, TWO_PI)
+            cs.append((lo + (np.arange(k) + 0.5) * span / k) % TWO_PI)
+            ws.append(np.full(k, 0.5 * span / k))
+    target = np.concatenate([np.full(len(c), i) for i, c in enumerate(cs)])
+    c = np.concatenate(cs)
+    w = np.concatenate(ws)
+    nodes, at = [], 0
+    for cc in cs:
+        nodes.append(np.arange(at, at + len(cc)))
+        at += len(cc)
+    txy = np.array([[t.x, t.y] for t in targets], dtype=float)
+    la = np.array([t.approach for t in targets], dtype=float)[target]
+    lb = np.array([t.depart for t in targets], dtype=float)[target]
+    u = np.stack([np.cos(c), np.sin(c)], axis=-1)
+    chord = 2.0 * np.sin(np.minimum(w, np.pi / 2) / 2.0)
+    return _Intervals(target, c, w, txy[target] - la[:, None] * u, txy[target] + lb[:, None] * u,
+                      np.abs(la) * chord, np.abs(lb) * chord, nodes)
+
+
+def bound_graph(start, goal, targets: Sequence, radius: float, k: int = BOUND_INTERVALS
+                ) -> Graph:
+    """A graph whose tours are lower bounds: nodes are heading *intervals*, links bounds.
+
+    Every target's allowed headings are covered by ``k`` intervals (its fixed heading by one
+    of width 0). For a leg from heading interval I (centre c, half-width w) at target i to
+    J (c', w') at target j, every Dubins path is at least as long as
+
+    - the straight-line distance between its ends: the exit B_i(a) lies within
+      2 |depart_i| sin(w / 2) of B_i(c) for a in I, the entry A_j(b) within
+      2 approach_j sin(w' / 2) of A_j(c'), so |A_j(c') - B_i(c)| less both radii;
+    - r times the heading change it must make (its curvature is at most 1 / r): at least
+      r (|c' - c| wrapped to [0, pi] - w - w');
+    - the distance plus what turning onto the line between the ends costs:
+      d + r (a - sin a) + r (b - sin b), where a and b are how far the end headings are from
+      that line's direction (conditions and proof in :func:`_link_bound`).
+
+    The largest, clipped at 0, is the link's bound, valid for every pair of
+    headings in I x J; so any programme over the intervals (fixed order: a layered shortest
+    path; free order: Held–Karp) is at or below the length of every tour with those targets,
+    in that order or any, over all continuous headings and with any word set. The relaxation
+    is loose where turning and distance interact (a U-turn in little room), so the gap it
+    certifies is an upper bound on the true one. The full graph has (n k)^2 links: for a
+    fixed order use :func:`fixed_order_bound`, which prices only consecutive targets.
+    """
+    iv = _intervals(targets, k)
+    c, w = iv.c, iv.w
+    link = _link_bound(radius, iv.B[:, None], c[:, None], w[:, None], iv.rho_b[:, None],
+                       iv.A[None], c[None], w[None], iv.rho_a[None])
+    link[iv.target[:, None] == iv.target[None, :]] = np.inf
+    loop = _link_bound(radius, iv.B, c, w, iv.rho_b, iv.A, c, 0.0 * w, iv.rho_a)
+    first = last = None
+    if start is not None:
+        s, g = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+        first = _link_bound(radius, s[None, :2], s[2], 0.0, 0.0, iv.A, c, w, iv.rho_a)
+        last = _link_bound(radius, iv.B, c, w, iv.rho_b, g[None, :2], g[2], 0.0, 0.0)
+    seg = np.array([t.approach + t.depart for t in targets], dtype=float)
+    return Graph(iv.target, c, iv.nodes, link, first, last, seg, loop)
+
+
+def _certified(value: float) -> float | None:
+    """A bound from floating-point sums, moved down by a margin for rounding."""
+    if not np.isfinite(value):
+        return None
+    return float(value - 1e-12 * max(1.0, abs(value)) * 16)
+
+
+def fixed_order_bound(start, goal, flown: Sequence, radius: float,
+                      k: int = BOUND_INTERVALS) -> float | None:
+    """A certified lower bound on every tour through ``flown`` in this order (see
+    :func:`bound_graph`); ``start=None`` for a closed tour.
+
+    >>> from dubtour import Target
+    >>> lb = fixed_order_bound((0, 0, 0), (10, 0, 0), [Target(5, 0)], 1.0)
+    >>> 9.99 < lb <= 10.0
+    True
+    """
+    iv = _intervals(flown, k)
+    seg = float(sum(t.approach + t.depart for t in flown))
+
+    def leg(i, j):  # nodes of target i (exits) to nodes of target j (entries)
+        a, b = iv.nodes[i], iv.nodes[j]
+        return _link_bound(radius, iv.B[a][:, None], iv.c[a][:, None], iv.w[a][:, None],
+                           iv.rho_b[a][:, None], iv.A[b][None], iv.c[b][None], iv.w[b][None],
+                           iv.rho_a[b][None])
+
+    n = len(flown)
+    if start is None:
+        if n == 1:
+            a = iv.nodes[0]
+            return _certified(float(np.min(_link_bound(
+                radius, iv.B[a], iv.c[a], iv.w[a], iv.rho_b[a], iv.A[a], iv.c[a], 0.0,
+                iv.rho_a[a]))) + seg)
+        # a cycle: the first target's interval is a source and must be the sink
+        cost = np.where(np.eye(len(iv.nodes[0]), dtype=bool), 0.0, np.inf)  # (S, K0)
+        for i in range(n - 1):
+            cost = np.min(cost[:, :, None] + leg(i, i + 1)[None], axis=1)
+        close = leg(n - 1, 0)  # (K_last, K0)
+        total = np.min(cost[:, :, None] + close[None], axis=1)  # (S, K0)
+        return _certified(float(np.min(np.diagonal(total))) + seg)
+    s, g = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    a = iv.nodes[0]
+    cost = _link_bound(radius, s[None, :2], s[2], 0.0, 0.0, iv.A[a], iv.c[a], iv.w[a],
+                       iv.rho_a[a])
+    for i in range(n - 1):
+        cost = np.min(cost[:, None] + leg(i, i + 1), axis=0)
+    b = iv.nodes[n - 1]
+    cost = cost + _link_bound(radius, iv.B[b], iv.c[b], iv.w[b], iv.rho_b[b], g[None, :2],
+                              g[2], 0.0, 0.0)
+    return _certified(float(np.min(cost)) + seg)
+
+
+def free_order_bound(start, goal, targets: Sequence, radius: float, k: int = 32
+                     ) -> float | None:
+    """A certified lower bound over every order (Held–Karp over the interval graph), for at
+    most :data:`EXACT_TARGETS` targets; None beyond."""
+    if len(targets) > EXACT_TARGETS:
+        return None
+    graph = bound_graph(start, goal, targets, radius, k)
+    if len(targets) == 1:
+        return _certified(order_cost(graph, [0])[0])
+    return _certified(exact_order(graph)[0])
+
+
+def with_bound(result, bound: float | None):
+    """``result`` with ``lower_bound`` and ``gap`` = (length - bound) / length set."""
+    if bound is None:
+        return result
+    gap = (result.length - bound) / result.length if result.length > 0 else 0.0
+    return dataclasses.replace(result, lower_bound=bound, gap=float(gap))
+
+
+# --- pricing a fixed order on the graph ---------------------------------------------------
+
+
+def order_cost(graph: Graph, order: Sequence[int]) -> tuple[float, np.ndarray]:
+    """Best tour over the sampled headings for a fixed order: (length, node per position).
+
+    A shortest path through the layers of the order (for a closed tour, one per node of the
+    first target, closing on that node).
+    """
+    order = list(order)
+    layers = [graph.nodes[i] for i in order]
+    if graph.first is not None:
+        sources = [None]
+    else:
+        sources = list(layers[0])
+    best, best_nodes = np.inf, None
+    for s in sources:
+        if s is None:
+            cost = graph.first[layers[0]]
+            rest = layers
+            head = []
+        else:
+            cost = np.array([0.0])
+            rest = [np.array([s])] + layers[1:]
+            head = []
+        back = []
+        for a, b in zip(rest[:-1], rest[1:], strict=True):
+            total = cost[:, None] + graph.link[np.ix_(a, b)]
+            k = np.argmin(total, axis=0)
+            back.append(k)
+            cost = total[k, np.arange(len(b))]
+        end = graph.last[rest[-1]] if s is None else graph.link[rest[-1], s]
+        if len(rest) == 1 and s is not None:
+            end = graph.loop[[s]]
+        cost = cost + end
+        j = int(np.argmin(cost))
+        if cost[j] < best:
+            picks = [j]
+            for k in reversed(back):
+                picks.append(int(k[picks[-1]]))
+            picks.reverse()
+            best = float(cost[j])
+            best_nodes = np.array(head + [int(r[p]) for r, p in zip(rest, picks, strict=True)])
+    return best + float(np.sum(graph.segment[order])), best_nodes
+
+
+# --- exact search over orders (small n) -----------------------------------------------------
+
+
+def exact_order(graph: Graph) -> tuple[float, list[int]]:
+    """Held–Karp over (subset of targets, last node): the optimal order over the samples.
+
+    For a closed tour the first target is fixed (a cycle has no start) and the programme is
+    run for each of its nodes at once.
+    """
+    n = graph.n
+    t_of = graph.target
+    bit = 1 << t_of
+    if graph.first is not None:
+        src = np.array([0])  # one source: the depot
+        init = graph.first[None, :].copy()  # (S, N)
+        close = graph.last[:, None]  # (N, S)
+        mask0 = 0
+        start_mask_of = bit  # each node starts its own subset
+    else:
+        src = graph.nodes[0]
+        init = graph.link[src, :].copy()
+        init[:, graph.nodes[0]] = np.inf
+        close = graph.link[:, src]
+        mask0 = 1
+        start_mask_of = bit | 1
+    S, N = init.shape
+    full = (1 << n) - 1
+    dp = np.full((1 << n, S, N), np.inf)
+    par = np.full((1 << n, S, N), -1, dtype=np.int32)
+    for v in range(N):
+        if graph.first is None and t_of[v] == 0:
+            continue
+        dp[start_mask_of[v], :, v] = init[:, v]
+    for mask in range(1, full + 1):
+        if mask0 and not mask & 1:
+            continue
+        row = dp[mask]
+        if not np.isfinite(row).any():
+            continue
+        inside = (mask >> t_of) & 1
+        alive = np.flatnonzero(inside & np.isfinite(row).any(axis=0))
+        out = np.flatnonzero(inside == 0)
+        if out.size == 0 or alive.size == 0:
+            continue
+        cand = row[:, alive, None] + graph.link[np.ix_(alive, out)][None]  # (S, A, O)
+        k = np.argmin(cand, axis=1)
+        val = np.take_along_axis(cand, k[:, None, :], axis=1)[:, 0, :]
+        new = mask | bit[out]
+        cur = dp[new, :, out].T  # (S, O)
+        better = val < cur
+        ss, oo = np.nonzero(better)
+        dp[new[oo], ss, out[oo]] = val[ss, oo]
+        par[new[oo], ss, out[oo]] = alive[k[ss, oo]]
+    final = dp[full] + close.T  # (S, N)
+    if not np.isfinite(final).any():
+        return np.inf, []
+    s, v = np.unravel_index(int(np.argmin(final)), final.shape)
+    length = float(final[s, v])
+    seq, mask = [int(v)], full
+    while True:
+        u = int(par[mask, s, seq[-1]])
+        mask ^= 1 << int(t_of[seq[-1]])
+        if u < 0:
+            break
+        seq.append(u)
+    seq.reverse()
+    order = [int(t_of[u]) for u in seq]
+    if graph.first is None:
+        order = [0] + order
+    return length + graph.fixed, order
+
+
+# --- LKH-3 on the Noon-Bean transformation --------------------------------------------------
+
+
+def _lkh_order(graph: Graph, seed: int, runs: int, time_limit: float | None) -> list[int]:
+    """A GTSP order from LKH-3 (elkai) on the Noon–Bean asymmetric TSP."""
+    from elkai import _elkai  # elkai's DistanceMatrix has no seed; its core takes LKH params
+
+    n, N = graph.n, len(graph.target)
+    depot = graph.first is not None
+    big = graph.link[np.isfinite(graph.link)]
+    if depot:
+        big = np.concatenate([big, graph.first[np.isfinite(graph.first)],
+                              graph.last[np.isfinite(graph.last)]])
+    cmax = float(big.max()) if big.size else 1.0
+    clusters = n + int(depot)
+    # Integer costs for LKH: every arc below 2e7 so that LKH's precision factor (100) fits
+    # in 32 bits. Resolution: cmax / scale_max of one link.
+    scale_max = max(1000.0, 2e7 / (4.0 * (clusters + 1)))
+    scale = scale_max / max(cmax, 1e-300)
+    M = int(scale_max * (clusters + 1)) + 1
+    inf = 3 * M
+    dim = N + int(depot)
+    succ = np.empty(N, dtype=np.int64)  # successor of a node in its cluster's cycle
+    for nodes in graph.nodes:
+        succ[nodes] = np.roll(nodes, -1)
+
+    def scaled(c):
+        return np.where(np.isfinite(c), np.rint(c * scale), inf).astype(np.int64)
+
+    W = np.full((dim, dim), inf, dtype=np.int64)
+    W[:N, :N] = scaled(graph.link[succ, :]) + M  # leave node's cluster via succ's costs
+    same = graph.target[:, None] == graph.target[None, :]
+    W[:N, :N][same] = inf
+    W[np.arange(N), succ] = np.where(succ != np.arange(N), 0, inf)
+    if depot:
+        W[N, :N] = scaled(graph.first) + M
+        W[:N, N] = scaled(graph.last[succ]) + M
+    W = np.minimum(W, inf)
+    np.fill_diagonal(W, 0)
+    params = f"RUNS = {runs}\nPROBLEM_FILE = :stdin:\nSEED = {int(seed) + 1}\n"
+    if dim > 500 or time_limit is not None:
+        # LKH's defaults (an ascent of dimension/2 periods, dimension trials) cost 8.6 s at
+        # 50 targets x 16 headings; a short ascent and 4 trials a target, 1.6 s, 0.8 % longer
+        # on that instance (measured while tuning, one run)
+        params += f"INITIAL_PERIOD = 100\nMAX_TRIALS = {4 * n}\n"
+    if time_limit is not None:
+        params += f"TIME_LIMIT = {max(time_limit, 0.01):.3f}\n"
+    if dim < 3:
+        tour = list(range(dim))
+    else:
+        body = "\n".join(" ".join(map(str, row)) for row in W.tolist())
+        problem = (f"TYPE : ATSP\nDIMENSION : {dim}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
+                   f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{body}\nEOF\n")
+        tour = [i - 1 for i in _elkai.solve_problem(params, problem)]
+    if depot:
+        at = tour.index(N)
+        tour = tour[at + 1:] + tour[:at]
+    seen: list[int] = []
+    for node in tour:  # a cluster's entry node is its first one on the tour
+        t = int(graph.target[node])
+        if t not in seen:
+            seen.append(t)
+    if not depot:
+        at = seen.index(0)
+        seen = seen[at:] + seen[:at]
+    return seen
+
+
+# --- relocation moves priced on the graph --------------------------------------------------
+
+
+def improve(graph: Graph, order: list[int], deadline: float | None, max_moves: int = 10_000
+            ) -> tuple[float, list[int]]:
+    """Move blocks of 1 to 3 consecutive targets elsewhere while that shortens the tour.
+
+    Each candidate move is priced exactly on the sampled graph with the headings of the
+    untouched targets fixed (the moved block keeps its internal headings, its ends are joined
+    by the best sampled leg); the best move is taken, and the whole order is then priced by the
+    layered programme (which can only do better than the priced move).
+    """
+    best, nodes = order_cost(graph, order)
+    n = len(order)
+    if n < 3:
+        return best, order
+    X = _extended(graph)
+    for _ in range(max_moves):
+        if deadline is not None and time.monotonic() > deadline:
+            break
+        found = None
+        for size in (1, 2, 3):
+            trial = _best_relocation(graph, order, nodes, size, X)
+            if trial is not None and (found is None or trial[0] < found[0]):
+                found = trial
+        if found is None or found[0] >= -1e-12 * max(1.0, best):
+            break
+        _, i, size, j = found
+        block = order[i:i + size]
+        rest = order[:i] + order[i + size:]
+        new_order = rest[:j] + block + rest[j:]
+        length, new_nodes = order_cost(graph, new_order)
+        if length >= best - 1e-12 * max(1.0, best):
+            break
+        best, order, nodes = length, new_order, new_nodes
+    return best, order
+
+
+def _extended(graph: Graph) -> np.ndarray:
+    """The link matrix with the depot as one more node (index N): its row is the start's
+    legs, its column the goal's (a closed tour has no depot: the extra row stays inf)."""
+    N = len(graph.target)
+    X = np.full((N + 1, N + 1), np.inf)
+    X[:N, :N] = graph.link
+    if graph.first is not None:
+        X[N, :N] = graph.first
+        X[:N, N] = graph.last
+        X[N, N] = 0.0
+    return X
+
+
+def _best_relocation(graph: Graph, order, nodes, size, X=None):
+    """(gain, i, size, j): move order[i:i+size] to position j of the remaining order."""
+    if X is None:
+        X = _extended(graph)
+    n = len(order)
+    D = len(graph.target)
+    closed = graph.first is None
+    nodes = np.asarray(nodes)
+    best = None
+    for i in range(n - size + 1):
+        if closed and i == 0:
+            continue  # the closed tour keeps target order[0] first (rotation)
+        a = nodes[i]
+        b = nodes[i + size - 1]
+        p_i = nodes[i - 1] if i > 0 else D
+        q_i = nodes[i + size] if i + size < n else (nodes[0] if closed else D)
+        # removal: prev -> a ... b -> next becomes prev -> next, neighbours keep headings
+        removed = X[p_i, q_i] - X[p_i, a] - X[b, q_i]
+        if not np.isfinite(removed):
+            continue
+        rest = np.concatenate([nodes[:i], nodes[i + size:]])
+        # insertion between P[j] and Q[j], j = 0..m (0: after the start)
+        P = np.concatenate([[rest[-1] if closed else D], rest])
+        Q = np.concatenate([rest, [rest[0] if closed else D]])
+        if size == 1:
+            heads = graph.nodes[int(graph.target[a])]
+            cost = X[np.ix_(P, heads)] + X[np.ix_(heads, Q)].T
+            add = np.min(cost, axis=1) - X[P, Q]
+        else:
+            add = X[P, a] + X[b, Q] - X[P, Q]
+        if closed:
+            add[0] = np.inf  # equivalent to j = m in a cycle
+        add[i] = np.inf  # back where it was
+        j = int(np.argmin(add))
+        gain = removed + add[j]
+        if np.isfinite(gain) and (best is None or gain < best[0]):
+            best = (float(gain), i, size, j)
+    return best
+
+
+# --- the driver -----------------------------------------------------------------------------
+
+
+def default_headings(n: int) -> int:
+    """Sampled headings per free target for ``n`` targets: 32 up to 12, 16 up to 50, 8 beyond
+    (the LKH-3 graph has n x headings nodes). At 10 targets, 16 headings led LKH-3 to an order
+    3.7 % above the exact optimum over 32 (one closed instance of four tried); with 32 it
+    found that optimum."""
+    return 32 if n <= 12 else (16 if n <= 50 else 8)
+
+
+def choose_order(start, goal, targets: Sequence, radius: float, words, *, seed: int = 0,
+                 time_limit: float | None = None, headings: int | None = None
+                 ) -> tuple[list[int], float, np.ndarray]:
+    """The order search: (order, length over the samples, the sampled heading per position).
+
+    ``start=None`` (and so ``goal=None``) asks for a closed tour without depot.
+    """
+    words = parse_words(words)
+    t0 = time.monotonic()
+    deadline = None if time_limit is None else t0 + float(time_limit)
+    n = len(targets)
+    if headings is None:
+        headings = default_headings(n)
+    graph = build_graph(start, goal, targets, radius, words, headings)
+    check_reachable(graph, targets, words)
+    if n == 1:
+        length, nodes = order_cost(graph, [0])
+        return [0], length, graph.heading[nodes]
+    if n <= EXACT_TARGETS:
+        length, order = exact_order(graph)
+        if not np.isfinite(length):
+            raise InvalidParameterError("words: no tour exists with these words through "
+                                        "these targets")
+    else:
+        left = None if deadline is None else max(0.05, 0.3 * (deadline - time.monotonic()))
+        order = _lkh_order(graph, seed, runs=1, time_limit=left)
+        length, order = improve(graph, order, deadline)
+        # anytime: while half the limit is left, more LKH-3 runs from other seeds
+        run = 1
+        while deadline is not None and deadline - time.monotonic() > 0.5 * float(time_limit):
+            left = 0.3 * (deadline - time.monotonic())
+            trial_length, trial = improve(graph, _lkh_order(graph, seed + run, runs=1,
+                                                            time_limit=left), deadline)
+            run += 1
+            if trial_length < length:
+                length, order = trial_length, trial
+    length, nodes = order_cost(graph, order)
+    return order, length, graph.heading[nodes]
+
+
+def check_reachable(graph: Graph, targets: Sequence, words) -> None:
+    """Refuse a target that no sampled leg reaches or leaves (only with restricted words)."""
+    for i, nodes in enumerate(graph.nodes):
+        into = graph.link[:, nodes]
+        out = graph.link[nodes, :]
+        if graph.first is not None:
+            into = np.vstack([into, graph.first[None, nodes]])
+            out = np.hstack([out, graph.last[nodes, None]])
+        elif graph.n == 1:
+            into = out = graph.loop[nodes]
+        for what, costs in (("reaches", into), ("leaves", out)):
+            if not np.isfinite(costs).any():
+                t = targets[i]
+                how = ("its heading" if t.heading is not None else
+                       "its window" if t.window is not None else "any heading")
+                raise InvalidParameterError(
+                    f"targets[{i}]: no path with words {','.join(words)} {what} it with "
+                    f"{how} (from the start, the goal or any other target)")
+
+
+def check_search(seed, time_limit) -> None:
+    """``seed`` an integer >= 0, ``time_limit`` None or a positive number of seconds."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InvalidParameterError(f"seed: expected an integer >= 0, got {seed!r}")
+    if time_limit is not None:
+        ok = isinstance(time_limit, int | float | np.integer | np.floating) and not isinstance(
+            time_limit, bool) and np.isfinite(time_limit) and time_limit > 0
+        if not ok:
+            raise InvalidParameterError(f"time_limit: expected a positive number of seconds "
+                                        f"or None, got {time_limit!r}")
+
+
+def check_targets(targets: Sequence) -> None:
+    """Refuse two targets that are the same (same point, segment and heading freedom)."""
+    seen: dict[tuple, int] = {}
+    for i, t in enumerate(targets):
+        key = (float(t.x), float(t.y), float(t.approach), float(t.depart), t.heading,
+               None if t.window is None else tuple(float(v) for v in t.window))
+        if key in seen:
+            raise InvalidParameterError(
+                f"targets[{i}]: the same target as targets[{seen[key]}] ({t.x!r}, {t.y!r}); "
+                "give each target once")
+        seen[key] = i
+
+
+def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, seed: int,
+                  time_limit: float | None, words, chain_options: dict, rounds: int = 3):
+    """:func:`dubtour.solve_mission` for ``order="optimize"`` and for closed tours.
+
+    ``start`` and ``goal`` are states or None (validated by the caller; ``goal=None`` with a
+    start has already become the start). Returns a :class:`dubtour.MissionResult` whose
+    ``targets``, ``headings`` and ``segments`` are in flight order and ``order`` maps them to
+    the targets as given.
+    """
+    targets = list(targets)
+    words = parse_words(words)
+    check_search(seed, time_limit)
+    if time_limit is not None and chain_options.get("samples") is None:
+        # the chain's default programme (360 headings) costs ~9 s at 100 targets on the
+        # Numba core, 72 headings ~2 s for a length 1e-4 longer (one instance, one run)
+        chain_options = dict(chain_options, samples=72)
+    deadline = None if time_limit is None else time.monotonic() + float(time_limit)
+    if order == "optimize":
+        check_targets(targets)
+        seq, sampled, alpha = choose_order(start, goal, targets, radius, words, seed=seed,
+                                           time_limit=time_limit)
+    else:
+        seq = list(range(len(targets)))
+        graph = build_graph(start, goal, targets, radius, words, 32)
+        sampled, nodes = order_cost(graph, seq)
+        alpha = graph.heading[nodes]
+    result = _chain(start, goal, [targets[i] for i in seq], radius, words, alpha,
+                    chain_options)
+    if order == "optimize" and len(targets) >= 3:
+        # The chain's continuous headings join the samples: the current tour is then a tour
+        # of the graph, and moves priced there can only find shorter orders, which the chain
+        # solves in turn while that helps.
+        k = default_headings(len(targets))
+        for _ in range(rounds):
+            if deadline is not None and time.monotonic() > deadline:
+                break
+            extra = [np.zeros(0)] * len(targets)
+            for pos, i in enumerate(seq):
+                extra[i] = np.array([result.headings[pos]])
+            graph = build_graph(start, goal, targets, radius, words, k, extra)
+            length, trial = improve(graph, list(seq), deadline)
+            tol = 1e-9 * max(1.0, result.length)
+            if length >= result.length - tol or trial == seq:
+                break
+            nodes = order_cost(graph, trial)[1]
+            candidate = _chain(start, goal, [targets[i] for i in trial], radius, words,
+                               graph.heading[nodes], chain_options)
+            if candidate.length >= result.length - tol:
+                break
+            result, seq = candidate, trial
+    # a bound carried by a sub-result holds for its sub-problem only (an order, or headings)
+    result = dataclasses.replace(result, order=tuple(int(i) for i in seq), lower_bound=None,
+                                 gap=None)
+    if order == "optimize":
+        return with_bound(result, free_order_bound(start, goal, targets, radius))
+    return with_bound(result, fixed_order_bound(start, goal, [targets[i] for i in seq],
+                                                radius))
+
+
+def _chain(start, goal, flown, radius, words, alpha, chain_options):
+    """The chain solver on a fixed order, or the tour with headings ``alpha`` if shorter."""
+    if start is not None:
+        result = _given(start, goal, flown, radius, words, chain_options)
+        sampled_result = _fixed_headings(start, goal, flown, radius, words, alpha)
+    else:
+        result = _closed_chain(flown, radius, words, alpha, chain_options)
+        sampled_result = _closed_fixed(flown, radius, words, alpha)
+    if sampled_result is not None and sampled_result.length < result.length:
+        result = sampled_result
+    return result
+
+
+def _given(start, goal, flown, radius, words, chain_options):
+    from .mission import solve_mission
+
+    return solve_mission(start, goal, flown, radius, words=words, **chain_options)
+
+
+def _fixed(t, alpha):
+    return dataclasses.replace(t, heading=float(alpha), window=None)
+
+
+def _fixed_headings(start, goal, flown, radius, words, alpha):
+    """The mission with every heading fixed at ``alpha`` (the sampled tour itself)."""
+    from .mission import solve_mission
+
+    try:
+        res = solve_mission(start, goal, [_fixed(t, a) for t, a in
+                                          zip(flown, alpha, strict=True)], radius,
+                            words=words, refine=False)
+    except InvalidParameterError:
+        return None
+    return dataclasses.replace(res, targets=list(flown))
+
+
+def _closed_chain(flown, radius, words, alpha, chain_options):
+    """A closed tour in a fixed order: the chain from the first target back to it.
+
+    The first target's heading is held (the chain's start is its exit, the goal its entry)
+    while the chain solver chooses the others; then the anchor moves to the middle of the
+    tour, whose heading is held in turn, so the first target's heading is chosen too. Each
+    step solves its sub-problem by the chain solver and keeps the tour if it is shorter.
+    """
+    from .mission import solve_mission
+
+    n = len(flown)
+    alpha = np.asarray(alpha, dtype=float).copy()
+    best = None
+    anchors = [0] if n == 1 else [0, n // 2]
+    for anchor in anchors:
+        rot = [(anchor + j) % n for j in range(n)]
+        a = alpha[anchor]
+        t = flown[anchor]
+        u = np.array([np.cos(a), np.sin(a)])
+        entry = np.array([t.x - t.approach * u[0], t.y - t.approach * u[1], a])
+        exit_ = np.array([t.x + t.depart * u[0], t.y + t.depart * u[1], a])
+        if n == 1:
+            res = _closed_one(flown[0], radius, words, a)
+        else:
+            rest = [flown[i] for i in rot[1:]]
+            part = solve_mission(exit_, entry, rest, radius, words=words, **chain_options)
+            res = _as_closed(flown, rot, [a] + list(part.headings), radius, words)
+        if res is None:
+            continue
+        if best is None or res.length < best.length - 1e-12 * max(1.0, best.length):
+            best = res
+            alpha = np.asarray(best.headings, dtype=float).copy()
+    if best is None:
+        raise InvalidParameterError("words: no closed tour exists with these words through "
+                                    "these targets")
+    return best
+
+
+def _closed_fixed(flown, radius, words, alpha):
+    return _as_closed(flown, list(range(len(flown))), list(alpha), radius, words)
+
+
+def _closed_one(t, radius, words, a):
+    return _as_closed([t], [0], [a], radius, words)
+
+
+def _as_closed(flown, rot, alpha_rot, radius, words):
+    """The closed tour in flight order (from flown[0]) with headings given in ``rot`` order.
+
+    Represented as a mission whose start and goal are both the first target's entry state:
+    legs[0] is the empty path there, legs[-1] closes the tour.
+    """
+    from .mission import solve_mission
+
+    n = len(flown)
+    alpha = np.empty(n)
+    for pos, i in enumerate(rot):
+        alpha[i] = alpha_rot[pos]
+    fixed = [_fixed(t, a) for t, a in zip(flown, alpha, strict=True)]
+    t = flown[0]
+    a = alpha[0] % TWO_PI
+    entry = (t.x - t.approach * np.cos(a), t.y - t.approach * np.sin(a), a)
+    try:
+        res = solve_mission(entry, entry, fixed, radius, words=words, refine=False)
+    except InvalidParameterError:
+        return None
+    return dataclasses.replace(res, targets=list(flown))
