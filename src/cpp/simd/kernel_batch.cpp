@@ -68,7 +68,11 @@ Level active_level() {
 void shortest(const Rows& rows, unsigned bits, double* out, std::size_t lo, std::size_t hi,
               Level level, unsigned char* redone) {
     std::size_t i = lo;
-    if (level != Level::scalar && hi - lo >= 8) {
+    // the blocks load rows of three contiguous doubles (or one row for all) and radii one
+    // after the other (or one for all); other strides take the scalar kernel
+    const bool packed = (rows.s0 == 0 || rows.s0 == 3) && (rows.s1 == 0 || rows.s1 == 3) &&
+                        rows.sr <= 1;
+    if (level != Level::scalar && packed && hi - lo >= 8) {
         const std::size_t blocks = (hi - lo) / 8;
         const Rows at{rows.q0 + lo * rows.s0, rows.s0, rows.q1 + lo * rows.s1, rows.s1,
                       rows.r + lo * rows.sr, rows.sr};

@@ -4,23 +4,22 @@
 // A mission is a chain start -> (A_1, a_1) -segment- (B_1, a_1) -> (A_2, a_2) ... -> goal, with
 // A_i = T_i - approach_i u(a_i) and B_i = T_i + depart_i u(a_i). Each leg depends on two
 // neighbouring headings only, so the best choice over the candidates is a shortest path
-// through a layered graph: cost_i(m) = min_k cost_{i-1}(k) + D(B_{i-1}(k), A_i(m)). The layers
-// are samples x samples Dubins lengths each; most of them cannot win. A leg is never shorter
-// than the straight line between its ends, so a pair whose cost_{i-1}(k) plus that distance is
-// already no better than the best found for m is skipped; the candidates k are tried in order
-// of cost_{i-1}, so the best is found early and the scan stops once cost_{i-1}(k) alone is too
-// much. The result is the programme's exact optimum (ties to the lowest index, as a plain scan).
+// through a layered graph: cost_i(m) = min_k cost_{i-1}(k) + D(B_{i-1}(k), A_i(m)). A layer is
+// samples x samples Dubins lengths, worked out by the SIMD batch kernel (all of a candidate's
+// links in one call: at ~30 ns a pair that is cheaper than ruling pairs out one by one), the
+// candidates of a layer split between threads. The result is the programme's exact optimum over
+// the candidates (ties to the lowest index, as NumPy's argmin).
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <numeric>
 #include <vector>
 
 #include "dubtour/kernel.hpp"
 #include "dubtour/parallel.hpp"
+#include "dubtour/simd/batch.hpp"
 
 namespace dubtour {
 
@@ -60,40 +59,27 @@ struct ProgrammeResult {
 
 namespace chain_detail {
 
-inline double distance(const Pose& a, const Pose& b) {
-    const double dx = b.x - a.x, dy = b.y - a.y;
-    return std::sqrt(dx * dx + dy * dy);
-}
-
-// Shortest length from every pose in `from` (with its cost so far) to `to`: the best cost and
-// the index that gives it (-1 if none).
+// The best way to reach `to` from any pose of `from` (each with its cost so far): every link's
+// length by the batch kernel (SIMD blocks, dispatched at run time) into `scratch`, then the
+// least total, ties to the lowest index (as NumPy's argmin). `from` holds (x, y, h) rows.
 struct Relaxed {
     double cost;
     std::int64_t from;
 };
 
-inline Relaxed relax(const std::vector<Pose>& from, const std::vector<double>& cost,
-                     const std::vector<std::int64_t>& by_cost, const Pose& to, double r,
-                     WordSet words, std::int64_t& evaluations) {
+inline Relaxed relax(const std::vector<double>& from, const std::vector<double>& cost,
+                     const Pose& to, double r, WordSet words, std::vector<double>& scratch) {
+    const std::size_t n = cost.size();
+    scratch.resize(n);
+    const double goal[3] = {to.x, to.y, to.h};
+    const simd::Rows rows{from.data(), 3, goal, 0, &r, 0};
+    simd::shortest(rows, words.bits, scratch.data(), 0, n, simd::active_level());
     Relaxed best{kInf, -1};
-    for (const std::int64_t k : by_cost) {
-        const double ck = cost[k];
-        if (ck > best.cost || std::isinf(ck)) break;  // sorted: no later k can win
-        // a leg is at least its chord (shrunk by more than the rounding of a length)
-        if (ck + distance(from[k], to) * (1.0 - 1e-12) > best.cost) continue;
-        const double total = ck + pair_shortest(from[k], to, r, words) * r;
-        ++evaluations;
-        if (total < best.cost || (total == best.cost && k < best.from)) best = {total, k};
+    for (std::size_t k = 0; k < n; ++k) {
+        const double total = cost[k] + scratch[k];
+        if (total < best.cost) best = {total, static_cast<std::int64_t>(k)};
     }
     return best;
-}
-
-inline std::vector<std::int64_t> order_by(const std::vector<double>& cost) {
-    std::vector<std::int64_t> idx(cost.size());
-    std::iota(idx.begin(), idx.end(), 0);
-    std::stable_sort(idx.begin(), idx.end(),
-                     [&](std::int64_t a, std::int64_t b) { return cost[a] < cost[b]; });
-    return idx;
 }
 
 }  // namespace chain_detail
@@ -127,17 +113,22 @@ inline ProgrammeResult best_headings(const ChainProblem& pb,
                 next[m] = pair_shortest(pb.start, entries[m], r, pb.words) * r;
             out.evaluations += static_cast<std::int64_t>(cand.size());
         } else {
-            const std::vector<std::int64_t> by_cost = order_by(cost);
-            std::vector<std::int64_t> evaluations(cand.size(), 0);
-            parallel_for(cand.size(), workers, 16, [&](std::size_t lo, std::size_t hi) {
+            std::vector<double> rows(3 * exits.size());
+            for (std::size_t k = 0; k < exits.size(); ++k) {
+                rows[3 * k] = exits[k].x;
+                rows[3 * k + 1] = exits[k].y;
+                rows[3 * k + 2] = exits[k].h;
+            }
+            const std::size_t min_rows = std::max<std::size_t>(1, 16384 / exits.size());
+            parallel_for(cand.size(), workers, min_rows, [&](std::size_t lo, std::size_t hi) {
+                std::vector<double> scratch;
                 for (std::size_t m = lo; m < hi; ++m) {
-                    const Relaxed best = relax(exits, cost, by_cost, entries[m], r, pb.words,
-                                               evaluations[m]);
+                    const Relaxed best = relax(rows, cost, entries[m], r, pb.words, scratch);
                     next[m] = best.cost;
                     back[i][m] = best.from;
                 }
             });
-            for (const std::int64_t e : evaluations) out.evaluations += e;
+            out.evaluations += static_cast<std::int64_t>(cand.size() * exits.size());
         }
         exits.swap(next_exits);
         cost.swap(next);

@@ -28,7 +28,8 @@ std::vector<Level> supported_levels();
 Level active_level();
 
 // Strided rows of the pairs: pair i is q0 + i s0 (x, y, h), q1 + i s1, radius r[i sr]; a step
-// of 0 uses one row for every pair.
+// of 0 uses one row for every pair. The block kernels read steps of 3 or 0 (radii: 1 or 0);
+// any other step is served by the scalar kernel.
 struct Rows {
     const double* q0;
     std::size_t s0;
