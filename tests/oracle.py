@@ -31,3 +31,91 @@ def angle_gap(a: float, b: float) -> float:
     """|a - b| modulo 2 pi, in [0, pi]."""
     d = (a - b) % TAU
     return min(d, TAU - d)
+
+
+def naive_words(q0, q1, radius: float) -> dict[str, float]:
+    """Every word's length from ``q0`` to ``q1`` as textbook code computes it (Shkel &
+    Lumelsky's closed forms, as in pydubins and much autopilot code): angles wrapped with a
+    plain ``% (2 pi)``, no snapping of a rounding-sized arc, and strict existence tests
+    (p^2 >= 0, |cos| <= 1). Absent words are left out."""
+    dx, dy = q1[0] - q0[0], q1[1] - q0[1]
+    d = math.hypot(dx, dy) / radius
+    th = math.atan2(dy, dx)
+    a, b = (q0[2] - th) % TAU, (q1[2] - th) % TAU
+    sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
+    cab = math.cos(a - b)
+    out = {}
+    p2 = 2 + d * d - 2 * cab + 2 * d * (sa - sb)
+    if p2 >= 0:
+        tmp = math.atan2(cb - ca, d + sa - sb)
+        out["LSL"] = (-a + tmp) % TAU + math.sqrt(p2) + (b - tmp) % TAU
+    p2 = 2 + d * d - 2 * cab + 2 * d * (sb - sa)
+    if p2 >= 0:
+        tmp = math.atan2(ca - cb, d - sa + sb)
+        out["RSR"] = (a - tmp) % TAU + math.sqrt(p2) + (-b + tmp) % TAU
+    p2 = -2 + d * d + 2 * cab + 2 * d * (sa + sb)
+    if p2 >= 0:
+        p = math.sqrt(p2)
+        tmp = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
+        out["LSR"] = (-a + tmp) % TAU + p + (-b + tmp) % TAU
+    p2 = -2 + d * d + 2 * cab - 2 * d * (sa + sb)
+    if p2 >= 0:
+        p = math.sqrt(p2)
+        tmp = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
+        out["RSL"] = (a - tmp) % TAU + p + (b - tmp) % TAU
+    c = (6 - d * d + 2 * cab + 2 * d * (sa - sb)) / 8
+    if abs(c) <= 1:
+        p = (TAU - math.acos(c)) % TAU
+        t = (a - math.atan2(ca - cb, d - sa + sb) + p / 2) % TAU
+        out["RLR"] = t + p + (a - b - t + p) % TAU
+    c = (6 - d * d + 2 * cab + 2 * d * (sb - sa)) / 8
+    if abs(c) <= 1:
+        p = (TAU - math.acos(c)) % TAU
+        t = (-a - math.atan2(ca - cb, d + sa - sb) + p / 2) % TAU
+        out["LRL"] = t + p + (b - a - t + p) % TAU
+    return {w: v * radius for w, v in out.items()}
+
+
+def naive_tour_length(start, goal, target, radius, approach, depart, alpha, words) -> float:
+    """L(alpha) from :func:`naive_words` over the allowed ``words`` (a collection of names)."""
+    u = (math.cos(alpha), math.sin(alpha))
+    a = (target[0] - approach * u[0], target[1] - approach * u[1], alpha)
+    b = (target[0] + depart * u[0], target[1] + depart * u[1], alpha)
+    legs = [min((v for w, v in naive_words(q0, q1, radius).items() if w in words),
+                default=math.inf) for q0, q1 in ((start, a), (b, goal))]
+    return legs[0] + legs[1] + approach + depart
+
+
+#: Radii of the random problems: 1 half of the time.
+RADII = (1.0, 1.0, 0.4, 2.5, 12.0)
+CASES = ("pass-through", "both-positive", "look-ahead")
+
+
+def random_tours(rng, n: int, radii=RADII, cases=CASES, words=("all",),
+                 box: float = 3.0, heading_range=(-math.pi, 3 * math.pi)) -> list[dict]:
+    """n random single-target problems, as dicts (start, goal, target, radius, approach,
+    depart, words, case, id): start, goal and target uniform in a box of +-``box`` radii,
+    headings uniform in ``heading_range``; the paper's three constraint cases in turn
+    (approach = depart = 0; both positive; approach > 0 > depart with approach + depart >= 0),
+    each with every selection of ``words`` in turn."""
+    import numpy as np
+
+    out = []
+    for i in range(n):
+        case = cases[i % len(cases)]
+        w = words[(i // len(cases)) % len(words)]
+        r = float(rng.choice(radii))
+        half = box * r
+        start = np.array([*rng.uniform(-half, half, 2), rng.uniform(*heading_range)])
+        goal = np.array([*rng.uniform(-half, half, 2), rng.uniform(*heading_range)])
+        target = rng.uniform(-half, half, 2)
+        if case == "pass-through":
+            la = lb = 0.0
+        elif case == "both-positive":
+            la, lb = (float(v) for v in rng.uniform(0.05, 2.0, 2) * r)
+        else:
+            la = float(rng.uniform(0.05, 2.0) * r)
+            lb = -float(rng.uniform(0.0, 1.0)) * la
+        out.append(dict(id=f"{i}-{case}-{w}-r{r:g}", start=start, goal=goal, target=target,
+                        radius=r, approach=la, depart=lb, words=w, case=case))
+    return out

@@ -156,9 +156,11 @@ def check_answer_or_refusal(start, goal, target, r, la, lb, words="all", skip=No
         assert str(err)  # a clear message; any other exception fails the test by itself
         return None
     assert 0.0 <= res.heading < TWO_PI
-    assert res.length <= grid.min() + 1e-9, (res.length, grid.min())
+    assert res.infimum_length <= grid.min() + 1e-9, (res.infimum_length, grid.min())
     again = tour_length(start, goal, target, r, la, lb, res.heading, words)[0]
     assert abs(res.length - again) <= 1e-9, (res.length, again)
+    # off a breakpoint by a margin (these optima are knife edges: empty arcs and straights)
+    assert 0.0 <= res.margin_cost <= 1e-4 * (1 + res.infimum_length)
     assert abs(res.legs_length + la + lb - res.length) <= 1e-12
     return res
 
@@ -219,8 +221,8 @@ def test_exact_finds_the_arc_tour_on_a_turning_circle():
     for i, c in enumerate(CIRCLE):
         res = solve_tour(c["start"], c["goal"], c["target"], c["r"], approach=0.0, depart=c["lb"])
         bound = arc_tour_length(c)
-        if res.length > bound + 1e-7 * max(1.0, c["r"]):
-            worse.append((i, res.length - bound))
+        if res.infimum_length > bound + 1e-7 * max(1.0, c["r"]):
+            worse.append((i, res.infimum_length - bound))
     assert not worse
 
 
@@ -247,7 +249,7 @@ def test_circle_reproducer_the_arc_tour_exists():
 def test_circle_reproducer_exact_finds_it():
     s, g, t, h = (CIRCLE_REPRO[k] for k in ("start", "goal", "target", "heading"))
     res = solve_tour(s, g, t, 1.0)
-    assert res.length <= tour_length(s, g, t, 1.0, 0.0, 0.0, h)[0] + 1e-9
+    assert res.infimum_length <= tour_length(s, g, t, 1.0, 0.0, 0.0, h)[0] + 1e-9
 
 
 def at_start_cases():
@@ -279,9 +281,10 @@ def test_target_at_the_start_costs_the_direct_path(start, goal):
     heading: L is a loop longer on both sides."""
     direct = dubtour.shortest_length(start, goal, 1.0)
     res = solve_tour(start, goal, start[:2], 1.0)
-    assert abs(res.length - direct) <= 1e-9, (res.length, direct, res.heading)
-    assert abs(np.angle(np.exp(1j * (res.heading - start[2])))) <= 1e-6
-    assert res.inbound.length <= 1e-9
+    assert abs(res.infimum_length - direct) <= 1e-9, (res.infimum_length, direct)
+    assert abs(np.angle(np.exp(1j * (res.infimum_heading - start[2])))) <= 1e-6
+    # reported a margin off the empty inbound leg (a knife edge: its arcs wrap there)
+    assert res.inbound.length <= 1e-4 * (1 + direct)
 
 
 AT_START = [((0.5, -0.2, 0.3), (2.0, 1.0, 1.0), 1.0)] + [
@@ -293,8 +296,8 @@ def test_target_at_the_start_costs_the_direct_path_for_any_start():
     for start, goal, r in AT_START:
         direct = dubtour.shortest_length(start, goal, r)
         res = solve_tour(start, goal, start[:2], r)
-        if abs(res.length - direct) > 1e-9 * max(1.0, r):
-            worse.append((start, r, res.length, direct))
+        if abs(res.infimum_length - direct) > 1e-9 * max(1.0, r):
+            worse.append((start, r, res.infimum_length, direct))
     assert not worse
 
 

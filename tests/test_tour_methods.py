@@ -140,8 +140,9 @@ def _local_minima(p, lo, hi, n=4001):
 
 
 def _beats(paper, exact, radius):
-    """The paper's length is shorter than the exact one by more than 1e-9 per unit of radius."""
-    return paper.length < exact.length - 1e-9 * max(1.0, radius)
+    """The paper's optimum is shorter than the exact one by more than 1e-9 per unit of radius
+    (the infima: each method's reported heading is moved off a breakpoint by its own margin)."""
+    return paper.infimum_length < exact.infimum_length - 1e-9 * max(1.0, radius)
 
 
 def test_paper_method_against_exact(paper_results):
@@ -151,7 +152,8 @@ def test_paper_method_against_exact(paper_results):
         assert paper.method == "paper"
         assert paper.optimum in ("stationary", "breakpoint")
         assert abs(paper.length - tour_length(p, paper.heading)[0]) <= 1e-9, p["id"]
-        if abs(paper.length - exact.length) <= 1e-7 or gap(paper.heading, exact.heading) <= 1e-6:
+        if (abs(paper.infimum_length - exact.infimum_length) <= 1e-7
+                or gap(paper.infimum_heading, exact.infimum_heading) <= 1e-6):
             agree += 1  # the same optimum (same heading; lengths: test_paper_never_beats_exact)
             continue
         if _beats(paper, exact, p["radius"]):
@@ -166,7 +168,7 @@ def test_paper_method_against_exact(paper_results):
             f"{exact.heading!r} ({exact.optimum}), but L is unimodal on the exact optimum's piece "
             f"[{lo!r}, {hi!r}]: the paper's descent should have found it"
         )
-        assert ys.min() >= exact.length - 1e-9
+        assert ys.min() >= exact.infimum_length - 1e-9
     rate = agree / len(PROBLEMS)
     # Measured (seed 5): the same optimum on 57 of 60 problems (95 %); lengths within 1e-7 on
     # only 43, because on 21 CCC-only problems the optimum is a word's appearance or
@@ -185,7 +187,7 @@ def test_paper_method_against_exact(paper_results):
 
 
 def test_paper_never_beats_exact(paper_results):
-    beaten = [(p["id"], paper.length - p["exact"].length)
+    beaten = [(p["id"], paper.infimum_length - p["exact"].infimum_length)
               for p, paper in zip(PROBLEMS, paper_results, strict=True)
               if _beats(paper, p["exact"], p["radius"])]
     assert not beaten
@@ -213,16 +215,17 @@ def test_appear_reproducer_paper_tour_is_genuine():
     assert _closure_error(paper) <= 1e-9 * max(1.0, APPEAR["radius"])
     assert abs(paper.length - tour_length(APPEAR, paper.heading)[0]) <= 1e-12
     outbound = [b for b in paper.breakpoints if b.kind == "appear" and b.leg == "outbound"
-                and abs(b.alpha - paper.heading) < 1e-9]
+                and abs(b.alpha - paper.infimum_heading) < 1e-9]
     assert outbound and outbound[0].word == "RLR"
 
 
 def test_appear_reproducer_exact_is_the_infimum():
     exact = _solve(APPEAR)
     paper = _solve(APPEAR, "paper")
-    near = exact.heading + np.concatenate([-np.logspace(-9, -15, 25), np.logspace(-15, -9, 25)])
-    assert exact.length <= float(np.min(tour_length(APPEAR, near))) + 1e-9
-    assert exact.length <= paper.length + 1e-9
+    near = exact.infimum_heading + np.concatenate([-np.logspace(-9, -15, 25),
+                                                   np.logspace(-15, -9, 25)])
+    assert exact.infimum_length <= float(np.min(tour_length(APPEAR, near))) + 1e-9
+    assert exact.infimum_length <= paper.infimum_length + 1e-9
 
 
 def _clusters(bps):

@@ -85,18 +85,22 @@ def test_smooth_minimum_is_stationary():
 def test_breakpoint_minimum_is_a_one_sided_limit():
     """Scenario (e3): alpha* is a reported breakpoint, L jumps there, and alpha* is its low side."""
     res = solve("e3")
-    near = [b for b in res.breakpoints if angle_gap(b.alpha, res.heading) <= 1e-6]
+    near = [b for b in res.breakpoints if angle_gap(b.alpha, res.infimum_heading) <= 1e-9]
     assert near, [(b.alpha, b.kind) for b in res.breakpoints]
     bp = min(near, key=lambda b: min(b.left, b.right))
     assert bp.kind in ("wrap", "appear", "disappear")
-    assert min(bp.left, bp.right) == pytest.approx(res.length, abs=1e-9)
+    assert min(bp.left, bp.right) == pytest.approx(res.infimum_length, abs=1e-9)
     assert abs(bp.right - bp.left) > 1.0  # a real discontinuity, not a kink
     # Independently: approaching from the good side L decreases to L*, the other side is higher.
     h = 1e-6
     good, bad = (-1, 1) if bp.left < bp.right else (1, -1)
-    l_good = tour_length("e3", res.heading + good * np.array([1e-3, h]))
-    assert l_good[0] > l_good[1] > res.length - 1e-9
-    assert tour_length("e3", res.heading + bad * h)[0] > res.length + 1.0
+    l_good = tour_length("e3", res.infimum_heading + good * np.array([1e-3, h]))
+    assert l_good[0] > l_good[1] > res.infimum_length - 1e-9
+    assert tour_length("e3", res.infimum_heading + bad * h)[0] > res.infimum_length + 1.0
+    # The reported heading is a little inside the good side, at a small cost.
+    assert 0 < res.margin < 1e-4
+    assert angle_gap(res.heading, res.infimum_heading + good * res.margin) < 1e-15
+    assert 0 <= res.margin_cost <= 1e-5 * res.infimum_length
 
 
 @pytest.mark.parametrize("name", SCENARIOS)

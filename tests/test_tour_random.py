@@ -139,13 +139,20 @@ def test_exact_is_at_most_the_grid_minimum(p):
     assert res.method == "exact"
     assert res.optimum in ("stationary", "breakpoint")
     # Globally optimal: never worse than any of the 10^5 sampled headings.
-    assert res.length <= best + TOL, (
-        f"exact {res.length!r} at alpha={res.heading!r} is worse than the grid minimum "
+    assert res.infimum_length <= best + TOL, (
+        f"exact {res.infimum_length!r} at alpha={res.infimum_heading!r} is worse than the "
+        f"grid minimum "
         f"{best!r} at alpha={ALPHA[int(np.argmin(grid))]!r}"
     )
     # The reported length is L at the reported heading, recomputed independently.
     again = float(tour_length(p, res.heading)[0])
     assert abs(res.length - again) <= TOL, (res.length, again, res.heading)
+    again = float(tour_length(p, res.infimum_heading)[0])
+    assert abs(res.infimum_length - again) <= TOL, (res.infimum_length, again)
+    # A breakpoint optimum is reported a margin inside its good side, at a bounded cost.
+    assert 0 <= res.margin_cost <= 1e-4 * (1 + res.infimum_length)
+    if res.optimum == "stationary":
+        assert res.margin == 0.0 and res.heading == res.infimum_heading
     assert abs(res.legs_length - (res.length - (la + lb))) <= TOL
     assert abs(res.inbound.length + res.outbound.length - res.legs_length) <= TOL
     allowed = dubtour.parse_words(p["words"])
@@ -220,13 +227,14 @@ ON_PATH = _on_path_problems("straight") + _on_path_problems("segment")
 def test_target_on_the_shortest_path_costs_nothing_extra(p):
     res = _solve(p)
     # Lower bound: any tour is a path S -> G. Upper bound: the shortest path itself is a tour.
-    assert abs(res.length - p["direct"]) <= 1e-8 * (1 + p["direct"]), (res.length, p["direct"])
+    assert abs(res.infimum_length - p["direct"]) <= 1e-8 * (1 + p["direct"]), (
+        res.infimum_length, p["direct"])
 
 
 def test_target_on_an_arc_of_the_shortest_path_costs_nothing_extra():
     worse = []
     for p in _on_path_problems("arc"):
         res = _solve(p)
-        if abs(res.length - p["direct"]) > 1e-8 * (1 + p["direct"]):
-            worse.append((p["id"], res.length, p["direct"]))
+        if abs(res.infimum_length - p["direct"]) > 1e-8 * (1 + p["direct"]):
+            worse.append((p["id"], res.infimum_length, p["direct"]))
     assert not worse

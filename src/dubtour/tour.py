@@ -31,7 +31,15 @@ import numpy as np
 from .errors import InvalidParameterError, InvalidRadiusError
 from .motion import TWO_PI
 from .path import DubinsPath, _path
-from .tour_exact import KIND_EXIST, Analysis, TourSet, analyse, solve_exact, word_changes
+from .tour_exact import (
+    KIND_EXIST,
+    Analysis,
+    TourSet,
+    analyse,
+    clear_headings,
+    solve_exact,
+    word_changes,
+)
 from .validate import (
     as_choice,
     as_count,
@@ -238,9 +246,12 @@ class TourResult:
     """
 
     heading: float
-    """alpha*, the heading along the constraint segment, radians in [0, 2 pi)."""
+    """alpha*, the heading along the constraint segment, radians in [0, 2 pi). Where the
+    optimum is a breakpoint this is a heading a stated margin inside the feasible side of it,
+    not the infimum itself (see :attr:`infimum_heading` and :attr:`margin`); at a stationary
+    optimum the two are the same."""
     length: float
-    """Total length: both legs plus the constraint segment."""
+    """Total length at :attr:`heading`: both legs plus the constraint segment."""
     legs_length: float
     """Length of the two legs only (what the paper prints in Section VI)."""
     inbound: DubinsPath
@@ -254,6 +265,32 @@ class TourResult:
     """How many headings L(alpha) was evaluated at (both legs each time) to find the optimum."""
     method: str
     problem: TourProblem
+    infimum_heading: float
+    """The heading of the exact optimum, radians in [0, 2 pi). At a breakpoint L there is a
+    one-sided limit: an arc of a leg is exactly 0 there (a full turn on the other side) or a
+    word is just appearing. OMPL evaluates it alike, but code that wraps angles with a plain
+    ``% (2 pi)`` (pydubins, much autopilot code) flies a full circle more, and code with a
+    stricter existence test finds no such word; so :attr:`heading` is moved off it."""
+    infimum_length: float
+    """The exact optimum's length, L at :attr:`infimum_heading` (<= :attr:`length`)."""
+
+    @property
+    def margin(self) -> float:
+        """How far (radians) :attr:`heading` was moved from :attr:`infimum_heading`: 0 where
+        the optimum is stationary; at a breakpoint, the smallest move (on a doubling ladder
+        from 1e-13 rad) after which every turn of both legs' words is at least
+        ``dubtour.tour_exact.ARC_MARGIN`` (1e-6 rad) from 0 and a full turn and every allowed
+        word exists or is absent by a clear margin (the rule in full: ``ARC_MARGIN``'s
+        comment in ``dubtour/tour_exact.py``); typically 1e-10 to 1e-5 rad."""
+        d = (self.heading - self.infimum_heading) % TWO_PI
+        return float(min(d, TWO_PI - d))
+
+    @property
+    def margin_cost(self) -> float:
+        """What the move costs: :attr:`length` - :attr:`infimum_length`, never more than
+        ``MARGIN_COST`` (1e-4) times 1 + the length (measured: at most 1.2e-5 of it, on
+        thousands of random problems)."""
+        return float(max(self.length - self.infimum_length, 0.0))
 
     @cached_property
     def breakpoints(self) -> list[Breakpoint]:
@@ -282,6 +319,11 @@ class TourResult:
             "heading": self.heading,
             "heading_deg": self.heading_deg,
             "length": self.length,
+            "infimum_heading": self.infimum_heading,
+            "infimum_heading_deg": float(np.degrees(self.infimum_heading)),
+            "infimum_length": self.infimum_length,
+            "margin": self.margin,
+            "margin_cost": self.margin_cost,
             "legs_length": self.legs_length,
             "segment_length": p.segment_length,
             "optimum": self.optimum,
@@ -449,19 +491,34 @@ def solve_tour(start, goal, target, radius: float, *, approach: float = 0.0, dep
                     "sampled headings" if method == "grid" else "bracketing cells")
     if not word_mask(problem.words).any():  # pragma: no cover - parse_words refuses this
         raise InvalidParameterError("words: empty")
-    alpha, optimum, report = _SOLVERS[method](problem, int(grid))
-    alpha = alpha % TWO_PI
-    if alpha >= TWO_PI:
-        alpha = 0.0
-    inbound, outbound = problem.legs(alpha)
-    if inbound is None or outbound is None:
+    infimum, optimum, report = _SOLVERS[method](problem, int(grid))
+    infimum = _wrap(infimum)
+    counted = problem.tours.evaluations.copy()  # the search's count; the move is not in it
+    inf_length = problem.length(infimum)
+    if not np.isfinite(inf_length):
         raise InvalidParameterError(
             f"words: no tour exists with words {','.join(problem.words)} for these states "
             "at any heading"
         )
+    alpha = infimum
+    if optimum == "breakpoint":  # a one-sided limit, knife-edge: step inside it
+        h, _ = clear_headings(problem.tours, np.array([infimum]), np.array([inf_length]),
+                              np.array([optimum == "breakpoint"]))
+        alpha = _wrap(float(h[0]))
+    problem.tours.evaluations[:] = counted
+    inbound, outbound = problem.legs(alpha)
     legs = inbound.length + outbound.length
-    return TourResult(alpha, legs + problem.segment_length, legs, inbound, outbound, optimum,
-                      report, problem.evaluations, method, problem)
+    length = legs + problem.segment_length
+    if alpha == infimum:
+        inf_length = length  # the same number, not another sum of it
+    return TourResult(alpha, length, legs, inbound, outbound, optimum, report,
+                      problem.evaluations, method, problem, infimum, float(inf_length))
+
+
+def _wrap(alpha: float) -> float:
+    """A heading in [0, 2 pi) (a value a hair below 0 wraps to 2 pi itself: that is 0)."""
+    alpha = float(alpha) % TWO_PI
+    return 0.0 if alpha >= TWO_PI else alpha
 
 
 def _rows(value: np.ndarray, name: str, tail: tuple[int, ...]) -> np.ndarray:
@@ -533,8 +590,10 @@ def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words=
     checks every row first and reports bad ones instead of solving them. Returns arrays:
     ``heading``, ``length``, ``legs_length``, ``inbound_word`` and ``outbound_word`` (word
     strings, "" where no tour exists), ``optimum`` ("stationary", "breakpoint" or "" where no
-    tour exists). ``workers``: threads of the compiled solver (None: every core; the GIL is
-    released while it runs).
+    tour exists), and ``infimum_heading``, ``infimum_length``: as in :class:`TourResult`,
+    ``heading`` and the rest are a margin inside a breakpoint optimum, these are the exact
+    infimum (the same at a stationary optimum). ``workers``: threads of the compiled solver
+    (None: every core; the GIL is released while it runs).
 
     >>> out = solve_tours([[0, 0, 3 * np.pi / 2], [0, 0, np.pi / 2]],
     ...                   [[1, 0, 3 * np.pi / 2], [0, -1, -np.pi / 2]],
@@ -545,7 +604,8 @@ def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words=
     threads = as_workers(workers)
     ts, n = _tour_set(start, goal, target, radius, approach, depart, words)
     grid = as_count(grid, "grid", 8, MAX_GRID, "bracketing cells")
-    alpha, _, at_event, _ = solve_exact(ts, grid, workers=threads)
+    infimum, inf_length, at_event, _ = solve_exact(ts, grid, workers=threads)
+    alpha, _ = clear_headings(ts, infimum, inf_length, at_event)
     ok = np.isfinite(alpha)
     pid = np.flatnonzero(ok)
     heading = np.where(ok, alpha, np.nan)
@@ -567,4 +627,8 @@ def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words=
         "inbound_word": names[w1],
         "outbound_word": names[w2],
         "optimum": optimum,
+        "infimum_heading": np.where(ok, infimum, np.nan),
+        # not moved: the same number as ``length`` (not the solver's own sum of it)
+        "infimum_length": np.where(alpha == infimum, legs + ts.approach + ts.depart,
+                                   np.where(ok, inf_length, np.inf)),
     }
