@@ -269,6 +269,10 @@ def _echo_tour(result) -> None:
          f"{result.optimum}")
     echo(f"length {result.length:.10g} = legs {result.legs_length:.10g} + segment "
          f"{result.problem.segment_length:.10g}")
+    if result.margin:
+        echo(f"infimum at {result.infimum_heading:.10g} rad, length "
+             f"{result.infimum_length:.10g} (on the breakpoint; alpha* is a margin of "
+             f"{result.margin:.2g} rad inside it, costing {result.margin_cost:.2g})")
     echo(f"inbound  {result.inbound.word} {result.inbound.length:.10g}   "
          f"outbound {result.outbound.word} {result.outbound.length:.10g}")
     echo(f"{len(result.breakpoints)} breakpoints of L, {result.evaluations} evaluations "
@@ -297,7 +301,10 @@ def tour(start, goal, target, radius, approach, depart, words, method, as_json, 
     """Optimal tour from START to GOAL through TARGET, choosing the heading alpha there.
 
     The vehicle flies straight with heading alpha from APPROACH before the target to DEPART
-    after it (approach + depart >= 0).
+    after it (approach + depart >= 0). Where the optimum is a breakpoint of L (an arc
+    vanishing, a word appearing), alpha* is reported a small margin inside it, so that other
+    Dubins code flies the same length; the exact infimum, the margin and its cost are printed
+    too (JSON: infimum_heading, infimum_length, margin, margin_cost).
 
     Example: dubtour tour --start 0,0,90 --goal 0,-1,-90 --target 0.5,-0.5 --radius 1
     --approach 1 --depart -0.5 --words ccc
@@ -601,7 +608,9 @@ def batch(input_path, output, resume, workers, chunk_size, scheduler, grid):
     Columns: start_x, start_y, start_heading, goal_x, goal_y, goal_heading, target_x,
     target_y, radius, approach, depart, and optionally words (default all). Headings are in
     radians; start_heading_deg / goal_heading_deg mean degrees. OUTPUT holds every input
-    column plus heading, length, legs_length, inbound_word, outbound_word, optimum and error.
+    column plus heading, length, legs_length, inbound_word, outbound_word, optimum,
+    infimum_heading, infimum_length (see `tour`: a breakpoint optimum is reported a margin
+    inside it) and error.
 
     Exit status: 0 every row solved, 1 some rows carry an error (the output is complete),
     2 the job did not complete (one line says why).
