@@ -88,7 +88,7 @@ def test_batch_equals_one_by_one(tmp_path):
                         chunk_size=16)
     out = pq.read_table(tmp_path / "out.parquet").to_pylist()
     assert [r["id"] for r in out] == cols["id"]
-    no_tour = 0
+    no_tour = moved = 0
     for i, row in enumerate(out):
         start = (cols["start_x"][i], cols["start_y"][i], math.radians(cols["start_heading_deg"][i]))
         goal = (cols["goal_x"][i], cols["goal_y"][i], cols["goal_heading"][i])
@@ -110,7 +110,14 @@ def test_batch_equals_one_by_one(tmp_path):
         assert (row["inbound_word"], row["outbound_word"]) == (ref.inbound.word,
                                                                ref.outbound.word)
         assert row["optimum"] == ref.optimum
+        # a breakpoint optimum: the robust heading as in solve_tour, and the infimum beside it
+        assert row["infimum_length"] == pytest.approx(ref.infimum_length, rel=1e-12)
+        assert math.cos(row["infimum_heading"]) == pytest.approx(math.cos(ref.infimum_heading),
+                                                                 abs=1e-9)
+        assert row["infimum_length"] <= row["length"]
+        moved += row["heading"] != row["infimum_heading"]
     assert summary.rows == 50 and summary.errors == no_tour < 50
+    assert moved >= 5  # rows whose optimum is a breakpoint
 
 
 @pytest.fixture(scope="module")

@@ -24,8 +24,12 @@ Columns
 
 Output
     Every input column, then ``heading`` (alpha*, radians), ``length``, ``legs_length``,
-    ``inbound_word``, ``outbound_word``, ``optimum`` and ``error`` ("" where solved; the answer
-    columns are null where not). Rows come out in input order. The format follows the suffix
+    ``inbound_word``, ``outbound_word``, ``optimum``, ``infimum_heading``, ``infimum_length``
+    and ``error`` ("" where solved; the answer columns are null where not). As in
+    :func:`dubtour.solve_tour`, where the optimum is a breakpoint ``heading`` and ``length`` are
+    a margin inside it (so that code which wraps angles naively flies the same length) and the
+    infimum columns are the exact one-sided limit; at a stationary optimum they are equal.
+    Rows come out in input order. The format follows the suffix
     (``.parquet`` or ``.csv``). Parquet input columns are copied with their own types; CSV and JSON
     Lines carry no types, so there the problem columns are written as float64 (null where the cell
     was empty or not a number: the error quotes it) and every other column as text. Two counts

@@ -25,7 +25,8 @@ def solve_payload(payload: dict, grid: int = DEFAULT_GRID) -> dict:
     if n == 0:
         return {"heading": np.zeros(0), "length": np.zeros(0), "legs_length": np.zeros(0),
                 "inbound_word": np.zeros(0, "<U3"), "outbound_word": np.zeros(0, "<U3"),
-                "optimum": np.zeros(0, "<U10"), "failed": {}}
+                "optimum": np.zeros(0, "<U10"), "infimum_heading": np.zeros(0),
+                "infimum_length": np.zeros(0), "failed": {}}
     words, index = payload["words"], payload["word_index"]
 
     def one(rows):
@@ -49,7 +50,9 @@ def solve_payload(payload: dict, grid: int = DEFAULT_GRID) -> dict:
             failed[i] = f"solver failed: {type(exc).__name__}: {exc}"
             parts.append({"heading": np.array([np.nan]), "length": np.array([np.inf]),
                           "legs_length": np.array([np.inf]), "inbound_word": np.array([""]),
-                          "outbound_word": np.array([""]), "optimum": np.array([""])})
+                          "outbound_word": np.array([""]), "optimum": np.array([""]),
+                          "infimum_heading": np.array([np.nan]),
+                          "infimum_length": np.array([np.inf])})
     out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     out["failed"] = failed
     return out

@@ -256,18 +256,21 @@ def finish(chunk: Chunk, result: dict) -> tuple[pa.Table, list[tuple[int, str]]]
     solved = np.zeros(n, dtype=bool)
     solved[ok] = True
     arrays = []
-    for k in ("heading", "length", "legs_length"):
-        col = np.full(n, np.nan)
-        col[ok] = np.asarray(result[k])[good]
-        arrays.append(pa.array(col, pa.float64(), mask=~solved))
-    for k in ("inbound_word", "outbound_word", "optimum"):
-        # each column has a handful of distinct strings: build it from their indices
-        names, index = np.unique(np.asarray(result[k])[good], return_inverse=True)
-        codes = np.full(n, -1, dtype=np.int32)
-        codes[ok] = index
-        arrays.append(pc.take(pa.array(names.tolist(), pa.string()),
-                              pa.array(codes, mask=codes < 0)))
-    arrays.append(pa.array(errors, pa.string()))
+    for f in RESULT_SCHEMA:
+        k = f.name
+        if k == "error":
+            arrays.append(pa.array(errors, pa.string()))
+        elif pa.types.is_floating(f.type):
+            col = np.full(n, np.nan)
+            col[ok] = np.asarray(result[k])[good]
+            arrays.append(pa.array(col, pa.float64(), mask=~solved))
+        else:
+            # each column has a handful of distinct strings: build it from their indices
+            names, index = np.unique(np.asarray(result[k])[good], return_inverse=True)
+            codes = np.full(n, -1, dtype=np.int32)
+            codes[ok] = index
+            arrays.append(pc.take(pa.array(names.tolist(), pa.string()),
+                                  pa.array(codes, mask=codes < 0)))
     table = chunk.table
     for f, a in zip(RESULT_SCHEMA, arrays, strict=True):
         table = table.append_column(f, a)
