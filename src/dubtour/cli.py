@@ -344,9 +344,10 @@ def demo(out, no_plots):
     from . import demo as paper
 
     data = paper.rows()
-    click.echo("Wong, Kapila & Vaidyanathan (CDC 2004), Section VI: la = 1, lb = -0.5, r = 1\n")
+    click.echo("Wong, Kapila & Vaidyanathan (CDC 2004), Section VI: la = 1 km, lb = -0.5 km, "
+               "r = 1 km\n")
     click.echo(paper.table(data))
-    click.echo("\n" + paper.NOTE)
+    click.echo("\n" + paper.LEGEND + "\n\n" + paper.NOTE)
     if no_plots:
         return
     from .plot import plot_cost, plot_tour
@@ -366,7 +367,7 @@ def demo(out, no_plots):
     try:  # all the figures or none
         with atomic_files([os.path.join(out, name) for _, _, name, _ in figures]) as tmp:
             for draw, res, name, title in figures:
-                draw(res, tmp[os.path.join(out, name)], title)
+                draw(res, tmp[os.path.join(out, name)], title, unit="km")
     except BaseException:
         _remove_folders(created)
         raise
@@ -559,7 +560,7 @@ def plan(mission, out, formats, spacing, plot, as_json):
     def draw(filename):
         from .plot import plot_mission
 
-        plot_mission(result, filename)
+        plot_mission(result, filename, unit="m")  # the mission file's local frame
 
     try:
         _write_all(texts, plot, draw)

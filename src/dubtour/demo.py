@@ -78,6 +78,16 @@ def table(data: list[dict]) -> str:
     return "\n".join(lines)
 
 
+LEGEND = """\
+Units: headings a* in radians (counter-clockwise from east, +x), lengths L in km (r = 1 km).
+  L total = both legs + the constraint segment (la + lb = 0.5 km); L legs = the legs only.
+  kind: stationary = dL/da = 0 inside a smooth piece of L (an ordinary minimum);
+        breakpoint = the optimum is a one-sided limit at a discontinuity of L (an arc of a
+        leg wrapping through 0, or a word appearing or disappearing); a* is then reported a
+        margin of ~1e-6 rad inside it, so that other Dubins code flies the same length.
+  legs = the words of the inbound and outbound legs (L left, R right, S straight).
+  paper-method = the paper's own algorithm (simulated dynamics + bisection), for comparison."""
+
 NOTE = """\
 Printed values are the paper's Section VI (la = 1 km, lb = -0.5 km, r = 1 km). Our exact
 CCC-only optimum of the scenario printed as "Fig. 1(d)" has the heading and the legs-only length
