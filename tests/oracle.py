@@ -88,34 +88,68 @@ def naive_tour_length(start, goal, target, radius, approach, depart, alpha, word
 
 #: Radii of the random problems: 1 half of the time.
 RADII = (1.0, 1.0, 0.4, 2.5, 12.0)
+#: The paper's three constraint cases: approach = depart = 0 (Fig. 1(e1)); both positive
+#: (e2); approach > 0 > depart with approach + depart >= 0 (the look-ahead sensor, e3).
 CASES = ("pass-through", "both-positive", "look-ahead")
+SHORT = {"pass-through": "pass", "both-positive": "both", "look-ahead": "ahead"}
 
 
-def random_tours(rng, n: int, radii=RADII, cases=CASES, words=("all",),
-                 box: float = 3.0, heading_range=(-math.pi, 3 * math.pi)) -> list[dict]:
-    """n random single-target problems, as dicts (start, goal, target, radius, approach,
-    depart, words, case, id): start, goal and target uniform in a box of +-``box`` radii,
-    headings uniform in ``heading_range``; the paper's three constraint cases in turn
-    (approach = depart = 0; both positive; approach > 0 > depart with approach + depart >= 0),
-    each with every selection of ``words`` in turn."""
+def random_tour(rng, case: str, words: str = "all", index: int = 0, radii=RADII,
+                box: float = 3.0, heading_range=(-math.pi, 3 * math.pi)) -> dict:
+    """One random single-target problem of constraint ``case`` (one of CASES), as a dict:
+    start, goal, target, radius, approach, depart, words, case, id. The radius is drawn from
+    ``radii``; start, goal and target lie in a box of +-``box`` radii, headings uniform in
+    ``heading_range``; then approach and depart for the case (in that order of draws)."""
     import numpy as np
 
-    out = []
-    for i in range(n):
-        case = cases[i % len(cases)]
-        w = words[(i // len(cases)) % len(words)]
-        r = float(rng.choice(radii))
-        half = box * r
-        start = np.array([*rng.uniform(-half, half, 2), rng.uniform(*heading_range)])
-        goal = np.array([*rng.uniform(-half, half, 2), rng.uniform(*heading_range)])
-        target = rng.uniform(-half, half, 2)
-        if case == "pass-through":
-            la = lb = 0.0
-        elif case == "both-positive":
-            la, lb = (float(v) for v in rng.uniform(0.05, 2.0, 2) * r)
-        else:
-            la = float(rng.uniform(0.05, 2.0) * r)
-            lb = -float(rng.uniform(0.0, 1.0)) * la
-        out.append(dict(id=f"{i}-{case}-{w}-r{r:g}", start=start, goal=goal, target=target,
-                        radius=r, approach=la, depart=lb, words=w, case=case))
-    return out
+    r = float(rng.choice(radii))
+    half = box * r
+    start = np.array([*rng.uniform(-half, half, 2), rng.uniform(*heading_range)])
+    goal = np.array([*rng.uniform(-half, half, 2), rng.uniform(*heading_range)])
+    target = rng.uniform(-half, half, 2)
+    if case == "pass-through":
+        la = lb = 0.0
+    elif case == "both-positive":
+        la, lb = (float(v) for v in rng.uniform(0.05, 2.0, 2) * r)
+    else:
+        la = float(rng.uniform(0.05, 2.0) * r)
+        lb = -float(rng.uniform(0.0, 1.0)) * la
+    return dict(id=f"{index}-{case}-{words}-r{r:g}", start=start, goal=goal, target=target,
+                radius=r, approach=la, depart=lb, words=words, case=case)
+
+
+def random_tours(rng, n: int, words=("all",), **kw) -> list[dict]:
+    """n problems of :func:`random_tour`, the cases in turn, each with every selection of
+    ``words`` in turn (problem i: case i mod 3, words (i // 3) mod len(words))."""
+    return [random_tour(rng, CASES[i % 3], words[(i // 3) % len(words)], i, **kw)
+            for i in range(n)]
+
+
+def constraint_states(target, approach, depart, alpha):
+    """Entry and exit states (n, 3) of the constraint segment at headings ``alpha``, built
+    here from the definition, not by dubtour: A = T - approach u, B = T + depart u."""
+    import numpy as np
+
+    alpha = np.atleast_1d(np.asarray(alpha, dtype=float))
+    ux, uy = np.cos(alpha), np.sin(alpha)
+    a = np.column_stack([target[0] - approach * ux, target[1] - approach * uy, alpha])
+    b = np.column_stack([target[0] + depart * ux, target[1] + depart * uy, alpha])
+    return a, b
+
+
+def tour_length(start, goal, target, radius, approach, depart, alpha, words="all"):
+    """L(alpha), (n,), from two calls of :func:`dubtour.shortest_length` (checked against
+    OMPL elsewhere) on states built by :func:`constraint_states`; inf where no tour exists."""
+    import numpy as np
+
+    import dubtour
+
+    a, b = constraint_states(target, approach, depart, alpha)
+    return np.atleast_1d(dubtour.shortest_length(start, a, radius, words) + approach + depart
+                         + dubtour.shortest_length(b, goal, radius, words))
+
+
+def problem_length(p: dict, alpha):
+    """:func:`tour_length` of a problem dict (as :func:`random_tour` makes)."""
+    return tour_length(p["start"], p["goal"], p["target"], p["radius"], p["approach"],
+                       p["depart"], alpha, p["words"])

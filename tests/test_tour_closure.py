@@ -20,8 +20,11 @@ up to 1e-10 rad of heading, i.e. 1e-10 r of position (seen: 1.2e-9 with r = 12, 
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
+from oracle import CASES, SHORT, random_tour
 from scipy.integrate import solve_ivp
 
 import dubtour
@@ -31,38 +34,29 @@ TWO_PI = 2.0 * np.pi
 TOL = 1e-9
 
 
-def _problems(n=50):
+N = 50  # problems with a tour (made when first asked for, not at import)
+
+
+@functools.cache
+def _problems(n=N):
     rng = np.random.default_rng(31)
     out = []
     while len(out) < n:
         i = len(out)
-        case = i % 3
+        case = CASES[i % 3]
         words = "ccc" if (i // 3) % 2 == 0 else "all"
-        r = float(rng.choice([1.0, 1.0, 0.4, 2.5, 12.0]))
-        start = np.array([*rng.uniform(-3 * r, 3 * r, 2), rng.uniform(-np.pi, 3 * np.pi)])
-        goal = np.array([*rng.uniform(-3 * r, 3 * r, 2), rng.uniform(-np.pi, 3 * np.pi)])
-        target = rng.uniform(-3 * r, 3 * r, 2)
-        if case == 0:
-            la = lb = 0.0
-        elif case == 1:
-            la, lb = (float(v) for v in rng.uniform(0.05, 2.0, 2) * r)
-        else:
-            la = float(rng.uniform(0.05, 2.0) * r)
-            lb = -float(rng.uniform(0.0, 1.0)) * la
-        speed = float(rng.choice([1.0, 0.7, 3.0]))
-        p = dict(start=start, goal=goal, target=target, radius=r, approach=la, depart=lb,
-                 words=words, speed=speed)
+        p = random_tour(rng, case, words, i)
+        p["speed"] = speed = float(rng.choice([1.0, 0.7, 3.0]))
         try:
-            p["result"] = solve_tour(start, goal, target, r, approach=la, depart=lb,
-                                     words=words)
+            p["result"] = solve_tour(p["start"], p["goal"], p["target"], p["radius"],
+                                     approach=p["approach"], depart=p["depart"], words=words)
         except dubtour.DubtourError:
             continue  # a CCC-only problem with no tour: covered in test_tour_random.py
-        p["id"] = f"{i}-{('pass', 'both', 'ahead')[case]}-{words}-r{r:g}-v{speed:g}"
+        p["id"] = f"{i}-{SHORT[case]}-{words}-r{p['radius']:g}-v{speed:g}"
         out.append(p)
     return out
 
 
-PROBLEMS = _problems()
 
 
 def _entry_exit(p):
@@ -84,8 +78,9 @@ def assert_same_state(got, want, what, scale):
     )
 
 
-@pytest.mark.parametrize("p", PROBLEMS, ids=[p["id"] for p in PROBLEMS])
-def test_pieces_connect(p):
+@pytest.mark.parametrize("k", range(N))
+def test_pieces_connect(k):
+    p = _problems()[k]
     res = p["result"]
     a, b, u = _entry_exit(p)
     la, lb = p["approach"], p["depart"]
@@ -126,8 +121,9 @@ def _fly(state, controls, speed):
     return out
 
 
-@pytest.mark.parametrize("p", PROBLEMS, ids=[p["id"] for p in PROBLEMS])
-def test_control_history_flies_start_to_goal(p):
+@pytest.mark.parametrize("k", range(N))
+def test_control_history_flies_start_to_goal(k):
+    p = _problems()[k]
     res = p["result"]
     v = p["speed"]
     a, b, _ = _entry_exit(p)

@@ -15,6 +15,7 @@ import math
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from oracle import tour_length
 
 import dubtour
 from dubtour.cli import main
@@ -129,16 +130,6 @@ def test_cli_bad_input_is_a_usage_error_not_a_traceback(args):
 
 N = 10**5
 ALPHA = np.arange(N) * (TWO_PI / N)
-
-
-def tour_length(start, goal, target, r, la, lb, alpha, words="all"):
-    """Independent L(alpha), constraint states built here (as in test_tour_random.py)."""
-    alpha = np.atleast_1d(np.asarray(alpha, dtype=float))
-    tx, ty = target
-    a = np.column_stack([tx - la * np.cos(alpha), ty - la * np.sin(alpha), alpha])
-    b = np.column_stack([tx + lb * np.cos(alpha), ty + lb * np.sin(alpha), alpha])
-    return (dubtour.shortest_length(start, a, r, words) + la + lb
-            + dubtour.shortest_length(b, goal, r, words))
 
 
 def check_answer_or_refusal(start, goal, target, r, la, lb, words="all", skip=None):

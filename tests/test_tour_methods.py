@@ -20,8 +20,11 @@ constraint states built by the test, never through the solver's own TourProblem.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
+from oracle import CASES, SHORT, constraint_states, problem_length, random_tour
 
 import dubtour
 from dubtour import WORDS
@@ -32,26 +35,19 @@ H = 1e-8  # offset of the one-sided evaluations beside a breakpoint
 CLUSTER = 10 * H  # breakpoints closer than this are looked at as one
 
 
-def _problems(n=60):
+N = 60  # problems with a tour (made when first asked for, not at import)
+
+
+@functools.cache
+def _problems(n=N):
     rng = np.random.default_rng(5)
     out = []
     while len(out) < n:
         i = len(out)
-        case = i % 3
+        case = CASES[i % 3]
         words = "ccc" if (i // 3) % 2 == 0 else "all"
-        r = float(rng.choice([1.0, 1.0, 0.4, 2.5, 12.0]))
-        start = np.array([*rng.uniform(-3 * r, 3 * r, 2), rng.uniform(0, TWO_PI)])
-        goal = np.array([*rng.uniform(-3 * r, 3 * r, 2), rng.uniform(0, TWO_PI)])
-        target = rng.uniform(-3 * r, 3 * r, 2)
-        if case == 0:
-            la = lb = 0.0
-        elif case == 1:
-            la, lb = (float(v) for v in rng.uniform(0.05, 2.0, 2) * r)
-        else:
-            la = float(rng.uniform(0.05, 2.0) * r)
-            lb = -float(rng.uniform(0.0, 1.0)) * la
-        p = dict(start=start, goal=goal, target=target, radius=r, approach=la, depart=lb,
-                 words=words, id=f"{i}-{('pass', 'both', 'ahead')[case]}-{words}-r{r:g}")
+        p = random_tour(rng, case, words, i, heading_range=(0.0, TWO_PI))
+        p["id"] = f"{i}-{SHORT[case]}-{words}-r{p['radius']:g}"
         try:
             p["exact"] = _solve(p)
         except dubtour.DubtourError:
@@ -66,19 +62,10 @@ def _solve(p, method="exact"):
 
 
 def _states(p, alpha):
-    alpha = np.atleast_1d(np.asarray(alpha, dtype=float))
-    (tx, ty), la, lb = p["target"], p["approach"], p["depart"]
-    c, s = np.cos(alpha), np.sin(alpha)
-    a = np.column_stack([tx - la * c, ty - la * s, alpha])
-    b = np.column_stack([tx + lb * c, ty + lb * s, alpha])
-    return a, b
+    return constraint_states(p["target"], p["approach"], p["depart"], alpha)
 
 
-def tour_length(p, alpha):
-    a, b = _states(p, alpha)
-    r, w = p["radius"], p["words"]
-    return (dubtour.shortest_length(p["start"], a, r, w) + p["approach"] + p["depart"]
-            + dubtour.shortest_length(b, p["goal"], r, w))
+tour_length = problem_length
 
 
 def leg_tables(p, alpha):
@@ -100,13 +87,11 @@ def gap(a, b):
     return np.abs(np.angle(np.exp(1j * (np.asarray(a) - b))))
 
 
-PROBLEMS = _problems()
-IDS = [p["id"] for p in PROBLEMS]
 
 
 @pytest.fixture(scope="module")
 def paper_results():
-    return [_solve(p, "paper") for p in PROBLEMS]
+    return [_solve(p, "paper") for p in _problems()]
 
 
 def _optimum_piece(p, res):
@@ -117,7 +102,7 @@ def _optimum_piece(p, res):
     edges = np.unique([b.alpha for b in res.breakpoints])
     if edges.size == 0:
         return res.heading, res.heading + TWO_PI
-    a = res.heading
+    a = res.infimum_heading
     if res.optimum == "breakpoint":
         lm, lp = tour_length(p, [a - H, a + H])
         a = a - H if lm <= lp else a + H
@@ -145,9 +130,10 @@ def _beats(paper, exact, radius):
     return paper.infimum_length < exact.infimum_length - 1e-9 * max(1.0, radius)
 
 
+@pytest.mark.slow
 def test_paper_method_against_exact(paper_results):
     agree, findings = 0, []
-    for p, paper in zip(PROBLEMS, paper_results, strict=True):
+    for p, paper in zip(_problems(), paper_results, strict=True):
         exact = p["exact"]
         assert paper.method == "paper"
         assert paper.optimum in ("stationary", "breakpoint")
@@ -169,7 +155,7 @@ def test_paper_method_against_exact(paper_results):
             f"[{lo!r}, {hi!r}]: the paper's descent should have found it"
         )
         assert ys.min() >= exact.infimum_length - 1e-9
-    rate = agree / len(PROBLEMS)
+    rate = agree / N
     # Measured (seed 5): the same optimum on 57 of 60 problems (95 %); lengths within 1e-7 on
     # only 43, because on 21 CCC-only problems the optimum is a word's appearance or
     # disappearance and the exact solver stops short of it (test_paper_never_beats_exact).
@@ -186,9 +172,10 @@ def test_paper_method_against_exact(paper_results):
     assert rate >= 0.85, (rate, findings)
 
 
+@pytest.mark.slow
 def test_paper_never_beats_exact(paper_results):
     beaten = [(p["id"], paper.infimum_length - p["exact"].infimum_length)
-              for p, paper in zip(PROBLEMS, paper_results, strict=True)
+              for p, paper in zip(_problems(), paper_results, strict=True)
               if _beats(paper, p["exact"], p["radius"])]
     assert not beaten
 
@@ -255,8 +242,9 @@ def _same_limit(got, want, tol):
 LIMIT_TOL = {"wrap": 1e-5, "word-change": 1e-5, "appear": 2e-3, "disappear": 2e-3}
 
 
-@pytest.mark.parametrize("p", PROBLEMS, ids=IDS)
-def test_breakpoint_limits_are_those_of_L(p):
+@pytest.mark.parametrize("k", range(N))
+def test_breakpoint_limits_are_those_of_L(k):
+    p = _problems()[k]
     res = p["exact"]
     scale = max(1.0, p["radius"])
     assert res.breakpoints, "L on a full turn of headings always has breakpoints here"
@@ -305,8 +293,9 @@ def test_twin_wrap_reproducer_limits_are_consistent():
             0 < c.alpha - b.alpha <= H for c in bps), b
 
 
-@pytest.mark.parametrize("p", PROBLEMS, ids=IDS)
-def test_breakpoint_kinds_are_what_they_claim(p):
+@pytest.mark.parametrize("k", range(N))
+def test_breakpoint_kinds_are_what_they_claim(k):
+    p = _problems()[k]
     res = p["exact"]
     by_leg = {leg: np.array([b.alpha for b in res.breakpoints if b.leg == leg])
               for leg in ("inbound", "outbound")}
@@ -370,9 +359,10 @@ def _jump_locations(p, lo, hi, threshold):
     return np.where(alive, 0.5 * (lo + hi), np.nan)
 
 
-@pytest.mark.parametrize("p", PROBLEMS, ids=IDS)
-def test_L_is_smooth_between_breakpoints(p):
+@pytest.mark.parametrize("k", range(N))
+def test_L_is_smooth_between_breakpoints(k):
     """No jump of L on a 1e-4 grid, and no change of a leg's best word, away from breakpoints."""
+    p = _problems()[k]
     res = p["exact"]
     scale = max(1.0, p["radius"])
     alphas = np.array([b.alpha for b in res.breakpoints])

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from oracle import tour_length as oracle_length
 
-import dubtour
 from dubtour.tour import solve_tour
 
 TWO_PI = 2.0 * np.pi
@@ -37,14 +37,9 @@ def solve(name, words="ccc", method="exact", **kw):
 
 
 def tour_length(name, alpha, words="ccc"):
-    """Independent L(alpha): constraint states built here, legs by dubtour.shortest_length."""
+    """Independent L(alpha) of a scenario (tests/oracle.py: legs by dubtour.shortest_length)."""
     s = SCENARIOS[name]
-    alpha = np.atleast_1d(np.asarray(alpha, dtype=float))
-    tx, ty = s["target"]
-    a = np.column_stack([tx - LA * np.cos(alpha), ty - LA * np.sin(alpha), alpha])
-    b = np.column_stack([tx + LB * np.cos(alpha), ty + LB * np.sin(alpha), alpha])
-    return (dubtour.shortest_length(s["start"], a, R, words) + LA + LB
-            + dubtour.shortest_length(b, s["goal"], R, words))
+    return oracle_length(s["start"], s["goal"], s["target"], R, LA, LB, alpha, words)
 
 
 GRID = np.arange(10**5) * (TWO_PI / 10**5)

@@ -1,7 +1,7 @@
 """The exact touring solver against an independent dense grid, on hundreds of random problems.
 
-The oracle never goes through :class:`dubtour.tour.TourProblem`: for every heading alpha the test
-builds the constraint states itself,
+The oracle (tests/oracle.py, shared by the tour tests) never goes through
+:class:`dubtour.tour.TourProblem`: for every heading alpha it builds the constraint states itself,
 
     u = (cos alpha, sin alpha),  A = (T - approach u, alpha),  B = (T + depart u, alpha),
     L(alpha) = D(S, A) + approach + depart + D(B, G),
@@ -21,8 +21,11 @@ always exercised.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
+from oracle import CASES, RADII, problem_length, random_tour
 
 import dubtour
 from dubtour.tour import TourProblem, solve_tour
@@ -31,44 +34,12 @@ TWO_PI = 2.0 * np.pi
 GRID = 10**5
 ALPHA = np.arange(GRID) * (TWO_PI / GRID)
 TOL = 1e-9
-CASES = ("pass-through", "both-positive", "look-ahead")
-RADII = (1.0, 1.0, 0.4, 2.5, 12.0)
 PER_CELL = 90  # problems per (case, words) cell: 3 * 2 * 90 = 540 random problems
 FAR = 12  # extra CCC-only problems with no tour at all
 
 
-def constraint_states(target, approach, depart, alpha):
-    """Entry and exit states (n, 3) of the constraint segment, built here, not by dubtour."""
-    alpha = np.atleast_1d(np.asarray(alpha, dtype=float))
-    ux, uy = np.cos(alpha), np.sin(alpha)
-    a = np.column_stack([target[0] - approach * ux, target[1] - approach * uy, alpha])
-    b = np.column_stack([target[0] + depart * ux, target[1] + depart * uy, alpha])
-    return a, b
-
-
-def tour_length(p, alpha):
-    """L(alpha) from two calls of dubtour.shortest_length on states built by the test."""
-    a, b = constraint_states(p["target"], p["approach"], p["depart"], alpha)
-    inbound = dubtour.shortest_length(p["start"], a, p["radius"], p["words"])
-    outbound = dubtour.shortest_length(b, p["goal"], p["radius"], p["words"])
-    return np.atleast_1d(inbound + outbound + p["approach"] + p["depart"])
-
-
 def _random_problem(rng, case, words, index):
-    r = float(rng.choice(RADII))
-    box = 3.0 * r
-    start = np.array([*rng.uniform(-box, box, 2), rng.uniform(-np.pi, 3 * np.pi)])
-    goal = np.array([*rng.uniform(-box, box, 2), rng.uniform(-np.pi, 3 * np.pi)])
-    target = rng.uniform(-box, box, 2)
-    if case == "pass-through":
-        la = lb = 0.0
-    elif case == "both-positive":
-        la, lb = (float(v) for v in rng.uniform(0.05, 2.0, 2) * r)
-    else:
-        la = float(rng.uniform(0.05, 2.0) * r)
-        lb = -float(rng.uniform(0.0, 1.0)) * la  # depart < 0, approach + depart >= 0
-    return dict(id=f"{index}-{case}-{words}-r{r:g}", start=start, goal=goal, target=target,
-                radius=r, approach=la, depart=lb, words=words)
+    return random_tour(rng, case, words, index)
 
 
 def _far_problem(rng, index):
@@ -121,9 +92,10 @@ def test_the_problem_set_covers_every_case():
     assert {p["radius"] for p in PROBLEMS} == set(RADII)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("p", PROBLEMS, ids=[p["id"] for p in PROBLEMS])
 def test_exact_is_at_most_the_grid_minimum(p):
-    grid = tour_length(p, ALPHA)
+    grid = problem_length(p, ALPHA)
     best = float(grid.min())
     la, lb = p["approach"], p["depart"]
     if not np.isfinite(best):
@@ -145,9 +117,9 @@ def test_exact_is_at_most_the_grid_minimum(p):
         f"{best!r} at alpha={ALPHA[int(np.argmin(grid))]!r}"
     )
     # The reported length is L at the reported heading, recomputed independently.
-    again = float(tour_length(p, res.heading)[0])
+    again = float(problem_length(p, res.heading)[0])
     assert abs(res.length - again) <= TOL, (res.length, again, res.heading)
-    again = float(tour_length(p, res.infimum_heading)[0])
+    again = float(problem_length(p, res.infimum_heading)[0])
     assert abs(res.infimum_length - again) <= TOL, (res.infimum_length, again)
     # A breakpoint optimum is reported a margin inside its good side, at a bounded cost.
     assert 0 <= res.margin_cost <= 1e-4 * (1 + res.infimum_length)
@@ -163,13 +135,14 @@ def test_exact_is_at_most_the_grid_minimum(p):
         assert res.length >= direct - TOL
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("p", PROBLEMS[::6], ids=[p["id"] for p in PROBLEMS[::6]])
 def test_solver_L_is_the_independent_L(p):
     """TourProblem.length (what the solvers minimise) is L as computed here, heading by heading."""
     problem = TourProblem.build(p["start"], p["goal"], p["target"], p["radius"], p["approach"],
                                 p["depart"], p["words"])
     alpha = ALPHA[::10]
-    ours = tour_length(p, alpha)
+    ours = problem_length(p, alpha)
     theirs = np.asarray(problem.length(alpha))
     assert np.array_equal(np.isfinite(ours), np.isfinite(theirs))
     fin = np.isfinite(ours)
@@ -179,11 +152,12 @@ def test_solver_L_is_the_independent_L(p):
 
 def test_some_ccc_problems_have_no_tour():
     """The refusal branch above is really exercised (and only for CCC-only problems)."""
-    none = [p["id"] for p in PROBLEMS if not np.isfinite(tour_length(p, ALPHA[::50]).min())]
+    none = [p["id"] for p in PROBLEMS if not np.isfinite(problem_length(p, ALPHA[::50]).min())]
     assert len(none) >= FAR
     assert all("-ccc-" in i for i in none)
 
 
+@functools.cache
 def _on_path_problems(where):
     """Target on the shortest path S -> G: the best tour is that path, L* = D(S, G).
 
@@ -194,7 +168,7 @@ def _on_path_problems(where):
     """
     rng = np.random.default_rng({"straight": 7, "segment": 8, "arc": 9}[where])
     out = []
-    while len(out) < 20:
+    while len(out) < ON_PATH:
         r = float(rng.choice(RADII))
         start = np.array([*rng.uniform(-3 * r, 3 * r, 2), rng.uniform(0, TWO_PI)])
         goal = np.array([*rng.uniform(-3 * r, 3 * r, 2), rng.uniform(0, TWO_PI)])
@@ -220,11 +194,13 @@ def _on_path_problems(where):
     return out
 
 
-ON_PATH = _on_path_problems("straight") + _on_path_problems("segment")
+ON_PATH = 20  # problems of each kind (made when first asked for, not at import)
 
 
-@pytest.mark.parametrize("p", ON_PATH, ids=[p["id"] for p in ON_PATH])
-def test_target_on_the_shortest_path_costs_nothing_extra(p):
+@pytest.mark.parametrize("k", range(ON_PATH))
+@pytest.mark.parametrize("where", ["straight", "segment"])
+def test_target_on_the_shortest_path_costs_nothing_extra(where, k):
+    p = _on_path_problems(where)[k]
     res = _solve(p)
     # Lower bound: any tour is a path S -> G. Upper bound: the shortest path itself is a tour.
     assert abs(res.infimum_length - p["direct"]) <= 1e-8 * (1 + p["direct"]), (
