@@ -317,6 +317,7 @@ def _command(*args):
     return [sys.executable, "-m", "dubtour.cli", "batch", *map(str, args)]
 
 
+@pytest.mark.slow
 def test_kill_9_then_resume_loses_no_row_and_repeats_none(tmp_path):
     n, chunk = 3000, 25  # ~120 parts: the kill lands mid-run even with a much faster solver
     cols = problems(n, seed=9, words=["all", "csc", "ccc"])
@@ -361,6 +362,7 @@ def test_kill_9_then_resume_loses_no_row_and_repeats_none(tmp_path):
     assert out.read_bytes() == (tmp_path / "ref.csv").read_bytes()
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_the_local_output(tmp_path):
     distributed = pytest.importorskip("distributed")
     cols = problems(120, seed=10, words=["all", "ccc"])

@@ -259,6 +259,7 @@ def test_an_output_that_is_the_input_is_refused(tmp_path, resume):
     assert sorted(os.listdir(tmp_path)) == ["in.csv"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("address", ["not a url", "tcp://127.0.0.1:9", "tcp://host:notaport",
                                      "http://127.0.0.1:8786"])
 def test_a_bad_or_unreachable_scheduler_fails_fast_and_leaves_nothing(tmp_path, address):

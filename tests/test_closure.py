@@ -97,6 +97,7 @@ def test_every_candidate_word_lands_on_goal_closed_form(word):
         assert np.all((p >= np.pi - 1e-6) | (p == 0.0))
 
 
+@pytest.mark.slow
 def test_path_object_end_and_state_at_land_on_goal():
     rng = np.random.default_rng(5)
     q0, q1, r = random_pairs(rng, 1_500)

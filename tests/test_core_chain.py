@@ -52,6 +52,7 @@ def _programme(start, goal, targets, radius, words, cands, workers):
                                  word_mask(words), flat, offsets, workers)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("words", ["all", "ccc", "csc", "LSL,RSL"])
 def test_programme_reaches_the_exhaustive_optimum(words):
     rng = np.random.default_rng(sum(map(ord, words)))

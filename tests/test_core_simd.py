@@ -221,6 +221,7 @@ def test_levels_are_reported():
     assert core.simd_levels()[:2] == ["scalar", "baseline"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("simd", LEVELS)
 def test_simd_matches_scalar_on_a_million_pairs(million, simd):
     q0, q1, r = million
@@ -305,6 +306,7 @@ def test_unknown_or_unsupported_level_is_refused():
         core.shortest(q, q, np.ones(1), ALL, out, 1, "avx1024")
 
 
+@pytest.mark.slow
 def test_environment_variable_forces_the_level():
     here = pathlib.Path(__file__).resolve()
     code = (f"import sys; sys.path.insert(0, {str(here.parent)!r}); "
@@ -321,6 +323,7 @@ def test_environment_variable_forces_the_level():
 LD = np.longdouble
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("simd", LEVELS)
 def test_sincos_bound(simd):
     rng = np.random.default_rng(17)
@@ -336,6 +339,7 @@ def test_sincos_bound(simd):
         assert float(err.max()) <= core.SIMD_SINCOS_ERR, (fn, float(err.max()))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("simd", LEVELS)
 def test_atan2_bound(simd):
     rng = np.random.default_rng(19)

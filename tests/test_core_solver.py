@@ -65,6 +65,7 @@ def tour_lengths(ts, pid, alpha):
     return best + ts.approach[pid] + ts.depart[pid]
 
 
+@pytest.mark.slow
 def test_the_optimum_is_no_worse_than_a_dense_grid_and_is_what_the_kernel_gives_there():
     n, samples = 400, 8192
     ts = random_set(n, seed=101)

@@ -18,6 +18,7 @@ import os
 import tempfile
 from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
@@ -25,6 +26,8 @@ from hypothesis import strategies as st
 from dubtour.cli import main
 from dubtour.errors import MissionFileError
 from dubtour.mission_file import OUTPUT_SUFFIXES, load_mission
+
+pytestmark = pytest.mark.slow  # hypothesis drives the CLI
 
 # A fast, repeatable default (about 10 s); DUBTOUR_FUZZ=N runs N examples a test, at random.
 DEEP = int(os.environ.get("DUBTOUR_FUZZ", "0"))

@@ -78,6 +78,7 @@ def _naive(p, alpha):
                              p["depart"], alpha, parse_words(p["words"]))
 
 
+@pytest.mark.slow
 def test_breakpoint_optima_survive_ompl_and_naive_code(solved):
     problems, out = solved
     at = np.flatnonzero(out["optimum"] == "breakpoint")
@@ -107,6 +108,7 @@ def test_breakpoint_optima_survive_ompl_and_naive_code(solved):
     assert naive_off_at_infimum >= at.size // 4, (naive_off_at_infimum, at.size)
 
 
+@pytest.mark.slow
 def test_stationary_optima_are_not_moved(solved):
     problems, out = solved
     st = out["optimum"] == "stationary"
@@ -115,6 +117,7 @@ def test_stationary_optima_are_not_moved(solved):
     np.testing.assert_allclose(out["length"][st], out["infimum_length"][st], rtol=1e-14)
 
 
+@pytest.mark.slow
 def test_solve_tour_reports_the_same_move(solved):
     problems, out = solved
     at = np.flatnonzero(out["optimum"] == "breakpoint")[:40]

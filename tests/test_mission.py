@@ -82,6 +82,7 @@ MISSIONS += [random_mission(rng, int(rng.integers(2, 15)))
              for rng in (np.random.default_rng(1000 + k) for k in range(24))]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mission", MISSIONS, ids=[f"m{k}-{len(m[2])}" for k, m in
                                                    enumerate(MISSIONS)])
 def test_at_most_the_dense_programme_and_refinement_never_worse(mission):

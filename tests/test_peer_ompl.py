@@ -12,6 +12,8 @@ import pytest
 
 import dubtour
 
+pytestmark = pytest.mark.slow  # 150,000 pairs against OMPL
+
 ob = pytest.importorskip("ompl.base")
 
 RADII = (0.3, 1.0, 7.5, 250.0)

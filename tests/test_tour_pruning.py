@@ -16,6 +16,8 @@ from dubtour import _core
 from dubtour.tour_exact import TourSet, solve_exact
 from dubtour.words import WORDS, word_mask
 
+pytestmark = pytest.mark.slow  # bounds against dense sampling, thousands of problems
+
 TWO_PI = 2.0 * np.pi
 SAMPLES = 400  # headings per cell for the dense check
 
