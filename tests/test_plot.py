@@ -127,3 +127,17 @@ def test_path_figure(tmp_path):
     plt.close(fig)
     plot.plot_path(p, (4, 0, -np.pi / 2), tmp_path / "p.png")
     assert (tmp_path / "p.png").stat().st_size > 1000
+
+
+def test_demo_table_states_its_units_and_terms():
+    from click.testing import CliRunner
+
+    from dubtour.cli import main
+
+    run = CliRunner().invoke(main, ["demo", "--no-plots"])
+    assert run.exit_code == 0, run.output
+    text = run.output
+    assert "la = 1 km, lb = -0.5 km, r = 1 km" in text
+    assert "headings a* in radians" in text and "lengths L in km" in text
+    assert "stationary = dL/da = 0" in text
+    assert "breakpoint = the optimum is a one-sided limit" in text
