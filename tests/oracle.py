@@ -153,3 +153,42 @@ def problem_length(p: dict, alpha):
     """:func:`tour_length` of a problem dict (as :func:`random_tour` makes)."""
     return tour_length(p["start"], p["goal"], p["target"], p["radius"], p["approach"],
                        p["depart"], alpha, p["words"])
+
+
+#: Word subsets (LSL, RSR, LSR, RSL, RLR, LRL) drawn by :func:`random_tour_set`: all six, CSC,
+#: CCC, and two mixed ones.
+SUBSETS = ((1, 1, 1, 1, 1, 1), (1, 1, 1, 1, 0, 0), (0, 0, 0, 0, 1, 1), (1, 0, 1, 0, 0, 0),
+           (0, 1, 0, 1, 0, 1))
+
+
+def random_tour_set(n: int, seed: int, radius=1.0, allowed=(True,) * 6, subsets=None,
+                    windows: bool = False):
+    """n random problems as a :class:`dubtour.tour_exact.TourSet`, drawn as arrays.
+
+    ``radius``: one radius, or a sequence to draw each problem's from. Approach in
+    [0, 1.5) r, depart in [-0.5, 1.5) r but at least -approach; start, goal and target in a box
+    of +-3 r, headings in [-pi, 3 pi). ``allowed``: the words of every problem, or
+    ``subsets=p``: draw each problem's from :data:`SUBSETS` with probabilities ``p``.
+    ``windows``: a third of the problems get a heading window (a random start, 0.05 to 6 rad).
+    """
+    import numpy as np
+
+    from dubtour.tour_exact import TourSet
+
+    rng = np.random.default_rng(seed)
+    r = np.full(n, float(radius)) if np.isscalar(radius) else rng.choice(radius, n)
+    box = 3.0 * r[:, None]
+    la = rng.uniform(0, 1.5, n) * r
+    lb = np.maximum(rng.uniform(-0.5, 1.5, n) * r, -la)
+    start = np.column_stack([rng.uniform(-1, 1, (n, 2)) * box, rng.uniform(-np.pi, 3 * np.pi, n)])
+    goal = np.column_stack([rng.uniform(-1, 1, (n, 2)) * box, rng.uniform(-np.pi, 3 * np.pi, n)])
+    target = rng.uniform(-1, 1, (n, 2)) * box
+    if subsets is not None:
+        allowed = np.array(SUBSETS, bool)[rng.choice(len(SUBSETS), n, p=subsets)]
+    lo = np.zeros(n)
+    span = np.full(n, TAU)
+    if windows:
+        w = rng.random(n) < 1 / 3
+        lo[w] = rng.uniform(0, TAU, w.sum())
+        span[w] = rng.uniform(0.05, 6.0, w.sum())
+    return TourSet.of(start, goal, target, r, la, lb, allowed, lo, span)

@@ -15,37 +15,22 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from oracle import random_tour_set
 
 from dubtour import _core, solve_tours
 from dubtour.dubins import candidate_lengths
 from dubtour.errors import InvalidParameterError
 from dubtour.motion import advance
-from dubtour.tour_exact import TourSet, solve_exact
+from dubtour.tour_exact import solve_exact
 from dubtour.words import CURVATURE, WORDS
 
 TWO_PI = 2.0 * np.pi
-SUBSETS = np.array([[1, 1, 1, 1, 1, 1], [1, 1, 1, 1, 0, 0], [0, 0, 0, 0, 1, 1],
-                    [1, 0, 1, 0, 0, 0], [0, 1, 0, 1, 0, 1]], bool)
 
 
 def random_set(n, seed, windows=True):
     """Problems with radii from 0.3 to 5, a third with heading windows, mixed word subsets."""
-    rng = np.random.default_rng(seed)
-    r = rng.choice([0.3, 1.0, 5.0], n)
-    box = 3.0 * r[:, None]
-    la = rng.uniform(0, 1.5, n) * r
-    lb = np.maximum(rng.uniform(-0.5, 1.5, n) * r, -la)
-    start = np.column_stack([rng.uniform(-1, 1, (n, 2)) * box, rng.uniform(-np.pi, 3 * np.pi, n)])
-    goal = np.column_stack([rng.uniform(-1, 1, (n, 2)) * box, rng.uniform(-np.pi, 3 * np.pi, n)])
-    target = rng.uniform(-1, 1, (n, 2)) * box
-    allowed = SUBSETS[rng.choice(len(SUBSETS), n, p=[0.6, 0.1, 0.1, 0.1, 0.1])]
-    lo = np.zeros(n)
-    span = np.full(n, TWO_PI)
-    if windows:
-        w = rng.random(n) < 1 / 3
-        lo[w] = rng.uniform(0, TWO_PI, w.sum())
-        span[w] = rng.uniform(0.05, 6.0, w.sum())
-    return TourSet.of(start, goal, target, r, la, lb, allowed, lo, span)
+    return random_tour_set(n, seed, radius=(0.3, 1.0, 5.0), subsets=(0.6, 0.1, 0.1, 0.1, 0.1),
+                           windows=windows)
 
 
 def tour_lengths(ts, pid, alpha):

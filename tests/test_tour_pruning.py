@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from oracle import random_tour_set
 
 from dubtour import _core
 from dubtour.tour_exact import TourSet, solve_exact
@@ -23,14 +24,7 @@ SAMPLES = 400  # headings per cell for the dense check
 
 
 def random_set(n, seed, radius=1.0, words="all"):
-    rng = np.random.default_rng(seed)
-    box = 3.0 * radius
-    la = rng.uniform(0, 1.5 * radius, n)
-    lb = np.maximum(rng.uniform(-0.5 * radius, 1.5 * radius, n), -la)
-    start = np.column_stack([rng.uniform(-box, box, (n, 2)), rng.uniform(-np.pi, 3 * np.pi, n)])
-    goal = np.column_stack([rng.uniform(-box, box, (n, 2)), rng.uniform(-np.pi, 3 * np.pi, n)])
-    target = rng.uniform(-box, box, (n, 2))
-    return TourSet.of(start, goal, target, radius, la, lb, word_mask(words))
+    return random_tour_set(n, seed, radius=radius, allowed=word_mask(words))
 
 
 @pytest.mark.parametrize("cells", [128, 32, 12])
