@@ -278,7 +278,7 @@ class TourResult:
     def margin(self) -> float:
         """How far (radians) :attr:`heading` was moved from :attr:`infimum_heading`: 0 where
         the optimum is stationary; at a breakpoint, the smallest move (on a doubling ladder
-        from 1e-13 rad) after which every turn of both legs' words is at least
+        from 1e-11 rad) after which every turn of both legs' words is at least
         ``dubtour.tour_exact.ARC_MARGIN`` (1e-6 rad) from 0 and a full turn and every allowed
         word exists or is absent by a clear margin (the rule in full: ``ARC_MARGIN``'s
         comment in ``dubtour/tour_exact.py``); typically 1e-10 to 1e-5 rad."""
@@ -288,7 +288,7 @@ class TourResult:
     @property
     def margin_cost(self) -> float:
         """What the move costs: :attr:`length` - :attr:`infimum_length`, never more than
-        ``MARGIN_COST`` (1e-4) times 1 + the length (measured: at most 1.2e-5 of it, on
+        ``MARGIN_COST`` (1e-4) times 1 + the length (measured: at most 3e-5 of it, on
         thousands of random problems)."""
         return float(max(self.length - self.infimum_length, 0.0))
 

@@ -351,7 +351,8 @@ ABSENT_MARGIN = 2e-7
 #: The move may cost at most this much length, relative to 1 + the infimum; where no step within
 #: it clears the margins (a degenerate problem), the infimum's heading is kept.
 MARGIN_COST = 1e-4
-MOVE_STEPS = 1e-13 * 2.0 ** np.arange(45)  # 1e-13 ... ~1.8e0 rad
+#: The first step: the solver puts the side of an event within about 1e-11 rad of it.
+MOVE_STEPS = 1e-11 * 2.0 ** np.arange(38)  # 1e-11 ... 1.4 rad
 
 
 def _clear(ts: TourSet, pid, alpha):
