@@ -139,9 +139,10 @@ class _Route:
         return order_cost(self.graph, order)
 
 
-def plot_team(result: TeamResult, filename, title: str | None = None) -> None:
+def plot_team(result: TeamResult, filename, title: str | None = None,
+              unit: str | None = None) -> None:
     """Write a picture of a team's missions: one panel per vehicle, as
-    :func:`dubtour.plot.plot_mission` draws a mission."""
+    :func:`dubtour.plot.plot_mission` draws a mission (``unit`` labels the axes)."""
     from .plot import _draw_mission, _pyplot, save_figure
 
     plt = _pyplot()
@@ -151,7 +152,7 @@ def plot_team(result: TeamResult, filename, title: str | None = None) -> None:
                                            strict=True)):
         name = v.name or f"vehicle {i}"
         _draw_mission(ax, route, f"{name}: {len(route.order)} targets, L = "
-                                 f"{route.length:.6g}, r = {route.radius:g}")
+                                 f"{route.length:.6g}, r = {route.radius:g}", unit)
     fig.suptitle(title or f"{result.objective}: total {result.length:.6g}, makespan "
                           f"{result.makespan:.6g}", fontsize=10)
     save_figure(fig, filename)
