@@ -672,6 +672,30 @@ def load_mission(path: str | os.PathLike) -> MissionSpec:
     except OSError as exc:
         raise MissionFileError(f"{path}: cannot read the mission file: "
                                f"{exc.strerror or exc}") from None
+    return parse_mission(data, path)
+
+
+def parse_mission(source: str | bytes | Mapping, path: str | os.PathLike = "mission.toml"
+                  ) -> MissionSpec:
+    """Read a mission from its TOML text (or from a table already parsed, such as a JSON
+    object of the same schema) into a :class:`MissionSpec`, touching no file.
+
+    ``path`` only names the mission in messages and outputs (its stem is the mission's
+    name); errors are those of :func:`load_mission`.
+
+    >>> spec = parse_mission('''
+    ... vehicle = { radius = "100 m" }
+    ... start = { x = "0 m", y = "0 m", heading = "0 deg" }
+    ... goal = { x = "500 m", y = "0 m", heading = "0 deg" }
+    ... targets = [ { x = "250 m", y = "200 m" } ]
+    ... ''', "sortie.toml")
+    >>> spec.name, spec.vehicle.radius, spec.targets[0].name
+    ('sortie', 100.0, 'T1')
+    """
+    path = Path(path)
+    if isinstance(source, Mapping):
+        return _Reader(path).mission(dict(source))
+    data = source.encode("utf-8", "surrogatepass") if isinstance(source, str) else source
     if len(data) > MAX_FILE_BYTES:
         raise MissionFileError(f"{path}: more than {MAX_FILE_BYTES // 2**20} MiB: not a "
                                f"mission file")
