@@ -318,6 +318,12 @@ class MissionResult:
         return {"t": s["s"] / speed, "x": s["x"], "y": s["y"], "heading": s["heading"],
                 "turn_rate": s["turn_rate_per_length"] * speed}
 
+    def _repr_svg_(self) -> str:
+        """A picture of this mission for Jupyter's rich display (see :mod:`dubtour.svg`)."""
+        from .svg import mission_svg
+
+        return mission_svg(self)
+
     def to_dict(self, speed: float | None = None) -> dict:
         doc = {
             "length": self.length,

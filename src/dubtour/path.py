@@ -172,6 +172,12 @@ class DubinsPath:
             )
         return out
 
+    def _repr_svg_(self) -> str:
+        """A picture of this path for Jupyter's rich display (see :mod:`dubtour.svg`)."""
+        from .svg import path_svg
+
+        return path_svg(self)
+
     def to_dict(self) -> dict:
         """A JSON-ready description of the path."""
         return {

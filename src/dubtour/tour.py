@@ -274,6 +274,12 @@ class TourResult:
         a, b = self.problem.constraint(np.array(self.heading))
         return a, b
 
+    def _repr_svg_(self) -> str:
+        """A picture of this tour for Jupyter's rich display (see :mod:`dubtour.svg`)."""
+        from .svg import tour_svg
+
+        return tour_svg(self)
+
     def to_dict(self) -> dict:
         a, b = self.segment
         p = self.problem
