@@ -575,6 +575,30 @@ def plan(mission, out, formats, spacing, plot, as_json):
             f"{f} ({', '.join(spec.missing_keys(f))})" for f in skipped))
 
 
+@main.command(epilog=EXIT_STATUS)
+@click.argument("mission", required=False, type=click.Path(exists=True, dir_okay=False))
+@click.option("--port", "-p", type=click.IntRange(0, 65535), default=8000, show_default=True,
+              help="TCP port to listen on (0: any free one; the address is printed).")
+@click.option("--host", default="127.0.0.1", show_default=True,
+              help="Address to listen on. Anything but a loopback address lets other machines "
+                   "use the page, which has no password.")
+def serve(mission, port, host):
+    """The planner page: plan tours and missions by hand in a browser, export the flight.
+
+    Serves a local web page until Ctrl-C and prints its address; MISSION (a mission file,
+    read once at the start) opens in the page. Nothing is written to disk: exports are
+    downloads. Needs the serve extra: pip install 'dubtour[serve]'. See docs/serve.md.
+
+    Example: dubtour serve examples/multi-target.toml
+    """
+    try:
+        from .serve import run
+    except ImportError as exc:  # pragma: no cover - the extra is not installed
+        raise click.UsageError(f"dubtour serve needs starlette and uvicorn: pip install "
+                               f"'dubtour[serve]' ({exc})") from None
+    run(mission, host, port, echo)
+
+
 class _JobError(click.ClickException):
     """The batch job could not run (no usage line: the command was well formed)."""
 
