@@ -1,0 +1,74 @@
+// Talking to the page's server: JSON in, JSON or a download out.
+
+/** POST `body` as JSON; resolves to {ok, status, data} (data: the answer or the error). */
+export async function post(url, body) {
+  let response;
+  try {
+    response = await fetch(url, { method: "POST", headers: { "Content-Type": "application/json" },
+                                  body: JSON.stringify(body) });
+  } catch (err) {
+    return { ok: false, status: 0, data: { error: `the server does not answer (${err})`,
+                                          field: null } };
+  }
+  const disposition = response.headers.get("content-disposition") || "";
+  if (response.ok && disposition.startsWith("attachment")) {
+    return { ok: true, status: response.status, blob: await response.blob(),
+             filename: filename(disposition) };
+  }
+  let data;
+  try {
+    data = await response.json();
+  } catch {
+    data = { error: `the server answered ${response.status} without JSON`, field: null };
+  }
+  return { ok: response.ok, status: response.status, data };
+}
+
+function filename(disposition) {
+  const m = /filename="([^"]+)"/.exec(disposition || "");
+  return m ? m[1] : null;
+}
+
+/** Send the latest state only: one request in flight at a time; states that arrive
+ * meanwhile are folded into one follow-up request. A drag thus costs one solve per answer,
+ * never a queue of stale ones. */
+export class Latest {
+  constructor(url, onAnswer) {
+    this.url = url;
+    this.onAnswer = onAnswer;
+    this.pending = null;
+    this.busy = false;
+  }
+
+  send(body) {
+    this.pending = body;
+    if (!this.busy) this.next();
+  }
+
+  async next() {
+    const body = this.pending;
+    this.pending = null;
+    if (body === null) return;
+    this.busy = true;
+    const answer = await post(this.url, body);
+    this.busy = false;
+    this.onAnswer(answer, body, this.pending !== null);
+    this.next();
+  }
+
+  get idle() {
+    return !this.busy && this.pending === null;
+  }
+}
+
+/** Offer a downloaded file to the user (kept in memory only). */
+export function save(blob, name) {
+  const url = URL.createObjectURL(blob);
+  const a = document.createElement("a");
+  a.href = url;
+  a.download = name;
+  document.body.appendChild(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 10000);
+}

@@ -1,0 +1,239 @@
+"""The planner page in a real browser: headless Chromium (Debian's ``chromium``) driven by
+Playwright, against ``dubtour serve`` started as a process on a free loopback port.
+
+Skipped, with a message saying how to get them, where Chromium or Playwright is missing.
+Set DUBTOUR_SCREENSHOTS=docs to write the screenshots of both views into docs/ (they go to
+a temporary folder otherwise).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+
+HOW = ("the browser tests need headless Chromium and Playwright: apt-get install chromium "
+       "(Debian's package) and pip install '.[test]' (no 'playwright install' needed)")
+CHROMIUM = next((p for p in (os.environ.get("DUBTOUR_CHROMIUM"), shutil.which("chromium"),
+                             shutil.which("chromium-browser")) if p), None)
+if CHROMIUM is None:
+    pytest.skip(f"no Chromium found; {HOW}", allow_module_level=True)
+sync_api = pytest.importorskip("playwright.sync_api", reason=f"no Playwright; {HOW}")
+pytest.importorskip("uvicorn", reason="pip install 'dubtour[serve]'")
+
+from serve_helpers import Server  # noqa: E402
+
+import dubtour  # noqa: E402
+from dubtour.mission_file import load_mission  # noqa: E402
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+DEG = math.pi / 180
+
+
+@pytest.fixture(scope="module")
+def server():
+    s = Server()
+    yield s
+    assert s.interrupt() == 0  # Ctrl-C stops it cleanly
+    assert s.output[-1].strip() == "dubtour serve: stopped"
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        yield b
+        b.close()
+
+
+@pytest.fixture()
+def page(browser, server):
+    context = browser.new_context(viewport={"width": 1400, "height": 820}, accept_downloads=True)
+    page = context.new_page()
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    expected = "the server responded with a status of 400"  # bad input, answered
+    page.on("console", lambda m: errors.append(m.text)
+            if m.type == "error" and expected not in m.text else None)
+    page.goto(server.url)
+    page.wait_for_function("() => document.body.dataset.ready === '1'")
+    _idle(page, "tour")
+    yield page
+    context.close()
+    assert errors == []  # no script error, nothing the page's security policy blocked
+
+
+@pytest.fixture(scope="module")
+def shots(tmp_path_factory):
+    folder = os.environ.get("DUBTOUR_SCREENSHOTS")
+    if folder:
+        Path(folder).mkdir(parents=True, exist_ok=True)
+        return Path(folder)
+    return tmp_path_factory.mktemp("screenshots")
+
+
+def _idle(page, view: str) -> None:
+    page.wait_for_function(f"() => document.body.dataset.{view} === 'idle'", timeout=20000)
+
+
+def _number(page, selector: str) -> float | str:
+    """A field as the page sends it: a number when it reads as one, else the text."""
+    text = page.input_value(selector)
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def _tour_inputs(page) -> dict:
+    words = page.eval_on_selector_all("#tour-words input:checked", "es => es.map(e => e.value)")
+    return {
+        "start": [_number(page, "#tour-start-x"), _number(page, "#tour-start-y"),
+                  _number(page, "#tour-start-h") * DEG],
+        "goal": [_number(page, "#tour-goal-x"), _number(page, "#tour-goal-y"),
+                 _number(page, "#tour-goal-h") * DEG],
+        "target": [_number(page, "#tour-target-x"), _number(page, "#tour-target-y")],
+        "radius": _number(page, "#tour-radius"), "approach": _number(page, "#tour-approach"),
+        "depart": _number(page, "#tour-depart"), "words": words,
+    }
+
+
+def _solve(doc: dict) -> dubtour.TourResult:
+    return dubtour.solve_tour(doc["start"], doc["goal"], doc["target"], doc["radius"],
+                              approach=doc["approach"], depart=doc["depart"],
+                              words=doc["words"])
+
+
+def _centre(page, selector: str) -> tuple[float, float]:
+    box = page.locator(selector).bounding_box()
+    return box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+
+
+def test_dragging_the_target_shows_the_solved_length(page, shots):
+    before = _tour_inputs(page)
+    assert page.text_content("#tour-length") == f"{_solve(before).length:.6f}"
+    x, y = _centre(page, "#tour-target-handle")
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x + 90, y + 50, steps=12)  # real mouse events, a frame's worth apart
+    page.mouse.up()
+    _idle(page, "tour")
+    after = _tour_inputs(page)
+    assert after["target"] != before["target"]
+    assert after["target"][0] > before["target"][0] and after["target"][1] < before["target"][1]
+    want = _solve(after)
+    assert page.text_content("#tour-length") == f"{want.length:.6f}"
+    assert page.text_content("#tour-word-in") == want.inbound.word
+    assert page.text_content("#tour-word-out") == want.outbound.word
+    # the target handle sits where the fields say, and so does the drawn constraint segment
+    hx, hy = _centre(page, "#tour-target-handle")
+    assert abs(hx - (x + 90)) < 2 and abs(hy - (y + 50)) < 2
+    page.screenshot(path=str(shots / "serve-tour.png"))
+
+
+def test_dragging_a_heading_knob_turns_the_start(page):
+    box = page.locator("#tour-map").bounding_box()
+    line = page.locator("#tour-start-heading-line")  # from the start to its knob
+    x = box["x"] + float(line.get_attribute("x1"))
+    y = box["y"] + float(line.get_attribute("y1"))
+    kx, ky = _centre(page, "#tour-start-heading-handle")
+    page.mouse.move(kx, ky)
+    page.mouse.down()
+    page.mouse.move(x + 40, y, steps=8)  # due east of the start
+    page.mouse.up()
+    _idle(page, "tour")
+    heading = _number(page, "#tour-start-h")
+    assert min(abs(heading), abs(heading - 360)) < 3.0
+    assert page.text_content("#tour-length") == f"{_solve(_tour_inputs(page)).length:.6f}"
+
+
+def test_clicking_the_cost_curve_flies_that_heading(page):
+    box = page.locator("#tour-curve").bounding_box()
+    left, right = 56, 14  # the plot area's margins in curve.js
+    want_deg = 120.0
+    cx = box["x"] + left + want_deg / 360 * (box["width"] - left - right)
+    page.mouse.click(cx, box["y"] + box["height"] / 2)
+    _idle(page, "tour")
+    assert not page.locator("#tour-at-box").is_hidden()
+    line = page.locator("#tour-constraint")
+    alpha = float(line.get_attribute("data-alpha"))
+    per_pixel = 2 * math.pi / (box["width"] - left - right)
+    assert abs(alpha - want_deg * DEG) < 1.5 * per_pixel
+    x1, y1, x2, y2 = (float(line.get_attribute(k)) for k in ("x1", "y1", "x2", "y2"))
+    drawn = math.atan2(-(y2 - y1), x2 - x1) % (2 * math.pi)  # screen y points down
+    assert abs(drawn - alpha) < 0.02
+    p = _solve(_tour_inputs(page)).problem
+    assert page.text_content("#tour-at-alpha") == f"{math.degrees(alpha):.2f}°"
+    assert page.text_content("#tour-at-length") == f"{p.length(alpha):.6f}"
+    page.click("#tour-back")
+    _idle(page, "tour")
+    assert page.locator("#tour-at-box").is_hidden()
+
+
+@pytest.mark.parametrize("typed", ["-1", "abc", "0"])
+def test_a_bad_radius_shows_the_library_message_next_to_the_field(page, typed):
+    page.fill("#tour-radius", typed)
+    _idle(page, "tour")
+    with pytest.raises(dubtour.DubtourError) as info:
+        _solve(_tour_inputs(page))
+    error = page.locator('[data-error-for="radius"]')
+    assert error.is_visible() and error.text_content() == info.value.reason
+    assert "invalid" in page.get_attribute("#tour-radius", "class")
+    page.fill("#tour-radius", "1")
+    _idle(page, "tour")
+    assert error.is_hidden()
+
+
+def test_import_a_mission_and_download_the_plan(page, shots, tmp_path):
+    page.click("#tab-mission")
+    _idle(page, "mission")
+    page.set_input_files("#mission-file", str(EXAMPLES / "geographic.toml"))
+    page.wait_for_function("() => document.querySelector('#mission-name').value === 'geographic'")
+    _idle(page, "mission")
+    spec = load_mission(EXAMPLES / "geographic.toml")
+    result = spec.solve()
+    assert page.text_content("#mission-length") == f"{result.length:.1f} m"
+    rows = page.locator("#mission-targets tbody tr")
+    assert rows.count() == len(spec.targets)
+    assert page.locator("#mission-targets tbody tr >> nth=0 >> td.name").text_content() \
+        == spec.targets[0].name
+    with page.expect_download() as download:
+        page.click("#export-plan")
+    assert download.value.suggested_filename == "geographic.plan"
+    plan = json.loads(Path(download.value.path()).read_text(encoding="utf-8"))
+    # read independently: the QGroundControl plan's waypoints follow the solved track
+    assert plan["fileType"] == "Plan" and plan["groundStation"] == "QGroundControl"
+    items = plan["mission"]["items"]
+    track = spec.track(result, 25.0)
+    assert len(items) == len(track)
+    first = items[0]["params"]
+    lat, lon = spec.origin.to_latlon(*spec.start[:2])
+    assert first[4] == pytest.approx(lat, abs=1e-6) and first[5] == pytest.approx(lon, abs=1e-6)
+    page.screenshot(path=str(shots / "serve-mission.png"))
+
+
+def test_mission_targets_added_edited_and_deleted(page):
+    page.click("#tab-mission")
+    _idle(page, "mission")
+    count = page.locator("#mission-targets tbody tr").count()
+    box = page.locator("#mission-map").bounding_box()
+    page.mouse.click(box["x"] + 40, box["y"] + 40)  # an empty corner of the map
+    _idle(page, "mission")
+    assert page.locator("#mission-targets tbody tr").count() == count + 1
+    assert not page.locator("#m-target").is_hidden()  # the new target is selected
+    page.fill("#t-approach", "abc")
+    _idle(page, "mission")
+    error = page.locator("#t-errors .error")
+    assert error.is_visible() and "'abc' is not a number followed by a unit" in \
+        error.text_content()
+    assert "invalid" in page.get_attribute("#t-approach", "class")
+    page.fill("#t-approach", "100")
+    _idle(page, "mission")
+    assert error.is_hidden()
+    page.click("#t-delete")
+    _idle(page, "mission")
+    assert page.locator("#mission-targets tbody tr").count() == count
