@@ -1,0 +1,139 @@
+"""The planner page's latency: API updates on loopback, and page load in headless Chromium.
+
+    python benchmarks/bench_serve.py [--requests 200] [--targets 20] [--loads 10]
+
+Starts ``dubtour serve --port 0`` as a process and talks to it over one keep-alive HTTP
+connection on 127.0.0.1, as the page does. A single-tour update is what one drag frame
+sends: the tour, its breakpoints and L(alpha) at 720 headings, the target moved a little
+each request. A mission update is a random mission of ``--targets`` targets (metres, radius
+150 m, free headings, approach and depart up to 200 m, the page's 72 headings per target),
+one target moved each request. Times are wall clock per request, client side (request sent
+to answer parsed), median and 95th percentile; "server" is the answer's own compute_ms.
+Page load is from navigation until the first tour is drawn (the page's ready flag and the
+tour view idle), in Debian's Chromium driven by Playwright, ``--loads`` fresh pages.
+"""
+
+from __future__ import annotations
+
+import argparse
+import http.client
+import json
+import os
+import platform
+import shutil
+import sys
+import time
+from pathlib import Path
+from urllib.parse import urlparse
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from serve_helpers import Server  # noqa: E402
+
+
+def percentiles(ms: list[float]) -> str:
+    a = np.array(ms)
+    return f"median {np.median(a):7.2f} ms   p95 {np.percentile(a, 95):7.2f} ms"
+
+
+def timed(conn: http.client.HTTPConnection, path: str, body: dict) -> tuple[float, dict]:
+    data = json.dumps(body).encode()
+    t0 = time.perf_counter()
+    conn.request("POST", path, data, {"Content-Type": "application/json"})
+    response = conn.getresponse()
+    answer = json.loads(response.read())
+    elapsed = 1e3 * (time.perf_counter() - t0)
+    if response.status != 200:
+        raise RuntimeError(f"{path}: {response.status} {answer}")
+    return elapsed, answer
+
+
+def tours(conn, n: int, rng) -> None:
+    base = {"start": [0, 0, np.pi / 2], "goal": [0, -1, -np.pi / 2], "radius": 1.0,
+            "approach": 1.0, "depart": -0.5, "words": "all"}
+    wall, server = [], []
+    for i in range(n + 5):
+        target = [0.5 + 0.5 * np.cos(i / 7), -0.5 + 0.5 * np.sin(i / 5)]
+        ms, answer = timed(conn, "/api/tour", {**base, "target": target})
+        if i >= 5:  # after a warm-up
+            wall.append(ms)
+            server.append(answer["compute_ms"])
+    print(f"single-tour update ({n} requests): {percentiles(wall)}   "
+          f"(server {np.median(server):.2f} ms)")
+
+
+def missions(conn, n: int, count: int, rng) -> None:
+    side = 600.0 * np.sqrt(count)
+    targets = [{"name": f"T{k + 1}", "x": f"{x:.1f} m", "y": f"{y:.1f} m",
+                "approach": f"{a:.0f} m", "depart": f"{d:.0f} m"}
+               for k, (x, y, a, d) in enumerate(zip(rng.uniform(-side, side, count),
+                                                    rng.uniform(-side, side, count),
+                                                    rng.uniform(0, 200, count),
+                                                    rng.uniform(0, 200, count), strict=True))]
+    doc = {"vehicle": {"radius": "150 m", "speed": "20 m/s"},
+           "start": {"x": "0 m", "y": "0 m", "heading": "90 deg"},
+           "goal": {"x": "0 m", "y": "-300 m", "heading": "-90 deg"},
+           "targets": targets, "planner": {"words": "all", "samples": 72}}
+    wall, server = [], []
+    for i in range(n + 3):
+        k = i % count
+        x = float(targets[k]["x"].split()[0]) + 5.0 * np.cos(i)
+        targets[k] = {**targets[k], "x": f"{x:.1f} m"}
+        ms, answer = timed(conn, "/api/mission", {"name": "bench", "mission": doc})
+        if i >= 3:
+            wall.append(ms)
+            server.append(answer["compute_ms"])
+    print(f"{count}-target mission update ({n} requests): {percentiles(wall)}   "
+          f"(server {np.median(server):.2f} ms)")
+
+
+def page_loads(url: str, n: int) -> None:
+    chromium = shutil.which("chromium")
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        chromium = None
+    if chromium is None:
+        print("page load: skipped (needs Debian's chromium and playwright)")
+        return
+    times = []
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+        for _ in range(n + 1):
+            page = browser.new_page(viewport={"width": 1400, "height": 820})
+            t0 = time.perf_counter()
+            page.goto(url)
+            page.wait_for_function("() => document.body.dataset.ready === '1' && "
+                                   "document.body.dataset.tour === 'idle' && "
+                                   "document.querySelector('#tour-length').textContent !== '–'")
+            times.append(1e3 * (time.perf_counter() - t0))
+            page.close()
+        browser.close()
+    print(f"page load to the first tour drawn ({n} loads): {percentiles(times[1:])}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--requests", type=int, default=200)
+    ap.add_argument("--targets", type=int, default=20)
+    ap.add_argument("--loads", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python "
+          f"{platform.python_version()}, load average {os.getloadavg()[0]:.2f}")
+    rng = np.random.default_rng(args.seed)
+    server = Server()
+    try:
+        u = urlparse(server.url)
+        conn = http.client.HTTPConnection(u.hostname, u.port, timeout=60)
+        tours(conn, args.requests, rng)
+        missions(conn, args.requests, args.targets, rng)
+        conn.close()
+        page_loads(server.url, args.loads)
+    finally:
+        server.close()
+
+
+if __name__ == "__main__":
+    main()
