@@ -7,7 +7,8 @@ connection on 127.0.0.1, as the page does. A single-tour update is what one drag
 sends: the tour, its breakpoints and L(alpha) at 720 headings, the target moved a little
 each request. A mission update is a random mission of ``--targets`` targets (metres, radius
 150 m, free headings, approach and depart up to 200 m, the page's 72 headings per target),
-one target moved each request. Times are wall clock per request, client side (request sent
+one target moved each request, solved in full and as the drafts the page asks for while a
+handle is dragged. Times are wall clock per request, client side (request sent
 to answer parsed), median and 95th percentile; "server" is the answer's own compute_ms.
 Page load is from navigation until the first tour is drawn (the page's ready flag and the
 tour view idle), in Debian's Chromium driven by Playwright, ``--loads`` fresh pages.
@@ -63,7 +64,7 @@ def tours(conn, n: int, rng) -> None:
           f"(server {np.median(server):.2f} ms)")
 
 
-def missions(conn, n: int, count: int, rng) -> None:
+def missions(conn, n: int, count: int, rng, draft: bool) -> None:
     side = 600.0 * np.sqrt(count)
     targets = [{"name": f"T{k + 1}", "x": f"{x:.1f} m", "y": f"{y:.1f} m",
                 "approach": f"{a:.0f} m", "depart": f"{d:.0f} m"}
@@ -80,11 +81,13 @@ def missions(conn, n: int, count: int, rng) -> None:
         k = i % count
         x = float(targets[k]["x"].split()[0]) + 5.0 * np.cos(i)
         targets[k] = {**targets[k], "x": f"{x:.1f} m"}
-        ms, answer = timed(conn, "/api/mission", {"name": "bench", "mission": doc})
+        ms, answer = timed(conn, "/api/mission", {"name": "bench", "mission": doc,
+                                                  "draft": draft})
         if i >= 3:
             wall.append(ms)
             server.append(answer["compute_ms"])
-    print(f"{count}-target mission update ({n} requests): {percentiles(wall)}   "
+    what = "draft (while dragging)" if draft else "full"
+    print(f"{count}-target mission update, {what} ({n} requests): {percentiles(wall)}   "
           f"(server {np.median(server):.2f} ms)")
 
 
@@ -128,7 +131,8 @@ def main() -> None:
         u = urlparse(server.url)
         conn = http.client.HTTPConnection(u.hostname, u.port, timeout=60)
         tours(conn, args.requests, rng)
-        missions(conn, args.requests, args.targets, rng)
+        missions(conn, args.requests, args.targets, np.random.default_rng(args.seed), False)
+        missions(conn, args.requests, args.targets, np.random.default_rng(args.seed), True)
         conn.close()
         page_loads(server.url, args.loads)
     finally:

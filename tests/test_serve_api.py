@@ -215,6 +215,16 @@ def test_bodies_that_are_not_a_json_object(client, body, ctype, status):
     assert r.status_code == status and r.json()["field"] == "body"
 
 
+def test_deep_nesting_is_refused_not_crashed_on(client):
+    deep = b"[" * 200_000 + b"]" * 200_000
+    r = client.post("/api/tour", content=deep[:MAX_BODY], headers={"content-type":
+                                                                  "application/json"})
+    assert r.status_code == 400 and r.json()["field"] == "body"
+    text = "a = " + "[" * 100_000 + "]" * 100_000
+    r = client.post("/api/mission/import", json={"name": "deep.toml", "text": text})
+    assert r.status_code == 400 and "nested too deeply" in r.json()["error"]
+
+
 def test_get_on_a_post_endpoint(client):
     for path in ("/api/tour", "/api/mission", "/api/mission/import", "/api/mission/export"):
         assert client.get(path).status_code == 405
@@ -259,6 +269,17 @@ def test_import_then_solve_a_mission(client):
     assert got["duration"] == pytest.approx(got["length"] / 20.0)
     assert got["formats"]["csv"] == [] and got["formats"]["plan"]  # no origin: no .plan
     assert len(got["legs"]) == len(want.legs) and got["origin"] is None
+
+
+def test_a_draft_while_dragging(client):
+    doc = _imported(client, "multi-target.toml")
+    full = client.post("/api/mission", json=doc).json()
+    draft = client.post("/api/mission", json={**doc, "draft": True}).json()
+    assert draft["draft"] is True and full["draft"] is False
+    assert full["length"] <= draft["length"] * (1 + 1e-12)  # a draft is never better
+    assert draft["length"] <= full["length"] * 1.05
+    got = client.post("/api/mission", json={**doc, "draft": "yes"}).json()
+    assert got["field"] == "draft" and "expected True or False" in got["error"]
 
 
 def test_a_geographic_mission_has_lat_lon(client):

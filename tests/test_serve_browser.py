@@ -28,7 +28,7 @@ pytest.importorskip("uvicorn", reason="pip install 'dubtour[serve]'")
 from serve_helpers import Server  # noqa: E402
 
 import dubtour  # noqa: E402
-from dubtour.mission_file import load_mission  # noqa: E402
+from dubtour.mission_file import load_mission, parse_mission  # noqa: E402
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 DEG = math.pi / 180
@@ -237,3 +237,30 @@ def test_mission_targets_added_edited_and_deleted(page):
     page.click("#t-delete")
     _idle(page, "mission")
     assert page.locator("#mission-targets tbody tr").count() == count
+
+
+def test_dragging_a_mission_target_shows_the_solved_length(page):
+    page.click("#tab-mission")
+    _idle(page, "mission")
+    x, y = _centre(page, "#m-target-0")
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x - 60, y + 30, steps=10)
+    page.mouse.up()
+    _idle(page, "mission")
+    assert "draft" not in page.text_content("#mission-summary")  # solved in full at the end
+    cells = page.locator("#mission-targets tbody tr >> nth=0 >> td")
+    moved_x, moved_y = float(cells.nth(2).text_content()), float(cells.nth(3).text_content())
+    assert (moved_x, moved_y) != (800.0, 1200.0)
+    # the page's opening mission (mission.js, DEFAULT) with the target where the table says
+    spec = parse_mission({
+        "vehicle": {"radius": "150 m", "speed": "20 m/s"},
+        "start": {"x": "0 m", "y": "0 m", "heading": "90 deg"},
+        "goal": {"x": "0 m", "y": "-300 m", "heading": "-90 deg"},
+        "targets": [{"name": "T1", "x": f"{moved_x} m", "y": f"{moved_y} m"},
+                    {"name": "T2", "x": "2000 m", "y": "1600 m", "approach": "300 m",
+                     "depart": "200 m"},
+                    {"name": "T3", "x": "2600 m", "y": "-400 m", "approach": "250 m",
+                     "depart": "250 m", "heading": "180 deg"}],
+        "planner": {"words": "all", "samples": 72}})
+    assert page.text_content("#mission-length") == f"{spec.solve().length:.1f} m"

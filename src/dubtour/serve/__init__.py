@@ -64,6 +64,8 @@ def run(mission: str | None, host: str = "127.0.0.1", port: int = 8000,
     say(f"dubtour serve: the planner page is at {address(sock)}  (Ctrl-C stops it)")
     if spec is not None:
         say(f"mission: {spec.path} ({len(spec.targets)} targets)")
+        for warning in spec.warnings:
+            say(f"warning: {warning}")
     if host not in LOOPBACK:
         say(f"warning: listening on {host}, not on a loopback address: anyone who can reach "
             f"this machine can use the page (it has no password)")

@@ -13,7 +13,8 @@ JSON):
   its breakpoints, L(alpha) at ``samples`` headings and, given ``alpha``, the tour flown at
   that heading instead of the optimum.
 - ``POST /api/mission``: a mission (``mission``: the tables of a mission file, ``name``),
-  solved, with every leg and a per-piece table of lengths and times.
+  solved, with every leg and a per-piece table of lengths and times (``draft``: true for a
+  quicker solve while a handle is dragged).
 - ``POST /api/mission/import``: ``{"name", "text"}``, the text of a mission file (as the
   browser read it from the file the user chose) read by the mission-file reader; returns the
   mission in the page's form.
@@ -59,10 +60,11 @@ from starlette.types import ASGIApp, Receive, Scope, Send
 from .. import __version__
 from ..errors import DubtourError, InvalidParameterError, MissionFileError
 from ..export import SUFFIXES, render
+from ..mission import solve_mission
 from ..mission_file import MissionSpec, parse_mission, summary_rows
 from ..tour import solve_tour
 from ..units import parse_length
-from ..validate import as_count, as_heading, as_step
+from ..validate import as_count, as_flag, as_heading, as_step
 from ..words import FAMILIES, WORDS
 from .mission_doc import check_json, page_doc, to_toml
 
@@ -89,7 +91,7 @@ EXPORTS: dict[str, tuple[str, str]] = {
 
 _TOUR_KEYS = ("start", "goal", "target", "radius", "approach", "depart", "words", "alpha",
               "samples")
-_MISSION_KEYS = ("name", "mission")
+_MISSION_KEYS = ("name", "mission", "draft")
 _IMPORT_KEYS = ("name", "text")
 _EXPORT_KEYS = ("name", "mission", "format", "spacing")
 _NAME = re.compile(r"[^\w.-]+")
@@ -282,8 +284,15 @@ def mission_spec(doc: Mapping) -> tuple[str, MissionSpec]:
     return name, spec
 
 
-def _solve(spec: MissionSpec):
+def _solve(spec: MissionSpec, draft: bool = False):
+    """The mission solved as ``dubtour plan`` solves it; a ``draft`` (what the page asks for
+    while a handle is being dragged) skips the extra programmes over the refined headings,
+    about three times faster, and is solved in full when the drag ends."""
     try:
+        if draft:
+            return solve_mission(spec.start, spec.goal, spec.targets, spec.vehicle.radius,
+                                 words=spec.words, samples=spec.samples, refine=spec.refine,
+                                 rounds=0)
         return spec.solve()
     except DubtourError as exc:
         if exc.field == "words":  # the planner's words: planner.words in the file
@@ -295,8 +304,9 @@ def mission_result(doc: Mapping) -> dict:
     """Answer of ``POST /api/mission``: the solved mission, its legs and a per-piece table."""
     _known(doc, _MISSION_KEYS)
     began = time.perf_counter()
+    draft = as_flag(doc.get("draft", False), "draft")
     name, spec = mission_spec(doc)
-    result = _solve(spec)
+    result = _solve(spec, draft)
     speed = spec.vehicle.speed
     lengths = result.piece_lengths()
     times = lengths / speed if speed is not None else None
@@ -318,7 +328,8 @@ def mission_result(doc: Mapping) -> dict:
             row["lat"], row["lon"] = (float(v) for v in spec.origin.to_latlon(row["x_m"],
                                                                              row["y_m"]))
     return {
-        "name": name, "length": result.length, "legs_length": result.legs_length,
+        "name": name, "draft": draft, "length": result.length,
+        "legs_length": result.legs_length,
         "duration": None if times is None else float(times.sum()), "speed": speed,
         "radius": spec.vehicle.radius, "start": list(spec.start), "goal": list(spec.goal),
         "targets": rows, "legs": [leg_geometry(leg) for leg in result.legs], "pieces": pieces,
@@ -373,6 +384,8 @@ def _errors(handler: Callable[[Mapping], Any]):
             out = await run_in_threadpool(handler, doc)
         except ApiError as exc:
             return JSONResponse(_error_body(str(exc), exc.field), exc.status)
+        except RecursionError:  # JSON or TOML nested thousands deep: no mission is
+            return JSONResponse(_error_body("body: nested too deeply to read", "body"), 400)
         except DubtourError as exc:
             message, field = str(exc), exc.field
             head, sep, rest = message.partition(": ")

@@ -40,6 +40,7 @@ export class MissionView {
     this.answer = null;
     this.fitted = false;
     this.scheduled = false;
+    this.dragging = false; // while a handle is dragged, drafts are asked for (quicker)
     this.plane = new Plane(root.querySelector("#mission-map"), () => this.draw());
     this.plane.onClick = (world) => this.add(world);
     this.latest = new Latest("/api/mission", (answer, body, more) => this.answered(answer, more));
@@ -149,8 +150,20 @@ export class MissionView {
     document.body.dataset.mission = "busy";
     requestAnimationFrame(() => {
       this.scheduled = false;
-      this.latest.send({ name: this.name(), mission: this.doc() });
+      this.latest.send({ name: this.name(), mission: this.doc(), draft: this.dragging });
     });
+  }
+
+  dragged() {
+    this.dragging = true;
+    this.changed();
+  }
+
+  /** A drag ended: the full solve (drafts were sent while it lasted). */
+  dropped() {
+    if (!this.dragging) return;
+    this.dragging = false;
+    this.changed();
   }
 
   answered(answer, more) {
@@ -310,15 +323,15 @@ export class MissionView {
       draggable(this.plane, body, ([wx, wy]) => {
         this.input(`m-${name}-x`).value = snap(wx, DIGITS);
         this.input(`m-${name}-y`).value = snap(wy, DIGITS);
-        this.changed();
-      });
+        this.dragged();
+      }, () => this.dropped());
       draggable(this.plane, knob, ([wx, wy]) => {
         const x = value(this.input(`m-${name}-x`).value);
         const y = value(this.input(`m-${name}-y`).value);
         if (!isNumber(x) || !isNumber(y)) return;
         this.input(`m-${name}-h`).value = snap(wrapDeg(Math.atan2(wy - y, wx - x) / DEG), 1);
-        this.changed();
-      });
+        this.dragged();
+      }, () => this.dropped());
     }
     this.targets.forEach((t, i) => {
       const body = svg("polygon", { class: "handle target", "data-index": i,
@@ -336,8 +349,8 @@ export class MissionView {
           this.input("t-x").value = target.x;
           this.input("t-y").value = target.y;
         }
-        this.changed();
-      });
+        this.dragged();
+      }, () => this.dropped());
     });
   }
 
@@ -382,7 +395,8 @@ export class MissionView {
     html("b", { id: "mission-length" }, `${fmt(a.length, 1)} m`, summary);
     summary.append(` = legs ${fmt(a.legs_length, 1)} m + constraint segments ` +
                    `${fmt(a.length - a.legs_length, 1)} m${time} · ${a.targets.length} targets · ` +
-                   `radius ${fmt(a.radius, 1)} m · solved in ${fmt(a.compute_ms, 0)} ms`);
+                   `radius ${fmt(a.radius, 1)} m · solved in ${fmt(a.compute_ms, 0)} ms` +
+                   (a.draft ? " (draft, while dragging)" : ""));
     for (const w of a.warnings) html("p", { class: "error" }, `warning: ${w}`, summary);
 
     const geo = a.origin !== null;
