@@ -188,13 +188,16 @@ def leg_geometry(path) -> dict | None:
         return None
     lengths = path.segment_lengths
     bounds = np.concatenate([[0.0], np.cumsum(lengths)])
-    segments = []
+    stations = []
     for k, kind in enumerate(path.word):
         turn = lengths[k] / path.radius
         count = 2 if kind == "S" else int(min(400, max(3, math.ceil(turn / (math.pi / 90)) + 1)))
-        s = np.linspace(bounds[k], bounds[k + 1], count)
-        segments.append({"type": kind, "length": lengths[k],
-                         "points": np.round(path.state_at(s)[:, :2], 12).tolist()})
+        stations.append(np.linspace(bounds[k], bounds[k + 1], count))
+    points = np.round(path.state_at(np.concatenate(stations))[:, :2], 12)  # one flight
+    cuts = np.cumsum([len(s) for s in stations])[:-1]
+    segments = [{"type": kind, "length": lengths[k], "points": part.tolist()}
+                for k, (kind, part) in enumerate(zip(path.word, np.split(points, cuts),
+                                                     strict=True))]
     return {"word": path.word, "length": path.length, "start": list(path.start),
             "end": list(path.end), "segments": segments,
             "circles": [{"x": c.x, "y": c.y, "radius": c.radius, "direction": c.direction}
