@@ -264,3 +264,49 @@ def test_dragging_a_mission_target_shows_the_solved_length(page):
                      "depart": "250 m", "heading": "180 deg"}],
         "planner": {"words": "all", "samples": 72}})
     assert page.text_content("#mission-length") == f"{spec.solve().length:.1f} m"
+
+
+def test_a_mission_file_dropped_on_the_view_is_imported(page):
+    page.click("#tab-mission")
+    _idle(page, "mission")
+    text = (EXAMPLES / "paper-d.toml").read_text(encoding="utf-8")
+    drop = page.evaluate_handle("""(text) => {
+        const data = new DataTransfer();
+        data.items.add(new File([text], "paper-d.toml", { type: "text/plain" }));
+        return data;
+    }""", text)
+    page.dispatch_event("#view-mission", "drop", {"dataTransfer": drop})
+    page.wait_for_function("() => document.querySelector('#mission-name').value === 'paper-d'")
+    _idle(page, "mission")
+    want = load_mission(EXAMPLES / "paper-d.toml").solve()
+    assert page.text_content("#mission-length") == f"{want.length:.1f} m"
+    # a file that is not a mission: the reader's message, where the import is
+    bad = page.evaluate_handle("""() => {
+        const data = new DataTransfer();
+        data.items.add(new File(["[vehicle\\n"], "broken.toml"));
+        return data;
+    }""")
+    page.dispatch_event("#view-mission", "drop", {"dataTransfer": bad})
+    error = page.locator('[data-error-for="import"]')
+    error.wait_for(state="visible")
+    assert error.text_content().startswith("line 1, column")
+    assert page.input_value("#mission-name") == "paper-d"  # the mission shown is kept
+
+
+def test_a_fixed_heading_turned_by_its_knob(page):
+    page.click("#tab-mission")
+    _idle(page, "mission")
+    knob = page.locator("#m-target-2-heading")  # T3 of the opening mission: fixed, 180 deg
+    assert knob.is_visible()
+    kx, ky = _centre(page, "#m-target-2-heading")
+    tx, ty = _centre(page, "#m-target-2")
+    page.mouse.move(kx, ky)
+    page.mouse.down()
+    page.mouse.move(tx, ty - 44, steps=8)  # due north of the target
+    page.mouse.up()
+    _idle(page, "mission")
+    page.locator("#mission-targets tbody tr >> nth=2").click()
+    assert float(page.input_value("#t-heading")) == pytest.approx(90.0, abs=1.5)
+    row = page.locator("#mission-targets tbody tr >> nth=2 >> td")
+    assert float(row.nth(7).text_content()) == pytest.approx(
+        float(page.input_value("#t-heading")), abs=0.01)  # the heading flown is the one set

@@ -101,9 +101,9 @@ export class MissionView {
       heading: number(t.heading), lo: t.window ? number(t.window[0]) : "",
       hi: t.window ? number(t.window[1]) : "",
     }));
+    this.rebuild(); // before anything draws: the handles must match the new targets
     this.select(null);
     this.fitted = false;
-    this.rebuild();
     this.changed();
   }
 
@@ -339,7 +339,25 @@ export class MissionView {
       const label = svg("text", { class: "target-label" }, layer);
       label.textContent = t.name || `T${i + 1}`;
       svg("title", {}, body).textContent = `${t.name}: drag to move, click to select`;
-      this.handles.targets.push({ body, label });
+      // knobs for a fixed heading ("heading") or a window's edges ("lo", "hi")
+      const knobs = {};
+      for (const key of ["heading", "lo", "hi"]) {
+        const knob = svg("circle", { r: 6, class: "handle knob target-knob",
+                                     id: `m-target-${i}-${key}` }, layer);
+        svg("title", {}, knob).textContent = key === "heading" ? "drag to turn the heading"
+          : `drag to turn the window's ${key === "lo" ? "first" : "last"} edge`;
+        knobs[key] = knob;
+        draggable(this.plane, knob, ([wx, wy]) => {
+          const target = this.targets[i];
+          const [x, y] = [value(target.x), value(target.y)];
+          if (!isNumber(x) || !isNumber(y)) return;
+          target[key] = snap(wrapDeg(Math.atan2(wy - y, wx - x) / DEG), 1);
+          if (this.selected === i) this.input(`t-${key}`).value = target[key];
+          this.draw();
+          this.dragged();
+        }, () => this.dropped());
+      }
+      this.handles.targets.push({ body, label, knobs });
       body.addEventListener("pointerdown", () => { if (this.selected !== i) this.select(i); });
       draggable(this.plane, body, ([wx, wy]) => {
         const target = this.targets[i];
@@ -370,11 +388,22 @@ export class MissionView {
       knob.setAttribute("cx", hx);
       knob.setAttribute("cy", hy);
     }
-    this.handles.targets.forEach(({ body, label }, i) => {
+    this.handles.targets.forEach(({ body, label, knobs }, i) => {
       const t = this.targets[i];
+      if (!t) return;
       const [x, y] = [value(t.x), value(t.y)];
       const ok = isNumber(x) && isNumber(y);
       body.style.display = label.style.display = ok ? "" : "none";
+      for (const [key, knob] of Object.entries(knobs)) {
+        const angle = value(t[key]);
+        const shown = ok && isNumber(angle) && (key === "heading" ? t.mode === "heading"
+          : t.mode === "window");
+        knob.style.display = shown ? "" : "none";
+        if (!shown) continue;
+        const [sx, sy] = this.plane.px(x, y);
+        knob.setAttribute("cx", sx + HANDLE * Math.cos(angle * DEG));
+        knob.setAttribute("cy", sy - HANDLE * Math.sin(angle * DEG));
+      }
       if (!ok) return;
       const [sx, sy] = this.plane.px(x, y);
       body.setAttribute("points", `${sx},${sy - 9} ${sx + 9},${sy} ${sx},${sy + 9} ${sx - 9},${sy}`);
