@@ -7,6 +7,7 @@ import json
 import socket
 import subprocess
 import sys
+import urllib.error
 import urllib.request
 from pathlib import Path
 
@@ -67,3 +68,31 @@ def test_bad_options():
     assert _run("--port", "70000").returncode == 2
     r = _run("--port", "0", "no-such-mission.toml")
     assert r.returncode == 2 and "does not exist" in r.stderr
+
+
+def test_the_real_server_refuses_an_oversized_body_and_a_foreign_host():
+    server = Server()
+    try:
+        request = urllib.request.Request(server.url + "api/tour", data=b" " * (2**20 + 1),
+                                         headers={"Content-Type": "application/json"})
+        with pytest.raises(urllib.error.HTTPError) as info:
+            urllib.request.urlopen(request, timeout=10)
+        assert info.value.code == 413
+        assert json.load(info.value)["field"] == "body"
+        request = urllib.request.Request(server.url + "api/info",
+                                         headers={"Host": "rebound.example"})
+        with pytest.raises(urllib.error.HTTPError) as info:
+            urllib.request.urlopen(request, timeout=10)
+        assert info.value.code == 400 and json.load(info.value)["field"] == "Host"
+    finally:
+        assert server.interrupt() == 0
+
+
+def test_localhost_by_name_is_loopback():
+    server = Server("--host", "localhost")
+    try:
+        assert server.url.startswith(("http://127.0.0.1:", "http://[::1]:"))
+        assert _get(server.url + "api/info")["mission"] is None
+        assert not any("warning" in line for line in server.output)
+    finally:
+        assert server.interrupt() == 0
