@@ -310,3 +310,62 @@ def test_a_fixed_heading_turned_by_its_knob(page):
     row = page.locator("#mission-targets tbody tr >> nth=2 >> td")
     assert float(row.nth(7).text_content()) == pytest.approx(
         float(page.input_value("#t-heading")), abs=0.01)  # the heading flown is the one set
+
+
+def _png() -> bytes:
+    """A 1 x 1 grey PNG, made here (the tile server the test stands in for)."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(
+            ">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 1, 1, 8, 0, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(b"\x00\x80")) + chunk(b"IEND", b""))
+
+
+def test_an_optional_tile_background(page):
+    """Tiles come from the URL the user gives; the test answers them itself (no network)."""
+    asked: list[str] = []
+
+    def tile(route):
+        asked.append(route.request.url)
+        route.fulfill(status=200, content_type="image/png", body=_png())
+
+    page.route("http://tiles.test/**", tile)
+    page.click("#tab-mission")
+    _idle(page, "mission")
+    assert page.locator("#mission-map image.tile").count() == 0  # none without a URL
+    page.set_input_files("#mission-file", str(EXAMPLES / "geographic.toml"))
+    page.wait_for_function("() => document.querySelector('#mission-name').value === 'geographic'")
+    _idle(page, "mission")
+    page.fill("#m-tiles", "http://tiles.test/{z}/{x}/{y}.png")
+    tiles = page.locator("#mission-map image.tile")
+    tiles.first.wait_for(state="attached")
+    assert 0 < tiles.count() <= 80
+    page.wait_for_function("() => document.querySelectorAll('#mission-map image.tile').length"
+                           " > 0")
+    # the tile under the origin (home, at local 0, 0) is the one Web Mercator puts it in
+    z = int(tiles.first.get_attribute("data-tile").split("/")[0])
+    n = 2 ** z
+    lat, lon = 47.1816, 7.4172
+    tx = int((lon + 180) / 360 * n)
+    ty = int((1 - math.asinh(math.tan(math.radians(lat))) / math.pi) / 2 * n)
+    home = page.locator(f'#mission-map image.tile[data-tile="{z}/{tx}/{ty}"]')
+    assert home.count() == 1
+    # ... and it is drawn under the origin: where the grid's two axes cross
+    axes = page.locator("#mission-map .grid line.axis")
+    ox = oy = None
+    for k in range(axes.count()):
+        a = axes.nth(k)
+        x1, y1, x2, y2 = (float(a.get_attribute(key)) for key in ("x1", "y1", "x2", "y2"))
+        if x1 == x2:
+            ox = x1
+        if y1 == y2:
+            oy = y1
+    left, top, width, height = (float(home.get_attribute(k))
+                                for k in ("x", "y", "width", "height"))
+    assert left <= ox <= left + width and top <= oy <= top + height
+    page.wait_for_timeout(200)
+    assert any(url.endswith(f"/{z}/{tx}/{ty}.png") for url in asked)

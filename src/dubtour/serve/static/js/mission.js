@@ -4,7 +4,7 @@
 
 import { Latest, post, save } from "./api.js";
 import { clearErrors, showError } from "./fields.js";
-import { arrowPoints, draggable, drawLeg, legMiddle, Plane } from "./plane.js";
+import { arrowPoints, draggable, drawLeg, drawTiles, legMiddle, Plane } from "./plane.js";
 import { DEG, fmt, html, isNumber, snap, svg, value, wrapDeg } from "./util.js";
 
 const DIGITS = 1; // metres: positions dragged are snapped to what the tables show
@@ -47,6 +47,10 @@ export class MissionView {
     this.input = (id) => root.querySelector(`#${id}`);
     for (const node of root.querySelectorAll("#mission-form input, #mission-form select")) {
       if (node.closest("#m-target") || node.type === "file") continue;
+      if (node.id === "m-tiles") { // the picture only: nothing to solve
+        node.addEventListener("input", () => this.draw());
+        continue;
+      }
       node.addEventListener("input", () => this.changed());
     }
     for (const node of root.querySelectorAll("#m-target [data-key]")) {
@@ -272,6 +276,8 @@ export class MissionView {
 
   draw() {
     this.plane.drawGrid();
+    drawTiles(this.plane, this.input("m-tiles").value.trim(),
+              value(this.input("m-lat").value), value(this.input("m-lon").value));
     const layer = this.plane.paths;
     layer.replaceChildren();
     const a = this.answer;

@@ -169,3 +169,49 @@ export function arrowPoints(plane, x, y, h, size = 12) {
     sy - 0.5 * size * dy - 0.45 * size * dx]];
   return pts.map((p) => p.map((v) => v.toFixed(1)).join(",")).join(" ");
 }
+
+const EARTH = 6371008.8; // mean radius, m
+const WEB_MERCATOR_M_PER_PX = 156543.03392; // at the equator, zoom 0, 256-pixel tiles
+
+/** A background of map tiles from a user-given URL template ("…/{z}/{x}/{y}.png"), for a
+ * mission with a geographic origin. Local east/north metres are taken as an equirectangular
+ * map about the origin (the planner's azimuthal equidistant frame agrees with it to 1e-5 of
+ * the distance within 20 km): a picture to plan against, not a survey. */
+export function drawTiles(plane, template, lat0, lon0, maxTiles = 80) {
+  const layer = plane.below;
+  layer.replaceChildren();
+  if (!template || !Number.isFinite(lat0) || !Number.isFinite(lon0)) return 0;
+  const rad = Math.PI / 180;
+  const cos0 = Math.cos(lat0 * rad);
+  const toLatLon = (x, y) => [lat0 + (y / EARTH) / rad, lon0 + (x / (EARTH * cos0)) / rad];
+  const toLocal = (lat, lon) => [(lon - lon0) * rad * EARTH * cos0, (lat - lat0) * rad * EARTH];
+  const z = Math.max(0, Math.min(19, Math.round(Math.log2(WEB_MERCATOR_M_PER_PX * cos0 *
+                                                           plane.scale))));
+  const n = 2 ** z;
+  const tileX = (lon) => Math.floor(((lon + 180) / 360) * n);
+  const tileY = (lat) => Math.floor(((1 - Math.asinh(Math.tan(lat * rad)) / Math.PI) / 2) * n);
+  const lonOf = (tx) => (tx / n) * 360 - 180;
+  const latOf = (ty) => Math.atan(Math.sinh(Math.PI * (1 - (2 * ty) / n))) / rad;
+  const halfW = plane.width / 2 / plane.scale;
+  const halfH = plane.height / 2 / plane.scale;
+  const [latN, lonW] = toLatLon(plane.cx - halfW, plane.cy + halfH);
+  const [latS, lonE] = toLatLon(plane.cx + halfW, plane.cy - halfH);
+  const [x0, x1] = [tileX(lonW), tileX(lonE)];
+  const [y0, y1] = [tileY(Math.min(latN, 85.05)), tileY(Math.max(latS, -85.05))];
+  if ((x1 - x0 + 1) * (y1 - y0 + 1) > maxTiles) return 0;
+  let count = 0;
+  for (let tx = x0; tx <= x1; tx++) {
+    for (let ty = y0; ty <= y1; ty++) {
+      if (ty < 0 || ty >= n) continue;
+      const wrapped = ((tx % n) + n) % n;
+      const [ax, ay] = plane.px(...toLocal(latOf(ty), lonOf(tx)));
+      const [bx, by] = plane.px(...toLocal(latOf(ty + 1), lonOf(tx + 1)));
+      const href = template.replaceAll("{z}", z).replaceAll("{x}", wrapped).replaceAll("{y}", ty);
+      svg("image", { href, x: ax, y: ay, width: bx - ax, height: by - ay,
+                     preserveAspectRatio: "none", class: "tile", "data-tile": `${z}/${wrapped}/${ty}` },
+          layer);
+      count++;
+    }
+  }
+  return count;
+}
