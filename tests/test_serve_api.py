@@ -383,7 +383,8 @@ def test_downloads_are_what_dubtour_plan_writes(client, tmp_path, example, fmt):
     assert r.status_code == 200, r.text
     suffix = serve_app.EXPORTS[fmt][0]
     stem = Path(example).stem
-    assert r.headers["content-disposition"] == f'attachment; filename="{stem}{suffix}"'
+    assert r.headers["content-disposition"] == \
+        f'attachment; filename="{stem}{suffix}"; filename*=UTF-8\'\'{stem}{suffix}'
     # the page's mission (re-read from the import) planned by the command line
     mission = tmp_path / f"{stem}.toml"
     mission.write_text(serve_app.to_toml(doc["mission"]), encoding="utf-8")
@@ -422,6 +423,17 @@ def test_toml_download_reads_back(client, tmp_path):
     for a, b in zip(back.targets, orig.targets, strict=True):
         assert a.name == b.name and (a.x, a.y) == pytest.approx((b.x, b.y), abs=1e-9)
     assert back.solve().length == pytest.approx(orig.solve().length, rel=1e-9)
+
+
+@pytest.mark.parametrize("name, header", [
+    ("東京.toml", "attachment; filename=\"__.toml\"; filename*=UTF-8''%E6%9D%B1%E4%BA%AC.toml"),
+    ("Büren", "attachment; filename=\"B_ren.toml\"; filename*=UTF-8''B%C3%BCren.toml"),
+    ('a"b;c', "attachment; filename=\"a_b_c.toml\"; filename*=UTF-8''a_b_c.toml"),
+])
+def test_download_names_beyond_ascii(client, name, header):
+    r = client.post("/api/mission/export", json={"name": name, "mission": _mission(),
+                                                 "format": "toml"})
+    assert r.status_code == 200 and r.headers["content-disposition"] == header
 
 
 def test_a_name_with_quotes_and_unicode_survives_toml(client, tmp_path):

@@ -46,6 +46,7 @@ import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
+from urllib.parse import quote
 
 import numpy as np
 from starlette.applications import Starlette
@@ -378,6 +379,17 @@ def mission_export(doc: Mapping) -> tuple[str, str, str]:
     return name + suffix, media, render(spec.track_for(track, fmt), fmt)
 
 
+def attachment(filename: str) -> str:
+    """A Content-Disposition header for a download: the name in UTF-8 (RFC 6266), and an
+    ASCII stand-in for older clients.
+
+    >>> print(attachment("Büren.plan"))
+    attachment; filename="B_ren.plan"; filename*=UTF-8''B%C3%BCren.plan
+    """
+    ascii_name = re.sub(r"[^A-Za-z0-9._-]", "_", filename)
+    return f"attachment; filename=\"{ascii_name}\"; filename*=UTF-8''{quote(filename)}"
+
+
 def _errors(handler: Callable[[Mapping], Any]):
     """An endpoint: read the JSON body, run ``handler`` in a worker thread, answer JSON."""
 
@@ -400,7 +412,7 @@ def _errors(handler: Callable[[Mapping], Any]):
         if isinstance(out, tuple):
             filename, media, text = out
             return Response(text.encode("utf-8"), media_type=media, headers={
-                "Content-Disposition": f'attachment; filename="{filename}"'})
+                "Content-Disposition": attachment(filename)})
         return JSONResponse(out)
 
     return endpoint

@@ -25,6 +25,8 @@ export async function post(url, body) {
 }
 
 function filename(disposition) {
+  const utf8 = /filename\*=UTF-8''([^;]+)/.exec(disposition || "");
+  if (utf8) return decodeURIComponent(utf8[1]);
   const m = /filename="([^"]+)"/.exec(disposition || "");
   return m ? m[1] : null;
 }
