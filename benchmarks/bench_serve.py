@@ -11,7 +11,9 @@ one target moved each request, solved in full and as the drafts the page asks fo
 handle is dragged. Times are wall clock per request, client side (request sent
 to answer parsed), median and 95th percentile; "server" is the answer's own compute_ms.
 Page load is from navigation until the first tour is drawn (the page's ready flag and the
-tour view idle), in Debian's Chromium driven by Playwright, ``--loads`` fresh pages.
+tour view idle), in Debian's Chromium driven by Playwright, ``--loads`` fresh pages; a drag
+in the page is 100 mouse steps of the target, each timed until its answer is drawn (an upper
+bound: it includes Playwright's round trip and the wait for the next animation frame).
 """
 
 from __future__ import annotations
@@ -111,9 +113,32 @@ def page_loads(url: str, n: int) -> None:
                                    "document.body.dataset.tour === 'idle' && "
                                    "document.querySelector('#tour-length').textContent !== '–'")
             times.append(1e3 * (time.perf_counter() - t0))
-            page.close()
+            if len(times) <= n:
+                page.close()
+        print(f"page load to the first tour drawn ({n} loads): {percentiles(times[1:])}")
+        # A drag in the page: each mouse step until its answer is drawn (the view idle).
+        box = page.locator("#tour-target-handle").bounding_box()
+        x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+        page.mouse.move(x, y)
+        page.mouse.down()
+        steps, inside, phases = [], [], []
+        for k in range(1, 101):
+            t0 = time.perf_counter()
+            page.mouse.move(x + 1.5 * k, y + 0.8 * k)
+            page.wait_for_function("() => document.body.dataset.tour === 'idle'", polling="raf")
+            steps.append(1e3 * (time.perf_counter() - t0))
+            inside.append(float(page.get_attribute("body", "data-tour-ms")))
+            phases.append([float(v) for v in
+                           page.get_attribute("body", "data-tour-phases").split(",")])
+        page.mouse.up()
+        print(f"target drag in the page, mouse step to tour and curve drawn (100 steps): "
+              f"{percentiles(steps)}")
+        print(f"  the same, timed by the page (first change to drawn):        "
+              f"{percentiles(inside)}")
+        waits, requests, drawing = np.median(np.array(phases), axis=0)
+        print(f"  of which (medians): to the next frame {waits:.1f} ms, request {requests:.1f} "
+              f"ms, drawing {drawing:.1f} ms")
         browser.close()
-    print(f"page load to the first tour drawn ({n} loads): {percentiles(times[1:])}")
 
 
 def main() -> None:

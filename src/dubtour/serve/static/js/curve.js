@@ -12,6 +12,7 @@ export class CostCurve {
     this.onPick = onPick;
     this.data = null;
     this.picked = null;
+    this.size = [420, 300];
     element.addEventListener("click", (e) => {
       if (!this.data) return;
       const alpha = this.alphaAt(e);
@@ -20,10 +21,12 @@ export class CostCurve {
     new ResizeObserver(() => this.draw()).observe(element);
   }
 
-  get width() { return this.el.clientWidth || 420; }
-  get height() { return this.el.clientHeight || 300; }
+  // Read once per drawing (reading them between DOM writes forces a layout each time).
+  get width() { return this.size[0]; }
+  get height() { return this.size[1]; }
 
   alphaAt(event) {
+    this.size = [this.el.clientWidth || 420, this.el.clientHeight || 300];
     const box = this.el.getBoundingClientRect();
     const sx = event.clientX - box.left;
     const f = (sx - PAD.left) / (this.width - PAD.left - PAD.right);
@@ -46,6 +49,7 @@ export class CostCurve {
 
   draw() {
     const el = this.el;
+    this.size = [el.clientWidth || 420, el.clientHeight || 300];
     el.replaceChildren();
     if (!this.data) return;
     const { curve, breakpoints } = this.data;

@@ -86,11 +86,13 @@ export class TourView {
   /** Something changed: draw the handles now, solve at the next animation frame. */
   changed() {
     this.drawHandles();
+    if (this.since === undefined) this.since = performance.now();
     if (this.scheduled) return;
     this.scheduled = true;
     document.body.dataset.tour = "busy";
     requestAnimationFrame(() => {
       this.scheduled = false;
+      this.sent = performance.now();
       this.latest.send(this.body());
     });
   }
@@ -106,6 +108,7 @@ export class TourView {
   }
 
   answered(answer, more) {
+    const got = performance.now();
     clearErrors(this.root);
     this.root.querySelector("#tour-map").classList.toggle("stale", !answer.ok);
     if (answer.ok) {
@@ -116,7 +119,15 @@ export class TourView {
     } else {
       showError(this.root, answer.data, "tour");
     }
-    if (!more && !this.scheduled) document.body.dataset.tour = "idle";
+    if (!more && !this.scheduled) {
+      // how long the page took from the first change to this drawing (for the benchmark)
+      const now = performance.now();
+      document.body.dataset.tourMs = (now - this.since).toFixed(1);
+      document.body.dataset.tourPhases = [this.sent - this.since, got - this.sent, now - got]
+        .map((v) => v.toFixed(1)).join(",");
+      this.since = undefined;
+      document.body.dataset.tour = "idle";
+    }
   }
 
   fit() {
