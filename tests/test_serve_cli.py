@@ -3,11 +3,14 @@ refuses a bad mission or a taken port before serving."""
 
 from __future__ import annotations
 
+import http.client
 import json
 import socket
 import subprocess
 import sys
+import time
 import urllib.error
+import urllib.parse
 import urllib.request
 from pathlib import Path
 
@@ -38,6 +41,20 @@ def test_serve_prints_its_address_serves_and_stops_on_ctrl_c(tmp_path):
     assert status == 0
     assert server.output[-1].strip() == "dubtour serve: stopped"
     assert not any("Traceback" in line for line in server.output)
+
+
+def test_ctrl_c_with_a_browser_connection_still_open():
+    server = Server()
+    u = urllib.parse.urlparse(server.url)
+    conn = http.client.HTTPConnection(u.hostname, u.port, timeout=10)  # kept alive, as a
+    try:                                                                # browser keeps it
+        conn.request("GET", "/api/info")
+        assert conn.getresponse().read()
+        began = time.monotonic()
+        assert server.interrupt(timeout=10) == 0
+        assert time.monotonic() - began < 5
+    finally:
+        conn.close()
 
 
 def _run(*args: str) -> subprocess.CompletedProcess:
