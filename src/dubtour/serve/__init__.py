@@ -24,7 +24,13 @@ class ListenError(OSError):
 
 
 def listen(host: str, port: int) -> socket.socket:
-    """A listening TCP socket on ``host``:``port`` (port 0: any free one)."""
+    """A listening TCP socket on ``host``:``port`` (port 0: any free one).
+
+    >>> sock = listen("127.0.0.1", 0)
+    >>> address(sock).startswith("http://127.0.0.1:")
+    True
+    >>> sock.close()
+    """
     try:
         family, kind, proto, _, address = socket.getaddrinfo(
             host or None, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)[0]
@@ -42,7 +48,13 @@ def listen(host: str, port: int) -> socket.socket:
 
 
 def address(sock: socket.socket) -> str:
-    """The page's URL for a listening socket."""
+    """The page's URL for a listening socket (an IPv6 address in brackets).
+
+    >>> sock = listen("127.0.0.1", 0)
+    >>> address(sock) == f"http://127.0.0.1:{sock.getsockname()[1]}/"
+    True
+    >>> sock.close()
+    """
     host, port = sock.getsockname()[:2]
     shown = f"[{host}]" if ":" in host else host
     return f"http://{shown}:{port}/"

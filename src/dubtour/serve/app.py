@@ -124,7 +124,13 @@ def _refuse_constant(name: str) -> Any:
 
 
 async def read_json(request: Request) -> dict:
-    """The request's JSON object, refused past :data:`MAX_BODY` bytes (read no further)."""
+    """The request's JSON object, refused past :data:`MAX_BODY` bytes (read no further).
+
+    >>> from starlette.testclient import TestClient
+    >>> r = TestClient(create_app()).post("/api/tour", content=b"[1, 2]",
+    ...                                   headers={"Content-Type": "application/json"})
+    >>> r.status_code, r.json()["error"]
+    (400, 'body: expected a JSON object, got list')"""
     ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
     if ctype != "application/json":
         raise ApiError(415, f"body: send a JSON object with Content-Type: application/json, "
@@ -184,7 +190,12 @@ def _breakpoint(bp) -> dict:
 
 def leg_geometry(path) -> dict | None:
     """A leg as the page draws it: its segments as points (about every 2 degrees of turn),
-    its turning circles, word and length."""
+    its turning circles, word and length.
+
+    >>> from dubtour import shortest_path
+    >>> g = leg_geometry(shortest_path((0, 0, 0), (0, 2, 3.141592653589793), 1.0))
+    >>> g["word"], [len(s["points"]) for s in g["segments"]], len(g["circles"])
+    ('LSL', [3, 2, 91], 2)"""
     if path is None:
         return None
     lengths = path.segment_lengths
@@ -206,7 +217,12 @@ def leg_geometry(path) -> dict | None:
 
 
 def tour_doc(doc: Mapping) -> dict:
-    """Answer of ``POST /api/tour`` (see the module's docstring)."""
+    """Answer of ``POST /api/tour`` (see the module's docstring).
+
+    >>> t = tour_doc({"start": [0, 0, 0], "goal": [4, 0, 0], "target": [2, 1], "radius": 1,
+    ...               "samples": 16})
+    >>> len(t["curve"]["alpha"]), t["legs"]["inbound"]["word"], t["at"]
+    (17, 'LSR', None)"""
     _known(doc, _TOUR_KEYS)
     for key in ("start", "goal", "target", "radius"):
         if key not in doc:
@@ -269,7 +285,15 @@ def _name(value: Any) -> str:
 
 
 def mission_spec(doc: Mapping) -> tuple[str, MissionSpec]:
-    """The page's mission (``doc["mission"]``) checked by the mission-file reader."""
+    """The page's mission (``doc["mission"]``) checked by the mission-file reader.
+
+    >>> name, spec = mission_spec({"name": "sortie", "mission": {
+    ...     "vehicle": {"radius": "100 m"},
+    ...     "start": {"x": "0 m", "y": "0 m", "heading": "0 deg"},
+    ...     "goal": {"x": "500 m", "y": "0 m", "heading": "0 deg"},
+    ...     "targets": [{"x": "250 m", "y": "200 m"}]}})
+    >>> name, spec.vehicle.radius, len(spec.targets)
+    ('sortie', 100.0, 1)"""
     name = _name(doc.get("name"))
     mission = doc.get("mission")
     if not isinstance(mission, dict):
@@ -305,7 +329,17 @@ def _solve(spec: MissionSpec, draft: bool = False):
 
 
 def mission_result(doc: Mapping) -> dict:
-    """Answer of ``POST /api/mission``: the solved mission, its legs and a per-piece table."""
+    """Answer of ``POST /api/mission``: the solved mission, its legs and a per-piece table.
+
+    >>> m = mission_result({"mission": {
+    ...     "vehicle": {"radius": "100 m", "speed": "20 m/s"},
+    ...     "start": {"x": "0 m", "y": "0 m", "heading": "0 deg"},
+    ...     "goal": {"x": "900 m", "y": "0 m", "heading": "0 deg"},
+    ...     "targets": [{"name": "mast", "x": "450 m", "y": "300 m"}]}})
+    >>> [(p["from"], p["to"], p["kind"]) for p in m["pieces"]]
+    [('start', 'mast', 'leg'), ('mast', 'mast', 'segment'), ('mast', 'goal', 'leg')]
+    >>> round(m["duration"] * 20 - m["length"], 9)
+    0.0"""
     _known(doc, _MISSION_KEYS)
     began = time.perf_counter()
     draft = as_flag(doc.get("draft", False), "draft")
@@ -346,7 +380,16 @@ def mission_result(doc: Mapping) -> dict:
 
 
 def mission_import(doc: Mapping) -> dict:
-    """Answer of ``POST /api/mission/import``: the uploaded text read as a mission file."""
+    """Answer of ``POST /api/mission/import``: the uploaded text read as a mission file.
+
+    >>> d = mission_import({"name": "../sorties/hill.toml", "text": '''
+    ... vehicle = { radius = "0.1 km" }
+    ... start = { x = "0 m", y = "0 m", heading = "0 deg" }
+    ... goal = { x = "500 m", y = "0 m", heading = "0 deg" }
+    ... targets = [ { x = "250 m", y = "200 m" } ]
+    ... '''})
+    >>> d["name"], d["mission"]["vehicle"]
+    ('hill', {'radius': '100.0 m'})"""
     _known(doc, _IMPORT_KEYS)
     text = doc.get("text")
     if not isinstance(text, str):
@@ -359,7 +402,15 @@ def mission_import(doc: Mapping) -> dict:
 
 
 def mission_export(doc: Mapping) -> tuple[str, str, str]:
-    """The download of ``POST /api/mission/export``: (file name, media type, text)."""
+    """The download of ``POST /api/mission/export``: (file name, media type, text).
+
+    >>> doc = {"vehicle": {"radius": "100 m", "speed": "20 m/s"},
+    ...        "start": {"x": "0 m", "y": "0 m", "heading": "0 deg"},
+    ...        "goal": {"x": "900 m", "y": "0 m", "heading": "0 deg"},
+    ...        "targets": [{"x": "450 m", "y": "300 m"}]}
+    >>> name, media, text = mission_export({"name": "hill", "mission": doc, "format": "csv"})
+    >>> name, media, text.splitlines()[0].split(",")[:3]
+    ('hill.csv', 'text/csv; charset=utf-8', ['t_s', 'x_m', 'y_m'])"""
     _known(doc, _EXPORT_KEYS)
     fmt = doc.get("format")
     if fmt not in EXPORTS:

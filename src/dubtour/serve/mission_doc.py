@@ -149,7 +149,21 @@ def _table(header: str, table: Mapping) -> str:
 
 
 def to_toml(doc: Mapping) -> str:
-    """The mission ``doc`` (already checked by the reader) as mission-file TOML text."""
+    """The mission ``doc`` (already checked by the reader) as mission-file TOML text.
+
+    >>> print(to_toml({"vehicle": {"radius": "1 km"}, "planner": {"refine": False},
+    ...                "targets": [{"name": 'say "hi"', "window": ["0 deg", "90 deg"]}]}))
+    [vehicle]
+    radius = "1 km"
+    <BLANKLINE>
+    [planner]
+    refine = false
+    <BLANKLINE>
+    [[targets]]
+    name = "say \\"hi\\""
+    window = ["0 deg", "90 deg"]
+    <BLANKLINE>
+    """
     parts = [_table(f"[{name}]", doc[name]) for name in _TABLES if name in doc]
     parts += [_table("[[targets]]", t) for t in doc.get("targets", [])]
     return "\n".join(parts)
