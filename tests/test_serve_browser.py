@@ -369,3 +369,24 @@ def test_an_optional_tile_background(page):
     assert left <= ox <= left + width and top <= oy <= top + height
     page.wait_for_timeout(200)
     assert any(url.endswith(f"/{z}/{tx}/{ty}.png") for url in asked)
+
+
+def test_a_target_placed_by_latitude_and_longitude(page):
+    page.click("#tab-mission")
+    _idle(page, "mission")
+    page.set_input_files("#mission-file", str(EXAMPLES / "geographic.toml"))
+    page.wait_for_function("() => document.querySelector('#mission-name').value === 'geographic'")
+    _idle(page, "mission")
+    page.locator("#mission-targets tbody tr >> nth=0").click()
+    assert page.locator("#t-lat").is_visible()
+    assert float(page.input_value("#t-lat")) == pytest.approx(47.1995, abs=1e-7)
+    page.fill("#t-lat", "47.2050")
+    _idle(page, "mission")
+    cells = page.locator("#mission-targets tbody tr >> nth=0 >> td")
+    assert cells.nth(4).text_content() == "47.205000"  # lat, as the reader placed it
+    assert cells.nth(5).text_content() == "7.424500"   # lon kept
+    spec = load_mission(EXAMPLES / "geographic.toml")
+    x, y = spec.origin.from_latlon(47.2050, 7.4245)
+    assert float(cells.nth(2).text_content()) == pytest.approx(float(x), abs=0.05)
+    assert float(cells.nth(3).text_content()) == pytest.approx(float(y), abs=0.05)
+    assert float(page.input_value("#t-y")) == pytest.approx(float(y), abs=0.05)

@@ -103,7 +103,7 @@ export class MissionView {
       depart: number(t.depart), mode: t.heading !== undefined ? "heading"
         : t.window !== undefined ? "window" : "free",
       heading: number(t.heading), lo: t.window ? number(t.window[0]) : "",
-      hi: t.window ? number(t.window[1]) : "",
+      hi: t.window ? number(t.window[1]) : "", geo: false, lat: "", lon: "",
     }));
     this.rebuild(); // before anything draws: the handles must match the new targets
     this.select(null);
@@ -133,8 +133,13 @@ export class MissionView {
     doc.targets = this.targets.map((t) => {
       const out = {};
       if (String(t.name).trim()) out.name = String(t.name);
-      out.x = q(t.x, "m");
-      out.y = q(t.y, "m");
+      if (t.geo) { // typed as latitude and longitude: the reader places it
+        out.lat = value(t.lat);
+        out.lon = value(t.lon);
+      } else {
+        out.x = q(t.x, "m");
+        out.y = q(t.y, "m");
+      }
       if (String(t.approach).trim()) out.approach = q(t.approach, "m");
       if (String(t.depart).trim()) out.depart = q(t.depart, "m");
       if (t.mode === "heading") out.heading = q(t.heading, "deg");
@@ -176,6 +181,7 @@ export class MissionView {
     this.errorAt = null;
     if (answer.ok) {
       this.answer = answer.data;
+      this.positions();
       if (!this.fitted) this.fit();
       this.draw();
       this.tables();
@@ -184,6 +190,30 @@ export class MissionView {
       this.tables();
     }
     if (!more && !this.scheduled) document.body.dataset.mission = "idle";
+  }
+
+  /** Targets typed in lat/lon get their local metres from the answer (to be drawn and
+   * dragged); the selected target's form shows both. */
+  positions() {
+    const rows = this.answer.targets;
+    if (rows.length !== this.targets.length) return;
+    this.targets.forEach((t, i) => {
+      if (t.geo) {
+        t.x = rows[i].x_m;
+        t.y = rows[i].y_m;
+      }
+    });
+    const i = this.selected;
+    if (i === null || i >= rows.length) return;
+    const focused = document.activeElement;
+    const put = (id, v) => { if (focused !== this.input(id)) this.input(id).value = v; };
+    if (this.targets[i].geo) {
+      put("t-x", snap(rows[i].x_m, DIGITS));
+      put("t-y", snap(rows[i].y_m, DIGITS));
+    } else if (rows[i].lat !== undefined) {
+      put("t-lat", rows[i].lat.toFixed(7));
+      put("t-lon", rows[i].lon.toFixed(7));
+    }
   }
 
   /** Next to its field: a target's error selects that target, to show it in its form. */
@@ -212,6 +242,13 @@ export class MissionView {
         node.dataset.field = `targets[${i}].${key}`;
       }
       box.className = `mode-${t.mode}`;
+      const origin = [value(this.input("m-lat").value), value(this.input("m-lon").value)];
+      box.classList.toggle("has-origin", origin.every(isNumber));
+      if (this.answer && this.answer.targets[i] && this.answer.targets[i].lat !== undefined &&
+          !t.geo) {
+        this.input("t-lat").value = this.answer.targets[i].lat.toFixed(7);
+        this.input("t-lon").value = this.answer.targets[i].lon.toFixed(7);
+      }
       const errors = this.input("t-errors");
       errors.replaceChildren(html("p", { class: "error", "data-error-for": `targets[${i}]`,
                                          hidden: "" }));
@@ -223,8 +260,17 @@ export class MissionView {
   editTarget(node) {
     const t = this.targets[this.selected];
     t[node.dataset.key] = node.value;
+    if (node.dataset.key === "lat" || node.dataset.key === "lon") {
+      if (!t.geo) { // the other one as the table shows it
+        const row = this.answer?.targets[this.selected];
+        t.lat = row?.lat ?? "";
+        t.lon = row?.lon ?? "";
+        t[node.dataset.key] = node.value;
+      }
+      t.geo = true;
+    }
+    if (node.dataset.key === "x" || node.dataset.key === "y") t.geo = false;
     if (node.dataset.key === "mode") {
-      this.input("m-target").className = `mode-${t.mode}`;
       if (t.mode === "heading" && !String(t.heading).trim()) t.heading = 0;
       if (t.mode === "window" && !String(t.lo).trim()) { t.lo = 0; t.hi = 90; }
       this.select(this.selected);
@@ -240,7 +286,7 @@ export class MissionView {
     const at = this.selected === null ? this.targets.length : this.selected + 1;
     this.targets.splice(at, 0, { name: `T${k}`, x: snap(x, DIGITS), y: snap(y, DIGITS),
                                  approach: "", depart: "", mode: "free", heading: "", lo: "",
-                                 hi: "" });
+                                 hi: "", geo: false, lat: "", lon: "" });
     this.rebuild();
     this.select(at);
     this.changed();
@@ -369,6 +415,7 @@ export class MissionView {
         const target = this.targets[i];
         target.x = snap(wx, DIGITS);
         target.y = snap(wy, DIGITS);
+        target.geo = false;
         if (this.selected === i) {
           this.input("t-x").value = target.x;
           this.input("t-y").value = target.y;
