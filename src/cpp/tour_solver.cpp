@@ -20,7 +20,9 @@
 //    refines the root;
 // 4. best_of_all: the best knot or root inside the window; among equals, a stationary root.
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <vector>
 
 #include "dubtour/tour.hpp"
 #include "dubtour/tour_floors.hpp"
@@ -74,6 +76,22 @@ int lower_bound_of(const std::vector<double>& a, int n, double x) {
     return static_cast<int>(std::lower_bound(a.begin(), a.begin() + n, x) - a.begin());
 }
 
+// cos and sin of the grid's headings 2 pi i / grid, i = 0..grid: the same for every problem,
+// so each thread works them out once per grid size (a tenth of a problem's sines and cosines).
+const std::vector<std::array<double, 2>>& grid_cos_sin(int grid) {
+    thread_local std::vector<std::array<double, 2>> cs;
+    thread_local int of = 0;
+    if (of != grid) {
+        cs.resize(grid + 1);
+        for (int i = 0; i <= grid; ++i) {
+            const double x = kTwoPi * i / grid;
+            cs[i] = {std::cos(x), std::sin(x)};
+        }
+        of = grid;
+    }
+    return cs;
+}
+
 class Search {
   public:
     Search(const TourProblem& pr, int grid, bool keep, Workspace& ws)
@@ -103,10 +121,13 @@ class Search {
 
     // Evaluate at x into slot i of the knot store (a new slot at the end, or the last one
     // again): the tables, the signature, every word's length, L and each leg's best word.
-    Knot& put(int i, double x) {
+    Knot& put(int i, double x) { return put(i, x, std::cos(x), std::sin(x)); }
+
+    // The same, given c = cos(x) and s = sin(x).
+    Knot& put(int i, double x, double c, double s) {
         if (static_cast<std::size_t>(i) >= ws_.knots.size()) ws_.knots.resize(i + 1);
         Knot& k = ws_.knots[i];
-        k.tab = evaluate_both(pr_, pr_.allowed, x);
+        k.tab = evaluate_both(pr_, pr_.allowed, x, c, s);
         ++count_;
         k.alpha = x;
         k.sig = signature(k.tab);
@@ -144,7 +165,8 @@ class Search {
     // ---- 1. knots ----
 
     void place_knots() {
-        for (int i = 0; i <= grid_; ++i) add(kTwoPi * i / grid_);
+        const std::vector<std::array<double, 2>>& cs = grid_cos_sin(grid_);
+        for (int i = 0; i <= grid_; ++i) put(nk_++, kTwoPi * i / grid_, cs[i][0], cs[i][1]);
         if (pr_.window_span < kTwoPi) {
             add(pr_.window_lo);
             add(py_mod(pr_.window_lo + pr_.window_span, kTwoPi));

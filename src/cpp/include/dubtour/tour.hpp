@@ -103,9 +103,14 @@ inline WordTable evaluate_leg(const TourProblem& pr, WordSet allowed, double alp
     return pair_words(Pose{e.bx, e.by, alpha, c, s}, pr.goal, pr.r, allowed);
 }
 
-inline LegTables evaluate_both(const TourProblem& pr, WordSet allowed, double alpha) {
-    const double c = std::cos(alpha), s = std::sin(alpha);
+// c, s: cos(alpha) and sin(alpha), where the caller has them already.
+inline LegTables evaluate_both(const TourProblem& pr, WordSet allowed, double alpha, double c,
+                               double s) {
     return {evaluate_leg(pr, allowed, alpha, c, s, 0), evaluate_leg(pr, allowed, alpha, c, s, 1)};
+}
+
+inline LegTables evaluate_both(const TourProblem& pr, WordSet allowed, double alpha) {
+    return evaluate_both(pr, allowed, alpha, std::cos(alpha), std::sin(alpha));
 }
 
 inline bool exists(const WordTable& t, int w) { return t.seg[w].t == t.seg[w].t; }
