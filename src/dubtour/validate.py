@@ -10,6 +10,10 @@ import numpy as np
 from .errors import DubtourError, InvalidParameterError, InvalidRadiusError, InvalidStateError
 
 
+def _finite(x: float) -> bool:
+    return -np.inf < x < np.inf
+
+
 def _shape_text(a: np.ndarray) -> str:
     return str(tuple(a.shape))
 
@@ -95,6 +99,10 @@ def as_states(value: Any, name: str) -> np.ndarray:
         raise InvalidStateError(
             f"{name}: expected (x, y, heading) numbers, got {value!r}"
         ) from None
+    if arr.shape == (3,):  # one state: checked on its three floats (the common case)
+        x, y, h = arr.tolist()
+        if _finite(x) and _finite(y) and -MAX_HEADING <= h <= MAX_HEADING:
+            return arr
     if arr.ndim == 0 or arr.shape[-1] != 3:
         raise InvalidStateError(
             f"{name}: expected shape (3,) or (N, 3) for (x, y, heading), got {_shape_text(arr)}"
@@ -114,7 +122,8 @@ def as_point(value: Any, name: str) -> np.ndarray:
         raise InvalidStateError(f"{name}: expected (x, y) numbers, got {value!r}") from None
     if arr.shape != (2,):
         raise InvalidStateError(f"{name}: expected shape (2,) for (x, y), got {_shape_text(arr)}")
-    if not np.all(np.isfinite(arr)):
+    x, y = arr.tolist()
+    if not (_finite(x) and _finite(y)):
         raise InvalidStateError(f"{name}: every entry must be finite, got {tuple(arr.tolist())}")
     return arr
 
@@ -160,6 +169,8 @@ def as_positive(value: Any, name: str, error: type[DubtourError] = InvalidParame
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise error(f"{name}: expected a positive number, got {value!r}") from None
+    if arr.ndim == 0 and 0.0 < float(arr) < np.inf:
+        return arr
     bad = ~(np.isfinite(arr) & (arr > 0))
     if np.any(bad):
         shown = arr if arr.ndim == 0 else arr[bad].ravel()[0]
@@ -226,6 +237,11 @@ def check_extent(radius, names: str, *coordinates) -> None:
     """Refuse positions more than MAX_EXTENT from the origin, or more than MAX_EXTENT radii
     (their squares overflow), naming the fields; ``coordinates`` are arrays of x/y values
     broadcasting against ``radius``."""
+    if isinstance(radius, float) and all(np.ndim(c) == 1 and len(c) <= 3 for c in coordinates):
+        # one problem: a few floats, summed so that a NaN anywhere takes the general path
+        values = [abs(v) for c in coordinates for v in np.asarray(c, dtype=float).tolist()]
+        if sum(values) <= MAX_EXTENT * min(1.0, radius):
+            return
     r = np.asarray(radius, dtype=float)
     coords = [np.asarray(c, dtype=float) for c in coordinates]
     # reductions over the (possibly strided) inputs: no temporary as large as a batch

@@ -7,6 +7,7 @@ and ``S`` (straight). The curvature sign of a letter is +1, -1 and 0 respectivel
 from __future__ import annotations
 
 from collections.abc import Iterable
+from functools import lru_cache
 
 import numpy as np
 
@@ -41,6 +42,25 @@ def parse_words(words: WordsLike = "all") -> tuple[str, ...]:
     >>> parse_words(["rsr", "LSL"])
     ('LSL', 'RSR')
     """
+    if _cacheable(words):
+        return _parse_text(words)
+    return _parse(words)
+
+
+def _cacheable(words) -> bool:
+    """A text or a tuple of texts: its parse can be kept."""
+    return type(words) is str or (type(words) is tuple  # noqa: E721 - exactly, no subclass
+                                  and all(type(w) is str for w in words))  # noqa: E721
+
+
+@lru_cache(maxsize=256)
+def _parse_text(words: str | tuple[str, ...]) -> tuple[str, ...]:
+    """:func:`parse_words` of a text (or a tuple of texts), once per value (a refused one is
+    not kept)."""
+    return _parse(words)
+
+
+def _parse(words: WordsLike) -> tuple[str, ...]:
     if isinstance(words, str):
         items = [w.strip() for w in words.split(",")]
     else:
@@ -69,5 +89,13 @@ def parse_words(words: WordsLike = "all") -> tuple[str, ...]:
 
 def word_mask(words: WordsLike = "all") -> np.ndarray:
     """Boolean mask of shape (6,) over :data:`WORDS` for a word selection."""
+    if _cacheable(words):
+        return _text_mask(words).copy()
     chosen = parse_words(words)
+    return np.array([w in chosen for w in WORDS])
+
+
+@lru_cache(maxsize=256)
+def _text_mask(words: str | tuple[str, ...]) -> np.ndarray:
+    chosen = _parse_text(words)
     return np.array([w in chosen for w in WORDS])
