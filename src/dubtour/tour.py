@@ -214,16 +214,18 @@ class TourProblem:
 
     def legs(self, alpha: float) -> tuple[DubinsPath | None, DubinsPath | None]:
         """The two shortest leg paths at heading ``alpha``."""
-        _, pid, flat = self._items(np.array([alpha]))
+        pid, flat = np.zeros(1, dtype=np.int64), np.array([alpha], dtype=float)
         ts = self.tours
         t1, t2, _, _ = ts.tables(pid, flat)
         _, b = ts.constraint(pid, flat)
         out = []
         for q0, table in ((self.start, t1[0]), (b[0], t2[0])):
-            sums = table.sum(axis=1)  # NaN where absent, which argmin would pick: mask it
-            sums[np.isnan(sums)] = np.inf
-            i = int(np.argmin(sums))
-            out.append(_path(q0, self.radius, i, table[i]) if sums[i] < np.inf else None)
+            # the first shortest word; a NaN sum (absent) is never below
+            best, i = np.inf, -1
+            for k, (t, p, q) in enumerate(table.tolist()):
+                if t + p + q < best:
+                    best, i = t + p + q, k
+            out.append(_path(q0, self.radius, i, table[i]) if i >= 0 else None)
         return out[0], out[1]
 
 

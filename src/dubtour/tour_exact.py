@@ -157,7 +157,10 @@ class TourSet:
         pid = np.ascontiguousarray(pid, dtype=np.int64)
         alpha = np.ascontiguousarray(alpha, dtype=float)
         n = alpha.shape[0]
-        np.add.at(self.evaluations, pid, 1)
+        if n == 1:
+            self.evaluations[pid[0]] += 1
+        else:
+            np.add.at(self.evaluations, pid, 1)
         tab = np.empty((n, 2, NW, 3))
         marg = np.empty((n, 2, NW))
         _core.tour_evaluate(self.problems(), pid, alpha, tab, marg)
