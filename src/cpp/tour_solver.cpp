@@ -42,16 +42,17 @@ constexpr int kSigLeg = 20;
 // half a turn at one and not at the other; a word can only appear where it exists at one).
 std::uint64_t signature(const LegTables& tab) {
     std::uint64_t sig = 0;
-    int bit = 0;
     for (int leg = 0; leg < 2; ++leg)
         for (int w = 0; w < kWords; ++w) {
-            if (exists(tab[leg], w)) sig |= std::uint64_t{1} << bit;
-            ++bit;
-            for (int seg = 0; seg < 3; ++seg)
-                if (kCurvature[w][seg] != 0.0) {
-                    if (segment(tab[leg], w, seg) > kPi) sig |= std::uint64_t{1} << bit;
-                    ++bit;
-                }
+            // the bits of one word, without branches: exists, then each turning segment
+            // (t, q for CSC; t, p, q for CCC) past half a turn (NaN: no bit)
+            const Segments& g = tab[leg].seg[w];
+            std::uint64_t b = std::uint64_t{g.t == g.t} | std::uint64_t{g.t > kPi} << 1;
+            if (w < RLR)
+                b |= std::uint64_t{g.q > kPi} << 2;
+            else
+                b |= std::uint64_t{g.p > kPi} << 2 | std::uint64_t{g.q > kPi} << 3;
+            sig |= b << (leg * kSigLeg + kSigAt[w]);
         }
     return sig;
 }
