@@ -29,6 +29,17 @@ using Index = nb::ndarray<std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::c
 // Problems per thread below which solve_many stays on fewer threads.
 constexpr std::size_t kMinProblemsPerThread = 16;
 
+// Grids up to this many cells solve in the calling thread's kept workspace (below).
+constexpr int kKeepWorkspaceGrid = 1024;
+
+// The calling thread's workspace, kept from call to call: a fresh one grows its stores anew,
+// which costs a one-problem call (solve_tour) about a sixth of its time. A finer grid gets a
+// fresh one instead, so that its large store is not held after the call.
+Workspace& thread_workspace() {
+    thread_local Workspace ws;
+    return ws;
+}
+
 void need(bool ok, const std::string& what) {
     if (!ok) throw std::invalid_argument(what);
 }
@@ -247,7 +258,8 @@ void solve_many(const nb::tuple& problems, int grid, Array alpha, Array total, F
     need_size(evals, n, "evals");
     nb::gil_scoped_release release;
     parallel_for(n, workers, kMinProblemsPerThread, [&](std::size_t lo, std::size_t hi) {
-        Workspace ws;
+        Workspace fresh;
+        Workspace& ws = grid <= kKeepWorkspaceGrid ? thread_workspace() : fresh;
         for (std::size_t i = lo; i < hi; ++i) {
             const TourSolution s = solve(ps[i], grid, false, ws);
             alpha.data()[i] = s.alpha;
