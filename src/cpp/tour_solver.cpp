@@ -24,6 +24,7 @@
 #include <cmath>
 #include <vector>
 
+#include "dubtour/simd/batch.hpp"
 #include "dubtour/tour.hpp"
 #include "dubtour/tour_floors.hpp"
 
@@ -508,10 +509,28 @@ class Search {
     }
 };
 
+// The search compiled twice: for the x86-64 baseline, and for AVX2 where the CPU has it. Each
+// entry is flattened (every call in it inlined, down to the kernel's pair_words), so that each
+// copy of the code is its own and none is shared with the rest of the module; the AVX2 copy
+// uses no FMA (-ffp-contract=off holds, and FMA is not enabled), so both round alike: the same
+// answers, bit for bit, ~10% faster with AVX2.
+__attribute__((flatten)) TourSolution solve_baseline(const TourProblem& pr, int grid, bool keep,
+                                                     Workspace& ws) {
+    return Search(pr, grid, keep, ws).run();
+}
+
+__attribute__((flatten, target("avx2"))) TourSolution solve_avx2(const TourProblem& pr, int grid,
+                                                                 bool keep, Workspace& ws) {
+    return Search(pr, grid, keep, ws).run();
+}
+
 }  // namespace
 
+// The copy for this CPU, chosen once, as the batch kernel's level (DUBTOUR_SIMD=baseline or
+// scalar selects the baseline copy).
 TourSolution solve(const TourProblem& pr, int grid, bool keep, Workspace& ws) {
-    return Search(pr, grid, keep, ws).run();
+    static const bool avx2 = simd::active_level() >= simd::Level::avx2;
+    return avx2 ? solve_avx2(pr, grid, keep, ws) : solve_baseline(pr, grid, keep, ws);
 }
 
 }  // namespace dubtour
