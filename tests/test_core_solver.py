@@ -13,6 +13,11 @@
 
 from __future__ import annotations
 
+import os
+import pathlib
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -176,3 +181,21 @@ def test_python_threads_can_solve_at_once():
         for got in pool.map(run, range(4)):
             for g, w in zip(got, want, strict=True):
                 np.testing.assert_array_equal(g, w)
+
+
+def test_the_baseline_and_avx2_copies_give_the_same_bits():
+    """solve() runs an AVX2 copy of the search where the CPU has it; DUBTOUR_SIMD=baseline
+    picks the baseline copy. Both must give the same bits (FMA stays off in the AVX2 copy)."""
+    here = pathlib.Path(__file__).resolve()
+    code = (f"import sys; sys.path.insert(0, {str(here.parent)!r}); "
+            "import numpy as np, test_core_solver as t; "
+            "from dubtour.tour_exact import solve_exact; "
+            "ts = t.random_set(3000, 41); a, tot, e, _ = solve_exact(ts, 128, workers=1); "
+            "sys.stdout.write(np.concatenate([a, tot, e, ts.evaluations]).tobytes().hex())")
+    out = []
+    for level in ("baseline", "avx512"):  # avx512 falls back to the best level the CPU has
+        env = dict(os.environ, DUBTOUR_SIMD=level)
+        done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                              text=True, check=True)
+        out.append(done.stdout.strip())
+    assert out[0] == out[1]
