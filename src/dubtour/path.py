@@ -188,9 +188,9 @@ class DubinsPath:
 
 def _path(q0: np.ndarray, r: float, index: int, params: np.ndarray) -> DubinsPath:
     return DubinsPath(
-        tuple(float(v) for v in q0),  # type: ignore[arg-type]
+        tuple(map(float, q0)),  # type: ignore[arg-type]
         float(r),
-        tuple(float(v) for v in params),  # type: ignore[arg-type]
+        tuple(map(float, params)),  # type: ignore[arg-type]
         WORDS[index],
     )
 
