@@ -37,7 +37,8 @@ nanobind_add_module(_core NB_STATIC NOMINSIZE
 )
 # The block kernel once per instruction set; which one runs is decided at run time
 # (dubtour/simd/batch.hpp). Everything else is built for the x86-64 baseline: never
-# -march=native, so a wheel runs on any x86-64 CPU.
+# -march=native, so a wheel runs on any x86-64 CPU. (The touring search in tour_solver.cpp has
+# an AVX2 copy too, by a target attribute, chosen at run time by the same level.)
 # (-Wno-psabi: the kernel's 64-byte vector values are passed between functions of internal
 # linkage only, so the note that their calling convention differs without AVX-512 is moot.)
 set_source_files_properties(src/cpp/simd/kernel_batch_baseline.cpp PROPERTIES

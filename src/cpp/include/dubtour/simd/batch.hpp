@@ -8,6 +8,8 @@
 // baseline|scalar (a level the CPU lacks falls back to the best one below it; another value is
 // ignored). _core.shortest(..., simd=NAME) picks one per call instead. "scalar" is the
 // reference: pair_shortest of kernel.hpp for every pair, as single-pair callers use it.
+// The touring solver (tour_solver.cpp) reads the same level to choose between its baseline and
+// AVX2 copies of the search (the AVX2 copy where the level is avx2 or above).
 #pragma once
 
 #include <cstddef>
