@@ -34,6 +34,7 @@ nanobind_add_module(_core NB_STATIC NOMINSIZE
   src/cpp/simd/kernel_batch_baseline.cpp
   src/cpp/simd/kernel_batch_avx2.cpp
   src/cpp/simd/kernel_batch_avx512.cpp
+  src/cpp/simd/tour_tables_avx2.cpp
 )
 # The block kernel once per instruction set; which one runs is decided at run time
 # (dubtour/simd/batch.hpp). Everything else is built for the x86-64 baseline: never
@@ -45,6 +46,10 @@ set_source_files_properties(src/cpp/simd/kernel_batch_baseline.cpp PROPERTIES
                             COMPILE_OPTIONS "-Wno-psabi")
 set_source_files_properties(src/cpp/simd/kernel_batch_avx2.cpp PROPERTIES
                             COMPILE_OPTIONS "-mavx2;-mfma;-Wno-psabi")
+# pair_words over lanes for the touring solver's grid: AVX2 without FMA (the same bits as the
+# scalar kernel; dubtour/simd/tables.hpp)
+set_source_files_properties(src/cpp/simd/tour_tables_avx2.cpp PROPERTIES
+                            COMPILE_OPTIONS "-mavx2;-mno-fma")
 set_source_files_properties(src/cpp/simd/kernel_batch_avx512.cpp PROPERTIES
                             COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-mfma")
 target_include_directories(_core PRIVATE src/cpp/include)

@@ -184,14 +184,19 @@ def test_python_threads_can_solve_at_once():
 
 
 def test_the_baseline_and_avx2_copies_give_the_same_bits():
-    """solve() runs an AVX2 copy of the search where the CPU has it; DUBTOUR_SIMD=baseline
-    picks the baseline copy. Both must give the same bits (FMA stays off in the AVX2 copy)."""
+    """solve() runs an AVX2 copy of the search where the CPU has it (its grid of knots by the
+    lanes kernel); DUBTOUR_SIMD=baseline picks the baseline copy. Both must give the same bits
+    (FMA stays off in the AVX2 copy): the answers, the evaluation counts, and the knots' tables
+    and events of the full search on a hundred of the problems."""
     here = pathlib.Path(__file__).resolve()
     code = (f"import sys; sys.path.insert(0, {str(here.parent)!r}); "
             "import numpy as np, test_core_solver as t; "
             "from dubtour.tour_exact import solve_exact; "
+            "from dubtour import _core; "
             "ts = t.random_set(3000, 41); a, tot, e, _ = solve_exact(ts, 128, workers=1); "
-            "sys.stdout.write(np.concatenate([a, tot, e, ts.evaluations]).tobytes().hex())")
+            "keep = [np.concatenate([k[4], k[5].ravel(), k[6].ravel()]) for k in "
+            "(_core.tour_solve_one(ts.problems(), i, 128, True) for i in range(0, 3000, 30))]; "
+            "sys.stdout.write(np.concatenate([a, tot, e, ts.evaluations, *keep]).tobytes().hex())")
     out = []
     for level in ("baseline", "avx512"):  # avx512 falls back to the best level the CPU has
         env = dict(os.environ, DUBTOUR_SIMD=level)

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "dubtour/simd/batch.hpp"
+#include "dubtour/simd/tables.hpp"
 #include "dubtour/tour.hpp"
 #include "dubtour/tour_floors.hpp"
 
@@ -96,8 +97,8 @@ const std::vector<std::array<double, 2>>& grid_cos_sin(int grid) {
 
 class Search {
   public:
-    Search(const TourProblem& pr, int grid, bool keep, Workspace& ws)
-        : pr_(pr), grid_(grid), keep_(keep), ws_(ws) {}
+    Search(const TourProblem& pr, int grid, bool keep, Workspace& ws, bool blocks)
+        : pr_(pr), grid_(grid), keep_(keep), blocks_(blocks), ws_(ws) {}
 
     TourSolution run() {
         ws_.order.clear();
@@ -114,6 +115,7 @@ class Search {
     const TourProblem& pr_;
     const int grid_;
     const bool keep_;
+    const bool blocks_;  // the grid by the lanes kernel (AVX2)
     Workspace& ws_;
     int nk_ = 0;               // knots stored
     std::int64_t count_ = 0;   // headings evaluated
@@ -127,9 +129,18 @@ class Search {
 
     // The same, given c = cos(x) and s = sin(x).
     Knot& put(int i, double x, double c, double s) {
-        if (static_cast<std::size_t>(i) >= ws_.knots.size()) ws_.knots.resize(i + 1);
-        Knot& k = ws_.knots[i];
+        Knot& k = slot(i);
         k.tab = evaluate_both(pr_, pr_.allowed, x, c, s);
+        return finish(k, x);
+    }
+
+    Knot& slot(int i) {
+        if (static_cast<std::size_t>(i) >= ws_.knots.size()) ws_.knots.resize(i + 1);
+        return ws_.knots[i];
+    }
+
+    // The rest of a knot whose tables are in place.
+    Knot& finish(Knot& k, double x) {
         ++count_;
         k.alpha = x;
         k.sig = signature(k.tab);
@@ -168,7 +179,11 @@ class Search {
 
     void place_knots() {
         const std::vector<std::array<double, 2>>& cs = grid_cos_sin(grid_);
-        for (int i = 0; i <= grid_; ++i) put(nk_++, kTwoPi * i / grid_, cs[i][0], cs[i][1]);
+        if (blocks_) {
+            grid_in_blocks(cs);
+        } else {
+            for (int i = 0; i <= grid_; ++i) put(nk_++, kTwoPi * i / grid_, cs[i][0], cs[i][1]);
+        }
         if (pr_.window_span < kTwoPi) {
             add(pr_.window_lo);
             add(py_mod(pr_.window_lo + pr_.window_span, kTwoPi));
@@ -190,6 +205,61 @@ class Search {
         insert_knots(0);
         for (int k = 0; k < nk_; ++k)
             if (pr_.inside(knot(k).alpha)) best_ = std::min(best_, knot(k).total);
+    }
+
+    // The grid's knots with both legs' tables from the lanes kernel (simd/tables.hpp: the same
+    // bits as pair_words), the rest as put() does.
+    void grid_in_blocks(const std::vector<std::array<double, 2>>& cs) {
+        const std::size_t n = static_cast<std::size_t>(grid_) + 1;
+        const std::size_t m = (n + simd::kTableLanes - 1) / simd::kTableLanes * simd::kTableLanes;
+        std::vector<double>& col = ws_.columns;
+        col.resize(14 * m + 2 * m * kWords * 4);
+        double* h = col.data();
+        double *c = h + m, *s = h + 2 * m, *ax = h + 3 * m, *ay = h + 4 * m, *bx = h + 5 * m,
+               *by = h + 6 * m;
+        double *sx = h + 7 * m, *sy = h + 8 * m, *sh = h + 9 * m, *sc = h + 10 * m,
+               *ss = h + 11 * m, *gx = h + 12 * m, *gy = h + 13 * m;
+        for (std::size_t i = 0; i < m; ++i) {
+            const std::size_t j = i < n ? i : n - 1;  // the padding repeats the last heading
+            h[i] = kTwoPi * static_cast<int>(j) / grid_;
+            c[i] = cs[j][0];
+            s[i] = cs[j][1];
+            const Ends e = pr_.ends(c[i], s[i]);
+            ax[i] = e.ax, ay[i] = e.ay, bx[i] = e.bx, by[i] = e.by;
+        }
+        // the fixed ends' columns: every lane the same
+        std::fill(sx, sx + m, pr_.start.x);
+        std::fill(sy, sy + m, pr_.start.y);
+        std::fill(sh, sh + m, pr_.start.h);
+        std::fill(sc, sc + m, pr_.start.c);
+        std::fill(ss, ss + m, pr_.start.s);
+        std::fill(gx, gx + m, pr_.goal.x);
+        std::fill(gy, gy + m, pr_.goal.y);
+        double* tab0 = h + 14 * m;
+        double* marg0 = tab0 + m * kWords * 3;
+        double* tab1 = marg0 + m * kWords;
+        double* marg1 = tab1 + m * kWords * 3;
+        // leg 0: start -> (A, alpha); leg 1: (B, alpha) -> goal (its heading's cos and sin
+        // in the start's columns, which are free again)
+        simd::pair_words_avx2({sx, sy, sh, sc, ss, ax, ay, h, c, s}, pr_.r, pr_.allowed.bits,
+                              tab0, marg0, m);
+        std::fill(sx, sx + m, pr_.goal.h);
+        std::fill(sy, sy + m, pr_.goal.c);
+        std::fill(sh, sh + m, pr_.goal.s);
+        simd::pair_words_avx2({bx, by, h, c, s, gx, gy, sx, sy, sh}, pr_.r, pr_.allowed.bits,
+                              tab1, marg1, m);
+        for (std::size_t i = 0; i < n; ++i) {
+            Knot& k = slot(nk_++);
+            for (int leg = 0; leg < 2; ++leg) {
+                const double* t = (leg == 0 ? tab0 : tab1) + i * kWords * 3;
+                const double* g = (leg == 0 ? marg0 : marg1) + i * kWords;
+                for (int w = 0; w < kWords; ++w) {
+                    k.tab[leg].seg[w] = {t[3 * w], t[3 * w + 1], t[3 * w + 2]};
+                    k.tab[leg].margin[w] = g[w];
+                }
+            }
+            finish(k, h[i]);
+        }
     }
 
     // ---- 2. events ----
@@ -513,15 +583,16 @@ class Search {
 // entry is flattened (every call in it inlined, down to the kernel's pair_words), so that each
 // copy of the code is its own and none is shared with the rest of the module; the AVX2 copy
 // uses no FMA (-ffp-contract=off holds, and FMA is not enabled), so both round alike: the same
-// answers, bit for bit, ~10% faster with AVX2.
+// answers, bit for bit. The AVX2 copy also works out the grid's knots by the lanes kernel
+// (simd/tables.hpp, the same bits as pair_words): together ~18 % faster than the baseline copy.
 __attribute__((flatten)) TourSolution solve_baseline(const TourProblem& pr, int grid, bool keep,
                                                      Workspace& ws) {
-    return Search(pr, grid, keep, ws).run();
+    return Search(pr, grid, keep, ws, false).run();
 }
 
 __attribute__((flatten, target("avx2"))) TourSolution solve_avx2(const TourProblem& pr, int grid,
                                                                  bool keep, Workspace& ws) {
-    return Search(pr, grid, keep, ws).run();
+    return Search(pr, grid, keep, ws, true).run();
 }
 
 }  // namespace

@@ -229,6 +229,7 @@ class Workspace {
     // per leg, by rank (one more than the knots): events opening minus closing at a knot, and
     // the running count of the (interval, event) pairs before it
     std::array<std::vector<std::array<int, kWords>>, 2> cover, cum;
+    std::vector<double> columns;  // the grid's pairs and tables for the lanes kernel
 };
 
 // The best heading of one problem on a grid of `grid` cells. With `keep`, every event is
