@@ -103,9 +103,14 @@ inline WordTable evaluate_leg(const TourProblem& pr, WordSet allowed, double alp
     return pair_words(Pose{e.bx, e.by, alpha, c, s}, pr.goal, pr.r, allowed);
 }
 
-inline LegTables evaluate_both(const TourProblem& pr, WordSet allowed, double alpha) {
-    const double c = std::cos(alpha), s = std::sin(alpha);
+// c, s: cos(alpha) and sin(alpha), where the caller has them already.
+inline LegTables evaluate_both(const TourProblem& pr, WordSet allowed, double alpha, double c,
+                               double s) {
     return {evaluate_leg(pr, allowed, alpha, c, s, 0), evaluate_leg(pr, allowed, alpha, c, s, 1)};
+}
+
+inline LegTables evaluate_both(const TourProblem& pr, WordSet allowed, double alpha) {
+    return evaluate_both(pr, allowed, alpha, std::cos(alpha), std::sin(alpha));
 }
 
 inline bool exists(const WordTable& t, int w) { return t.seg[w].t == t.seg[w].t; }
@@ -224,6 +229,7 @@ class Workspace {
     // per leg, by rank (one more than the knots): events opening minus closing at a knot, and
     // the running count of the (interval, event) pairs before it
     std::array<std::vector<std::array<int, kWords>>, 2> cover, cum;
+    std::vector<double> columns;  // the grid's pairs and tables for the lanes kernel
 };
 
 // The best heading of one problem on a grid of `grid` cells. With `keep`, every event is
