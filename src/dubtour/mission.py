@@ -386,6 +386,29 @@ def _stations(length: float, step: float) -> np.ndarray:
     return s
 
 
+def checked_targets(targets) -> list[Target]:
+    """``targets`` as a list of checked :class:`Target`, or raise naming the first bad one
+    (``targets[i]...``); the one check of solve_mission and solve_team.
+
+    >>> checked_targets([Target(1.0, 2.0)])
+    [Target(x=1.0, y=2.0, approach=0.0, depart=0.0, heading=None, window=None, name='')]
+    """
+    if isinstance(targets, Target):
+        raise InvalidParameterError(f"targets: expected a sequence of dubtour.Target, got one "
+                                    f"Target (put it in a list: [{targets!r}])")
+    if isinstance(targets, str | bytes | Mapping) or not isinstance(targets, Iterable):
+        raise InvalidParameterError(f"targets: expected a sequence of dubtour.Target, got "
+                                    f"{targets!r}")
+    targets = list(targets)
+    if not targets:
+        raise InvalidParameterError("targets: at least one target is needed")
+    for i, t in enumerate(targets):
+        if not isinstance(t, Target):
+            raise InvalidParameterError(f"targets[{i}]: expected a dubtour.Target, got {t!r}")
+        t.check(f"targets[{i}]")
+    return targets
+
+
 def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "all",
                   samples: int | None = None, refine: bool = True, sweeps: int = 50,
                   grid: int = 64, rounds: int = 3, order: str = "given", seed: int = 0,
@@ -421,19 +444,7 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     r = as_radius(radius)
     if not isinstance(r, float):
         raise InvalidParameterError(f"radius: expected one number, got shape {np.shape(r)}")
-    if isinstance(targets, Target):
-        raise InvalidParameterError(f"targets: expected a sequence of dubtour.Target, got one "
-                                    f"Target (put it in a list: [{targets!r}])")
-    if isinstance(targets, str | bytes | Mapping) or not isinstance(targets, Iterable):
-        raise InvalidParameterError(f"targets: expected a sequence of dubtour.Target, got "
-                                    f"{targets!r}")
-    targets = list(targets)
-    if not targets:
-        raise InvalidParameterError("targets: at least one target is needed")
-    for i, t in enumerate(targets):
-        if not isinstance(t, Target):
-            raise InvalidParameterError(f"targets[{i}]: expected a dubtour.Target, got {t!r}")
-        t.check(f"targets[{i}]")
+    targets = checked_targets(targets)
     if order == "optimize" or q0 is None:
         return solve_ordered(q0, q1, targets, r, order=order, seed=seed, time_limit=time_limit,
                              words=words, chain_options=dict(

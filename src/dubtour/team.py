@@ -33,7 +33,7 @@ import numpy as np
 
 from .dubins import shortest_length
 from .errors import InvalidParameterError
-from .mission import MissionResult, Target
+from .mission import MissionResult, Target, checked_targets
 from .order import (
     EXACT_TARGETS,
     Graph,
@@ -165,13 +165,7 @@ def _checked(vehicles, targets, objective):
     if objective not in OBJECTIVES:
         raise InvalidParameterError(f"objective: expected one of {OBJECTIVES}, got "
                                     f"{objective!r}")
-    targets = list(targets)
-    if not targets:
-        raise InvalidParameterError("targets: at least one target is needed")
-    for i, t in enumerate(targets):
-        if not isinstance(t, Target):
-            raise InvalidParameterError(f"targets[{i}]: expected a dubtour.Target, got {t!r}")
-        t.check(f"targets[{i}]")
+    targets = checked_targets(targets)
     check_targets(targets)
     out = []
     for i, v in enumerate(vehicles):
