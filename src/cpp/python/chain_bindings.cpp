@@ -5,24 +5,23 @@
 
 #include <stdexcept>
 
+#include "arrays.hpp"
 #include "dubtour/chain.hpp"
 
 namespace nb = nanobind;
 using namespace dubtour;
+using namespace dubtour::bindings;
 using namespace nb::literals;
 
 namespace {
 
-using CArray = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
-using Flags = nb::ndarray<const bool, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using Offsets = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 using IndexOut = nb::ndarray<nb::numpy, std::int64_t, nb::ndim<1>>;
 
 // start, goal (3,); targets (n, 4): x, y, approach, depart; candidates flat, target i's at
 // [offsets[i], offsets[i + 1]). Returns (choice (n,) or empty if no chain exists, cost, evals).
 nb::tuple chain_programme(const CArray& start, const CArray& goal, const CArray& targets,
-                          double radius, const Flags& allowed, const CArray& candidates,
-                          const Offsets& offsets, unsigned workers) {
+                          double radius, const CFlags1& allowed, const CArray& candidates,
+                          const CIndex& offsets, unsigned workers) {
     if (start.size() != 3 || goal.size() != 3) throw std::invalid_argument("start, goal: (3,)");
     const std::size_t n = targets.size() / 4;
     if (targets.size() != 4 * n || offsets.shape(0) != n + 1 || allowed.shape(0) != kWords)
@@ -31,9 +30,7 @@ nb::tuple chain_programme(const CArray& start, const CArray& goal, const CArray&
                     Pose::of(goal.data()[0], goal.data()[1], goal.data()[2]),
                     {},
                     radius,
-                    WordSet::none()};
-    for (int w = 0; w < kWords; ++w)
-        if (allowed(w)) pb.words.bits |= static_cast<std::uint8_t>(1u << w);
+                    word_set(allowed)};
     std::vector<std::vector<double>> cands(n);
     for (std::size_t i = 0; i < n; ++i) {
         const double* t = targets.data() + 4 * i;

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "arrays.hpp"
 #include "dubtour/kernel.hpp"
 #include "dubtour/parallel.hpp"
 #include "dubtour/simd/batch.hpp"
@@ -19,14 +20,11 @@
 
 namespace nb = nanobind;
 using namespace dubtour;
+using namespace dubtour::bindings;
 using namespace nb::literals;
 
 namespace {
 
-using CArray = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
-using Array = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
-using Flags = nb::ndarray<const bool, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using Index = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 
 constexpr std::size_t kMinPairsPerThread = 16384;
 
@@ -58,19 +56,11 @@ struct Radii {
     double operator[](std::size_t i) const { return data[step * i]; }
 };
 
-WordSet word_set(const Flags& allowed) {
-    if (allowed.shape(0) != kWords) throw std::invalid_argument("allowed: expected 6 flags");
-    WordSet s = WordSet::none();
-    for (int w = 0; w < kWords; ++w)
-        if (allowed(w)) s.bits |= static_cast<std::uint8_t>(1u << w);
-    return s;
-}
-
 void check_rows(const Array& out, std::size_t n, std::size_t width, const char* name) {
     if (out.size() != n * width) throw std::invalid_argument(std::string(name) + ": wrong size");
 }
 
-void tables(const CArray& q0, const CArray& q1, const CArray& r, const Flags& allowed, Array out,
+void tables(const CArray& q0, const CArray& q1, const CArray& r, const CFlags1& allowed, Array out,
             Array margins) {
     const std::size_t n = out.shape(0);
     check_rows(out, n, 3 * kWords, "out");
@@ -107,7 +97,7 @@ simd::Level level_of(const std::string& name) {
 
 // Full blocks of eight pairs go to the block kernel of the chosen SIMD level (the process's,
 // or `simd`), the rest of each thread's slice and the lanes a block flags to the scalar kernel.
-void shortest(const CArray& q0, const CArray& q1, const CArray& r, const Flags& allowed, Array out,
+void shortest(const CArray& q0, const CArray& q1, const CArray& r, const CFlags1& allowed, Array out,
               unsigned workers, const std::string& simd_name) {
     const std::size_t n = out.size();
     const StateRows a(q0, n, "q0"), b(q1, n, "q1");
@@ -123,7 +113,7 @@ void shortest(const CArray& q0, const CArray& q1, const CArray& r, const Flags& 
 }
 
 // shortest on one thread, and a 1 in redone at every pair a block handed to the scalar kernel.
-void shortest_redone(const CArray& q0, const CArray& q1, const CArray& r, const Flags& allowed,
+void shortest_redone(const CArray& q0, const CArray& q1, const CArray& r, const CFlags1& allowed,
                      Array out, nb::ndarray<std::uint8_t, nb::ndim<1>, nb::c_contig, nb::device::cpu> redone,
                      const std::string& simd_name) {
     const std::size_t n = out.size();
@@ -199,7 +189,7 @@ void advance_many(const CArray& x, const CArray& y, const CArray& h, const CArra
     }
 }
 
-void costate_many(const CArray& q0, const Index& word, const CArray& params, const CArray& r,
+void costate_many(const CArray& q0, const CIndex& word, const CArray& params, const CArray& r,
                   Array out) {
     const std::size_t n = word.shape(0);
     if (q0.size() != 3 * n || params.size() != 3 * n || r.size() != n || out.size() != 3 * n)

@@ -9,22 +9,18 @@
 #include <string>
 #include <vector>
 
+#include "arrays.hpp"
 #include "dubtour/parallel.hpp"
 #include "dubtour/tour.hpp"
 #include "dubtour/tour_floors.hpp"
 
 namespace nb = nanobind;
 using namespace dubtour;
+using namespace dubtour::bindings;
 using namespace nb::literals;
 
 namespace {
 
-using CArray = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
-using Array = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
-using CFlags = nb::ndarray<const bool, nb::c_contig, nb::device::cpu>;
-using Flags = nb::ndarray<bool, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using CIndex = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using Index = nb::ndarray<std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 
 // Problems per thread below which solve_many stays on fewer threads.
 constexpr std::size_t kMinProblemsPerThread = 16;
@@ -40,14 +36,6 @@ Workspace& thread_workspace() {
     return ws;
 }
 
-void need(bool ok, const std::string& what) {
-    if (!ok) throw std::invalid_argument(what);
-}
-
-template <class A>
-void need_size(const A& a, std::size_t n, const char* name) {
-    need(a.size() == n, std::string(name) + ": expected " + std::to_string(n) + " values");
-}
 
 // Many problems as the arrays of a TourSet (a tuple: start (P, 3), goal (P, 3), target (P, 2),
 // radius, approach, depart (P,), allowed (P, 6), window_lo, window_span (P,)), read in place:
@@ -84,9 +72,7 @@ struct TourProblems {
     TourProblem operator[](std::size_t i) const {
         const double* s = start.data() + 3 * i;
         const double* g = goal.data() + 3 * i;
-        WordSet set = WordSet::none();
-        for (int w = 0; w < kWords; ++w)
-            if (allowed.data()[kWords * i + w]) set.bits |= static_cast<std::uint8_t>(1u << w);
+        const WordSet set = word_set(allowed.data() + kWords * i);
         return TourProblem{Pose::of(s[0], s[1], s[2]),
                            Pose::of(g[0], g[1], g[2]),
                            target.data()[2 * i],
@@ -247,7 +233,7 @@ void ends_many(const nb::tuple& problems, const CIndex& pid, const CArray& alpha
 
 // Every problem's best heading, length and kind into alpha, total and at_event; the headings
 // evaluated are added to evals.
-void solve_many(const nb::tuple& problems, int grid, Array alpha, Array total, Flags at_event,
+void solve_many(const nb::tuple& problems, int grid, Array alpha, Array total, Flags1 at_event,
                 Index evals, unsigned workers) {
     const TourProblems ps(problems);
     const std::size_t n = ps.size();

@@ -1,0 +1,48 @@
+// What every binding file shares: the NumPy array types the drivers take, the checks of their
+// sizes, and the word flags as a WordSet.
+#pragma once
+
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include "dubtour/kernel.hpp"
+
+namespace dubtour::bindings {
+
+namespace nb = nanobind;
+
+using CArray = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
+using Array = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
+using CFlags = nb::ndarray<const bool, nb::c_contig, nb::device::cpu>;
+using CFlags1 = nb::ndarray<const bool, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Flags1 = nb::ndarray<bool, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using CIndex = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Index = nb::ndarray<std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+
+inline void need(bool ok, const std::string& what) {
+    if (!ok) throw std::invalid_argument(what);
+}
+
+template <class A>
+void need_size(const A& a, std::size_t n, const char* name) {
+    need(a.size() == n, std::string(name) + ": expected " + std::to_string(n) + " values");
+}
+
+// Six flags (one per word, in Word order) from p as a WordSet.
+inline WordSet word_set(const bool* p) {
+    WordSet s = WordSet::none();
+    for (int w = 0; w < kWords; ++w)
+        if (p[w]) s.bits |= static_cast<std::uint8_t>(1u << w);
+    return s;
+}
+
+inline WordSet word_set(const CFlags1& allowed) {
+    need(allowed.shape(0) == kWords, "allowed: expected 6 flags");
+    return word_set(allowed.data());
+}
+
+}  // namespace dubtour::bindings
