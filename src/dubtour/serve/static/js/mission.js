@@ -4,7 +4,7 @@
 
 import { Latest, post, save } from "./api.js";
 import { clearErrors, showError } from "./fields.js";
-import { arrowPoints, draggable, drawLeg, drawTiles, legMiddle, Plane } from "./plane.js";
+import { arrowPoints, draggable, drawLeg, drawTiles, legMiddle, Plane, placeStateHandle } from "./plane.js";
 import { DEG, fmt, html, isNumber, snap, svg, value, wrapDeg } from "./util.js";
 
 const DIGITS = 1; // metres: positions dragged are snapped to what the tables show
@@ -428,18 +428,8 @@ export class MissionView {
   drawHandles() {
     if (!this.handles) this.rebuild();
     for (const name of ["start", "goal"]) {
-      const { line, body, knob } = this.handles[name];
       const [x, y, h] = ["x", "y", "h"].map((k) => value(this.input(`m-${name}-${k}`).value));
-      const ok = [x, y, h].every(isNumber);
-      for (const node of [line, body, knob]) node.style.display = ok ? "" : "none";
-      if (!ok) continue;
-      const [sx, sy] = this.plane.px(x, y);
-      const hx = sx + HANDLE * Math.cos(h * DEG);
-      const hy = sy - HANDLE * Math.sin(h * DEG);
-      Object.entries({ x1: sx, y1: sy, x2: hx, y2: hy }).forEach(([k, v]) => line.setAttribute(k, v));
-      body.setAttribute("points", arrowPoints(this.plane, x, y, h * DEG, 16));
-      knob.setAttribute("cx", hx);
-      knob.setAttribute("cy", hy);
+      placeStateHandle(this.plane, this.handles[name], x, y, h, HANDLE);
     }
     this.handles.targets.forEach(({ body, label, knobs }, i) => {
       const t = this.targets[i];

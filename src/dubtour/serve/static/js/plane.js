@@ -2,7 +2,7 @@
 // fitted to a box, panned by dragging the background and zoomed by the wheel; and drag
 // handles that report world positions.
 
-import { svg } from "./util.js";
+import { DEG, isNumber, svg } from "./util.js";
 
 export class Plane {
   constructor(element, onChange) {
@@ -214,4 +214,19 @@ export function drawTiles(plane, template, lat0, lon0, maxTiles = 80) {
     }
   }
   return count;
+}
+
+// Place a state's handle (an arrow at (x, y) with heading h in degrees, a line to a knob
+// `length` pixels ahead) or hide it when a coordinate is not a number.
+export function placeStateHandle(plane, { line, body, knob }, x, y, h, length) {
+  const ok = [x, y, h].every(isNumber);
+  for (const node of [line, body, knob]) node.style.display = ok ? "" : "none";
+  if (!ok) return;
+  const [sx, sy] = plane.px(x, y);
+  const hx = sx + length * Math.cos(h * DEG);
+  const hy = sy - length * Math.sin(h * DEG);
+  Object.entries({ x1: sx, y1: sy, x2: hx, y2: hy }).forEach(([k, v]) => line.setAttribute(k, v));
+  body.setAttribute("points", arrowPoints(plane, x, y, h * DEG, 16));
+  knob.setAttribute("cx", hx);
+  knob.setAttribute("cy", hy);
 }

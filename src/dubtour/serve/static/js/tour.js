@@ -5,7 +5,7 @@
 import { Latest } from "./api.js";
 import { CostCurve } from "./curve.js";
 import { clearErrors, showError } from "./fields.js";
-import { arrowPoints, draggable, drawLeg, legMiddle, Plane } from "./plane.js";
+import { arrowPoints, draggable, drawLeg, legMiddle, Plane, placeStateHandle } from "./plane.js";
 import { DEG, isNumber, snap, svg, value, wrapDeg } from "./util.js";
 
 const DIGITS = 3; // positions dragged are snapped to what the fields show
@@ -244,18 +244,8 @@ export class TourView {
   drawHandles() {
     if (!this.handles) this.makeHandles();
     for (const name of ["start", "goal"]) {
-      const { line, body, knob } = this.handles[name];
       const [x, y, h] = [this.get(`${name}-x`), this.get(`${name}-y`), this.get(`${name}-h`)];
-      const ok = [x, y, h].every(isNumber);
-      for (const node of [line, body, knob]) node.style.display = ok ? "" : "none";
-      if (!ok) continue;
-      const [sx, sy] = this.plane.px(x, y);
-      const hx = sx + HANDLE * Math.cos(h * DEG);
-      const hy = sy - HANDLE * Math.sin(h * DEG);
-      Object.entries({ x1: sx, y1: sy, x2: hx, y2: hy }).forEach(([k, v]) => line.setAttribute(k, v));
-      body.setAttribute("points", arrowPoints(this.plane, x, y, h * DEG, 16));
-      knob.setAttribute("cx", hx);
-      knob.setAttribute("cy", hy);
+      placeStateHandle(this.plane, this.handles[name], x, y, h, HANDLE);
     }
     const [tx, ty] = [this.get("target-x"), this.get("target-y")];
     const t = this.handles.target.body;
