@@ -25,7 +25,6 @@ from .errors import (
 )
 from .mission import MissionResult, Target, solve_mission
 from .path import Control, DubinsPath, Segment, TurningCircle, candidates, shortest_path
-from .team import TeamResult, Vehicle, solve_team
 from .tour import Breakpoint, TourProblem, TourResult, solve_tour, solve_tours
 from .words import FAMILIES, WORDS, parse_words
 
@@ -64,3 +63,22 @@ __all__ = [
     "solve_tour",
     "solve_tours",
 ]
+
+
+# Teams are loaded on first use (``dubtour.solve_team``): most programs plan one vehicle, and
+# ``import dubtour`` should cost little more than NumPy.
+_LAZY = {"TeamResult": "team", "Vehicle": "team", "solve_team": "team"}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
