@@ -613,7 +613,7 @@ def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words=
     ts, n = _tour_set(start, goal, target, radius, approach, depart, words)
     grid = as_count(grid, "grid", 8, MAX_GRID, "bracketing cells")
     infimum, inf_length, at_event, _ = solve_exact(ts, grid, workers=threads)
-    alpha, _ = clear_headings(ts, infimum, inf_length, at_event)
+    alpha, _ = clear_headings(ts, infimum, inf_length, at_event, threads)
     ok = np.isfinite(alpha)
     pid = np.flatnonzero(ok)
     heading = np.where(ok, alpha, np.nan)

@@ -330,96 +330,32 @@ def analyse(ts: TourSet, grid: int) -> Analysis:
 
 # ---- knife-edge optima: a heading that other implementations evaluate alike ----
 
-#: Where the optimum is a breakpoint it is a one-sided limit: an arc of a leg's word is 0 there
-#: (the other side has a full turn), or a word is just appearing (its existence quantity is 0).
-#: Code that wraps angles with a plain ``% (2 pi)`` turns an arc of -1e-17 into a full circle,
-#: code with a stricter existence test drops the word, and code with a looser one (OMPL accepts
-#: p^2 down to -1e-7 and snaps an arc within 5e-7 below a full turn to 0) finds a word or a
-#: short arc that is not there. So the optimum is reported a little inside the feasible side
-#: instead: at the smallest move from the infimum (either direction, on a ladder of steps
-#: doubling from MOVE_STEPS[0]) after which, on both legs,
-#:
-#: - every turn of the best word is at least ARC_MARGIN rad from 0 and from a full turn (and
-#:   the straight of an LSL or RSR at least ARC_MARGIN radii: coincident circles leave its
-#:   direction to rounding), and no turn of any other word present is within ARC_MARGIN below
-#:   a full turn;
-#: - every allowed word exists with an existence margin (p^2 of LSR/RSL, 1 - |cos| of a CCC
-#:   middle arc, in units of the radius) of at least EXIST_CLEARANCE (1 + d^2), d the leg's
-#:   end-to-end distance in radii (its rounding grows like d^2; and ten times the kernel's
-#:   kTangentClamp, below which it takes the margin for 0), or is absent by at least
-#:   ABSENT_MARGIN.
-ARC_MARGIN = 1e-6
-EXIST_CLEARANCE = 1e-10
-ABSENT_MARGIN = 2e-7
-#: The move may cost at most this much length, relative to 1 + the infimum; where no step within
-#: it clears the margins (a degenerate problem), the infimum's heading is kept.
-MARGIN_COST = 1e-4
-#: The first step: the solver puts the side of an event within about 1e-11 rad of it.
-MOVE_STEPS = 1e-11 * 2.0 ** np.arange(38)  # 1e-11 ... 1.4 rad
+#: Where the optimum is a breakpoint (an arc of a leg's word exactly 0, a word just appearing),
+#: the heading reported is moved a little inside the feasible side, so that code that wraps
+#: angles naively or tests existence with another tolerance (pydubins, much autopilot code,
+#: OMPL) evaluates the same tour: every turn of the best word at least ARC_MARGIN rad from 0
+#: and from a full turn, every allowed word existing with a margin of at least EXIST_CLEARANCE
+#: (1 + d^2) or absent by ABSENT_MARGIN, at a cost of at most MARGIN_COST (1 + L). The rule and
+#: the step search are the core's (``src/cpp/include/dubtour/tour_margin.hpp``).
+ARC_MARGIN = _core.ARC_MARGIN
+EXIST_CLEARANCE = _core.EXIST_CLEARANCE
+ABSENT_MARGIN = _core.ABSENT_MARGIN
+MARGIN_COST = _core.MARGIN_COST
 
 
-def _clear(ts: TourSet, pid, alpha):
-    """At each heading: L, and whether both legs clear the margins (see ARC_MARGIN)."""
-    t1, t2, m1, m2 = ts.tables(pid, alpha, margins=True)
-    a, b = ts.constraint(pid, alpha)
-    l1, l2 = ts.lengths(pid, t1), ts.lengths(pid, t2)
-    total = l1.min(axis=1) + l2.min(axis=1) + ts.approach[pid] + ts.depart[pid]
-    ok = np.isfinite(total)
-    rows = np.arange(pid.shape[0])
-    r = ts.radius[pid]
-    allowed = ts.allowed[pid]
-    ccc = np.arange(NW) >= 4  # RLR, LRL: the middle arc is a turn too
-    for table, margin, lengths, q0, q1 in ((t1, m1, l1, ts.start[pid], a),
-                                           (t2, m2, l2, b, ts.goal[pid])):
-        d2 = ((q1[:, 0] - q0[:, 0]) ** 2 + (q1[:, 1] - q0[:, 1]) ** 2) / r**2
-        turns = np.stack([table[..., 0], np.where(ccc, table[..., 1], np.pi),
-                          table[..., 2]], -1)  # (n, 6, 3), NaN where absent
-        w = np.argmin(lengths, axis=1)
-        with np.errstate(invalid="ignore"):
-            ok &= np.all(turns[rows, w] >= ARC_MARGIN, axis=1)
-            ok &= (w >= 2) | (table[rows, w, 1] >= ARC_MARGIN)  # LSL, RSR: the straight
-            ok &= ~np.any(turns > TWO_PI - ARC_MARGIN, axis=(1, 2))
-            clear = ((margin >= EXIST_CLEARANCE * (1.0 + d2[:, None]))
-                     | (margin <= -ABSENT_MARGIN))
-        ok &= np.all(clear | ~allowed, axis=1)
-    return total, ok
-
-
-def clear_headings(ts: TourSet, alpha, total, at_event):
+def clear_headings(ts: TourSet, alpha, total, at_event, workers: int = 1):
     """Move each breakpoint optimum a margin inside its feasible side.
 
     ``alpha``, ``total``: the solver's headings and lengths (NaN / inf where no tour exists);
     ``at_event``: which are breakpoints (one-sided limits). Returns (heading, length): the same
     for a stationary optimum and for a breakpoint whose legs already clear the margins, else
     the smallest move that does (see ARC_MARGIN), which costs at most MARGIN_COST (1 + total).
+    The headings evaluated are counted in ``ts.evaluations``.
     """
     heading = np.array(alpha, dtype=float)
     length = np.array(total, dtype=float)
-    todo = np.flatnonzero(np.isfinite(heading) & np.asarray(at_event, dtype=bool))
-    if todo.size == 0:
-        return heading, length
-    _, ok = _clear(ts, todo, heading[todo])
-    todo = todo[~ok]
-    budget = MARGIN_COST * (1.0 + length[todo])
-    # per problem and direction (-, +): still looking, i.e. every step so far within the budget
-    looking = np.ones((todo.size, 2), dtype=bool)
-    for step in MOVE_STEPS:
-        k = np.flatnonzero(looking.any(axis=1))
-        if k.size == 0:
-            break
-        best_t = np.full(k.size, np.inf)
-        best_x = np.full(k.size, np.nan)
-        for j, sign in enumerate((-1.0, 1.0)):
-            sel = np.flatnonzero(looking[k, j])
-            pid = todo[k[sel]]
-            x = (heading[pid] + sign * step) % TWO_PI
-            t, ok = _clear(ts, pid, x)
-            within = t - length[pid] <= budget[k[sel]]  # False for inf / NaN
-            looking[k[sel[~within]], j] = False
-            # on a tie of the step, the cheaper direction
-            take = ok & within & (t < best_t[sel])
-            best_t[sel[take]], best_x[sel[take]] = t[take], x[take]
-        hit = np.isfinite(best_t)
-        heading[todo[k[hit]]], length[todo[k[hit]]] = best_x[hit], best_t[hit]
-        looking[k[hit]] = False
+    evals = np.ascontiguousarray(ts.evaluations, dtype=np.int64)
+    _core.tour_clear_many(ts.problems(), heading, length,
+                          np.ascontiguousarray(at_event, dtype=bool), evals, int(workers))
+    ts.evaluations = evals
     return heading, length

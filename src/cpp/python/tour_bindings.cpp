@@ -12,6 +12,7 @@
 #include "arrays.hpp"
 #include "dubtour/parallel.hpp"
 #include "dubtour/tour.hpp"
+#include "dubtour/tour_margin.hpp"
 #include "dubtour/tour_floors.hpp"
 
 namespace nb = nanobind;
@@ -256,6 +257,28 @@ void solve_many(const nb::tuple& problems, int grid, Array alpha, Array total, F
     });
 }
 
+// Each optimum moved a margin inside its feasible side where it is a breakpoint (see
+// tour_margin.hpp): heading and length in place, evaluations added to evals.
+void clear_many(const nb::tuple& problems, Array heading, Array length, const CFlags1& at_event,
+                Index evals, unsigned workers) {
+    const TourProblems ps(problems);
+    const std::size_t n = ps.size();
+    need_size(heading, n, "heading");
+    need_size(length, n, "length");
+    need_size(at_event, n, "at_event");
+    need_size(evals, n, "evals");
+    nb::gil_scoped_release release;
+    parallel_for(n, workers, kMinProblemsPerThread, [&](std::size_t lo, std::size_t hi) {
+        for (std::size_t i = lo; i < hi; ++i) {
+            const Cleared c = clear_heading(ps[i], heading.data()[i], length.data()[i],
+                                            at_event.data()[i]);
+            heading.data()[i] = c.heading;
+            length.data()[i] = c.length;
+            evals.data()[i] += c.evaluations;
+        }
+    });
+}
+
 template <class T>
 nb::ndarray<nb::numpy, T> to_numpy(std::vector<T>&& v, std::initializer_list<std::size_t> shape) {
     auto* owned = new std::vector<T>(std::move(v));
@@ -325,6 +348,13 @@ void bind_tour(nb::module_& m) {
     m.def("tour_solve_many", &solve_many, "problems"_a, "grid"_a, "alpha"_a, "total"_a,
           "at_event"_a, "evals"_a, "workers"_a = 0,
           "Every problem's best heading, length and kind (pruned search), on threads.");
+    m.def("tour_clear_many", &clear_many, "problems"_a, "heading"_a, "length"_a, "at_event"_a,
+          "evals"_a, "workers"_a = 0,
+          "Breakpoint optima moved a margin inside their feasible side, in place.");
+    m.attr("ARC_MARGIN") = kArcMargin;
+    m.attr("EXIST_CLEARANCE") = kExistClearance;
+    m.attr("ABSENT_MARGIN") = kAbsentMargin;
+    m.attr("MARGIN_COST") = kMarginCost;
     m.def("tour_solve_one", &solve_one, "problems"_a, "i"_a, "grid"_a, "keep"_a,
           "One problem: (alpha, total, at_event, evaluations, knot headings, knot tables, "
           "events).");

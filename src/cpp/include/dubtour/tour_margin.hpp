@@ -1,0 +1,141 @@
+// Knife-edge optima: a heading that other implementations evaluate alike.
+//
+// Where the single-target optimum is a breakpoint it is a one-sided limit: an arc of a leg's
+// word is 0 there (the other side has a full turn), or a word is just appearing (its existence
+// quantity is 0). Code that wraps angles with a plain `% (2 pi)` turns an arc of -1e-17 into a
+// full circle, code with a stricter existence test drops the word, and code with a looser one
+// (OMPL accepts p^2 down to -1e-7 and snaps an arc within 5e-7 below a full turn to 0) finds a
+// word or a short arc that is not there. So the optimum is reported a little inside the
+// feasible side instead: at the smallest move from the infimum (either direction, on a ladder of
+// steps doubling from kMoveStep0) after which, on both legs,
+//
+// - every turn of the best word is at least kArcMargin rad from 0 and from a full turn (and the
+//   straight of an LSL or RSR at least kArcMargin radii: coincident circles leave its direction
+//   to rounding), and no turn of any other word present is within kArcMargin below a full turn;
+// - every allowed word exists with an existence margin of at least kExistClearance (1 + d^2),
+//   d the leg's end-to-end distance in radii (its rounding grows like d^2), or is absent by at
+//   least kAbsentMargin.
+//
+// The move may cost at most kMarginCost (1 + the infimum); where no step within that clears the
+// margins (a degenerate problem), the infimum's heading is kept.
+#pragma once
+
+#include <cmath>
+
+#include "dubtour/tour.hpp"
+
+namespace dubtour {
+
+constexpr double kArcMargin = 1e-6;
+constexpr double kExistClearance = 1e-10;
+constexpr double kAbsentMargin = 2e-7;
+constexpr double kMarginCost = 1e-4;
+constexpr double kMoveStep0 = 1e-11;  // the solver puts an event's side within ~1e-11 rad of it
+constexpr int kMoveSteps = 38;        // 1e-11 ... 1.4 rad, doubling
+
+// The tour's length at heading alpha, and whether both legs clear the margins there.
+struct Clearance {
+    double total;
+    bool ok;
+};
+
+namespace margin_detail {
+
+inline double word_length(const WordTable& t, int w, double r) {
+    const double l = (t.seg[w].t + t.seg[w].p + t.seg[w].q) * r;
+    return std::isnan(l) ? kInf : l;
+}
+
+// One leg (its table, and its ends' squared distance in radii): does it clear the margins.
+inline bool leg_clear(const WordTable& t, WordSet allowed, double d2, int best) {
+    const auto turns = [&](int w, double out[3]) {
+        out[0] = t.seg[w].t;
+        out[1] = w >= RLR ? t.seg[w].p : kPi;  // a CCC middle arc is a turn too
+        out[2] = t.seg[w].q;
+    };
+    double tb[3];
+    turns(best, tb);
+    bool ok = tb[0] >= kArcMargin && tb[1] >= kArcMargin && tb[2] >= kArcMargin;
+    ok = ok && (best >= LSR || t.seg[best].p >= kArcMargin);  // LSL, RSR: the straight
+    for (int w = 0; w < kWords && ok; ++w) {
+        double tw[3];
+        turns(w, tw);
+        for (const double v : tw) ok = ok && !(v > kTwoPi - kArcMargin);
+        const double m = t.margin[w];
+        const bool clear = m >= kExistClearance * (1.0 + d2) || m <= -kAbsentMargin;
+        ok = ok && (clear || !allowed.has(w));
+    }
+    return ok;
+}
+
+}  // namespace margin_detail
+
+inline Clearance clearance(const TourProblem& pr, double alpha) {
+    using namespace margin_detail;
+    const double c = std::cos(alpha), s = std::sin(alpha);
+    const LegTables tabs = evaluate_both(pr, pr.allowed, alpha, c, s);
+    const Ends e = pr.ends(c, s);
+    const double ends[2][4] = {{pr.start.x, pr.start.y, e.ax, e.ay},
+                               {e.bx, e.by, pr.goal.x, pr.goal.y}};
+    double mins[2];
+    int best[2];
+    for (int leg = 0; leg < 2; ++leg) {
+        mins[leg] = kInf;
+        best[leg] = 0;
+        for (int w = 0; w < kWords; ++w) {
+            const double l = word_length(tabs[leg], w, pr.r);
+            if (l < mins[leg]) {
+                mins[leg] = l;
+                best[leg] = w;
+            }
+        }
+    }
+    const double total = mins[0] + mins[1] + pr.la + pr.lb;
+    bool ok = std::isfinite(total);
+    for (int leg = 0; leg < 2 && ok; ++leg) {
+        const double dx = ends[leg][2] - ends[leg][0], dy = ends[leg][3] - ends[leg][1];
+        const double d2 = (dx * dx + dy * dy) / (pr.r * pr.r);
+        ok = leg_clear(tabs[leg], pr.allowed, d2, best[leg]);
+    }
+    return {total, ok};
+}
+
+// The heading and length to report for the solver's optimum (alpha, total); evaluations counts
+// the headings evaluated.
+struct Cleared {
+    double heading, length;
+    std::int64_t evaluations;
+};
+
+inline Cleared clear_heading(const TourProblem& pr, double alpha, double total, bool at_event) {
+    Cleared out{alpha, total, 0};
+    if (!std::isfinite(alpha) || !at_event) return out;
+    ++out.evaluations;
+    if (clearance(pr, alpha).ok) return out;
+    const double budget = kMarginCost * (1.0 + total);
+    bool looking[2] = {true, true};  // per direction (-, +): every step so far within budget
+    for (int k = 0; k < kMoveSteps && (looking[0] || looking[1]); ++k) {
+        const double step = kMoveStep0 * std::ldexp(1.0, k);
+        double best_t = kInf, best_x = kNaN;
+        for (int j = 0; j < 2; ++j) {
+            if (!looking[j]) continue;
+            const double x = py_mod(alpha + (j == 0 ? -step : step), kTwoPi);
+            const Clearance c = clearance(pr, x);
+            ++out.evaluations;
+            const bool within = c.total - total <= budget;  // false for inf and NaN
+            if (!within) looking[j] = false;
+            if (c.ok && within && c.total < best_t) {  // on a tie of the step, the cheaper side
+                best_t = c.total;
+                best_x = x;
+            }
+        }
+        if (std::isfinite(best_t)) {
+            out.heading = best_x;
+            out.length = best_t;
+            return out;
+        }
+    }
+    return out;
+}
+
+}  // namespace dubtour
