@@ -19,7 +19,7 @@ from . import _core as kernel
 from ._core import COINCIDE, EXIST_TOL, TANGENT_CLAMP, WRAP_SNAP
 from .errors import InvalidStateError
 from .motion import advance
-from .validate import as_radius, as_states, as_workers, check_extent
+from .validate import MAX_EXTENT, as_radius, as_states, as_workers, batch_extent, check_extent
 from .words import CURVATURE, WORDS, WordsLike, word_mask
 
 __all__ = ["COINCIDE", "EXIST_TOL", "TANGENT_CLAMP", "WRAP_SNAP", "candidate_lengths",
@@ -40,8 +40,7 @@ def _prepare(q0, q1, radius):
     """Checked inputs as the kernel's drivers take them: states (n, 3) or (1, 3), radii (n,)
     or (1,), C-contiguous float64; a batch of one is used for every pair without a copy, any
     other broadcasting is materialised. Also the batch shape and its size n."""
-    q0 = as_states(q0, "start")
-    q1 = as_states(q1, "goal")
+    (q0, far0), (q1, far1) = _states(q0, "start"), _states(q1, "goal")
     r = np.asarray(as_radius(radius), dtype=float)
     try:
         shape = np.broadcast_shapes(q0.shape[:-1], q1.shape[:-1], r.shape)
@@ -50,10 +49,22 @@ def _prepare(q0, q1, radius):
             f"start, goal, radius: batches of shapes {q0.shape}, {q1.shape} and "
             f"{r.shape} do not broadcast against each other"
         ) from None
-    check_extent(r[..., None], "start, goal", q0[..., :2], q1[..., :2])
+    if far0 is None or far1 is None or \
+            max(far0, far1) > MAX_EXTENT * min(1.0, float(np.min(r, initial=np.inf))):
+        check_extent(r[..., None], "start, goal", q0[..., :2], q1[..., :2])
     n = int(np.prod(shape, dtype=np.int64))
     return (_rows(q0, shape, n, (3,)), _rows(q1, shape, n, (3,)), _rows(r, shape, n, ()),
             shape, n)
+
+
+def _states(value, name: str) -> tuple[np.ndarray, float | None]:
+    """Checked states and, for a large batch checked by the core in one pass, its largest
+    |x| or |y| (None otherwise: the extent is then checked by NumPy)."""
+    if isinstance(value, np.ndarray):
+        far = batch_extent(value)
+        if far is not None:
+            return value, far
+    return as_states(value, name), None
 
 
 def _rows(a: np.ndarray, shape: tuple, n: int, tail: tuple) -> np.ndarray:

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _core
 from .errors import DubtourError, InvalidParameterError, InvalidRadiusError, InvalidStateError
 
 
@@ -89,6 +90,21 @@ rad (about 5,729,578 deg), got 1000000000000000.0 rad; reduce it modulo 2 pi
     return x
 
 
+def batch_extent(states: np.ndarray) -> float | None:
+    """For a large C-contiguous float (..., 3) batch of states whose every entry is finite and
+    every heading within :data:`MAX_HEADING`: its largest |x| or |y|, from one compiled pass.
+    None otherwise (a small, strided or bad batch: the NumPy checks then decide and say why).
+
+    >>> batch_extent(np.tile([3.0, -4.0, 1.0], (100, 1)))
+    4.0
+    """
+    if (states.size <= 96 or states.dtype != np.float64 or not states.flags.c_contiguous
+            or states.shape[-1] != 3):
+        return None
+    far = _core.state_bounds(states, MAX_HEADING)
+    return far if far >= 0.0 else None
+
+
 def as_states(value: Any, name: str) -> np.ndarray:
     """Return ``value`` as a float array of shape (..., 3), or raise naming ``name``.
 
@@ -107,6 +123,8 @@ def as_states(value: Any, name: str) -> np.ndarray:
         raise InvalidStateError(
             f"{name}: expected shape (3,) or (N, 3) for (x, y, heading), got {_shape_text(arr)}"
         )
+    if batch_extent(arr) is not None:
+        return arr  # a batch: checked in one compiled pass; the messages are worked out below
     if not np.all(np.isfinite(arr)):
         bad = arr.reshape(-1, 3)[~np.all(np.isfinite(arr.reshape(-1, 3)), axis=1)][0]
         raise InvalidStateError(f"{name}: every entry must be finite, got {tuple(bad.tolist())}")

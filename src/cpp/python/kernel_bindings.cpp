@@ -8,6 +8,7 @@
 #include <nanobind/stl/vector.h>
 
 #include <algorithm>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -209,6 +210,26 @@ void costate_many(const CArray& q0, const CIndex& word, const CArray& params, co
     }
 }
 
+// The largest |x| or |y| of a (..., 3) array of states, or -1 if a row is not finite or has
+// |heading| > max_heading: the checks of the NumPy API in one pass over a large batch (the
+// messages, when one fails, are worked out in Python).
+double state_bounds(const CArray& q, double max_heading) {
+    const std::size_t n = q.size();
+    if (n % 3) return -1.0;
+    const double* p = q.data();
+    nb::gil_scoped_release release;
+    constexpr double kMax = std::numeric_limits<double>::max();
+    bool ok = true;
+    double far = 0.0;
+    for (std::size_t i = 0; i < n; i += 3) {  // comparisons, which NaN fails: no libm call
+        const double ax = std::fabs(p[i]), ay = std::fabs(p[i + 1]);
+        ok &= (ax <= kMax) & (ay <= kMax) & (std::fabs(p[i + 2]) <= max_heading);
+        far = ax > far ? ax : far;
+        far = ay > far ? ay : far;
+    }
+    return ok ? far : -1.0;
+}
+
 }  // namespace
 
 void bind_kernel(nb::module_& m) {
@@ -238,6 +259,9 @@ void bind_kernel(nb::module_& m) {
           "the block kernel handed to the scalar kernel (a diagnostic of its flags).");
     m.def("margins_many", &margins_many, "q0"_a, "q1"_a, "r"_a, "out"_a,
           "Each word's existence margin of every pair into out (n, 6).");
+    m.def("state_bounds", &state_bounds, "q"_a, "max_heading"_a,
+          "Largest |x|, |y| of the states, or -1 if one is not finite or its |heading| is\n"
+          "above max_heading (one pass, GIL released).");
     m.def("mod2pi_many", &mod2pi_many, "x"_a, "out"_a, "mod2pi of every element.");
     m.def("advance_many", &advance_many, "x"_a, "y"_a, "h"_a, "k"_a, "s"_a, "r"_a, "ox"_a,
           "oy"_a, "oh"_a, "State after flying arc length s with curvature sign k.");
