@@ -518,6 +518,46 @@ def _lkh_order(graph: Graph, seed: int, runs: int, time_limit: float | None) -> 
     return seen
 
 
+#: A straight-line order is flown by the chain when its sampled tour is within this factor of
+#: the best tour so far.
+LINE_SLACK = 1.10
+
+
+def straight_line_order(start, goal, targets: Sequence, seed: int = 0) -> list[int]:
+    """The order of the shortest straight-line tour through the targets' points (LKH-3):
+    from ``start`` to ``goal`` (an asymmetric TSP with the two as one depot), or closed when
+    both are None.
+
+    >>> from dubtour import Target
+    >>> straight_line_order((0, 0, 0), (6, 0, 0), [Target(5, 0), Target(1, 0), Target(3, 0)])
+    [1, 2, 0]
+    """
+    from elkai import _elkai
+
+    pts = np.array([[t.x, t.y] for t in targets], dtype=float)
+    n = len(pts)
+    d = np.hypot(*(pts[:, None] - pts[None]).transpose(2, 0, 1))
+    if start is not None:
+        to = np.hypot(*(pts - np.asarray(start, dtype=float)[:2]).T)
+        back = np.hypot(*(pts - np.asarray(goal, dtype=float)[:2]).T)
+        full = np.zeros((n + 1, n + 1))
+        full[:n, :n], full[n, :n], full[:n, n] = d, to, back
+        d = full
+    if len(d) < 3:
+        tour = list(range(len(d)))
+    else:
+        scale = 1e7 / max(float(d.max()), 1e-300)
+        body = "\n".join(" ".join(map(str, row)) for row in np.rint(d * scale).astype(
+            np.int64).tolist())
+        problem = (f"TYPE : ATSP\nDIMENSION : {len(d)}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
+                   f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{body}\nEOF\n")
+        params = f"RUNS = 1\nPROBLEM_FILE = :stdin:\nSEED = {int(seed) + 1}\n"
+        tour = [i - 1 for i in _elkai.solve_problem(params, problem)]
+    at = tour.index(n) if start is not None else tour.index(0)
+    tour = tour[at:] + tour[:at]
+    return [i for i in tour if i != n] if start is not None else tour
+
+
 # --- relocation moves priced on the graph --------------------------------------------------
 
 
@@ -734,6 +774,21 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
     result = _chain(start, goal, [targets[i] for i in seq], radius, words, alpha,
                     chain_options)
     if order == "optimize" and len(targets) >= 3:
+        # Where the targets are far apart for the radius, the Dubins order is nearly the
+        # straight-line one, and the sampled graph (8 headings a target beyond 50) can miss
+        # it: the best straight-line order, flown by the chain, is a candidate too.
+        line = straight_line_order(start, goal, targets, seed)
+        if line != seq:
+            graph = build_graph(start, goal, targets, radius, words,
+                                default_headings(len(targets)))
+            sampled_line, nodes = order_cost(graph, line)
+            # the chain shortens a sampled tour by several per cent at most: an order whose
+            # sampled tour is further off than that is not worth a chain solve
+            if sampled_line < LINE_SLACK * result.length:
+                candidate = _chain(start, goal, [targets[i] for i in line], radius, words,
+                                   graph.heading[nodes], chain_options)
+                if candidate.length < result.length:
+                    result, seq = candidate, line
         # The chain's continuous headings join the samples: the current tour is then a tour
         # of the graph, and moves priced there can only find shorter orders, which the chain
         # solves in turn while that helps.
