@@ -50,8 +50,16 @@ class Target:
     turn, such as (0, 2 pi), leaves it free; an empty one, lo = hi, is refused); neither
     leaves it free. Headings are at most :data:`dubtour.validate.MAX_HEADING` in magnitude.
 
+    ``within = delta`` (keyword only, >= 0) makes the target a disk: the tour must pass within
+    ``delta`` of (x, y) (on or inside the disk; a sensor footprint), at a point and heading the
+    solver chooses; ``heading`` and ``window`` then constrain the heading of that pass.
+    ``within=0`` is the point target. A disk's pass point is free, so it does not compose with
+    ``approach``/``depart``, which fix the pass to a line through the centre.
+
     >>> Target(100.0, 50.0, approach=30.0)
     Target(x=100.0, y=50.0, approach=30.0, depart=0.0, heading=None, window=None, name='')
+    >>> Target(100.0, 50.0, within=20.0).within
+    20.0
     """
 
     x: float
@@ -61,10 +69,35 @@ class Target:
     heading: float | None = None
     window: tuple[float, float] | None = None
     name: str = ""
+    within: float = field(default=0.0, kw_only=True, repr=False)
+
+    def __repr__(self) -> str:
+        body = (f"x={self.x!r}, y={self.y!r}, approach={self.approach!r}, "
+                f"depart={self.depart!r}, heading={self.heading!r}, window={self.window!r}, "
+                f"name={self.name!r}")
+        if self.within != 0:
+            body += f", within={self.within!r}"
+        return f"Target({body})"
 
     def check(self, where: str) -> None:
         for key in ("x", "y", "approach", "depart"):
             as_length(getattr(self, key), f"{where}.{key}")
+        within = self.within
+        if isinstance(within, bool) or not isinstance(within, int | float | np.integer
+                                                      | np.floating):
+            raise InvalidParameterError(f"{where}.within: expected a distance >= 0, got "
+                                        f"{within!r}")
+        if not np.isfinite(within) or within < 0:
+            raise InvalidParameterError(f"{where}.within: expected a finite distance >= 0, "
+                                        f"got {within!r}")
+        as_length(within, f"{where}.within")
+        if within > 0:
+            for key in ("approach", "depart"):
+                if getattr(self, key) != 0:
+                    raise InvalidParameterError(
+                        f"{where}.{key}: {getattr(self, key)!r} with within={within!r}; a "
+                        f"disk target's pass point is free, while {key} fixes it to a line "
+                        f"through the centre (give one or the other)")
         if not isinstance(self.name, str):
             raise InvalidParameterError(f"{where}.name: expected a string, got {self.name!r}")
         if self.approach + self.depart < 0:
