@@ -216,8 +216,10 @@ def _intervals(targets: Sequence, k: int) -> _Intervals:
     lb = np.array([t.depart for t in targets], dtype=float)[target]
     u = np.stack([np.cos(c), np.sin(c)], axis=-1)
     chord = 2.0 * np.sin(np.minimum(w, np.pi / 2) / 2.0)
+    # a disk target (within > 0, no segment) is passed anywhere within its radius
+    within = np.array([float(t.within) for t in targets], dtype=float)[target]
     return _Intervals(target, c, w, txy[target] - la[:, None] * u, txy[target] + lb[:, None] * u,
-                      np.abs(la) * chord, np.abs(lb) * chord, nodes)
+                      np.abs(la) * chord + within, np.abs(lb) * chord + within, nodes)
 
 
 def bound_graph(start, goal, targets: Sequence, radius: float, k: int = BOUND_INTERVALS
