@@ -38,6 +38,7 @@ from .validate import (
     as_step,
     check_extent,
 )
+from .within import has_disks, solve_passes
 from .words import WordsLike, parse_words, word_mask
 
 
@@ -287,6 +288,25 @@ class MissionResult:
     """A certified lower bound on the optimum, or None where none is certified."""
     gap: float | None = None
     """(length - lower_bound) / length, or None without a bound."""
+    flight_passes: np.ndarray | None = None
+    """The pass state of each target in flight order, (n, 3); None: each target's own point
+    with its heading (see :attr:`passes`)."""
+
+    @property
+    def passes(self) -> np.ndarray:
+        """(n, 3): the state (x, y, heading) where the tour passes each target, in the targets'
+        given order (a team route: its targets in ascending ``order``). For a point target it
+        is the target with its heading; for a disk (``within > 0``) the point of the disk used.
+        """
+        if self.flight_passes is not None:
+            flight = np.asarray(self.flight_passes, dtype=float).reshape(-1, 3)
+        else:
+            flight = np.array([[t.x, t.y, h] for t, h in
+                               zip(self.targets, self.headings, strict=True)],
+                              dtype=float).reshape(-1, 3)
+        if len(self.order) == len(flight):
+            return flight[np.argsort(np.asarray(self.order, dtype=int), kind="stable")]
+        return flight
 
     @property
     def legs_length(self) -> float:
@@ -467,6 +487,14 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
         if not isinstance(t, Target):
             raise InvalidParameterError(f"targets[{i}]: expected a dubtour.Target, got {t!r}")
         t.check(f"targets[{i}]")
+    if has_disks(targets):
+        kind = ("order='optimize'" if order == "optimize" else
+                "a closed tour (start=None)" if q0 is None else None)
+        if kind is not None:
+            i = next(j for j, t in enumerate(targets) if t.within > 0)
+            raise InvalidParameterError(
+                f"targets[{i}].within: disk targets (within > 0) are solved for a fixed order "
+                f"with a start only, not yet for {kind}")
     if order == "optimize" or q0 is None:
         return solve_ordered(q0, q1, targets, r, order=order, seed=seed, time_limit=time_limit,
                              words=words, chain_options=dict(
@@ -487,6 +515,8 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     chain = _Chain(q0, q1, np.array([[t.x, t.y] for t in targets], dtype=float),
                    np.array([t.approach for t in targets], dtype=float),
                    np.array([t.depart for t in targets], dtype=float), r, parse_words(words))
+    if has_disks(targets):
+        return _solve_disks(chain, targets, refine, sweeps, rounds)
     base = [t.headings(samples) for t in targets]
     alpha = _dynamic_programme(chain, base)
     if refine:
@@ -517,3 +547,31 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     result = MissionResult(total, alpha, legs, list(zip(a, b, strict=True)), targets, r, q0,
                            q1, chain.evaluations[0], chain.words, order=tuple(range(n)))
     return with_bound(result, fixed_order_bound(q0, q1, targets, r))
+
+
+def _solve_disks(chain: _Chain, targets: list[Target], refine: bool, sweeps: int,
+                 rounds: int) -> MissionResult:
+    """:func:`solve_mission` for a fixed order with disk targets (:mod:`dubtour.within`)."""
+    from .order import fixed_order_bound, with_bound
+
+    passes, evaluations = solve_passes(chain.start, chain.goal, targets, chain.radius,
+                                       chain.words, sweeps=sweeps if refine else 0,
+                                       rounds=rounds if refine else 0)
+    passes[:, 2] = np.asarray(wrap_heading(passes[:, 2]), dtype=float)
+    u = np.column_stack([np.cos(passes[:, 2]), np.sin(passes[:, 2])])
+    a = np.column_stack([passes[:, :2] - chain.la[:, None] * u, passes[:, 2]])
+    b = np.column_stack([passes[:, :2] + chain.lb[:, None] * u, passes[:, 2]])
+    ends0 = [chain.start] + list(b)
+    ends1 = list(a) + [chain.goal]
+    legs = [shortest_path(s, g, chain.radius, chain.words)
+            for s, g in zip(ends0, ends1, strict=True)]
+    if any(leg is None for leg in legs):  # pragma: no cover - the programme checked this
+        raise InvalidParameterError("words: no mission exists with these words")
+    total = sum(leg.length for leg in legs) + float(np.sum(chain.la + chain.lb))
+    n = len(targets)
+    result = MissionResult(total, passes[:, 2].copy(), legs, list(zip(a, b, strict=True)),
+                           targets, chain.radius, chain.start, chain.goal,
+                           evaluations + chain.evaluations[0], chain.words,
+                           order=tuple(range(n)), flight_passes=passes)
+    return with_bound(result, fixed_order_bound(chain.start, chain.goal, targets,
+                                                chain.radius))

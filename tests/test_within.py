@@ -1,0 +1,225 @@
+"""Disk targets (``Target(..., within=delta)``): the Dubins tour with neighbourhoods, fixed order.
+
+The checks are independent of the solver: the flown path is sampled and measured against each
+disk; the reference is a dynamic programme over dense boundary samples x headings written here
+with nothing but :func:`dubtour.shortest_length`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import dubtour
+from dubtour import InvalidParameterError, Target, solve_mission
+
+TWO_PI = 2.0 * np.pi
+
+
+def reference(start, goal, targets, radius, positions=32, headings=32):
+    """Best tour whose every disk pass is a sampled boundary point x a sampled heading (a point
+    target: its point), by a layered shortest path. Every such tour is feasible, so this is
+    an upper bound on the optimum."""
+    layers = []
+    for t in targets:
+        if t.heading is not None:
+            hs = np.array([t.heading])
+        elif t.window is not None:
+            hs = np.linspace(t.window[0], t.window[1], headings)
+        else:
+            hs = np.arange(headings) * TWO_PI / headings
+        if t.within > 0:
+            phi = np.arange(positions) * TWO_PI / positions
+            xy = np.column_stack([t.x + t.within * np.cos(phi), t.y + t.within * np.sin(phi)])
+        else:
+            xy = np.array([[t.x, t.y]])
+        # the pass, and the ends of a point target's constraint segment either side of it
+        layers.append([np.array([[x - t.approach * np.cos(h), y - t.approach * np.sin(h), h]
+                                 for x, y in xy for h in hs]),
+                       np.array([[x + t.depart * np.cos(h), y + t.depart * np.sin(h), h]
+                                 for x, y in xy for h in hs])])
+    cost = np.asarray(dubtour.shortest_length(np.asarray(start, float)[None], layers[0][0],
+                                              radius), dtype=float)
+    for prev, cur in zip(layers[:-1], layers[1:], strict=True):
+        link = np.asarray(dubtour.shortest_length(prev[1][:, None], cur[0][None], radius),
+                          dtype=float)
+        cost = np.min(cost[:, None] + link, axis=0)
+    last = np.asarray(dubtour.shortest_length(layers[-1][1], np.asarray(goal, float)[None],
+                                              radius), dtype=float)
+    return float(np.min(cost + last)) + sum(t.approach + t.depart for t in targets)
+
+
+def flown_distance(result, t, step=1e-3):
+    """Closest approach of the flown path, sampled every ``step``, to target t."""
+    s = result.sample(step)
+    return float(np.min(np.hypot(s["x"] - t.x, s["y"] - t.y)))
+
+
+def random_instance(rng, n, delta=None):
+    start = (0.0, 0.0, rng.uniform(0, TWO_PI))
+    goal = (rng.uniform(4, 8), rng.uniform(-2, 2), rng.uniform(0, TWO_PI))
+    targets = [Target(float(rng.uniform(-1, 8)), float(rng.uniform(-4, 4)),
+                      within=float(rng.uniform(0.1, 1.2) if delta is None else delta))
+               for _ in range(n)]
+    return start, goal, targets
+
+
+# --- the target ------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("bad", [-0.5, float("nan"), float("inf"), "300 m", True, None])
+def test_within_refused_with_its_field(bad):
+    with pytest.raises(InvalidParameterError, match=r"targets\[1\]\.within: .*" +
+                       __import__("re").escape(repr(bad))):
+        solve_mission((0, 0, 0), (5, 0, 0), [Target(1, 1), Target(2, 2, within=bad)], 1.0)
+
+
+@pytest.mark.parametrize("key", ["approach", "depart"])
+def test_within_with_a_segment_names_the_segment(key):
+    with pytest.raises(InvalidParameterError, match=rf"targets\[0\]\.{key}: 0\.5 with "
+                                                    r"within=1\.0"):
+        solve_mission((0, 0, 0), (5, 0, 0), [Target(1, 1, within=1.0, **{key: 0.5})], 1.0)
+
+
+def test_repr_shows_within_only_when_set():
+    assert "within" not in repr(Target(1, 2))
+    assert repr(Target(1, 2, within=0.5)).endswith("name='', within=0.5)")
+
+
+def test_free_order_and_closed_tours_refused_for_now():
+    ts = [Target(1, 1), Target(3, 1, within=0.5)]
+    with pytest.raises(InvalidParameterError, match=r"targets\[1\]\.within: .*optimize"):
+        solve_mission((0, 0, 0), (5, 0, 0), ts, 1.0, order="optimize")
+    with pytest.raises(InvalidParameterError, match=r"targets\[1\]\.within: .*closed"):
+        solve_mission(None, None, ts, 1.0)
+
+
+# --- delta = 0 is the point target ------------------------------------------------------------
+
+
+def test_zero_within_reproduces_point_targets_exactly():
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        start, goal, disks = random_instance(rng, 3, delta=0.0)
+        points = [Target(t.x, t.y) for t in disks]
+        a = solve_mission(start, goal, disks, 1.0)
+        b = solve_mission(start, goal, points, 1.0)
+        assert a.length == b.length
+        assert np.array_equal(a.headings, b.headings)
+        assert a.lower_bound == b.lower_bound
+        assert np.array_equal(a.passes[:, :2], [[t.x, t.y] for t in points])
+        assert np.array_equal(a.passes[:, 2], a.headings)
+
+
+# --- feasibility, consistency, bound ----------------------------------------------------------
+
+
+def check_result(start, goal, targets, radius, res):
+    n = len(targets)
+    assert res.passes.shape == (n, 3)
+    for i, t in enumerate(targets):
+        # the independent check: the flown path enters every disk
+        assert flown_distance(res, t) <= t.within + 1e-9, i
+        assert np.hypot(res.passes[i, 0] - t.x, res.passes[i, 1] - t.y) <= t.within + 1e-9
+    # the length is that of the legs between the passes, and the legs join them
+    q0 = np.vstack([np.asarray(start, float)[None], res.passes])
+    q1 = np.vstack([res.passes, np.asarray(goal, float)[None]])
+    legs = np.asarray(dubtour.shortest_length(q0, q1, radius), dtype=float)
+    assert res.length == pytest.approx(float(legs.sum()), rel=1e-12, abs=1e-12)
+    for leg, p in zip(res.legs[1:], res.passes, strict=True):
+        assert np.allclose(leg.start, p, atol=1e-12)
+    assert res.lower_bound is None or res.lower_bound <= res.length + 1e-12
+
+
+def test_random_instances_are_feasible_and_at_or_below_the_reference():
+    rng = np.random.default_rng(7)
+    for case in range(8):
+        n = 1 + case % 5
+        start, goal, targets = random_instance(rng, n)
+        radius = float(rng.uniform(0.5, 1.5))
+        res = solve_mission(start, goal, targets, radius)
+        check_result(start, goal, targets, radius, res)
+        ref = reference(start, goal, targets, radius)
+        assert res.length <= ref + 1e-9 * max(1.0, ref), (case, res.length, ref)
+        assert res.lower_bound <= ref
+
+
+def test_growing_within_never_lengthens_the_tour():
+    rng = np.random.default_rng(11)
+    for n in (4, 3):
+        start, goal, base = random_instance(rng, n, delta=0.0)
+        lengths = []
+        for delta in np.linspace(0.0, 2.0, 7):
+            ts = [Target(t.x, t.y, within=float(delta)) for t in base]
+            res = solve_mission(start, goal, ts, 1.0)
+            check_result(start, goal, ts, 1.0, res)
+            lengths.append(res.length)
+        assert all(b <= a + 1e-9 * a for a, b in zip(lengths, lengths[1:], strict=False)), \
+            lengths
+
+
+# --- degenerate cases ---------------------------------------------------------------------
+
+
+def test_a_straight_line_through_a_large_disk_is_found():
+    res = solve_mission((0, 0, 0), (10, 0, 0), [Target(5, 1.5, within=2.0)], 1.0)
+    assert res.length == pytest.approx(10.0, abs=1e-12)
+    check_result((0, 0, 0), (10, 0, 0), [Target(5, 1.5, within=2.0)], 1.0, res)
+
+
+def test_straight_chord_between_disks():
+    ts = [Target(3, 0.8, within=1.0), Target(6, -0.9, within=1.0), Target(9, 0.5, within=1.0)]
+    res = solve_mission((0, 0, 0), (12, 0, 0), ts, 1.0)
+    assert res.length == pytest.approx(12.0, abs=1e-10)
+
+
+def test_a_disk_containing_the_start():
+    ts = [Target(0.3, 0.2, within=1.0), Target(5, 3, within=0.5)]
+    res = solve_mission((0, 0, np.pi / 2), (8, 0, 0), ts, 1.0)
+    check_result((0, 0, np.pi / 2), (8, 0, 0), ts, 1.0, res)
+    alone = solve_mission((0, 0, np.pi / 2), (8, 0, 0), ts[1:], 1.0)
+    assert res.length == pytest.approx(alone.length, rel=1e-9)
+
+
+def test_overlapping_disks_share_a_pass():
+    ts = [Target(3, 2, within=1.0), Target(3.5, 2.3, within=1.0), Target(3.2, 2.8, within=1.0)]
+    res = solve_mission((0, 0, 0), (6, 0, 0), ts, 1.0)
+    check_result((0, 0, 0), (6, 0, 0), ts, 1.0, res)
+    one = solve_mission((0, 0, 0), (6, 0, 0), [Target(3.2, 2.4, within=0.5)], 1.0)
+    assert res.length <= one.length + 1e-9  # the small disk lies in all three
+
+
+def test_a_disk_containing_the_goal():
+    ts = [Target(4, 3, within=0.5), Target(8.2, 0.1, within=1.0)]
+    res = solve_mission((0, 0, 0), (8, 0, 0), ts, 1.0)
+    check_result((0, 0, 0), (8, 0, 0), ts, 1.0, res)
+    alone = solve_mission((0, 0, 0), (8, 0, 0), ts[:1], 1.0)
+    assert res.length == pytest.approx(alone.length, rel=1e-9)
+
+
+def test_heading_and_window_constrain_the_pass():
+    fixed = [Target(4, 2, within=1.0, heading=np.pi / 2)]
+    res = solve_mission((0, 0, 0), (8, 0, 0), fixed, 1.0)
+    assert res.passes[0, 2] == pytest.approx(np.pi / 2, abs=1e-12)
+    check_result((0, 0, 0), (8, 0, 0), fixed, 1.0, res)
+    window = [Target(4, 2, within=1.0, window=(2.0, 3.0))]
+    res = solve_mission((0, 0, 0), (8, 0, 0), window, 1.0)
+    assert 2.0 - 1e-12 <= res.passes[0, 2] <= 3.0 + 1e-12
+    check_result((0, 0, 0), (8, 0, 0), window, 1.0, res)
+    assert res.length <= reference((0, 0, 0), (8, 0, 0), window, 1.0) + 1e-9
+
+
+def test_mixed_points_disks_and_segments():
+    ts = [Target(2, 2, approach=0.5), Target(5, -1, within=0.7), Target(8, 2, heading=0.0)]
+    res = solve_mission((0, 0, 0), (10, 0, 0), ts, 1.0)
+    assert res.length <= reference((0, 0, 0), (10, 0, 0), ts, 1.0) + 1e-9
+    assert np.allclose(res.passes[0, :2], [2, 2]) and np.allclose(res.passes[2], [8, 2, 0])
+    assert flown_distance(res, ts[1]) <= 0.7 + 1e-9
+
+
+def test_sample_and_to_dict_work_with_disks():
+    res = solve_mission((0, 0, 0), (10, 0, 0), [Target(3, 2, within=0.5)], 1.0)
+    s = res.sample(0.05)
+    assert s["s"][-1] == pytest.approx(res.length, rel=1e-12)
+    doc = res.to_dict(speed=20.0)
+    assert doc["length"] == res.length
