@@ -260,6 +260,19 @@ def _pattern(pb: _Problem, i: int, a: np.ndarray, b: np.ndarray, pas: np.ndarray
     return best, best_state
 
 
+def _dense(pb: _Problem, i: int, a: np.ndarray, b: np.ndarray, positions: int,
+           headings: int) -> np.ndarray | None:
+    """The best pass of target i between a and b over a dense grid of boundary x heading."""
+    own = _candidates(pb, i, positions, headings)
+    entry, exit_ = pb.ends(i, own)
+    m = len(own)
+    both = pb.dist(np.vstack([np.broadcast_to(a, (m, 3)), exit_]),
+                   np.vstack([entry, np.broadcast_to(b, (m, 3))]))
+    c = both[:m] + both[m:]
+    k = int(np.argmin(c))
+    return own[k] if np.isfinite(c[k]) else None
+
+
 def _refine(pb: _Problem, passes: np.ndarray, sweeps: int, step_phi: float,
             step_h: float) -> np.ndarray:
     """Block coordinate descent over the passes (module docstring, step 3)."""
@@ -285,13 +298,36 @@ def _refine(pb: _Problem, passes: np.ndarray, sweeps: int, step_phi: float,
                     continue  # already as short as the leg between the neighbours
             if float(t.within) == 0 and t.span()[1] == 0.0:
                 continue
-            c, st = _pattern(pb, i, a, b, passes[i], step_phi, step_h)
-            if c < current - tol:
-                passes[i] = st
+            # the block's sub-problem over a dense grid first (one batch), then a pattern
+            # search from the grid's best and from the current pass
+            starts = [passes[i]]
+            grid = _dense(pb, i, a, b, 4 * round(TWO_PI / step_phi),
+                          4 * round(TWO_PI / step_h))
+            if grid is not None:
+                starts.append(grid)
+            for st0 in starts:
+                c, st = _pattern(pb, i, a, b, st0, 0.25 * step_phi, 0.25 * step_h)
+                if c < current - tol:
+                    passes[i], current = st, c
         best = pb.length(passes)
         if before - best <= 1e-13 * max(1.0, abs(best)):
             break
     return passes
+
+
+def _near(pb: _Problem, i: int, pas: np.ndarray, step_phi: float, step_h: float
+          ) -> np.ndarray:
+    """``pas`` and boundary passes a fraction of a sample from it (allowed headings only)."""
+    t = pb.targets[i]
+    delta = float(t.within)
+    f = np.array([-0.5, -0.25, 0.0, 0.25, 0.5])
+    phi0 = float(np.arctan2(pas[1] - t.y, pas[0] - t.x))
+    dphi, dh = np.meshgrid(f * step_phi if delta > 0 else [0.0],
+                           f * step_h if t.span()[1] > 0 else [0.0], indexing="ij")
+    phi = phi0 + dphi.ravel()
+    h = (pas[2] + dh.ravel()) % TWO_PI
+    out = np.column_stack([t.x + delta * np.cos(phi), t.y + delta * np.sin(phi), h])
+    return np.vstack([pas[None], out[_allowed(t, h)]])
 
 
 def solve_passes(start, goal, targets: Sequence, radius: float, words, *,
@@ -317,7 +353,8 @@ def solve_passes(start, goal, targets: Sequence, radius: float, words, *,
     passes = _refine(pb, passes, sweeps, step_phi, step_h)
     best = pb.length(passes)
     for _ in range(rounds):
-        trial_own = [np.vstack([c, p[None]]) for c, p in zip(own, passes, strict=True)]
+        trial_own = [np.vstack([c, _near(pb, i, p, step_phi, step_h)])
+                     for i, (c, p) in enumerate(zip(own, passes, strict=True))]
         _, trial = _programme(pb, trial_own)
         trial = _refine(pb, trial, sweeps, step_phi, step_h)
         length = pb.length(trial)
