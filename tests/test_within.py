@@ -86,12 +86,12 @@ def test_repr_shows_within_only_when_set():
     assert repr(Target(1, 2, within=0.5)).endswith("name='', within=0.5)")
 
 
-def test_free_order_and_closed_tours_refused_for_now():
+def test_closed_tours_and_teams_refused_for_now():
     ts = [Target(1, 1), Target(3, 1, within=0.5)]
-    with pytest.raises(InvalidParameterError, match=r"targets\[1\]\.within: .*optimize"):
-        solve_mission((0, 0, 0), (5, 0, 0), ts, 1.0, order="optimize")
     with pytest.raises(InvalidParameterError, match=r"targets\[1\]\.within: .*closed"):
         solve_mission(None, None, ts, 1.0)
+    with pytest.raises(InvalidParameterError, match=r"targets\[1\]\.within: .*teams"):
+        dubtour.solve_team([dubtour.Vehicle((0, 0, 0), radius=1.0)], ts)
 
 
 # --- delta = 0 is the point target ------------------------------------------------------------
@@ -223,3 +223,39 @@ def test_sample_and_to_dict_work_with_disks():
     assert s["s"][-1] == pytest.approx(res.length, rel=1e-12)
     doc = res.to_dict(speed=20.0)
     assert doc["length"] == res.length
+
+
+# --- free order ------------------------------------------------------------------------------
+
+
+def test_free_order_at_or_below_every_order_of_the_reference():
+    import itertools
+
+    rng = np.random.default_rng(19)
+    for case, n in enumerate((3, 4)):
+        start, goal, targets = random_instance(rng, n)
+        res = solve_mission(start, goal, targets, 1.0, order="optimize")
+        assert sorted(res.order) == list(range(n))
+        check_result(start, goal, [targets[i] for i in res.order], 1.0,
+                     _in_flight_order(res))
+        for i, t in enumerate(targets):  # passes in the targets' given order
+            assert np.hypot(res.passes[i, 0] - t.x, res.passes[i, 1] - t.y) <= t.within + 1e-9
+        best = min(reference(start, goal, [targets[i] for i in perm], 1.0, 16, 16)
+                   for perm in itertools.permutations(range(n)))
+        assert res.length <= best + 1e-9 * best, (case, res.length, best)
+        assert res.lower_bound is not None and res.lower_bound <= res.length
+
+
+def _in_flight_order(res):
+    import dataclasses
+
+    return dataclasses.replace(res, order=tuple(range(len(res.order))))
+
+
+def test_free_order_refuses_duplicate_disks_only_when_equal():
+    ts = [Target(1, 1, within=0.5), Target(1, 1, within=0.8)]
+    solve_mission((0, 0, 0), (5, 0, 0), ts, 1.0, order="optimize")
+    with pytest.raises(InvalidParameterError,
+                       match=r"targets\[2\]: the same target as targets\[1\]"):
+        solve_mission((0, 0, 0), (5, 0, 0), ts + [Target(1, 1, within=0.8)], 1.0,
+                      order="optimize")

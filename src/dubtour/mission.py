@@ -488,13 +488,12 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
             raise InvalidParameterError(f"targets[{i}]: expected a dubtour.Target, got {t!r}")
         t.check(f"targets[{i}]")
     if has_disks(targets):
-        kind = ("order='optimize'" if order == "optimize" else
-                "a closed tour (start=None)" if q0 is None else None)
+        kind = "a closed tour (start=None)" if q0 is None else None
         if kind is not None:
             i = next(j for j, t in enumerate(targets) if t.within > 0)
             raise InvalidParameterError(
-                f"targets[{i}].within: disk targets (within > 0) are solved for a fixed order "
-                f"with a start only, not yet for {kind}")
+                f"targets[{i}].within: disk targets (within > 0) are solved for tours with a "
+                f"start only, not yet for {kind}")
     if order == "optimize" or q0 is None:
         return solve_ordered(q0, q1, targets, r, order=order, seed=seed, time_limit=time_limit,
                              words=words, chain_options=dict(

@@ -91,6 +91,8 @@ class Graph:
     segment: np.ndarray
     loop: np.ndarray
     """``loop[v]``: from v's exit back to its own entry (a closed tour of one target)."""
+    position: np.ndarray | None = None
+    """(N, 2): where node v passes its target (its point; a disk's sampled boundary point)."""
 
     @property
     def n(self) -> int:
@@ -105,23 +107,35 @@ class Graph:
 def build_graph(start, goal, targets: Sequence, radius: float, words, k: int,
                 extra: Sequence[np.ndarray] | None = None) -> Graph:
     """Sample headings (``k`` per free target, plus ``extra[i]`` for target i) and price every
-    link in one batch."""
-    heads = [heading_set(t, k) for t in targets]
+    link in one batch. A disk target (``within > 0``) gets :func:`disk_positions` boundary
+    points x ``max(8, k // 4)`` headings (plus its extra headings at every point)."""
+    n = len(targets)
+    heads = [heading_set(t, k if t.within == 0 else max(8, k // 4)) for t in targets]
     if extra is not None:
         heads = [np.concatenate([h, np.asarray(e, dtype=float) % TWO_PI])
                  for h, e in zip(heads, extra, strict=True)]
+    places = []
+    for t in targets:
+        if t.within > 0:
+            phi = np.arange(disk_positions(n)) * (TWO_PI / disk_positions(n))
+            places.append(np.column_stack([t.x + t.within * np.cos(phi),
+                                           t.y + t.within * np.sin(phi)]))
+        else:
+            places.append(np.array([[t.x, t.y]], dtype=float))
+    position = np.concatenate([np.repeat(p, len(h), axis=0) for p, h in
+                               zip(places, heads, strict=True)])
+    heads = [np.tile(h, len(p)) for p, h in zip(places, heads, strict=True)]
     target = np.concatenate([np.full(len(h), i) for i, h in enumerate(heads)])
     heading = np.concatenate(heads)
     nodes, at = [], 0
     for h in heads:
         nodes.append(np.arange(at, at + len(h)))
         at += len(h)
-    txy = np.array([[t.x, t.y] for t in targets], dtype=float)
     la = np.array([t.approach for t in targets], dtype=float)
     lb = np.array([t.depart for t in targets], dtype=float)
     u = np.stack([np.cos(heading), np.sin(heading)], axis=-1)
-    entry = np.column_stack([txy[target] - la[target, None] * u, heading])
-    exit_ = np.column_stack([txy[target] + lb[target, None] * u, heading])
+    entry = np.column_stack([position - la[target, None] * u, heading])
+    exit_ = np.column_stack([position + lb[target, None] * u, heading])
     link = np.asarray(shortest_length(exit_[:, None, :], entry[None, :, :], radius, words),
                       dtype=float).reshape(len(heading), len(heading))
     link[target[:, None] == target[None, :]] = np.inf
@@ -132,7 +146,12 @@ def build_graph(start, goal, targets: Sequence, radius: float, words, k: int,
         last = np.asarray(shortest_length(exit_, np.asarray(goal, dtype=float)[None], radius,
                                           words), dtype=float).reshape(-1)
     loop = np.asarray(shortest_length(exit_, entry, radius, words), dtype=float).reshape(-1)
-    return Graph(target, heading, nodes, link, first, last, la + lb, loop)
+    return Graph(target, heading, nodes, link, first, last, la + lb, loop, position)
+
+
+def disk_positions(n: int) -> int:
+    """Boundary points per disk target in the order search's graph, for ``n`` targets."""
+    return 8 if n <= 12 else (6 if n <= 50 else 4)
 
 
 # --- certified lower bounds ----------------------------------------------------------------
@@ -698,7 +717,8 @@ def check_targets(targets: Sequence) -> None:
     """Refuse two targets that are the same (same point, segment and heading freedom)."""
     seen: dict[tuple, int] = {}
     for i, t in enumerate(targets):
-        key = (float(t.x), float(t.y), float(t.approach), float(t.depart), t.heading,
+        key = (float(t.x), float(t.y), float(t.within), float(t.approach), float(t.depart),
+               t.heading,
                None if t.window is None else tuple(float(v) for v in t.window))
         if key in seen:
             raise InvalidParameterError(

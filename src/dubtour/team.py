@@ -172,6 +172,9 @@ def _checked(vehicles, targets, objective):
         if not isinstance(t, Target):
             raise InvalidParameterError(f"targets[{i}]: expected a dubtour.Target, got {t!r}")
         t.check(f"targets[{i}]")
+        if t.within > 0:  # the endurance floors and route moves assume point targets
+            raise InvalidParameterError(f"targets[{i}].within: disk targets (within > 0) "
+                                        "are not yet supported in teams")
     check_targets(targets)
     out = []
     for i, v in enumerate(vehicles):
