@@ -49,9 +49,9 @@ def reference(start, goal, targets, radius, positions=32, headings=32):
     return float(np.min(cost + last)) + sum(t.approach + t.depart for t in targets)
 
 
-def flown_distance(result, t, step=1e-3):
-    """Closest approach of the flown path, sampled every ``step``, to target t."""
-    s = result.sample(step)
+def flown_distance(result, t):
+    """Closest approach of the flown path, sampled every 1/20,000 of its length, to t."""
+    s = result.sample(max(result.length, 1e-9) / 20000)
     return float(np.min(np.hypot(s["x"] - t.x, s["y"] - t.y)))
 
 
@@ -259,3 +259,54 @@ def test_free_order_refuses_duplicate_disks_only_when_equal():
                        match=r"targets\[2\]: the same target as targets\[1\]"):
         solve_mission((0, 0, 0), (5, 0, 0), ts + [Target(1, 1, within=0.8)], 1.0,
                       order="optimize")
+
+
+# --- the mission file ------------------------------------------------------------------------
+
+MISSION = """
+[vehicle]
+radius = "100 m"
+speed = "20 m/s"
+[origin]
+lat = 45.0
+lon = 7.0
+[start]
+x = "0 m"
+y = "0 m"
+heading = "0 deg"
+[goal]
+x = "1 km"
+y = "0 m"
+heading = "0 deg"
+[[targets]]
+x = "300 m"
+y = "200 m"
+within = "{within}"
+[[targets]]
+x = "700 m"
+y = "-300 m"
+"""
+
+
+def test_mission_file_within_and_the_pass_as_waypoint():
+    from dubtour.mission_file import parse_mission
+
+    spec = parse_mission(MISSION.format(within="0.15 km"))
+    assert spec.targets[0].within == pytest.approx(150.0)
+    assert spec.targets[1].within == 0.0
+    res = spec.solve()
+    check_result(res.start, res.goal, spec.targets, 100.0, res)
+    track = spec.track(res, 25.0)
+    assert (track.targets[0].x, track.targets[0].y) == (res.passes[0, 0], res.passes[0, 1])
+    assert (track.targets[1].x, track.targets[1].y) == (700.0, -300.0)
+    assert spec.to_dict()["targets"][0]["within_m"] == pytest.approx(150.0)
+
+
+def test_mission_file_within_needs_a_length():
+    from dubtour.errors import MissionFileError
+    from dubtour.mission_file import parse_mission
+
+    with pytest.raises(MissionFileError, match=r"targets\[0\]\.within: .*unit"):
+        parse_mission(MISSION.format(within="300"))
+    with pytest.raises(MissionFileError, match=r"targets\[0\]\.within: .*-300"):
+        parse_mission(MISSION.format(within="-300 m"))

@@ -83,8 +83,8 @@ _TOP = ("vehicle", "origin", "start", "goal", "targets", "planner")
 _VEHICLE = ("radius", "speed", "turn_rate", "bank_angle", "altitude")
 _ORIGIN = ("lat", "lon", "alt")
 _STATE = ("x", "y", "lat", "lon", "heading", "course")
-_TARGET = ("name", "x", "y", "lat", "lon", "approach", "depart", "heading", "course", "window",
-           "course_window")
+_TARGET = ("name", "x", "y", "lat", "lon", "within", "approach", "depart", "heading", "course",
+           "window", "course_window")
 _PLANNER = ("words", "samples", "refine", "order", "seed", "objective")
 _TEAM_VEHICLE = ("name",) + _VEHICLE + ("endurance", "start", "goal")
 
@@ -239,7 +239,11 @@ class MissionSpec:
             s = result.sample(spacing)
             d = {"t": s["s"], "x": s["x"], "y": s["y"], "heading": s["heading"],
                  "turn_rate": s["turn_rate_per_length"]}
-        points = [TargetPoint(t.name, t.x, t.y) for t in result.targets]
+        # the waypoint is where the tour passes: a disk target's pass point, not its centre
+        flight = result.flight_passes
+        points = [TargetPoint(t.name, float(flight[k][0]), float(flight[k][1]))
+                  if t.within > 0 and flight is not None else TargetPoint(t.name, t.x, t.y)
+                  for k, t in enumerate(result.targets)]
         return Track.from_local(d["t"], d["x"], d["y"], d["heading"], d["turn_rate"],
                                 frame=self.origin, alt=self.vehicle.altitude, targets=points,
                                 speed=self.vehicle.speed, name=printable(self.name, keep=""))
@@ -265,7 +269,8 @@ class MissionSpec:
 
         targets = []
         for t in self.targets:
-            doc = {"name": t.name, "x_m": t.x, "y_m": t.y, "approach_m": t.approach,
+            doc = {"name": t.name, "x_m": t.x, "y_m": t.y, "within_m": t.within,
+                   "approach_m": t.approach,
                    "depart_m": t.depart, "heading_rad": t.heading,
                    "window_rad": list(t.window) if t.window is not None else None}
             targets.append(self._with_latlon(doc, t.x, t.y))
@@ -634,6 +639,8 @@ class _Reader:
         except DubtourError as exc:
             raise MissionFileError(f"{self.path}: {exc}", field=exc.field) from None
         x, y = self.position(t, key, origin)
+        within = (self.quantity(t["within"], "length", f"{key}.within")
+                  if "within" in t else 0.0)
         approach = (self.quantity(t["approach"], "length", f"{key}.approach")
                     if "approach" in t else 0.0)
         depart = (self.quantity(t["depart"], "length", f"{key}.depart")
@@ -652,7 +659,7 @@ class _Reader:
             window = self.window(t, key, how, x, y, origin)
         try:
             target = Target(x, y, approach=approach, depart=depart, heading=heading,
-                            window=window, name=name)
+                            window=window, name=name, within=within)
             target.check(key)
         except DubtourError as exc:
             raise MissionFileError(f"{self.path}: {exc}", field=exc.field) from None
