@@ -240,13 +240,13 @@ def _pattern(pb: _Problem, i: int, a: np.ndarray, b: np.ndarray, pas: np.ndarray
         c = np.where(_allowed(t, st[:, 2]), c, np.inf)
         return c, st
 
-    grid = np.array([-1.0, 0.0, 1.0])
+    grid = np.array([-3.0, -1.0, 0.0, 1.0, 3.0])
     dp, dh = np.meshgrid(grid, grid, indexing="ij")
     dp, dh = dp.ravel(), dh.ravel()
     c0, st0 = cost(np.array([phi]), np.array([h]))
     best, best_state = float(c0[0]), st0[0]
     for _ in range(400):
-        if step_phi < 1e-11 and step_h < 1e-11:
+        if step_phi < 1e-8 and step_h < 1e-8:
             break
         c, st = cost(phi + step_phi * dp, h + step_h * dh)
         k = int(np.argmin(c))
@@ -275,44 +275,62 @@ def _dense(pb: _Problem, i: int, a: np.ndarray, b: np.ndarray, positions: int,
 
 def _refine(pb: _Problem, passes: np.ndarray, sweeps: int, step_phi: float,
             step_h: float) -> np.ndarray:
-    """Block coordinate descent over the passes (module docstring, step 3)."""
+    """Block coordinate descent over the passes (module docstring, step 3). A target is
+    solved again only after a neighbour's pass has gained more than ``1e-9`` of the length
+    (its sub-problem is otherwise the one it has just solved); then up to 3 sweeps in which
+    any gain counts, so that chains of small gains (passes settling onto one straight line)
+    finish."""
     n = len(pb.targets)
     passes = passes.copy()
     best = pb.length(passes)
-    for _ in range(sweeps):
-        before = best
-        for i in range(n):
-            t = pb.targets[i]
-            a = pb.start if i == 0 else pb.ends(i - 1, passes[i - 1])[1]
-            b = pb.goal if i == n - 1 else pb.ends(i + 1, passes[i + 1])[0]
-            entry, exit_ = pb.ends(i, passes[i])
-            current = float(pb.dist(a, entry) + pb.dist(exit_, b))
-            tol = 1e-13 * max(1.0, current)
-            free = _free_pass(pb, i, a, b)
-            if free is not None:
-                c = float(pb.dist(a, free) + pb.dist(free, b))
-                if c < current - tol:
-                    passes[i], current = free, c
+    for threshold, limit in ((1e-9, sweeps), (1e-14, min(sweeps, 3))):
+        dirty = np.ones(n, dtype=bool)
+        for _ in range(limit):
+            before = best
+            for i in range(n):
+                if not dirty[i]:
                     continue
-                if c <= current + tol:
-                    continue  # already as short as the leg between the neighbours
-            if float(t.within) == 0 and t.span()[1] == 0.0:
-                continue
-            # the block's sub-problem over a dense grid first (one batch), then a pattern
-            # search from the grid's best and from the current pass
-            starts = [passes[i]]
-            grid = _dense(pb, i, a, b, 4 * round(TWO_PI / step_phi),
-                          4 * round(TWO_PI / step_h))
-            if grid is not None:
-                starts.append(grid)
-            for st0 in starts:
-                c, st = _pattern(pb, i, a, b, st0, 0.25 * step_phi, 0.25 * step_h)
-                if c < current - tol:
-                    passes[i], current = st, c
-        best = pb.length(passes)
-        if before - best <= 1e-13 * max(1.0, abs(best)):
-            break
+                dirty[i] = False
+                if _block(pb, i, passes, step_phi, step_h) > threshold * max(1.0, best):
+                    dirty[max(i - 1, 0)] = dirty[min(i + 1, n - 1)] = True
+            best = pb.length(passes)
+            if not dirty.any() or before - best <= 1e-14 * max(1.0, abs(best)):
+                break
     return passes
+
+
+def _block(pb: _Problem, i: int, passes: np.ndarray, step_phi: float, step_h: float
+           ) -> float:
+    """Improve target i's pass in place with its neighbours' passes held; the gain."""
+    n = len(pb.targets)
+    t = pb.targets[i]
+    a = pb.start if i == 0 else pb.ends(i - 1, passes[i - 1])[1]
+    b = pb.goal if i == n - 1 else pb.ends(i + 1, passes[i + 1])[0]
+    entry, exit_ = pb.ends(i, passes[i])
+    current = start = float(pb.dist(a, entry) + pb.dist(exit_, b))
+    tol = 1e-13 * max(1.0, current)
+    free = _free_pass(pb, i, a, b)
+    if free is not None:
+        c = float(pb.dist(a, free) + pb.dist(free, b))
+        if c < current - tol:
+            passes[i] = free
+            return start - c
+        if c <= current + tol:
+            return 0.0  # already as short as the leg between the neighbours
+    if float(t.within) == 0 and t.span()[1] == 0.0:
+        return 0.0
+    # the block's sub-problem over a dense grid first (one batch), then a pattern
+    # search from the grid's best and from the current pass
+    starts = [passes[i]]
+    grid = _dense(pb, i, a, b, 4 * round(TWO_PI / step_phi),
+                  4 * round(TWO_PI / step_h))
+    if grid is not None:
+        starts.append(grid)
+    for st0 in starts:
+        c, st = _pattern(pb, i, a, b, st0, 0.25 * step_phi, 0.25 * step_h)
+        if c < current - tol:
+            passes[i], current = st, c
+    return start - current
 
 
 def _near(pb: _Problem, i: int, pas: np.ndarray, step_phi: float, step_h: float
