@@ -300,6 +300,14 @@ def test_mission_file_within_and_the_pass_as_waypoint():
     assert (track.targets[0].x, track.targets[0].y) == (res.passes[0, 0], res.passes[0, 1])
     assert (track.targets[1].x, track.targets[1].y) == (700.0, -300.0)
     assert spec.to_dict()["targets"][0]["within_m"] == pytest.approx(150.0)
+    from dubtour.mission_file import summary_rows
+
+    rows = summary_rows(spec, res)
+    assert (rows[0]["pass_x_m"], rows[0]["pass_y_m"]) == tuple(res.passes[0, :2])
+    assert rows[1]["within_m"] == 0.0 and rows[1]["pass_x_m"] == 700.0
+    doc = res.to_dict()
+    assert doc["targets"][0]["pass"] == res.passes[0].tolist()
+    assert doc["targets"][0]["within"] == pytest.approx(150.0)
 
 
 def test_mission_file_within_needs_a_length():

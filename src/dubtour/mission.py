@@ -292,18 +292,20 @@ class MissionResult:
     """The pass state of each target in flight order, (n, 3); None: each target's own point
     with its heading (see :attr:`passes`)."""
 
+    def _flight(self) -> np.ndarray:
+        """The pass states in flight order, (n, 3)."""
+        if self.flight_passes is not None:
+            return np.asarray(self.flight_passes, dtype=float).reshape(-1, 3)
+        return np.array([[t.x, t.y, h] for t, h in zip(self.targets, self.headings, strict=True)],
+                        dtype=float).reshape(-1, 3)
+
     @property
     def passes(self) -> np.ndarray:
         """(n, 3): the state (x, y, heading) where the tour passes each target, in the targets'
         given order (a team route: its targets in ascending ``order``). For a point target it
         is the target with its heading; for a disk (``within > 0``) the point of the disk used.
         """
-        if self.flight_passes is not None:
-            flight = np.asarray(self.flight_passes, dtype=float).reshape(-1, 3)
-        else:
-            flight = np.array([[t.x, t.y, h] for t, h in
-                               zip(self.targets, self.headings, strict=True)],
-                              dtype=float).reshape(-1, 3)
+        flight = self._flight()
         if len(self.order) == len(flight):
             return flight[np.argsort(np.asarray(self.order, dtype=int), kind="stable")]
         return flight
@@ -398,9 +400,11 @@ class MissionResult:
             "lower_bound": self.lower_bound,
             "gap": self.gap,
             "targets": [
-                {"name": t.name, "x": t.x, "y": t.y, "approach": t.approach, "depart": t.depart,
-                 "heading": float(h), "entry": a.tolist(), "exit": b.tolist()}
-                for t, h, (a, b) in zip(self.targets, self.headings, self.segments, strict=True)
+                {"name": t.name, "x": t.x, "y": t.y, "within": t.within, "approach": t.approach,
+                 "depart": t.depart, "heading": float(h), "pass": p.tolist(),
+                 "entry": a.tolist(), "exit": b.tolist()}
+                for t, h, p, (a, b) in zip(self.targets, self.headings, self._flight(),
+                                           self.segments, strict=True)
             ],
             "legs": [leg.to_dict() for leg in self.legs],
         }

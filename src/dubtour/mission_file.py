@@ -925,6 +925,7 @@ def summary_rows(spec: MissionSpec, result: MissionResult) -> list[dict]:
     """
     lengths = result.piece_lengths()
     rows = []
+    flight = result._flight()
     for k, (t, h) in enumerate(zip(result.targets, result.headings, strict=True)):
         s_entry = float(np.sum(lengths[:2 * k + 1]))
         if t.heading is not None:
@@ -938,7 +939,8 @@ def summary_rows(spec: MissionSpec, result: MissionResult) -> list[dict]:
             "name": t.name, "x_m": t.x, "y_m": t.y, "heading_rad": float(h),
             "heading_deg": math.degrees(float(h)),
             "course_deg": float(spec.course_deg(t.x, t.y, float(h))),
-            "constraint": kind, "approach_m": t.approach, "depart_m": t.depart,
+            "constraint": kind, "within_m": t.within, "pass_x_m": float(flight[k][0]),
+            "pass_y_m": float(flight[k][1]), "approach_m": t.approach, "depart_m": t.depart,
             "leg_word": result.legs[k].word, "leg_m": result.legs[k].length,
             "s_entry_m": s_entry,
             "t_entry_s": None if spec.vehicle.speed is None else s_entry / spec.vehicle.speed,
