@@ -86,10 +86,8 @@ def test_repr_shows_within_only_when_set():
     assert repr(Target(1, 2, within=0.5)).endswith("name='', within=0.5)")
 
 
-def test_closed_tours_and_teams_refused_for_now():
+def test_teams_refused_for_now():
     ts = [Target(1, 1), Target(3, 1, within=0.5)]
-    with pytest.raises(InvalidParameterError, match=r"targets\[1\]\.within: .*closed"):
-        solve_mission(None, None, ts, 1.0)
     with pytest.raises(InvalidParameterError, match=r"targets\[1\]\.within: .*teams"):
         dubtour.solve_team([dubtour.Vehicle((0, 0, 0), radius=1.0)], ts)
 
@@ -318,3 +316,45 @@ def test_mission_file_within_needs_a_length():
         parse_mission(MISSION.format(within="300"))
     with pytest.raises(MissionFileError, match=r"targets\[0\]\.within: .*-300"):
         parse_mission(MISSION.format(within="-300 m"))
+
+
+# --- closed tours without a depot --------------------------------------------------------------
+
+
+def closed_reference(targets, radius, positions=16, headings=16):
+    """The shortest closed tour over sampled boundary passes (disks and free-heading points
+    only), all cycles through the first target's candidates at once."""
+    layers = []
+    for t in targets:
+        hs = np.arange(headings) * TWO_PI / headings
+        phi = np.arange(positions if t.within > 0 else 1) * TWO_PI / positions
+        xy = np.column_stack([t.x + t.within * np.cos(phi), t.y + t.within * np.sin(phi)])
+        layers.append(np.array([[x, y, h] for x, y in xy for h in hs]))
+
+    def link(a, b):
+        return np.asarray(dubtour.shortest_length(a[:, None], b[None], radius), dtype=float)
+
+    cost = link(layers[0], layers[1])  # (source, current)
+    for prev, cur in zip(layers[1:-1], layers[2:], strict=True):
+        cost = np.min(cost[:, :, None] + link(prev, cur)[None], axis=1)
+    close = link(layers[-1], layers[0])
+    return float(np.min(np.diagonal(np.min(cost[:, :, None] + close[None], axis=1))))
+
+
+def test_closed_tours_with_disks():
+    rng = np.random.default_rng(29)
+    for n in (2, 3, 4):
+        _, _, targets = random_instance(rng, n)
+        for order in ("given", "optimize"):
+            res = solve_mission(None, None, targets, 1.0, order=order)
+            flown = [targets[i] for i in res.order]
+            for t in targets:
+                assert flown_distance(res, t) <= t.within + 1e-9
+            q = np.vstack([res.passes[list(res.order)], res.passes[res.order[0]][None]])
+            legs = np.asarray(dubtour.shortest_length(q[:-1], q[1:], 1.0), dtype=float)
+            assert res.length == pytest.approx(float(legs.sum()), rel=1e-12, abs=1e-12)
+            assert np.allclose(res.start, res.goal)
+            assert res.lower_bound is not None and res.lower_bound <= res.length
+            if order == "given":
+                ref = closed_reference(flown, 1.0)
+                assert res.length <= ref + 1e-9 * ref, (n, res.length, ref)

@@ -491,13 +491,6 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
         if not isinstance(t, Target):
             raise InvalidParameterError(f"targets[{i}]: expected a dubtour.Target, got {t!r}")
         t.check(f"targets[{i}]")
-    if has_disks(targets):
-        kind = "a closed tour (start=None)" if q0 is None else None
-        if kind is not None:
-            i = next(j for j, t in enumerate(targets) if t.within > 0)
-            raise InvalidParameterError(
-                f"targets[{i}].within: disk targets (within > 0) are solved for tours with a "
-                f"start only, not yet for {kind}")
     if order == "optimize" or q0 is None:
         return solve_ordered(q0, q1, targets, r, order=order, seed=seed, time_limit=time_limit,
                              words=words, chain_options=dict(
@@ -560,6 +553,15 @@ def _solve_disks(chain: _Chain, targets: list[Target], refine: bool, sweeps: int
     passes, evaluations = solve_passes(chain.start, chain.goal, targets, chain.radius,
                                        chain.words, sweeps=sweeps if refine else 0,
                                        rounds=rounds if refine else 0)
+    result = _disk_result(chain, targets, passes, evaluations)
+    return with_bound(result, fixed_order_bound(chain.start, chain.goal, targets,
+                                                chain.radius))
+
+
+def _disk_result(chain: _Chain, targets: list[Target], passes: np.ndarray,
+                 evaluations: int) -> MissionResult:
+    """The mission flying through ``passes`` (n, 3), from chain.start to chain.goal."""
+    passes = np.array(passes, dtype=float)
     passes[:, 2] = np.asarray(wrap_heading(passes[:, 2]), dtype=float)
     u = np.column_stack([np.cos(passes[:, 2]), np.sin(passes[:, 2])])
     a = np.column_stack([passes[:, :2] - chain.la[:, None] * u, passes[:, 2]])
@@ -572,9 +574,52 @@ def _solve_disks(chain: _Chain, targets: list[Target], refine: bool, sweeps: int
         raise InvalidParameterError("words: no mission exists with these words")
     total = sum(leg.length for leg in legs) + float(np.sum(chain.la + chain.lb))
     n = len(targets)
-    result = MissionResult(total, passes[:, 2].copy(), legs, list(zip(a, b, strict=True)),
-                           targets, chain.radius, chain.start, chain.goal,
-                           evaluations + chain.evaluations[0], chain.words,
-                           order=tuple(range(n)), flight_passes=passes)
-    return with_bound(result, fixed_order_bound(chain.start, chain.goal, targets,
-                                                chain.radius))
+    return MissionResult(total, passes[:, 2].copy(), legs, list(zip(a, b, strict=True)),
+                         targets, chain.radius, chain.start, chain.goal,
+                         evaluations + chain.evaluations[0], chain.words,
+                         order=tuple(range(n)), flight_passes=passes)
+
+
+def closed_disks(flown: list[Target], radius: float, words, passes: np.ndarray,
+                 chain_options: dict) -> MissionResult:
+    """A closed tour without depot through ``flown`` (in this order, some of them disks),
+    from sampled passes (n, 3).
+
+    As for point targets (:func:`dubtour.order._closed_chain`): one target's pass is held
+    and the open disk solver chooses the others, from that pass's exit back to its entry;
+    then the anchor moves half-way round and is held in turn, so every pass is chosen. Each
+    step keeps the tour only if it is shorter. The result starts and ends at the first
+    target's entry (``legs[0]`` is empty, ``legs[-1]`` closes the tour).
+    """
+    words = parse_words(words)
+    refine = chain_options.get("refine", True) is not False
+    sweeps = chain_options.get("sweeps", 50) if refine else 0
+    rounds = chain_options.get("rounds", 3) if refine else 0
+    n = len(flown)
+    passes = np.array(passes, dtype=float).reshape(n, 3)
+    la = np.array([t.approach for t in flown], dtype=float)
+    lb = np.array([t.depart for t in flown], dtype=float)
+    txy = np.array([[t.x, t.y] for t in flown], dtype=float)
+
+    def ends(i, p):
+        u = np.array([np.cos(p[2]), np.sin(p[2])])
+        return (np.array([*(p[:2] - la[i] * u), p[2]]), np.array([*(p[:2] + lb[i] * u), p[2]]))
+
+    def build(ps):
+        entry0 = ends(0, ps[0])[0]
+        chain = _Chain(entry0, entry0, txy, la, lb, radius, words)
+        return _disk_result(chain, flown, ps, 0)
+
+    best = build(passes)
+    for anchor in ([0, n // 2] if n > 1 else []):
+        rot = [(anchor + j) % n for j in range(n)]
+        entry, exit_ = ends(anchor, passes[anchor])
+        rest, evaluations = solve_passes(exit_, entry, [flown[i] for i in rot[1:]], radius,
+                                         words, sweeps=sweeps, rounds=rounds)
+        trial = passes.copy()
+        for pos, i in enumerate(rot[1:]):
+            trial[i] = rest[pos]
+        res = build(trial)
+        if res.length < best.length - 1e-12 * max(1.0, best.length):
+            best, passes = res, trial
+    return best

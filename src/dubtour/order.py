@@ -748,13 +748,20 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
         check_targets(targets)
         seq, sampled, alpha = choose_order(start, goal, targets, radius, words, seed=seed,
                                            time_limit=time_limit)
+        places = None
+        if start is None and any(t.within > 0 for t in targets):
+            graph = build_graph(start, goal, targets, radius, words, default_headings(
+                len(targets)))
+            nodes = order_cost(graph, seq)[1]
+            places, alpha = graph.position[nodes], graph.heading[nodes]
     else:
         seq = list(range(len(targets)))
         graph = build_graph(start, goal, targets, radius, words, 32)
         sampled, nodes = order_cost(graph, seq)
         alpha = graph.heading[nodes]
+        places = graph.position[nodes]
     result = _chain(start, goal, [targets[i] for i in seq], radius, words, alpha,
-                    chain_options)
+                    chain_options, places)
     if order == "optimize" and len(targets) >= 3:
         # The chain's continuous headings join the samples: the current tour is then a tour
         # of the graph, and moves priced there can only find shorter orders, which the chain
@@ -773,7 +780,7 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
                 break
             nodes = order_cost(graph, trial)[1]
             candidate = _chain(start, goal, [targets[i] for i in trial], radius, words,
-                               graph.heading[nodes], chain_options)
+                               graph.heading[nodes], chain_options, graph.position[nodes])
             if candidate.length >= result.length - tol:
                 break
             result, seq = candidate, trial
@@ -786,8 +793,14 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
                                                 radius))
 
 
-def _chain(start, goal, flown, radius, words, alpha, chain_options):
-    """The chain solver on a fixed order, or the tour with headings ``alpha`` if shorter."""
+def _chain(start, goal, flown, radius, words, alpha, chain_options, places=None):
+    """The chain solver on a fixed order, or the tour with headings ``alpha`` if shorter.
+    ``places``: the sampled pass positions (used for a closed tour with disk targets)."""
+    if start is None and any(t.within > 0 for t in flown):
+        from .mission import closed_disks
+
+        return closed_disks(flown, radius, words, np.column_stack([places, alpha]),
+                            chain_options)
     if start is not None:
         result = _given(start, goal, flown, radius, words, chain_options)
         sampled_result = _fixed_headings(start, goal, flown, radius, words, alpha)
