@@ -304,6 +304,10 @@ class MissionResult:
         """(n, 3): the state (x, y, heading) where the tour passes each target, in the targets'
         given order (a team route: its targets in ascending ``order``). For a point target it
         is the target with its heading; for a disk (``within > 0``) the point of the disk used.
+
+        >>> m = solve_mission((0, 0, 0), (10, 0, 0), [Target(5, 1.5, within=2.0)], 1.0)
+        >>> m.length, m.passes.shape, bool(abs(m.passes[0, 1]) < 1e-9)  # straight through
+        (10.0, (1, 3), True)
         """
         flight = self._flight()
         if len(self.order) == len(flight):
