@@ -38,6 +38,7 @@ from .validate import (
     as_step,
     check_extent,
 )
+from .within import has_disks, solve_passes
 from .words import WordsLike, parse_words, word_mask
 
 
@@ -50,8 +51,16 @@ class Target:
     turn, such as (0, 2 pi), leaves it free; an empty one, lo = hi, is refused); neither
     leaves it free. Headings are at most :data:`dubtour.validate.MAX_HEADING` in magnitude.
 
+    ``within = delta`` (keyword only, >= 0) makes the target a disk: the tour must pass within
+    ``delta`` of (x, y) (on or inside the disk; a sensor footprint), at a point and heading the
+    solver chooses; ``heading`` and ``window`` then constrain the heading of that pass.
+    ``within=0`` is the point target. A disk's pass point is free, so it does not compose with
+    ``approach``/``depart``, which fix the pass to a line through the centre.
+
     >>> Target(100.0, 50.0, approach=30.0)
     Target(x=100.0, y=50.0, approach=30.0, depart=0.0, heading=None, window=None, name='')
+    >>> Target(100.0, 50.0, within=20.0).within
+    20.0
     """
 
     x: float
@@ -61,10 +70,35 @@ class Target:
     heading: float | None = None
     window: tuple[float, float] | None = None
     name: str = ""
+    within: float = field(default=0.0, kw_only=True, repr=False)
+
+    def __repr__(self) -> str:
+        body = (f"x={self.x!r}, y={self.y!r}, approach={self.approach!r}, "
+                f"depart={self.depart!r}, heading={self.heading!r}, window={self.window!r}, "
+                f"name={self.name!r}")
+        if self.within != 0:
+            body += f", within={self.within!r}"
+        return f"Target({body})"
 
     def check(self, where: str) -> None:
         for key in ("x", "y", "approach", "depart"):
             as_length(getattr(self, key), f"{where}.{key}")
+        within = self.within
+        if isinstance(within, bool) or not isinstance(within, int | float | np.integer
+                                                      | np.floating):
+            raise InvalidParameterError(f"{where}.within: expected a distance >= 0, got "
+                                        f"{within!r}")
+        if not np.isfinite(within) or within < 0:
+            raise InvalidParameterError(f"{where}.within: expected a finite distance >= 0, "
+                                        f"got {within!r}")
+        as_length(within, f"{where}.within")
+        if within > 0:
+            for key in ("approach", "depart"):
+                if getattr(self, key) != 0:
+                    raise InvalidParameterError(
+                        f"{where}.{key}: {getattr(self, key)!r} with within={within!r}; a "
+                        f"disk target's pass point is free, while {key} fixes it to a line "
+                        f"through the centre (give one or the other)")
         if not isinstance(self.name, str):
             raise InvalidParameterError(f"{where}.name: expected a string, got {self.name!r}")
         if self.approach + self.depart < 0:
@@ -254,6 +288,31 @@ class MissionResult:
     """A certified lower bound on the optimum, or None where none is certified."""
     gap: float | None = None
     """(length - lower_bound) / length, or None without a bound."""
+    flight_passes: np.ndarray | None = None
+    """The pass state of each target in flight order, (n, 3); None: each target's own point
+    with its heading (see :attr:`passes`)."""
+
+    def _flight(self) -> np.ndarray:
+        """The pass states in flight order, (n, 3)."""
+        if self.flight_passes is not None:
+            return np.asarray(self.flight_passes, dtype=float).reshape(-1, 3)
+        return np.array([[t.x, t.y, h] for t, h in zip(self.targets, self.headings, strict=True)],
+                        dtype=float).reshape(-1, 3)
+
+    @property
+    def passes(self) -> np.ndarray:
+        """(n, 3): the state (x, y, heading) where the tour passes each target, in the targets'
+        given order (a team route: its targets in ascending ``order``). For a point target it
+        is the target with its heading; for a disk (``within > 0``) the point of the disk used.
+
+        >>> m = solve_mission((0, 0, 0), (10, 0, 0), [Target(5, 1.5, within=2.0)], 1.0)
+        >>> m.length, m.passes.shape, bool(abs(m.passes[0, 1]) < 1e-9)  # straight through
+        (10.0, (1, 3), True)
+        """
+        flight = self._flight()
+        if len(self.order) == len(flight):
+            return flight[np.argsort(np.asarray(self.order, dtype=int), kind="stable")]
+        return flight
 
     @property
     def legs_length(self) -> float:
@@ -345,9 +404,11 @@ class MissionResult:
             "lower_bound": self.lower_bound,
             "gap": self.gap,
             "targets": [
-                {"name": t.name, "x": t.x, "y": t.y, "approach": t.approach, "depart": t.depart,
-                 "heading": float(h), "entry": a.tolist(), "exit": b.tolist()}
-                for t, h, (a, b) in zip(self.targets, self.headings, self.segments, strict=True)
+                {"name": t.name, "x": t.x, "y": t.y, "within": t.within, "approach": t.approach,
+                 "depart": t.depart, "heading": float(h), "pass": p.tolist(),
+                 "entry": a.tolist(), "exit": b.tolist()}
+                for t, h, p, (a, b) in zip(self.targets, self.headings, self._flight(),
+                                           self.segments, strict=True)
             ],
             "legs": [leg.to_dict() for leg in self.legs],
         }
@@ -465,6 +526,8 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     chain = _Chain(q0, q1, np.array([[t.x, t.y] for t in targets], dtype=float),
                    np.array([t.approach for t in targets], dtype=float),
                    np.array([t.depart for t in targets], dtype=float), r, parse_words(words))
+    if has_disks(targets):
+        return _solve_disks(chain, targets, refine, sweeps, rounds)
     base = [t.headings(samples) for t in targets]
     alpha = _dynamic_programme(chain, base)
     if refine:
@@ -495,3 +558,83 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     result = MissionResult(total, alpha, legs, list(zip(a, b, strict=True)), targets, r, q0,
                            q1, chain.evaluations[0], chain.words, order=tuple(range(n)))
     return with_bound(result, fixed_order_bound(q0, q1, targets, r))
+
+
+def _solve_disks(chain: _Chain, targets: list[Target], refine: bool, sweeps: int,
+                 rounds: int) -> MissionResult:
+    """:func:`solve_mission` for a fixed order with disk targets (:mod:`dubtour.within`)."""
+    from .order import fixed_order_bound, with_bound
+
+    passes, evaluations = solve_passes(chain.start, chain.goal, targets, chain.radius,
+                                       chain.words, sweeps=sweeps if refine else 0,
+                                       rounds=rounds if refine else 0)
+    result = _disk_result(chain, targets, passes, evaluations)
+    return with_bound(result, fixed_order_bound(chain.start, chain.goal, targets,
+                                                chain.radius))
+
+
+def _disk_result(chain: _Chain, targets: list[Target], passes: np.ndarray,
+                 evaluations: int) -> MissionResult:
+    """The mission flying through ``passes`` (n, 3), from chain.start to chain.goal."""
+    passes = np.array(passes, dtype=float)
+    passes[:, 2] = np.asarray(wrap_heading(passes[:, 2]), dtype=float)
+    u = np.column_stack([np.cos(passes[:, 2]), np.sin(passes[:, 2])])
+    a = np.column_stack([passes[:, :2] - chain.la[:, None] * u, passes[:, 2]])
+    b = np.column_stack([passes[:, :2] + chain.lb[:, None] * u, passes[:, 2]])
+    ends0 = [chain.start] + list(b)
+    ends1 = list(a) + [chain.goal]
+    legs = [shortest_path(s, g, chain.radius, chain.words)
+            for s, g in zip(ends0, ends1, strict=True)]
+    if any(leg is None for leg in legs):  # pragma: no cover - the programme checked this
+        raise InvalidParameterError("words: no mission exists with these words")
+    total = sum(leg.length for leg in legs) + float(np.sum(chain.la + chain.lb))
+    n = len(targets)
+    return MissionResult(total, passes[:, 2].copy(), legs, list(zip(a, b, strict=True)),
+                         targets, chain.radius, chain.start, chain.goal,
+                         evaluations + chain.evaluations[0], chain.words,
+                         order=tuple(range(n)), flight_passes=passes)
+
+
+def closed_disks(flown: list[Target], radius: float, words, passes: np.ndarray,
+                 chain_options: dict) -> MissionResult:
+    """A closed tour without depot through ``flown`` (in this order, some of them disks),
+    from sampled passes (n, 3).
+
+    As for point targets (:func:`dubtour.order._closed_chain`): one target's pass is held
+    and the open disk solver chooses the others, from that pass's exit back to its entry;
+    then the anchor moves half-way round and is held in turn, so every pass is chosen. Each
+    step keeps the tour only if it is shorter. The result starts and ends at the first
+    target's entry (``legs[0]`` is empty, ``legs[-1]`` closes the tour).
+    """
+    words = parse_words(words)
+    refine = chain_options.get("refine", True) is not False
+    sweeps = chain_options.get("sweeps", 50) if refine else 0
+    rounds = chain_options.get("rounds", 3) if refine else 0
+    n = len(flown)
+    passes = np.array(passes, dtype=float).reshape(n, 3)
+    la = np.array([t.approach for t in flown], dtype=float)
+    lb = np.array([t.depart for t in flown], dtype=float)
+    txy = np.array([[t.x, t.y] for t in flown], dtype=float)
+
+    def ends(i, p):
+        u = np.array([np.cos(p[2]), np.sin(p[2])])
+        return (np.array([*(p[:2] - la[i] * u), p[2]]), np.array([*(p[:2] + lb[i] * u), p[2]]))
+
+    def build(ps):
+        entry0 = ends(0, ps[0])[0]
+        chain = _Chain(entry0, entry0, txy, la, lb, radius, words)
+        return _disk_result(chain, flown, ps, 0)
+
+    best = build(passes)
+    for anchor in ([0, n // 2] if n > 1 else []):
+        rot = [(anchor + j) % n for j in range(n)]
+        entry, exit_ = ends(anchor, passes[anchor])
+        rest, evaluations = solve_passes(exit_, entry, [flown[i] for i in rot[1:]], radius,
+                                         words, sweeps=sweeps, rounds=rounds)
+        trial = passes.copy()
+        for pos, i in enumerate(rot[1:]):
+            trial[i] = rest[pos]
+        res = build(trial)
+        if res.length < best.length - 1e-12 * max(1.0, best.length):
+            best, passes = res, trial
+    return best

@@ -83,8 +83,8 @@ _TOP = ("vehicle", "origin", "start", "goal", "targets", "planner")
 _VEHICLE = ("radius", "speed", "turn_rate", "bank_angle", "altitude")
 _ORIGIN = ("lat", "lon", "alt")
 _STATE = ("x", "y", "lat", "lon", "heading", "course")
-_TARGET = ("name", "x", "y", "lat", "lon", "approach", "depart", "heading", "course", "window",
-           "course_window")
+_TARGET = ("name", "x", "y", "lat", "lon", "within", "approach", "depart", "heading", "course",
+           "window", "course_window")
 _PLANNER = ("words", "samples", "refine", "order", "seed", "objective")
 _TEAM_VEHICLE = ("name",) + _VEHICLE + ("endurance", "start", "goal")
 
@@ -239,7 +239,11 @@ class MissionSpec:
             s = result.sample(spacing)
             d = {"t": s["s"], "x": s["x"], "y": s["y"], "heading": s["heading"],
                  "turn_rate": s["turn_rate_per_length"]}
-        points = [TargetPoint(t.name, t.x, t.y) for t in result.targets]
+        # the waypoint is where the tour passes: a disk target's pass point, not its centre
+        flight = result.flight_passes
+        points = [TargetPoint(t.name, float(flight[k][0]), float(flight[k][1]))
+                  if t.within > 0 and flight is not None else TargetPoint(t.name, t.x, t.y)
+                  for k, t in enumerate(result.targets)]
         return Track.from_local(d["t"], d["x"], d["y"], d["heading"], d["turn_rate"],
                                 frame=self.origin, alt=self.vehicle.altitude, targets=points,
                                 speed=self.vehicle.speed, name=printable(self.name, keep=""))
@@ -265,7 +269,8 @@ class MissionSpec:
 
         targets = []
         for t in self.targets:
-            doc = {"name": t.name, "x_m": t.x, "y_m": t.y, "approach_m": t.approach,
+            doc = {"name": t.name, "x_m": t.x, "y_m": t.y, "within_m": t.within,
+                   "approach_m": t.approach,
                    "depart_m": t.depart, "heading_rad": t.heading,
                    "window_rad": list(t.window) if t.window is not None else None}
             targets.append(self._with_latlon(doc, t.x, t.y))
@@ -634,6 +639,8 @@ class _Reader:
         except DubtourError as exc:
             raise MissionFileError(f"{self.path}: {exc}", field=exc.field) from None
         x, y = self.position(t, key, origin)
+        within = (self.quantity(t["within"], "length", f"{key}.within")
+                  if "within" in t else 0.0)
         approach = (self.quantity(t["approach"], "length", f"{key}.approach")
                     if "approach" in t else 0.0)
         depart = (self.quantity(t["depart"], "length", f"{key}.depart")
@@ -652,7 +659,7 @@ class _Reader:
             window = self.window(t, key, how, x, y, origin)
         try:
             target = Target(x, y, approach=approach, depart=depart, heading=heading,
-                            window=window, name=name)
+                            window=window, name=name, within=within)
             target.check(key)
         except DubtourError as exc:
             raise MissionFileError(f"{self.path}: {exc}", field=exc.field) from None
@@ -918,6 +925,7 @@ def summary_rows(spec: MissionSpec, result: MissionResult) -> list[dict]:
     """
     lengths = result.piece_lengths()
     rows = []
+    flight = result._flight()
     for k, (t, h) in enumerate(zip(result.targets, result.headings, strict=True)):
         s_entry = float(np.sum(lengths[:2 * k + 1]))
         if t.heading is not None:
@@ -931,7 +939,8 @@ def summary_rows(spec: MissionSpec, result: MissionResult) -> list[dict]:
             "name": t.name, "x_m": t.x, "y_m": t.y, "heading_rad": float(h),
             "heading_deg": math.degrees(float(h)),
             "course_deg": float(spec.course_deg(t.x, t.y, float(h))),
-            "constraint": kind, "approach_m": t.approach, "depart_m": t.depart,
+            "constraint": kind, "within_m": t.within, "pass_x_m": float(flight[k][0]),
+            "pass_y_m": float(flight[k][1]), "approach_m": t.approach, "depart_m": t.depart,
             "leg_word": result.legs[k].word, "leg_m": result.legs[k].length,
             "s_entry_m": s_entry,
             "t_entry_s": None if spec.vehicle.speed is None else s_entry / spec.vehicle.speed,

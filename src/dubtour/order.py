@@ -91,6 +91,8 @@ class Graph:
     segment: np.ndarray
     loop: np.ndarray
     """``loop[v]``: from v's exit back to its own entry (a closed tour of one target)."""
+    position: np.ndarray | None = None
+    """(N, 2): where node v passes its target (its point; a disk's sampled boundary point)."""
 
     @property
     def n(self) -> int:
@@ -105,23 +107,35 @@ class Graph:
 def build_graph(start, goal, targets: Sequence, radius: float, words, k: int,
                 extra: Sequence[np.ndarray] | None = None) -> Graph:
     """Sample headings (``k`` per free target, plus ``extra[i]`` for target i) and price every
-    link in one batch."""
-    heads = [heading_set(t, k) for t in targets]
+    link in one batch. A disk target (``within > 0``) gets :func:`disk_positions` boundary
+    points x ``max(8, k // 4)`` headings (plus its extra headings at every point)."""
+    n = len(targets)
+    heads = [heading_set(t, k if t.within == 0 else max(8, k // 4)) for t in targets]
     if extra is not None:
         heads = [np.concatenate([h, np.asarray(e, dtype=float) % TWO_PI])
                  for h, e in zip(heads, extra, strict=True)]
+    places = []
+    for t in targets:
+        if t.within > 0:
+            phi = np.arange(disk_positions(n)) * (TWO_PI / disk_positions(n))
+            places.append(np.column_stack([t.x + t.within * np.cos(phi),
+                                           t.y + t.within * np.sin(phi)]))
+        else:
+            places.append(np.array([[t.x, t.y]], dtype=float))
+    position = np.concatenate([np.repeat(p, len(h), axis=0) for p, h in
+                               zip(places, heads, strict=True)])
+    heads = [np.tile(h, len(p)) for p, h in zip(places, heads, strict=True)]
     target = np.concatenate([np.full(len(h), i) for i, h in enumerate(heads)])
     heading = np.concatenate(heads)
     nodes, at = [], 0
     for h in heads:
         nodes.append(np.arange(at, at + len(h)))
         at += len(h)
-    txy = np.array([[t.x, t.y] for t in targets], dtype=float)
     la = np.array([t.approach for t in targets], dtype=float)
     lb = np.array([t.depart for t in targets], dtype=float)
     u = np.stack([np.cos(heading), np.sin(heading)], axis=-1)
-    entry = np.column_stack([txy[target] - la[target, None] * u, heading])
-    exit_ = np.column_stack([txy[target] + lb[target, None] * u, heading])
+    entry = np.column_stack([position - la[target, None] * u, heading])
+    exit_ = np.column_stack([position + lb[target, None] * u, heading])
     link = np.asarray(shortest_length(exit_[:, None, :], entry[None, :, :], radius, words),
                       dtype=float).reshape(len(heading), len(heading))
     link[target[:, None] == target[None, :]] = np.inf
@@ -132,7 +146,12 @@ def build_graph(start, goal, targets: Sequence, radius: float, words, k: int,
         last = np.asarray(shortest_length(exit_, np.asarray(goal, dtype=float)[None], radius,
                                           words), dtype=float).reshape(-1)
     loop = np.asarray(shortest_length(exit_, entry, radius, words), dtype=float).reshape(-1)
-    return Graph(target, heading, nodes, link, first, last, la + lb, loop)
+    return Graph(target, heading, nodes, link, first, last, la + lb, loop, position)
+
+
+def disk_positions(n: int) -> int:
+    """Boundary points per disk target in the order search's graph, for ``n`` targets."""
+    return 8 if n <= 12 else (6 if n <= 50 else 4)
 
 
 # --- certified lower bounds ----------------------------------------------------------------
@@ -216,8 +235,10 @@ def _intervals(targets: Sequence, k: int) -> _Intervals:
     lb = np.array([t.depart for t in targets], dtype=float)[target]
     u = np.stack([np.cos(c), np.sin(c)], axis=-1)
     chord = 2.0 * np.sin(np.minimum(w, np.pi / 2) / 2.0)
+    # a disk target (within > 0, no segment) is passed anywhere within its radius
+    within = np.array([float(t.within) for t in targets], dtype=float)[target]
     return _Intervals(target, c, w, txy[target] - la[:, None] * u, txy[target] + lb[:, None] * u,
-                      np.abs(la) * chord, np.abs(lb) * chord, nodes)
+                      np.abs(la) * chord + within, np.abs(lb) * chord + within, nodes)
 
 
 def bound_graph(start, goal, targets: Sequence, radius: float, k: int = BOUND_INTERVALS
@@ -736,7 +757,8 @@ def check_targets(targets: Sequence) -> None:
     """Refuse two targets that are the same (same point, segment and heading freedom)."""
     seen: dict[tuple, int] = {}
     for i, t in enumerate(targets):
-        key = (float(t.x), float(t.y), float(t.approach), float(t.depart), t.heading,
+        key = (float(t.x), float(t.y), float(t.within), float(t.approach), float(t.depart),
+               t.heading,
                None if t.window is None else tuple(float(v) for v in t.window))
         if key in seen:
             raise InvalidParameterError(
@@ -766,13 +788,20 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
         check_targets(targets)
         seq, sampled, alpha = choose_order(start, goal, targets, radius, words, seed=seed,
                                            time_limit=time_limit)
+        places = None
+        if start is None and any(t.within > 0 for t in targets):
+            graph = build_graph(start, goal, targets, radius, words, default_headings(
+                len(targets)))
+            nodes = order_cost(graph, seq)[1]
+            places, alpha = graph.position[nodes], graph.heading[nodes]
     else:
         seq = list(range(len(targets)))
         graph = build_graph(start, goal, targets, radius, words, 32)
         sampled, nodes = order_cost(graph, seq)
         alpha = graph.heading[nodes]
+        places = graph.position[nodes]
     result = _chain(start, goal, [targets[i] for i in seq], radius, words, alpha,
-                    chain_options)
+                    chain_options, places)
     if order == "optimize" and len(targets) >= 3:
         # Where the targets are far apart for the radius, the Dubins order is nearly the
         # straight-line one, and the sampled graph (8 headings a target beyond 50) can miss
@@ -806,7 +835,7 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
                 break
             nodes = order_cost(graph, trial)[1]
             candidate = _chain(start, goal, [targets[i] for i in trial], radius, words,
-                               graph.heading[nodes], chain_options)
+                               graph.heading[nodes], chain_options, graph.position[nodes])
             if candidate.length >= result.length - tol:
                 break
             result, seq = candidate, trial
@@ -819,8 +848,14 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
                                                 radius))
 
 
-def _chain(start, goal, flown, radius, words, alpha, chain_options):
-    """The chain solver on a fixed order, or the tour with headings ``alpha`` if shorter."""
+def _chain(start, goal, flown, radius, words, alpha, chain_options, places=None):
+    """The chain solver on a fixed order, or the tour with headings ``alpha`` if shorter.
+    ``places``: the sampled pass positions (used for a closed tour with disk targets)."""
+    if start is None and any(t.within > 0 for t in flown):
+        from .mission import closed_disks
+
+        return closed_disks(flown, radius, words, np.column_stack([places, alpha]),
+                            chain_options)
     if start is not None:
         result = _given(start, goal, flown, radius, words, chain_options)
         sampled_result = _fixed_headings(start, goal, flown, radius, words, alpha)

@@ -166,6 +166,10 @@ def _checked(vehicles, targets, objective):
         raise InvalidParameterError(f"objective: expected one of {OBJECTIVES}, got "
                                     f"{objective!r}")
     targets = checked_targets(targets)
+    for i, t in enumerate(targets):
+        if t.within > 0:  # the endurance floors and route moves assume point targets
+            raise InvalidParameterError(f"targets[{i}].within: disk targets (within > 0) "
+                                        "are not yet supported in teams")
     check_targets(targets)
     out = []
     for i, v in enumerate(vehicles):
