@@ -815,7 +815,7 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
             # sampled tour is further off than that is not worth a chain solve
             if sampled_line < LINE_SLACK * result.length:
                 candidate = _chain(start, goal, [targets[i] for i in line], radius, words,
-                                   graph.heading[nodes], chain_options)
+                                   graph.heading[nodes], chain_options, graph.position[nodes])
                 if candidate.length < result.length:
                     result, seq = candidate, line
         # The chain's continuous headings join the samples: the current tour is then a tour
