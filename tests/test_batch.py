@@ -29,6 +29,16 @@ RESULTS = ["heading", "length", "legs_length", "inbound_word", "outbound_word", 
            "error"]
 
 
+def one_error_line(result) -> str:
+    """The job's reason: exit 2, one line starting 'Error', no traceback."""
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    lines = [line for line in result.output.splitlines() if line.startswith("Error")]
+    assert len(lines) == 1, result.output
+    return lines[0]
+
+
 def problems(n: int, seed: int = 0, words=None, degrees: bool = False) -> dict[str, list]:
     """Random problems: positions in a box of +-3 radii, la in [0, 1], lb in [-0.3, 1]."""
     rng = np.random.default_rng(seed)

@@ -18,20 +18,10 @@ import pytest
 
 pa = pytest.importorskip("pyarrow")
 import pyarrow.parquet as pq  # noqa: E402
-from test_batch import cli, problems, read, write_csv, write_parquet  # noqa: E402
+from test_batch import cli, one_error_line, problems, read, write_csv, write_parquet  # noqa: E402
 
 from dubtour import batch  # noqa: E402
 from dubtour.batch import executors, parts  # noqa: E402
-
-
-def one_error_line(result) -> str:
-    """The job's reason: exit 2, one line starting 'Error', no traceback."""
-    assert result.exit_code == 2, result.output
-    assert "Traceback" not in result.output
-    assert result.exception is None or isinstance(result.exception, SystemExit)
-    lines = [line for line in result.output.splitlines() if line.startswith("Error")]
-    assert len(lines) == 1, result.output
-    return lines[0]
 
 
 def quiet(**kw):

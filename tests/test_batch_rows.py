@@ -9,17 +9,7 @@ import os
 import pytest
 
 pa = pytest.importorskip("pyarrow")
-from test_batch import cli, problems, read, write_csv  # noqa: E402
-
-
-def one_error_line(result) -> str:
-    """The job's reason: exit 2, one line starting 'Error', no traceback."""
-    assert result.exit_code == 2, result.output
-    assert "Traceback" not in result.output
-    assert result.exception is None or isinstance(result.exception, SystemExit)
-    lines = [line for line in result.output.splitlines() if line.startswith("Error")]
-    assert len(lines) == 1, result.output
-    return lines[0]
+from test_batch import cli, one_error_line, problems, read, write_csv  # noqa: E402
 
 
 def test_an_unterminated_quote_is_its_rows_error_and_the_rest_go_on(tmp_path):
