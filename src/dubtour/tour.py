@@ -502,12 +502,12 @@ def solve_tour(start, goal, target, radius: float, *, approach: float = 0.0, dep
     infimum, optimum, report = _SOLVERS[method](problem, int(grid))
     infimum = _wrap(infimum)
     counted = problem.tours.evaluations.copy()  # the search's count; the move is not in it
-    inf_length = problem.length(infimum)
-    if not np.isfinite(inf_length):
-        raise InvalidParameterError(
-            f"words: no tour exists with words {','.join(problem.words)} for these states "
-            "at any heading"
-        )
+    # L at the infimum; for a stationary optimum of the exact search it is the legs' sum
+    # worked out below (no heading from that search: no tour)
+    stationary = method == "exact" and optimum == "stationary"
+    inf_length = np.inf if stationary else problem.length(infimum)
+    if not np.isfinite(infimum if stationary else inf_length):
+        raise _no_tour(problem)
     alpha = infimum
     if optimum == "breakpoint":  # a one-sided limit, knife-edge: step inside it
         h, _ = clear_headings(problem.tours, np.array([infimum]), np.array([inf_length]),
@@ -515,12 +515,19 @@ def solve_tour(start, goal, target, radius: float, *, approach: float = 0.0, dep
         alpha = _wrap(float(h[0]))
     problem.tours.evaluations[:] = counted
     inbound, outbound = problem.legs(alpha)
+    if inbound is None or outbound is None:
+        raise _no_tour(problem)
     legs = inbound.length + outbound.length
     length = legs + problem.segment_length
     if alpha == infimum:
         inf_length = length  # the same number, not another sum of it
     return TourResult(alpha, length, legs, inbound, outbound, optimum, report,
                       problem.evaluations, method, problem, infimum, float(inf_length))
+
+
+def _no_tour(problem: TourProblem) -> InvalidParameterError:
+    return InvalidParameterError(f"words: no tour exists with words {','.join(problem.words)} "
+                                 "for these states at any heading")
 
 
 def _wrap(alpha: float) -> float:
