@@ -254,11 +254,10 @@ def test_paper_examples(tmp_path, name, alpha, length):
     t = spec.targets[0]
     tour = solve_tour(spec.start, spec.goal, (t.x, t.y), spec.vehicle.radius,
                       approach=t.approach, depart=t.depart, words="ccc")
-    # the mission solver reports the infimum; solve_tour moves a breakpoint optimum (e3's)
-    # a margin inside it and keeps the infimum beside it
-    assert data["length"] == pytest.approx(tour.infimum_length, rel=1e-9)
+    # a breakpoint optimum (e3's) is moved a margin inside it by both solvers
+    assert data["length"] == pytest.approx(tour.length, rel=1e-9)
     segment = t.approach + t.depart
-    assert data["legs_length"] == pytest.approx(tour.infimum_length - segment, rel=1e-9)
+    assert data["legs_length"] == pytest.approx(tour.length - segment, rel=1e-9)
     assert data["length"] == pytest.approx(length, abs=0.05)
     assert data["headings"][0] == pytest.approx(alpha, abs=1e-4)
 

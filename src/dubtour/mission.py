@@ -25,7 +25,7 @@ from .errors import InvalidParameterError
 from .motion import TWO_PI, advance, wrap_heading
 from .path import DubinsPath, shortest_path
 from .tour import MAX_GRID
-from .tour_exact import TourSet, solve_exact
+from .tour_exact import TourSet, clear_headings, solve_exact
 from .validate import (
     as_count,
     as_flag,
@@ -222,6 +222,37 @@ def _dynamic_programme(chain: _Chain, cands: list[np.ndarray]) -> np.ndarray:
             "targets in this order"
         )
     return np.array([cands[i][choice[i]] for i in range(len(cands))])
+
+
+def _off_the_edge(chain: _Chain, targets, alpha: np.ndarray, grid: int) -> np.ndarray:
+    """Each free heading whose sub-problem (neighbours fixed) has its optimum at a breakpoint
+    there, moved a margin inside the feasible side as :func:`dubtour.solve_tour` reports it
+    (:func:`dubtour.tour_exact.clear_headings`: code that wraps angles naively then flies the
+    same legs); even targets, then odd ones, each with its neighbours as they stand."""
+    n = len(targets)
+    lo_span = np.array([t.span() for t in targets])
+    free = np.flatnonzero(lo_span[:, 1] > 0)
+    mask = word_mask(chain.words)
+    alpha = np.array(alpha, dtype=float)
+    for parity in (0, 1):
+        idx = free[free % 2 == parity]
+        if idx.size == 0:
+            continue
+        prev = np.array([chain.start if i == 0 else chain.exit(i - 1, alpha[i - 1])
+                         for i in idx])
+        nxt = np.array([chain.goal if i == n - 1 else chain.entry(i + 1, alpha[i + 1])
+                        for i in idx])
+        ts = TourSet.of(prev, nxt, chain.txy[idx], chain.radius, chain.la[idx], chain.lb[idx],
+                        mask, lo_span[idx, 0], lo_span[idx, 1])
+        best, total, at_event, _ = solve_exact(ts, grid)
+        # only where the chain sits at the sub-problem's optimum (it has converged there)
+        here = np.isfinite(best) & (np.abs((best - alpha[idx] + np.pi) % TWO_PI - np.pi)
+                                    <= 1e-9)
+        moved, _ = clear_headings(ts, np.where(here, alpha[idx], np.nan), total,
+                                  at_event & here)
+        ok = here & np.isfinite(moved)
+        alpha[idx[ok]] = moved[ok]
+    return alpha
 
 
 def _refine(chain: _Chain, targets, alpha: np.ndarray, sweeps: int, grid: int) -> np.ndarray:
@@ -544,6 +575,7 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
             if length >= best - 1e-12 * max(1.0, best):
                 break
             alpha, best = trial, length
+        alpha = _off_the_edge(chain, targets, alpha, grid)
     alpha = np.asarray(wrap_heading(alpha), dtype=float)
     n = len(targets)
     idx = np.arange(n)
