@@ -412,6 +412,25 @@ def _write_all(texts: dict[str, str], plot: str | None, draw) -> None:
                 raise OutputError(f"{plot}: cannot write: {exc.strerror or exc}") from None
 
 
+#: Missions with this many targets or more say what they are doing while they solve.
+PROGRESS_TARGETS = 1000
+
+
+def _progress(targets: int):
+    """A progress reporter (lines on stderr, with the time so far) for a long mission."""
+    if targets < PROGRESS_TARGETS:
+        return None
+    import time
+
+    t0 = time.monotonic()
+    echo(f"plan: {targets} targets; this takes a while", err=True)
+
+    def say(text: str) -> None:
+        echo(f"plan: {time.monotonic() - t0:7.1f} s  {text}", err=True)
+
+    return say
+
+
 def _check_outputs(names: dict[str, str], mission: str) -> None:
     """Refuse, before any work, an output ({option: file}) that is a folder or the mission
     file itself."""
@@ -547,7 +566,7 @@ def plan(mission, out, formats, spacing, plot, as_json):
         _check_outputs({**{f"--out ({f})": p for f, p in planned.items()},
                         **({"--plot": plot} if plot else {})}, mission)
         team = None
-        units = [(spec, spec.solve(), "")]
+        units = [(spec, spec.solve(progress=_progress(len(spec.targets))), "")]
     texts = {}
     reports = []
     combined: dict[str, list[tuple[str, str]]] = {}

@@ -14,7 +14,7 @@ Each leg depends on two neighbouring headings only. The solver:
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -174,6 +174,12 @@ class _Chain:
     radius: float
     words: tuple[str, ...]
     evaluations: list = field(default_factory=lambda: [0])
+    progress: Callable[[str], None] | None = None
+
+    def say(self, text: str) -> None:
+        """Report a step of long work to the caller's ``progress`` (if any)."""
+        if self.progress is not None:
+            self.progress(text)
 
     def entry(self, i, alpha):
         u = np.stack([np.cos(alpha), np.sin(alpha)], axis=-1)
@@ -208,6 +214,8 @@ def _dynamic_programme(chain: _Chain, cands: list[np.ndarray]) -> np.ndarray:
     exits = np.concatenate([chain.exit(i, c) for i, c in enumerate(cands)])
     check_extent(chain.radius, "start, goal", as_states(exits, "start")[:, :2],
                  as_states(entries, "goal")[:, :2])
+    chain.say(f"programme over {len(cands)} targets, up to {max(len(c) for c in cands)} "
+              "headings each")
     flat = np.ascontiguousarray(np.concatenate(cands), dtype=float)
     offsets = np.concatenate([[0], np.cumsum([len(c) for c in cands])]).astype(np.int64)
     targets = np.ascontiguousarray(np.column_stack([chain.txy, chain.la, chain.lb]), dtype=float)
@@ -262,7 +270,7 @@ def _refine(chain: _Chain, targets, alpha: np.ndarray, sweeps: int, grid: int) -
     free = np.flatnonzero(lo_span[:, 1] > 0)
     mask = word_mask(chain.words)
     best = chain.length(alpha)
-    for _ in range(sweeps):
+    for sweep in range(sweeps):
         before = best
         for parity in (0, 1):
             idx = free[free % 2 == parity]
@@ -285,6 +293,7 @@ def _refine(chain: _Chain, targets, alpha: np.ndarray, sweeps: int, grid: int) -
             better = np.isfinite(new) & (total < old_total)
             alpha[idx[better]] = new[better]
         best = chain.length(alpha)
+        chain.say(f"block descent, sweep {sweep + 1}: length {best:.9g}")
         if before - best <= 1e-13 * max(1.0, abs(best)):
             break
     return alpha
@@ -504,7 +513,8 @@ def checked_targets(targets) -> list[Target]:
 def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "all",
                   samples: int | None = None, refine: bool = True, sweeps: int = 50,
                   grid: int = 64, rounds: int = 3, order: str = "given", seed: int = 0,
-                  time_limit: float | None = None) -> MissionResult:
+                  time_limit: float | None = None,
+                  progress: Callable[[str], None] | None = None) -> MissionResult:
     """Shortest tour from ``start`` through ``targets`` (in this order) to ``goal``.
 
     ``order="optimize"`` chooses the order too (see :mod:`dubtour.order`; ``seed`` and
@@ -518,7 +528,9 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     sub-problem on ``grid`` bracketing cells), and up to ``rounds`` more programmes over the
     samples plus the refined headings, each refined in turn, while they improve.
     ``samples`` is at most :data:`MAX_SAMPLES`, ``grid`` from 8 to
-    :data:`dubtour.tour.MAX_GRID`; ``sweeps`` and ``rounds`` are integers >= 0.
+    :data:`dubtour.tour.MAX_GRID`; ``sweeps`` and ``rounds`` are integers >= 0. ``progress``,
+    if given, is called with a line of text at each step of the fixed-order solve (each
+    programme, each sweep of the descent), for long missions.
 
     >>> r = solve_mission((0, 0, 0), (10, 0, 0), [Target(3, 2), Target(6, -2, approach=1.0)],
     ...                   1.0)
@@ -556,7 +568,8 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
                  [abs(t.y) + max(abs(t.approach), abs(t.depart)) for t in targets])
     chain = _Chain(q0, q1, np.array([[t.x, t.y] for t in targets], dtype=float),
                    np.array([t.approach for t in targets], dtype=float),
-                   np.array([t.depart for t in targets], dtype=float), r, parse_words(words))
+                   np.array([t.depart for t in targets], dtype=float), r, parse_words(words),
+                   progress=progress)
     if has_disks(targets):
         return _solve_disks(chain, targets, refine, sweeps, rounds)
     base = [t.headings(samples) for t in targets]

@@ -174,11 +174,12 @@ class MissionSpec:
         """The mission's name: its file's stem (``mission`` for ``mission.toml``)."""
         return self.path.stem
 
-    def solve(self) -> MissionResult:
-        """Solve the mission with its planner settings (see :func:`dubtour.solve_mission`)."""
+    def solve(self, progress=None) -> MissionResult:
+        """Solve the mission with its planner settings (see :func:`dubtour.solve_mission`;
+        ``progress`` gets a line of text at each step of a long solve)."""
         return solve_mission(self.start, self.goal, self.targets, self.vehicle.radius,
                              words=self.words, samples=self.samples, refine=self.refine,
-                             order=self.order, seed=self.seed)
+                             order=self.order, seed=self.seed, progress=progress)
 
     def course_deg(self, x, y, heading):
         """Compass course in degrees of a math heading at local (x, y).
