@@ -232,12 +232,22 @@ def _dynamic_programme(chain: _Chain, cands: list[np.ndarray]) -> np.ndarray:
     return np.array([cands[i][choice[i]] for i in range(len(cands))])
 
 
+def _sub_problems(chain: _Chain, idx: np.ndarray, alpha: np.ndarray, mask, lo_span) -> TourSet:
+    """Targets ``idx`` as single-target problems, their neighbours fixed at ``alpha``: from
+    the previous exit (or the start) to the next entry (or the goal), in their windows."""
+    n = len(alpha)
+    prev = np.array([chain.start if i == 0 else chain.exit(i - 1, alpha[i - 1]) for i in idx])
+    nxt = np.array([chain.goal if i == n - 1 else chain.entry(i + 1, alpha[i + 1])
+                    for i in idx])
+    return TourSet.of(prev, nxt, chain.txy[idx], chain.radius, chain.la[idx], chain.lb[idx],
+                      mask, lo_span[idx, 0], lo_span[idx, 1])
+
+
 def _off_the_edge(chain: _Chain, targets, alpha: np.ndarray, grid: int) -> np.ndarray:
     """Each free heading whose sub-problem (neighbours fixed) has its optimum at a breakpoint
     there, moved a margin inside the feasible side as :func:`dubtour.solve_tour` reports it
     (:func:`dubtour.tour_exact.clear_headings`: code that wraps angles naively then flies the
     same legs); even targets, then odd ones, each with its neighbours as they stand."""
-    n = len(targets)
     lo_span = np.array([t.span() for t in targets])
     free = np.flatnonzero(lo_span[:, 1] > 0)
     mask = word_mask(chain.words)
@@ -246,12 +256,7 @@ def _off_the_edge(chain: _Chain, targets, alpha: np.ndarray, grid: int) -> np.nd
         idx = free[free % 2 == parity]
         if idx.size == 0:
             continue
-        prev = np.array([chain.start if i == 0 else chain.exit(i - 1, alpha[i - 1])
-                         for i in idx])
-        nxt = np.array([chain.goal if i == n - 1 else chain.entry(i + 1, alpha[i + 1])
-                        for i in idx])
-        ts = TourSet.of(prev, nxt, chain.txy[idx], chain.radius, chain.la[idx], chain.lb[idx],
-                        mask, lo_span[idx, 0], lo_span[idx, 1])
+        ts = _sub_problems(chain, idx, alpha, mask, lo_span)
         best, total, at_event, _ = solve_exact(ts, grid)
         # only where the chain sits at the sub-problem's optimum (it has converged there)
         here = np.isfinite(best) & (np.abs((best - alpha[idx] + np.pi) % TWO_PI - np.pi)
@@ -265,7 +270,6 @@ def _off_the_edge(chain: _Chain, targets, alpha: np.ndarray, grid: int) -> np.nd
 
 def _refine(chain: _Chain, targets, alpha: np.ndarray, sweeps: int, grid: int) -> np.ndarray:
     """Block coordinate descent: exact single-target solves for every other free target."""
-    n = len(targets)
     lo_span = np.array([t.span() for t in targets])
     free = np.flatnonzero(lo_span[:, 1] > 0)
     mask = word_mask(chain.words)
@@ -276,12 +280,8 @@ def _refine(chain: _Chain, targets, alpha: np.ndarray, sweeps: int, grid: int) -
             idx = free[free % 2 == parity]
             if idx.size == 0:
                 continue
-            prev = np.array([chain.start if i == 0 else chain.exit(i - 1, alpha[i - 1])
-                             for i in idx])
-            nxt = np.array([chain.goal if i == n - 1 else chain.entry(i + 1, alpha[i + 1])
-                            for i in idx])
-            ts = TourSet.of(prev, nxt, chain.txy[idx], chain.radius, chain.la[idx],
-                            chain.lb[idx], mask, lo_span[idx, 0], lo_span[idx, 1])
+            ts = _sub_problems(chain, idx, alpha, mask, lo_span)
+            prev, nxt = ts.start, ts.goal
             new, total, _, _ = solve_exact(ts, grid)
             chain.evaluations[0] += int(ts.evaluations.sum()) * 2
             # Keep the old heading where the sub-problem found nothing better.
