@@ -59,45 +59,34 @@ from starlette.staticfiles import StaticFiles
 from starlette.types import ASGIApp, Receive, Scope, Send
 
 from .. import __version__
-from ..errors import DubtourError, InvalidParameterError, MissionFileError
-from ..export import SUFFIXES, render
-from ..mission import solve_mission
-from ..mission_file import MissionSpec, parse_mission, summary_rows
+from ..errors import DubtourError, InvalidParameterError
+from ..mission_file import MissionSpec
 from ..tour import solve_tour
-from ..units import parse_length
-from ..validate import as_count, as_flag, as_heading, as_step
+from ..validate import as_count, as_heading
 from ..words import FAMILIES, WORDS
-from .mission_doc import check_json, page_doc, to_toml
+from .mission_doc import page_doc, to_toml  # noqa: F401 - to_toml: for the API's users
+from .missions import (
+    EXPORTS,
+    MAX_PAGE_SAMPLES,
+    MAX_TARGETS,
+    MAX_VEHICLES,
+    mission_export,
+    mission_import,
+    mission_result,
+)
+from .wire import finite as _finite
+from .wire import known as _known
+from .wire import leg_geometry
 
 STATIC = Path(__file__).parent / "static"
 
 MAX_BODY = 2**20
 """Largest request body accepted, bytes (1 MiB: a mission of some 5,000 targets)."""
-MAX_TARGETS = 200
-"""Most targets of a mission on the page (each drag solves the whole mission)."""
-MAX_PAGE_SAMPLES = 360
-"""Most headings per target in the page's dynamic programme (``planner.samples``)."""
 CURVE_SAMPLES = 720
 MAX_CURVE_SAMPLES = 4096
 
-EXPORTS: dict[str, tuple[str, str]] = {
-    "toml": (".toml", "application/toml"),
-    "plan": (SUFFIXES["plan"], "application/json"),
-    "wpl": (SUFFIXES["wpl"], "text/plain; charset=utf-8"),
-    "kml": (SUFFIXES["kml"], "application/vnd.google-earth.kml+xml"),
-    "geojson": (SUFFIXES["geojson"], "application/geo+json"),
-    "csv": (SUFFIXES["csv"], "text/csv; charset=utf-8"),
-}
-"""Download formats: the mission file itself and the exports of ``dubtour plan``."""
-
 _TOUR_KEYS = ("start", "goal", "target", "radius", "approach", "depart", "words", "alpha",
               "samples")
-_MISSION_KEYS = ("name", "mission", "draft")
-_IMPORT_KEYS = ("name", "text")
-_EXPORT_KEYS = ("name", "mission", "format", "spacing")
-_NAME = re.compile(r"[^\w.-]+")
-
-
 class JSONResponse(_StarletteJSON):
     """Strict JSON: a NaN or an infinity in an answer is a bug, not a number to send."""
 
@@ -158,13 +147,6 @@ async def read_json(request: Request) -> dict:
     return doc
 
 
-def _known(doc: Mapping, keys: tuple[str, ...]) -> None:
-    for key in doc:
-        if key not in keys:
-            raise InvalidParameterError(f"{key}: unknown field; expected one of "
-                                        f"{', '.join(keys)}", field=key)
-
-
 def _plain(value: Any, key: str) -> Any:
     """Refuse JSON values the library would read as numbers though they are not: true,
     false and null (anywhere in ``value``), and objects."""
@@ -177,43 +159,11 @@ def _plain(value: Any, key: str) -> Any:
     return value
 
 
-def _finite(values) -> list:
-    return [float(v) if math.isfinite(v) else None for v in np.asarray(values, dtype=float)]
-
-
 def _breakpoint(bp) -> dict:
     """A breakpoint of L as JSON: a one-sided limit where no word exists is null."""
     doc = bp.to_dict()
     doc["left"], doc["right"] = _finite([bp.left, bp.right])
     return doc
-
-
-def leg_geometry(path) -> dict | None:
-    """A leg as the page draws it: its segments as points (about every 2 degrees of turn),
-    its turning circles, word and length.
-
-    >>> from dubtour import shortest_path
-    >>> g = leg_geometry(shortest_path((0, 0, 0), (0, 2, 3.141592653589793), 1.0))
-    >>> g["word"], [len(s["points"]) for s in g["segments"]], len(g["circles"])
-    ('LSL', [3, 2, 91], 2)"""
-    if path is None:
-        return None
-    lengths = path.segment_lengths
-    bounds = np.concatenate([[0.0], np.cumsum(lengths)])
-    stations = []
-    for k, kind in enumerate(path.word):
-        turn = lengths[k] / path.radius
-        count = 2 if kind == "S" else int(min(400, max(3, math.ceil(turn / (math.pi / 90)) + 1)))
-        stations.append(np.linspace(bounds[k], bounds[k + 1], count))
-    points = np.round(path.state_at(np.concatenate(stations))[:, :2], 12)  # one flight
-    cuts = np.cumsum([len(s) for s in stations])[:-1]
-    segments = [{"type": kind, "length": lengths[k], "points": part.tolist()}
-                for k, (kind, part) in enumerate(zip(path.word, np.split(points, cuts),
-                                                     strict=True))]
-    return {"word": path.word, "length": path.length, "start": list(path.start),
-            "end": list(path.end), "segments": segments,
-            "circles": [{"x": c.x, "y": c.y, "radius": c.radius, "direction": c.direction}
-                        for c in path.circles]}
 
 
 def tour_doc(doc: Mapping) -> dict:
@@ -269,165 +219,6 @@ def tour_doc(doc: Mapping) -> dict:
         }
     out["compute_ms"] = 1e3 * (time.perf_counter() - began)
     return out
-
-
-def _name(value: Any) -> str:
-    """A mission's name from the page or an uploaded file's name: safe in a file name."""
-    if value is None:
-        return "mission"
-    if not isinstance(value, str):
-        raise InvalidParameterError(f"name: expected a string, got {json.dumps(value)}",
-                                    field="name")
-    stem = Path(value.replace("\\", "/")).name
-    if stem.lower().endswith(".toml"):
-        stem = stem[:-5]
-    return _NAME.sub("_", stem).strip("._")[:64] or "mission"
-
-
-def mission_spec(doc: Mapping) -> tuple[str, MissionSpec]:
-    """The page's mission (``doc["mission"]``) checked by the mission-file reader.
-
-    >>> name, spec = mission_spec({"name": "sortie", "mission": {
-    ...     "vehicle": {"radius": "100 m"},
-    ...     "start": {"x": "0 m", "y": "0 m", "heading": "0 deg"},
-    ...     "goal": {"x": "500 m", "y": "0 m", "heading": "0 deg"},
-    ...     "targets": [{"x": "250 m", "y": "200 m"}]}})
-    >>> name, spec.vehicle.radius, len(spec.targets)
-    ('sortie', 100.0, 1)"""
-    name = _name(doc.get("name"))
-    mission = doc.get("mission")
-    if not isinstance(mission, dict):
-        raise MissionFileError(f"mission: expected the tables of a mission file as a JSON "
-                               f"object, got {json.dumps(mission)[:40]}", field="mission")
-    check_json(mission)
-    targets = mission.get("targets")
-    if isinstance(targets, list) and len(targets) > MAX_TARGETS:
-        raise MissionFileError(f"targets: {len(targets)} targets; the page plans at most "
-                               f"{MAX_TARGETS} (use dubtour plan for more)", field="targets")
-    spec = parse_mission(mission, f"{name}.toml")
-    if spec.samples > MAX_PAGE_SAMPLES:
-        raise MissionFileError(f"planner.samples: at most {MAX_PAGE_SAMPLES} on the page "
-                               f"(each change solves the mission again), got {spec.samples}",
-                               field="planner.samples")
-    return name, spec
-
-
-def _solve(spec: MissionSpec, draft: bool = False):
-    """The mission solved as ``dubtour plan`` solves it; a ``draft`` (what the page asks for
-    while a handle is being dragged) skips the extra programmes over the refined headings,
-    about three times faster, and is solved in full when the drag ends."""
-    try:
-        if draft:
-            return solve_mission(spec.start, spec.goal, spec.targets, spec.vehicle.radius,
-                                 words=spec.words, samples=spec.samples, refine=spec.refine,
-                                 rounds=0)
-        return spec.solve()
-    except DubtourError as exc:
-        if exc.field == "words":  # the planner's words: planner.words in the file
-            raise MissionFileError(f"planner.{exc}", field="planner.words") from None
-        raise
-
-
-def mission_result(doc: Mapping) -> dict:
-    """Answer of ``POST /api/mission``: the solved mission, its legs and a per-piece table.
-
-    >>> m = mission_result({"mission": {
-    ...     "vehicle": {"radius": "100 m", "speed": "20 m/s"},
-    ...     "start": {"x": "0 m", "y": "0 m", "heading": "0 deg"},
-    ...     "goal": {"x": "900 m", "y": "0 m", "heading": "0 deg"},
-    ...     "targets": [{"name": "mast", "x": "450 m", "y": "300 m"}]}})
-    >>> [(p["from"], p["to"], p["kind"]) for p in m["pieces"]]
-    [('start', 'mast', 'leg'), ('mast', 'mast', 'segment'), ('mast', 'goal', 'leg')]
-    >>> round(m["duration"] * 20 - m["length"], 9)
-    0.0"""
-    _known(doc, _MISSION_KEYS)
-    began = time.perf_counter()
-    draft = as_flag(doc.get("draft", False), "draft")
-    name, spec = mission_spec(doc)
-    result = _solve(spec, draft)
-    speed = spec.vehicle.speed
-    lengths = result.piece_lengths()
-    times = lengths / speed if speed is not None else None
-    labels = ["start"] + [t.name for t in result.targets] + ["goal"]
-    pieces = []
-    for j, (kind, piece) in enumerate(result.pieces()):
-        k = j // 2
-        row = {"kind": kind, "length": float(lengths[j]),
-               "time": None if times is None else float(times[j])}
-        if kind == "leg":
-            row.update({"from": labels[k], "to": labels[k + 1], "word": piece.word})
-        else:
-            row.update({"from": labels[k + 1], "to": labels[k + 1], "word": "segment"})
-        pieces.append(row)
-    rows = summary_rows(spec, result)
-    for row, (a, b) in zip(rows, result.segments, strict=True):
-        row["entry"], row["exit"] = a.tolist(), b.tolist()
-        if spec.origin is not None:
-            row["lat"], row["lon"] = (float(v) for v in spec.origin.to_latlon(row["x_m"],
-                                                                             row["y_m"]))
-    return {
-        "name": name, "draft": draft, "length": result.length,
-        "legs_length": result.legs_length,
-        "duration": None if times is None else float(times.sum()), "speed": speed,
-        "radius": spec.vehicle.radius, "start": list(spec.start), "goal": list(spec.goal),
-        "targets": rows, "legs": [leg_geometry(leg) for leg in result.legs], "pieces": pieces,
-        "warnings": [w.removeprefix(f"{spec.path}: ") for w in spec.warnings],
-        "formats": {f: spec.missing_for(f) if f != "toml" else [] for f in EXPORTS},
-        "origin": None if spec.origin is None else {"lat": spec.origin.lat0,
-                                                    "lon": spec.origin.lon0},
-        "compute_ms": 1e3 * (time.perf_counter() - began),
-    }
-
-
-def mission_import(doc: Mapping) -> dict:
-    """Answer of ``POST /api/mission/import``: the uploaded text read as a mission file.
-
-    >>> d = mission_import({"name": "../sorties/hill.toml", "text": '''
-    ... vehicle = { radius = "0.1 km" }
-    ... start = { x = "0 m", y = "0 m", heading = "0 deg" }
-    ... goal = { x = "500 m", y = "0 m", heading = "0 deg" }
-    ... targets = [ { x = "250 m", y = "200 m" } ]
-    ... '''})
-    >>> d["name"], d["mission"]["vehicle"]
-    ('hill', {'radius': '100.0 m'})"""
-    _known(doc, _IMPORT_KEYS)
-    text = doc.get("text")
-    if not isinstance(text, str):
-        raise MissionFileError(f"text: expected the mission file's text, got "
-                               f"{json.dumps(text)[:40]}", field="text")
-    name = _name(doc.get("name"))
-    spec = parse_mission(text, f"{name}.toml")
-    return {"name": name, "mission": page_doc(spec),
-            "warnings": [w.removeprefix(f"{spec.path}: ") for w in spec.warnings]}
-
-
-def mission_export(doc: Mapping) -> tuple[str, str, str]:
-    """The download of ``POST /api/mission/export``: (file name, media type, text).
-
-    >>> doc = {"vehicle": {"radius": "100 m", "speed": "20 m/s"},
-    ...        "start": {"x": "0 m", "y": "0 m", "heading": "0 deg"},
-    ...        "goal": {"x": "900 m", "y": "0 m", "heading": "0 deg"},
-    ...        "targets": [{"x": "450 m", "y": "300 m"}]}
-    >>> name, media, text = mission_export({"name": "hill", "mission": doc, "format": "csv"})
-    >>> name, media, text.splitlines()[0].split(",")[:3]
-    ('hill.csv', 'text/csv; charset=utf-8', ['t_s', 'x_m', 'y_m'])"""
-    _known(doc, _EXPORT_KEYS)
-    fmt = doc.get("format")
-    if fmt not in EXPORTS:
-        raise InvalidParameterError(f"format: expected one of {', '.join(EXPORTS)}, got "
-                                    f"{json.dumps(fmt)}", field="format")
-    name, spec = mission_spec(doc)
-    suffix, media = EXPORTS[fmt]
-    if fmt == "toml":
-        return name + suffix, media, to_toml(doc["mission"])
-    reasons = spec.missing_for(fmt)
-    if reasons:
-        raise MissionFileError("; ".join(reasons), field=spec.missing_keys(fmt)[0])
-    step = parse_length(doc.get("spacing", "25 m"), "spacing", positive=True)
-    result = _solve(spec)
-    as_step(step, float(np.sum(result.piece_lengths())), "spacing")
-    track = spec.track(result, step)
-    return name + suffix, media, render(spec.track_for(track, fmt), fmt)
 
 
 def attachment(filename: str) -> str:
@@ -518,7 +309,7 @@ def create_app(mission: MissionSpec | None = None, *, hosts: set[str] | None = N
             "version": __version__, "words": list(WORDS), "families": list(FAMILIES),
             "exports": list(EXPORTS),
             "limits": {"body_bytes": MAX_BODY, "targets": MAX_TARGETS,
-                       "samples": MAX_PAGE_SAMPLES},
+                       "samples": MAX_PAGE_SAMPLES, "vehicles": MAX_VEHICLES},
             "mission": initial,
         })
 

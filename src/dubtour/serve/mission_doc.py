@@ -39,7 +39,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from ..errors import MissionFileError
-from ..mission_file import MissionSpec
+from ..mission_file import MissionSpec, TeamSpec
 
 #: The order tables are written in (the reader accepts any).
 _TABLES = ("vehicle", "origin", "start", "goal", "planner")
@@ -71,55 +71,79 @@ def _quantity(value: float, unit: str) -> str:
     return f"{float(value)!r} {unit}"
 
 
-def page_doc(spec: MissionSpec) -> dict:
+def _vehicle(v) -> dict:
+    vehicle = {"radius": _quantity(v.radius, "m")}
+    if v.speed is not None:
+        vehicle["speed"] = _quantity(v.speed, "m/s")
+    if v.altitude is not None:
+        vehicle["altitude"] = _quantity(v.altitude, "m")
+    return vehicle
+
+
+def _state(q) -> dict:
+    return {"x": _quantity(q[0], "m"), "y": _quantity(q[1], "m"),
+            "heading": _quantity(math.degrees(q[2]), "deg")}
+
+
+def _target(t) -> dict:
+    item: dict[str, Any] = {"name": t.name, "x": _quantity(t.x, "m"), "y": _quantity(t.y, "m")}
+    if t.within:
+        item["within"] = _quantity(t.within, "m")
+    if t.approach:
+        item["approach"] = _quantity(t.approach, "m")
+    if t.depart:
+        item["depart"] = _quantity(t.depart, "m")
+    if t.heading is not None:
+        item["heading"] = _quantity(math.degrees(t.heading), "deg")
+    elif t.window is not None:
+        item["window"] = [_quantity(math.degrees(w), "deg") for w in t.window]
+    return item
+
+
+def page_doc(spec: MissionSpec | TeamSpec) -> dict:
     """The page's form of a mission read from a file: local metres (east, north) for every
     position, math headings in degrees, the radius as worked out (from the speed and bank
-    angle, say), so that the page can draw and edit it directly.
+    angle, say), so that the page can draw and edit it directly. A team keeps its array of
+    vehicles, each with its start (and goal, or none to return).
 
     >>> from dubtour.mission_file import parse_mission
     >>> spec = parse_mission('''
     ... vehicle = { radius = "0.1 km" }
     ... start = { x = "0 m", y = "0 m", course = "90 deg" }
     ... goal = { x = "500 m", y = "0 m", heading = "0 deg" }
-    ... targets = [ { x = "250 m", y = "200 m" } ]
+    ... targets = [ { x = "250 m", y = "200 m", within = "20 m" } ]
     ... ''')
     >>> d = page_doc(spec)
-    >>> d["vehicle"], d["start"]["heading"], d["targets"][0]["name"]
-    ({'radius': '100.0 m'}, '0.0 deg', 'T1')
+    >>> d["vehicle"], d["start"]["heading"], d["targets"][0]["within"]
+    ({'radius': '100.0 m'}, '0.0 deg', '20.0 m')
     """
-    v = spec.vehicle
-    vehicle = {"radius": _quantity(v.radius, "m")}
-    if v.speed is not None:
-        vehicle["speed"] = _quantity(v.speed, "m/s")
-    if v.altitude is not None:
-        vehicle["altitude"] = _quantity(v.altitude, "m")
-    doc: dict[str, Any] = {"vehicle": vehicle}
+    doc: dict[str, Any] = {}
+    if isinstance(spec, TeamSpec):
+        doc["vehicle"] = []
+        for v in spec.vehicles:
+            item = {"name": v.name, **_vehicle(v.vehicle), "start": _state(v.start)}
+            if v.goal is not None:
+                item["goal"] = _state(v.goal)
+            if v.endurance is not None:
+                item["endurance"] = _quantity(v.endurance, "m")
+            doc["vehicle"].append(item)
+    else:
+        doc["vehicle"] = _vehicle(spec.vehicle)
     if spec.origin is not None:
         doc["origin"] = {"lat": spec.origin.lat0, "lon": spec.origin.lon0}
         if spec.origin_alt is not None:
             doc["origin"]["alt"] = _quantity(spec.origin_alt, "m")
-
-    def state(q) -> dict:
-        return {"x": _quantity(q[0], "m"), "y": _quantity(q[1], "m"),
-                "heading": _quantity(math.degrees(q[2]), "deg")}
-
-    doc["start"] = state(spec.start)
-    doc["goal"] = state(spec.goal)
-    targets = []
-    for t in spec.targets:
-        item: dict[str, Any] = {"name": t.name, "x": _quantity(t.x, "m"),
-                                "y": _quantity(t.y, "m")}
-        if t.approach:
-            item["approach"] = _quantity(t.approach, "m")
-        if t.depart:
-            item["depart"] = _quantity(t.depart, "m")
-        if t.heading is not None:
-            item["heading"] = _quantity(math.degrees(t.heading), "deg")
-        elif t.window is not None:
-            item["window"] = [_quantity(math.degrees(w), "deg") for w in t.window]
-        targets.append(item)
-    doc["targets"] = targets
+    if not isinstance(spec, TeamSpec):
+        doc["start"] = _state(spec.start)
+        doc["goal"] = _state(spec.goal)
+    doc["targets"] = [_target(t) for t in spec.targets]
     doc["planner"] = {"words": spec.words, "samples": spec.samples, "refine": spec.refine}
+    if isinstance(spec, TeamSpec):
+        doc["planner"]["objective"] = spec.objective
+    else:
+        doc["planner"]["order"] = spec.order
+    if spec.seed:
+        doc["planner"]["seed"] = spec.seed
     return doc
 
 
@@ -135,6 +159,8 @@ def _value(value: Any) -> str:
         return json.dumps(value)
     if isinstance(value, list):
         return "[" + ", ".join(_value(v) for v in value) + "]"
+    if isinstance(value, Mapping):  # a team vehicle's start and goal: inline tables
+        return "{ " + ", ".join(f"{_key(k)} = {_value(v)}" for k, v in value.items()) + " }"
     raise TypeError(f"no TOML form for {value!r}")  # pragma: no cover - checked by the reader
 
 
@@ -164,6 +190,11 @@ def to_toml(doc: Mapping) -> str:
     window = ["0 deg", "90 deg"]
     <BLANKLINE>
     """
-    parts = [_table(f"[{name}]", doc[name]) for name in _TABLES if name in doc]
+    parts = []
+    for name in _TABLES:
+        if isinstance(doc.get(name), list):  # a team's [[vehicle]] tables
+            parts += [_table(f"[[{name}]]", v) for v in doc[name]]
+        elif name in doc:
+            parts.append(_table(f"[{name}]", doc[name]))
     parts += [_table("[[targets]]", t) for t in doc.get("targets", [])]
     return "\n".join(parts)
