@@ -308,7 +308,7 @@ def test_a_fixed_heading_turned_by_its_knob(page):
     page.locator("#mission-targets tbody tr >> nth=2").click()
     assert float(page.input_value("#t-heading")) == pytest.approx(90.0, abs=1.5)
     row = page.locator("#mission-targets tbody tr >> nth=2 >> td")
-    assert float(row.nth(7).text_content()) == pytest.approx(
+    assert float(row.nth(8).text_content()) == pytest.approx(
         float(page.input_value("#t-heading")), abs=0.01)  # the heading flown is the one set
 
 

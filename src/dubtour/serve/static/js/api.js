@@ -1,12 +1,13 @@
 // Talking to the page's server: JSON in, JSON or a download out.
 
 /** POST `body` as JSON; resolves to {ok, status, data} (data: the answer or the error). */
-export async function post(url, body) {
+export async function post(url, body, signal = undefined) {
   let response;
   try {
     response = await fetch(url, { method: "POST", headers: { "Content-Type": "application/json" },
-                                  body: JSON.stringify(body) });
+                                  body: JSON.stringify(body), signal });
   } catch (err) {
+    if (err.name === "AbortError") return { ok: false, status: 0, aborted: true, data: null };
     return { ok: false, status: 0, data: { error: `the server does not answer (${err})`,
                                           field: null } };
   }
@@ -33,28 +34,33 @@ function filename(disposition) {
 
 /** Send the latest state only: one request in flight at a time; states that arrive
  * meanwhile are folded into one follow-up request. A drag thus costs one solve per answer,
- * never a queue of stale ones. */
+ * never a queue of stale ones. A request sent `cancellable` (a long solve) is abandoned
+ * when a newer state arrives: its answer would be stale, and the newer one need not wait. */
 export class Latest {
   constructor(url, onAnswer) {
     this.url = url;
     this.onAnswer = onAnswer;
     this.pending = null;
     this.busy = false;
+    this.inflight = null; // the AbortController of a cancellable request in flight
   }
 
-  send(body) {
-    this.pending = body;
+  send(body, { cancellable = false } = {}) {
+    this.pending = { body, cancellable };
+    if (this.inflight) this.inflight.abort();
     if (!this.busy) this.next();
   }
 
   async next() {
-    const body = this.pending;
+    const item = this.pending;
     this.pending = null;
-    if (body === null) return;
+    if (item === null) return;
     this.busy = true;
-    const answer = await post(this.url, body);
+    this.inflight = item.cancellable ? new AbortController() : null;
+    const answer = await post(this.url, item.body, this.inflight?.signal);
     this.busy = false;
-    this.onAnswer(answer, body, this.pending !== null);
+    this.inflight = null;
+    if (!answer.aborted) this.onAnswer(answer, item.body, this.pending !== null);
     this.next();
   }
 

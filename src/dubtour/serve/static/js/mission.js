@@ -5,10 +5,16 @@
 import { Latest, post, save } from "./api.js";
 import { clearErrors, showError } from "./fields.js";
 import { arrowPoints, draggable, drawLeg, drawTiles, legMiddle, Plane, placeStateHandle } from "./plane.js";
+import { legTable, summary, targetTable, vehicleTable } from "./mission_tables.js";
+import { TeamTable, VEHICLE_COLOURS } from "./team.js";
 import { DEG, fmt, html, isNumber, snap, svg, value, wrapDeg } from "./util.js";
 
 const DIGITS = 1; // metres: positions dragged are snapped to what the tables show
 const HANDLE = 44;
+/** Where the order is chosen (optimize, a team), a change sends a draft that keeps the last
+ * routes at once, and the full solve (choosing the order again, up to a second or so) once
+ * the changes have stopped for this long, ms, or a drag has ended. */
+const SETTLE_MS = 350;
 const LABELS = { toml: "mission .toml", plan: ".plan", wpl: ".waypoints", kml: "KML",
                  geojson: "GeoJSON", csv: "CSV" };
 
@@ -41,12 +47,22 @@ export class MissionView {
     this.fitted = false;
     this.scheduled = false;
     this.dragging = false; // while a handle is dragged, drafts are asked for (quicker)
+    this.routes = null; // each vehicle's target indices in the last full answer
+    this.geo = { start: false, goal: false }; // typed as latitude and longitude
+    this.settle = null;
+    this.settling = false; // a full solve is due once the changes stop
     this.plane = new Plane(root.querySelector("#mission-map"), () => this.draw());
     this.plane.onClick = (world) => this.add(world);
     this.latest = new Latest("/api/mission", (answer, body, more) => this.answered(answer, more));
     this.input = (id) => root.querySelector(`#${id}`);
+    this.team = new TeamTable(this.input("m-team-table"), this.input("m-add-vehicle"),
+                              () => this.changed(), () => this.vehiclesChanged());
     for (const node of root.querySelectorAll("#mission-form input, #mission-form select")) {
-      if (node.closest("#m-target") || node.type === "file") continue;
+      if (node.closest("#m-target") || node.closest("#m-team") || node.type === "file") continue;
+      const m = /^m-(start|goal)-(x|y|lat|lon)$/.exec(node.id);
+      if (m) { // the position as typed last: local metres or latitude and longitude
+        node.addEventListener("input", () => { this.geo[m[1]] = m[2] === "lat" || m[2] === "lon"; });
+      }
       if (node.id === "m-tiles") { // the picture only: nothing to solve
         node.addEventListener("input", () => this.draw());
         continue;
@@ -67,6 +83,10 @@ export class MissionView {
     this.load(info.mission || DEFAULT);
   }
 
+  hasOrigin() {
+    return [value(this.input("m-lat").value), value(this.input("m-lon").value)].every(isNumber);
+  }
+
   visible() {
     requestAnimationFrame(() => { if (!this.fitted) this.fit(); this.draw(); });
   }
@@ -77,7 +97,11 @@ export class MissionView {
   load({ name, mission }) {
     const set = (id, v) => { this.input(id).value = v === undefined || v === null ? "" : v; };
     set("mission-name", name);
-    const v = mission.vehicle || {};
+    const team = Array.isArray(mission.vehicle);
+    const v = (team ? mission.vehicle[0] : mission.vehicle) || {};
+    set("m-vname", team ? v.name : "V1");
+    set("m-endurance", number(v.endurance));
+    this.team.load(team ? mission.vehicle.slice(1) : []);
     set("m-radius", number(v.radius));
     set("m-speed", number(v.speed));
     set("m-altitude", number(v.altitude));
@@ -85,8 +109,13 @@ export class MissionView {
     set("m-lat", o.lat);
     set("m-lon", o.lon);
     set("m-alt", number(o.alt));
+    const ends = team ? { start: v.start, goal: v.goal } : mission;
+    this.input("m-return").checked = !ends.goal;
+    this.geo = { start: false, goal: false };
     for (const key of ["start", "goal"]) {
-      const q = mission[key];
+      const q = ends[key] || ends.start;
+      set(`m-${key}-lat`, "");
+      set(`m-${key}-lon`, "");
       set(`m-${key}-x`, number(q.x));
       set(`m-${key}-y`, number(q.y));
       set(`m-${key}-h`, number(q.heading));
@@ -98,8 +127,12 @@ export class MissionView {
     }
     words.value = p.words || "all";
     set("m-samples", p.samples ?? 72);
+    set("m-order", p.order || "given");
+    set("m-objective", p.objective || "total");
+    this.routes = null;
     this.targets = mission.targets.map((t) => ({
-      name: t.name || "", x: number(t.x), y: number(t.y), approach: number(t.approach),
+      name: t.name || "", x: number(t.x), y: number(t.y), within: number(t.within),
+      approach: number(t.approach),
       depart: number(t.depart), mode: t.heading !== undefined ? "heading"
         : t.window !== undefined ? "window" : "free",
       heading: number(t.heading), lo: t.window ? number(t.window[0]) : "",
@@ -126,9 +159,21 @@ export class MissionView {
       doc.origin = { lat: value(field("m-lat")), lon: value(field("m-lon")) };
       if (field("m-alt")) doc.origin.alt = q(field("m-alt"), "m");
     }
-    for (const key of ["start", "goal"]) {
-      doc[key] = { x: q(field(`m-${key}-x`), "m"), y: q(field(`m-${key}-y`), "m"),
-                   heading: q(field(`m-${key}-h`), "deg") };
+    const state = (key) => (this.geo[key]
+      ? { lat: value(field(`m-${key}-lat`)), lon: value(field(`m-${key}-lon`)) }
+      : { x: q(field(`m-${key}-x`), "m"), y: q(field(`m-${key}-y`), "m") });
+    const start = { ...state("start"), heading: q(field("m-start-h"), "deg") };
+    const goal = this.input("m-return").checked ? start
+      : { ...state("goal"), heading: q(field("m-goal-h"), "deg") };
+    const team = this.isTeam();
+    if (team) { // [[vehicle]] tables, each with its start and goal (none: back to the start)
+      const first = { name: field("m-vname") || "V1", ...vehicle, start };
+      if (field("m-endurance")) first.endurance = q(field("m-endurance"), "m");
+      if (!this.input("m-return").checked) first.goal = goal;
+      doc.vehicle = [first, ...this.team.doc(q)];
+    } else {
+      doc.start = start;
+      doc.goal = goal;
     }
     doc.targets = this.targets.map((t) => {
       const out = {};
@@ -140,6 +185,7 @@ export class MissionView {
         out.x = q(t.x, "m");
         out.y = q(t.y, "m");
       }
+      if (String(t.within ?? "").trim()) out.within = q(t.within, "m");
       if (String(t.approach).trim()) out.approach = q(t.approach, "m");
       if (String(t.depart).trim()) out.depart = q(t.depart, "m");
       if (t.mode === "heading") out.heading = q(t.heading, "deg");
@@ -147,20 +193,73 @@ export class MissionView {
       return out;
     });
     doc.planner = { words: this.input("m-words").value, samples: value(field("m-samples")) };
+    if (team) doc.planner.objective = this.input("m-objective").value;
+    else doc.planner.order = this.input("m-order").value;
     return doc;
+  }
+
+  /** A team: more vehicles than the form's, or an endurance (a team of one). */
+  isTeam() {
+    return this.team.rows.length > 0 || String(this.input("m-endurance").value).trim() !== "";
+  }
+
+  /** The order is chosen by the full solve: drafts keep the last routes meanwhile. */
+  chosen() {
+    return this.isTeam() || this.input("m-order").value === "optimize";
+  }
+
+  /** The last full answer's routes when they still fit the targets and vehicles. */
+  keptRoutes() {
+    const r = this.routes;
+    const count = this.isTeam() ? this.team.rows.length + 1 : 1;
+    if (!r || r.length !== count) return null;
+    const flat = r.flat().sort((a, b) => a - b);
+    return flat.length === this.targets.length && flat.every((v, i) => v === i) ? r : null;
+  }
+
+  vehiclesChanged() {
+    this.routes = null; // another split: the next full solve chooses it
+    const form = this.root.querySelector("#mission-form");
+    form.classList.toggle("team", this.isTeam());
+    this.rebuild();
   }
 
   name() { return this.input("mission-name").value.trim() || "mission"; }
 
   changed() {
     this.drawHandles();
+    this.root.querySelector("#mission-form").classList.toggle("team", this.isTeam());
+    const ends = this.input("m-ends");
+    ends.classList.toggle("has-origin", this.hasOrigin());
+    ends.classList.toggle("returns", this.input("m-return").checked);
+    clearTimeout(this.settle);
+    this.settling = false;
     if (this.scheduled) return;
     this.scheduled = true;
     document.body.dataset.mission = "busy";
     requestAnimationFrame(() => {
       this.scheduled = false;
-      this.latest.send({ name: this.name(), mission: this.doc(), draft: this.dragging });
+      const body = { name: this.name(), mission: this.doc(), draft: this.dragging };
+      if (this.chosen()) { // a draft at once; the full solve when the changes stop
+        body.draft = true;
+        const routes = this.keptRoutes();
+        if (routes) body.routes = routes;
+        if (!this.dragging) {
+          this.settling = true;
+          this.settle = setTimeout(() => this.solveFully(), SETTLE_MS);
+        }
+      }
+      this.latest.send(body);
     });
+  }
+
+  /** The full solve (choosing the order where it is chosen): what stays shown. */
+  solveFully() {
+    clearTimeout(this.settle);
+    this.settling = false;
+    document.body.dataset.mission = "busy";
+    this.latest.send({ name: this.name(), mission: this.doc(), draft: false },
+                     { cancellable: true });
   }
 
   dragged() {
@@ -172,7 +271,8 @@ export class MissionView {
   dropped() {
     if (!this.dragging) return;
     this.dragging = false;
-    this.changed();
+    if (this.chosen()) this.solveFully();
+    else this.changed();
   }
 
   answered(answer, more) {
@@ -181,6 +281,7 @@ export class MissionView {
     this.errorAt = null;
     if (answer.ok) {
       this.answer = answer.data;
+      if (!answer.data.draft) this.routes = answer.data.vehicles.map((v) => v.order);
       this.positions();
       if (!this.fitted) this.fit();
       this.draw();
@@ -189,14 +290,27 @@ export class MissionView {
       this.showError(answer.data);
       this.tables();
     }
-    if (!more && !this.scheduled) document.body.dataset.mission = "idle";
+    if (!more && !this.scheduled && !this.settling) document.body.dataset.mission = "idle";
   }
 
   /** Targets typed in lat/lon get their local metres from the answer (to be drawn and
    * dragged); the selected target's form shows both. */
   positions() {
-    const rows = this.answer.targets;
-    if (rows.length !== this.targets.length) return;
+    const rows = this.rows();
+    const focused = document.activeElement;
+    const put = (id, v) => { if (focused !== this.input(id)) this.input(id).value = v; };
+    const a = this.answer;
+    for (const key of ["start", "goal"]) { // the other form of each position, as solved
+      if (key === "goal" && this.input("m-return").checked) continue;
+      if (this.geo[key]) {
+        put(`m-${key}-x`, snap(a[key][0], DIGITS));
+        put(`m-${key}-y`, snap(a[key][1], DIGITS));
+      } else if (a[`${key}_geo`]) {
+        put(`m-${key}-lat`, a[`${key}_geo`].lat.toFixed(7));
+        put(`m-${key}-lon`, a[`${key}_geo`].lon.toFixed(7));
+      }
+    }
+    if (rows.length !== this.targets.length || rows.includes(undefined)) return;
     this.targets.forEach((t, i) => {
       if (t.geo) {
         t.x = rows[i].x_m;
@@ -205,8 +319,6 @@ export class MissionView {
     });
     const i = this.selected;
     if (i === null || i >= rows.length) return;
-    const focused = document.activeElement;
-    const put = (id, v) => { if (focused !== this.input(id)) this.input(id).value = v; };
     if (this.targets[i].geo) {
       put("t-x", snap(rows[i].x_m, DIGITS));
       put("t-y", snap(rows[i].y_m, DIGITS));
@@ -214,6 +326,15 @@ export class MissionView {
       put("t-lat", rows[i].lat.toFixed(7));
       put("t-lon", rows[i].lon.toFixed(7));
     }
+  }
+
+  /** The answer's target rows by the targets' indices as given (the answer lists them in
+   * flight order, vehicle by vehicle). */
+  rows() {
+    const out = [];
+    if (!this.answer) return out;
+    this.answer.targets.forEach((row) => { out[row.index] = row; });
+    return out;
   }
 
   /** Next to its field: a target's error selects that target, to show it in its form. */
@@ -242,12 +363,11 @@ export class MissionView {
         node.dataset.field = `targets[${i}].${key}`;
       }
       box.className = `mode-${t.mode}`;
-      const origin = [value(this.input("m-lat").value), value(this.input("m-lon").value)];
-      box.classList.toggle("has-origin", origin.every(isNumber));
-      if (this.answer && this.answer.targets[i] && this.answer.targets[i].lat !== undefined &&
-          !t.geo) {
-        this.input("t-lat").value = this.answer.targets[i].lat.toFixed(7);
-        this.input("t-lon").value = this.answer.targets[i].lon.toFixed(7);
+      box.classList.toggle("has-origin", this.hasOrigin());
+      const row = this.rows()[i];
+      if (row && row.lat !== undefined && !t.geo) {
+        this.input("t-lat").value = row.lat.toFixed(7);
+        this.input("t-lon").value = row.lon.toFixed(7);
       }
       const errors = this.input("t-errors");
       errors.replaceChildren(html("p", { class: "error", "data-error-for": `targets[${i}]`,
@@ -262,7 +382,7 @@ export class MissionView {
     t[node.dataset.key] = node.value;
     if (node.dataset.key === "lat" || node.dataset.key === "lon") {
       if (!t.geo) { // the other one as the table shows it
-        const row = this.answer?.targets[this.selected];
+        const row = this.rows()[this.selected];
         t.lat = row?.lat ?? "";
         t.lon = row?.lon ?? "";
         t[node.dataset.key] = node.value;
@@ -284,9 +404,17 @@ export class MissionView {
     let k = this.targets.length + 1;
     while (names.has(`T${k}`)) k++;
     const at = this.selected === null ? this.targets.length : this.selected + 1;
+    const kept = this.keptRoutes();
     this.targets.splice(at, 0, { name: `T${k}`, x: snap(x, DIGITS), y: snap(y, DIGITS),
-                                 approach: "", depart: "", mode: "free", heading: "", lo: "",
-                                 hi: "", geo: false, lat: "", lon: "" });
+                                 within: "", approach: "", depart: "", mode: "free",
+                                 heading: "", lo: "", hi: "", geo: false, lat: "", lon: "" });
+    if (kept) { // the draft flies the new target after the selected one (or last)
+      const shifted = kept.map((r) => r.map((j) => (j >= at ? j + 1 : j)));
+      const home = shifted.findIndex((r) => r.includes(at - 1));
+      const route = shifted[home < 0 ? 0 : home];
+      route.splice(home < 0 ? route.length : route.indexOf(at - 1) + 1, 0, at);
+      this.routes = shifted;
+    }
     this.rebuild();
     this.select(at);
     this.changed();
@@ -294,7 +422,11 @@ export class MissionView {
 
   remove(i) {
     if (i === null || i === undefined) return;
+    const kept = this.keptRoutes();
     this.targets.splice(i, 1);
+    if (kept) {
+      this.routes = kept.map((r) => r.filter((j) => j !== i).map((j) => (j > i ? j - 1 : j)));
+    }
     this.rebuild();
     this.select(null);
     this.changed();
@@ -327,9 +459,19 @@ export class MissionView {
     const layer = this.plane.paths;
     layer.replaceChildren();
     const a = this.answer;
+    // Footprints (within): the disk the tour must pass through, under the tour.
+    this.targets.forEach((t, i) => {
+      const [x, y, r] = [t.x, t.y, t.within ?? ""].map(value);
+      if (![x, y, r].every(isNumber) || r <= 0) return;
+      const [sx, sy] = this.plane.px(x, y);
+      svg("circle", { cx: sx, cy: sy, r: r * this.plane.scale, class: "footprint",
+                      id: `m-disk-${i}` }, layer);
+    });
     if (a) {
       for (const leg of a.legs) {
-        drawLeg(this.plane, leg, layer);
+        // a team's routes in their vehicles' colours; one vehicle's by turn
+        drawLeg(this.plane, leg, layer,
+                { cls: a.team ? `vehicle-${leg.vehicle % VEHICLE_COLOURS.length}` : "" });
         const mid = legMiddle(leg);
         if (mid && leg.length > 0) {
           const [sx, sy] = this.plane.px(...mid);
@@ -375,6 +517,7 @@ export class MissionView {
       draggable(this.plane, body, ([wx, wy]) => {
         this.input(`m-${name}-x`).value = snap(wx, DIGITS);
         this.input(`m-${name}-y`).value = snap(wy, DIGITS);
+        this.geo[name] = false;
         this.dragged();
       }, () => this.dropped());
       draggable(this.plane, knob, ([wx, wy]) => {
@@ -385,6 +528,7 @@ export class MissionView {
         this.dragged();
       }, () => this.dropped());
     }
+    this.teamHandles(layer);
     this.targets.forEach((t, i) => {
       const body = svg("polygon", { class: "handle target", "data-index": i,
                                     id: `m-target-${i}` }, layer);
@@ -425,12 +569,50 @@ export class MissionView {
     });
   }
 
+  /** The start and goal of every vehicle after the first, in its colour: an arrow to drag,
+   * a knob to turn it (the goal's only when it has one). */
+  teamHandles(layer) {
+    this.handles.team = this.team.rows.map((row, k) => {
+      const colour = VEHICLE_COLOURS[(k + 1) % VEHICLE_COLOURS.length];
+      const out = {};
+      for (const [end, p] of [["start", "s"], ["goal", "g"]]) {
+        const line = svg("line", { class: "heading-line" }, layer);
+        const body = svg("polygon", { fill: colour, class: `handle ${end}-of-team`,
+                                      id: `m-v${k + 2}-${end}-handle` }, layer);
+        svg("title", {}, body).textContent = `${row.name} ${end}: drag to move`;
+        const knob = svg("circle", { r: 6, fill: colour, class: "handle knob",
+                                     id: `m-v${k + 2}-${end}-heading-handle` }, layer);
+        out[end] = { line, body, knob };
+        draggable(this.plane, body, ([wx, wy]) => {
+          this.team.set(k, `${p}x`, snap(wx, DIGITS));
+          this.team.set(k, `${p}y`, snap(wy, DIGITS));
+          this.dragged();
+        }, () => this.dropped());
+        draggable(this.plane, knob, ([wx, wy]) => {
+          const r = this.team.rows[k];
+          const [x, y] = [value(r[`${p}x`]), value(r[`${p}y`])];
+          if (!isNumber(x) || !isNumber(y)) return;
+          this.team.set(k, `${p}h`, snap(wrapDeg(Math.atan2(wy - y, wx - x) / DEG), 1));
+          this.dragged();
+        }, () => this.dropped());
+      }
+      return out;
+    });
+  }
+
   drawHandles() {
     if (!this.handles) this.rebuild();
     for (const name of ["start", "goal"]) {
       const [x, y, h] = ["x", "y", "h"].map((k) => value(this.input(`m-${name}-${k}`).value));
-      placeStateHandle(this.plane, this.handles[name], x, y, h, HANDLE);
+      const hidden = name === "goal" && this.input("m-return").checked;
+      placeStateHandle(this.plane, this.handles[name], hidden ? "" : x, y, h, HANDLE);
     }
+    (this.handles.team || []).forEach((ends, k) => {
+      const r = this.team.rows[k];
+      if (!r) return;
+      placeStateHandle(this.plane, ends.start, value(r.sx), value(r.sy), value(r.sh), HANDLE * 0.8);
+      placeStateHandle(this.plane, ends.goal, value(r.gx), value(r.gy), value(r.gh), HANDLE * 0.8);
+    });
     this.handles.targets.forEach(({ body, label, knobs }, i) => {
       const t = this.targets[i];
       if (!t) return;
@@ -460,52 +642,17 @@ export class MissionView {
 
   tables() {
     const a = this.answer;
-    const summary = this.input("mission-summary");
-    summary.replaceChildren();
-    if (!a) return;
-    const time = a.duration === null ? "" : `, ${fmt(a.duration, 1)} s at ${a.speed} m/s`;
-    html("b", { id: "mission-length" }, `${fmt(a.length, 1)} m`, summary);
-    summary.append(` = legs ${fmt(a.legs_length, 1)} m + constraint segments ` +
-                   `${fmt(a.length - a.legs_length, 1)} m${time} · ${a.targets.length} targets · ` +
-                   `radius ${fmt(a.radius, 1)} m · solved in ${fmt(a.compute_ms, 0)} ms` +
-                   (a.draft ? " (draft, while dragging)" : ""));
-    for (const w of a.warnings) html("p", { class: "error" }, `warning: ${w}`, summary);
-
-    const geo = a.origin !== null;
-    const head = ["#", "name", "x m", "y m", ...(geo ? ["lat", "lon"] : []), "approach",
-                  "depart", "constraint", "heading°", "course°", "leg in", "reached m",
-                  ...(a.speed ? ["at s"] : [])];
-    const table = this.input("mission-targets");
-    table.replaceChildren();
-    const tr = html("tr", {}, null, html("thead", {}, null, table));
-    head.forEach((h, i) => html("th", { class: i === 1 ? "name" : "" }, h, tr));
-    const body = html("tbody", {}, null, table);
-    a.targets.forEach((t, i) => {
-      const row = html("tr", { "data-index": i }, null, body);
-      if (this.selected === i) row.classList.add("selected");
-      if (this.errorAt === i) row.classList.add("has-error");
-      const cells = [i + 1, t.name, fmt(t.x_m, 1), fmt(t.y_m, 1),
-                     ...(geo ? [fmt(t.lat, 6), fmt(t.lon, 6)] : []), fmt(t.approach_m, 1),
-                     fmt(t.depart_m, 1), t.constraint, fmt(wrapDeg(t.heading_deg), 2),
-                     fmt(t.course_deg, 2), `${t.leg_word} ${fmt(t.leg_m, 1)}`,
-                     fmt(t.s_entry_m, 1), ...(a.speed ? [fmt(t.t_entry_s, 1)] : [])];
-      cells.forEach((c, k) => html("td", { class: k === 1 ? "name" : "" }, String(c), row));
-      row.addEventListener("click", () => this.select(i));
-    });
-
-    const legs = this.input("mission-legs");
-    legs.replaceChildren();
-    const lh = html("tr", {}, null, html("thead", {}, null, legs));
-    ["from", "to", "word", "length m", ...(a.speed ? ["time s"] : [])]
-      .forEach((h, i) => html("th", { class: i < 2 ? "name" : "" }, h, lh));
-    const lb = html("tbody", {}, null, legs);
-    for (const p of a.pieces) {
-      if (p.kind === "segment" && p.length === 0) continue; // a fly-over: no segment
-      const row = html("tr", { class: p.kind }, null, lb);
-      const cells = [p.from, p.kind === "leg" ? p.to : "(segment)", p.word, fmt(p.length, 1),
-                     ...(a.speed ? [fmt(p.time, 1)] : [])];
-      cells.forEach((c, k) => html("td", { class: k < 2 ? "name" : "" }, String(c), row));
+    const box = this.input("mission-summary");
+    if (!a) {
+      box.replaceChildren();
+      return;
     }
+    summary(box, a);
+    targetTable(this.input("mission-targets"), a, { selected: this.selected,
+                                                    errorAt: this.errorAt,
+                                                    onSelect: (i) => this.select(i) });
+    vehicleTable(this.input("mission-vehicles"), a);
+    legTable(this.input("mission-legs"), a);
     for (const [fmtName, reasons] of Object.entries(a.formats)) {
       const b = this.root.querySelector(`#export-${fmtName}`);
       if (!b) continue;
@@ -555,14 +702,18 @@ export class MissionView {
       b.addEventListener("click", async () => {
         const form = this.root.querySelector("#mission-form");
         clearErrors(form);
-        const answer = await post("/api/mission/export", {
-          name: this.name(), mission: this.doc(), format: f,
-          spacing: this.input("mission-spacing").value,
-        });
-        if (answer.ok && answer.blob) {
+        const body = { name: this.name(), mission: this.doc(), format: f,
+                       spacing: this.input("mission-spacing").value };
+        // a team's .plan, .waypoints and CSV: one file per vehicle, as dubtour plan writes
+        const each = this.isTeam() && !["toml", "kml", "geojson"].includes(f);
+        const count = each ? this.team.rows.length + 1 : 1;
+        for (let k = 0; k < count; k++) {
+          const answer = await post("/api/mission/export", each ? { ...body, vehicle: k } : body);
+          if (!(answer.ok && answer.blob)) {
+            showError(form, answer.data, "export");
+            return;
+          }
           save(answer.blob, answer.filename || `${this.name()}.${f}`);
-        } else {
-          showError(form, answer.data, "export");
         }
       });
     }

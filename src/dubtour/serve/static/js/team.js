@@ -1,0 +1,112 @@
+// The team's further vehicles: a table of name, start, goal (empty: back to the start),
+// radius, speed and endurance. The first vehicle is the form above the table; with a row
+// here (or an endurance) the mission is a team's, [[vehicle]] tables in the mission file.
+
+import { html } from "./util.js";
+
+/** Colours of the vehicles' routes (CSS classes vehicle-0 ... vehicle-7 use the same). */
+export const VEHICLE_COLOURS = ["#1f5fbf", "#c0392b", "#1e8449", "#8e44ad", "#d35400",
+                                "#117a8b", "#7d6608", "#c2185b"];
+
+const COLUMNS = [
+  ["name", "name", "name"], ["sx", "start x", "start.x"], ["sy", "y", "start.y"],
+  ["sh", "heading°", "start.heading"], ["gx", "goal x", "goal.x"], ["gy", "y", "goal.y"],
+  ["gh", "heading°", "goal.heading"], ["radius", "radius m", "radius"],
+  ["speed", "speed m/s", "speed"], ["endurance", "endurance m", "endurance"],
+];
+
+/** A number from a quantity the server wrote ("150.0 m"), or "" when absent. */
+const number = (text) => (text === undefined || text === null ? "" : parseFloat(text));
+
+export class TeamTable {
+  /** `onChange()` after any edit; `onRows()` after a vehicle is added or removed. */
+  constructor(table, addButton, onChange, onRows) {
+    this.table = table;
+    this.onChange = onChange;
+    this.onRows = onRows;
+    this.rows = [];
+    addButton.addEventListener("click", () => this.add());
+  }
+
+  /** Rows from a team mission's vehicles after the first (in the page's form). */
+  load(vehicles) {
+    this.rows = vehicles.map((v) => ({
+      name: v.name || "", sx: number(v.start.x), sy: number(v.start.y),
+      sh: number(v.start.heading), gx: v.goal ? number(v.goal.x) : "",
+      gy: v.goal ? number(v.goal.y) : "", gh: v.goal ? number(v.goal.heading) : "",
+      radius: number(v.radius), speed: number(v.speed), endurance: number(v.endurance),
+    }));
+    this.render();
+  }
+
+  /** A vehicle more: near the first one's start, turned the other way, unless given. */
+  add(row = null) {
+    const names = new Set(this.rows.map((r) => r.name));
+    let k = this.rows.length + 2;
+    while (names.has(`V${k}`)) k++;
+    this.rows.push(row || { name: `V${k}`, sx: 0, sy: 0, sh: 0, gx: "", gy: "", gh: "",
+                            radius: 150, speed: 20, endurance: "" });
+    this.render();
+    this.onRows();
+    this.onChange();
+  }
+
+  remove(k) {
+    this.rows.splice(k, 1);
+    this.render();
+    this.onRows();
+    this.onChange();
+  }
+
+  /** Set a cell (a handle dragged on the map), in the model and in its field. */
+  set(k, key, v) {
+    this.rows[k][key] = v;
+    const input = this.table.querySelector(`[data-row="${k}"][data-key="${key}"]`);
+    if (input) input.value = v;
+  }
+
+  render() {
+    this.table.replaceChildren();
+    if (!this.rows.length) return;
+    const head = html("tr", {}, null, html("thead", {}, null, this.table));
+    html("th", {}, "", head);
+    for (const [, label] of COLUMNS) html("th", {}, label, head);
+    html("th", {}, "", head);
+    const body = html("tbody", {}, null, this.table);
+    this.rows.forEach((row, k) => {
+      const tr = html("tr", { "data-vehicle": k + 1 }, null, body);
+      html("span", { class: `swatch vehicle-${(k + 1) % VEHICLE_COLOURS.length}` }, null,
+           html("td", {}, null, tr));
+      for (const [key, , field] of COLUMNS) {
+        const input = html("input", { "data-row": k, "data-key": key, id: `v${k + 1}-${key}`,
+                                      "data-field": `vehicle[${k + 1}].${field}`,
+                                      class: key === "name" ? "wide" : "" },
+                           null, html("td", {}, null, tr));
+        input.value = row[key];
+        input.addEventListener("input", () => { row[key] = input.value; this.onChange(); });
+      }
+      const del = html("button", { type: "button", class: "small danger", id: `v${k + 1}-delete`,
+                                   title: "remove this vehicle" }, "×", html("td", {}, null, tr));
+      del.addEventListener("click", () => this.remove(k));
+      const err = html("tr", { class: "error-row" }, null, body);
+      html("p", { class: "error", "data-error-for": `vehicle[${k + 1}]`, hidden: "" }, null,
+           html("td", { colspan: COLUMNS.length + 2 }, null, err));
+    });
+  }
+
+  /** The rows as [[vehicle]] tables; `q(text, unit)` makes a quantity of a field. */
+  doc(q) {
+    const given = (v) => String(v).trim() !== "";
+    return this.rows.map((r) => {
+      const out = { name: String(r.name) };
+      out.radius = q(r.radius, "m");
+      if (given(r.speed)) out.speed = q(r.speed, "m/s");
+      if (given(r.endurance)) out.endurance = q(r.endurance, "m");
+      out.start = { x: q(r.sx, "m"), y: q(r.sy, "m"), heading: q(r.sh, "deg") };
+      if ([r.gx, r.gy, r.gh].some(given)) {
+        out.goal = { x: q(r.gx, "m"), y: q(r.gy, "m"), heading: q(r.gh, "deg") };
+      }
+      return out;
+    });
+  }
+}
