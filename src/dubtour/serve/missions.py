@@ -159,9 +159,10 @@ def _routes(value: Any, spec: Spec) -> list[list[int]]:
         if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < n:
             raise InvalidParameterError(f"routes: {json.dumps(i)} is not a target index "
                                         f"(0 to {n - 1})", field="routes")
-    if sorted(flat) != list(range(n)):
-        missing = sorted(set(range(n)) - set(flat))
-        why = f"target {missing[0]} is in none" if missing else "a target is in two places"
+    twice = sorted({i for i in flat if flat.count(i) > 1})
+    missing = sorted(set(range(n)) - set(flat))
+    if twice or missing:
+        why = f"target {twice[0]} is in two places" if twice else f"target {missing[0]} is in none"
         raise InvalidParameterError(f"{shape}: {why}", field="routes")
     return value
 
