@@ -390,3 +390,171 @@ def test_a_target_placed_by_latitude_and_longitude(page):
     assert float(cells.nth(2).text_content()) == pytest.approx(float(x), abs=0.05)
     assert float(cells.nth(3).text_content()) == pytest.approx(float(y), abs=0.05)
     assert float(page.input_value("#t-y")) == pytest.approx(float(y), abs=0.05)
+
+
+# ------------------------------------------------- the order chosen, teams and footprints
+
+SCRAMBLED = {  # five targets listed in a poor order: choosing it shortens the mission
+    "vehicle": {"radius": "150 m", "speed": "20 m/s"},
+    "start": {"x": "0 m", "y": "0 m", "heading": "90 deg"},
+    "goal": {"x": "0 m", "y": "-300 m", "heading": "-90 deg"},
+    "targets": [{"name": "far", "x": "3000 m", "y": "0 m"},
+                {"name": "near", "x": "500 m", "y": "1000 m"},
+                {"name": "east", "x": "2600 m", "y": "1400 m", "approach": "200 m"},
+                {"name": "west", "x": "-800 m", "y": "600 m"},
+                {"name": "south", "x": "1500 m", "y": "-1200 m", "heading": "180 deg"}],
+    "planner": {"words": "all", "samples": 72},
+}
+
+
+def _open_scrambled(page, tmp_path) -> Path:
+    from dubtour.serve.app import to_toml
+
+    path = tmp_path / "scrambled.toml"
+    path.write_text(to_toml(SCRAMBLED), encoding="utf-8")
+    page.click("#tab-mission")
+    _idle(page, "mission")
+    page.set_input_files("#mission-file", str(path))
+    page.wait_for_function("() => document.querySelector('#mission-name').value === 'scrambled'")
+    _idle(page, "mission")
+    return path
+
+
+def _shown_length(page) -> float:
+    return float(page.text_content("#mission-length").split()[0])
+
+
+def test_optimize_order_shows_solve_mission_optimize(page, tmp_path):
+    path = _open_scrambled(page, tmp_path)
+    spec = load_mission(path)
+    listed = spec.solve()
+    assert _shown_length(page) == pytest.approx(listed.length, abs=0.05)
+    page.select_option("#m-order", "optimize")
+    _idle(page, "mission")
+    assert "draft" not in page.text_content("#mission-summary")
+    want = dubtour.solve_mission(spec.start, spec.goal, spec.targets, spec.vehicle.radius,
+                                 samples=72, order="optimize")
+    assert want.length < listed.length - 100  # the choice matters here
+    assert page.text_content("#mission-length") == f"{want.length:.1f} m"
+    names = [spec.targets[i].name for i in want.order]
+    assert page.text_content("#mission-order") == " → ".join(names)
+    assert page.text_content("#mission-bound") == f"{want.lower_bound:.1f} m"
+    visits = page.locator("#mission-targets tbody tr >> td:nth-child(3)").all_text_contents()
+    assert visits == names  # the table in flight order
+
+
+def test_a_drag_under_optimize_order_ends_optimized(page, tmp_path):
+    path = _open_scrambled(page, tmp_path)
+    page.select_option("#m-order", "optimize")
+    _idle(page, "mission")
+    seen: list[str] = []
+    page.on("request", lambda r: seen.append(r.post_data or "")
+            if r.url.endswith("/api/mission") else None)
+    x, y = _centre(page, "#m-target-0")  # "far"
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x - 120, y + 80, steps=12)
+    page.mouse.up()
+    _idle(page, "mission")
+    bodies = [json.loads(s) for s in seen]
+    drafts = [b for b in bodies if b["draft"]]
+    assert drafts and all(b.get("routes") for b in drafts)  # cheap: the order kept
+    assert bodies[-1]["draft"] is False  # then the order chosen again
+    assert "draft" not in page.text_content("#mission-summary")
+    row = page.locator('#mission-targets tbody tr[data-index="0"] >> td')
+    moved = (float(row.nth(3).text_content()), float(row.nth(4).text_content()))
+    assert moved != (3000.0, 0.0)
+    spec = load_mission(path)
+    targets = [dubtour.Target(*moved, name="far")] + spec.targets[1:]
+    want = dubtour.solve_mission(spec.start, spec.goal, targets, spec.vehicle.radius,
+                                 samples=72, order="optimize")
+    assert page.text_content("#mission-length") == f"{want.length:.1f} m"
+
+
+def test_a_second_vehicle_splits_the_targets(page, tmp_path, shots):
+    from dubtour.team import Vehicle, solve_team
+
+    path = _open_scrambled(page, tmp_path)
+    page.click("#m-add-vehicle")
+    for key, value in {"name": "V2", "sx": "2500", "sy": "-600", "sh": "180",
+                       "speed": "25"}.items():
+        page.fill(f"#v2-{key}", value)
+    page.select_option("#m-objective", "makespan")
+    _idle(page, "mission")
+    assert "draft" not in page.text_content("#mission-summary")
+    spec = load_mission(path)
+    team = [Vehicle(spec.start, spec.goal, radius=150.0, speed=20.0, name="V1"),
+            Vehicle((2500.0, -600.0, math.pi), None, radius=150.0, speed=25.0, name="V2")]
+    want = solve_team(team, spec.targets, objective="makespan")
+    assert page.text_content("#mission-length") == f"{want.length:.1f} m"
+    assert all(route.order for route in want.routes)  # both fly: two routes drawn
+    for k in range(2):
+        assert page.locator(f"#mission-map polyline.leg.vehicle-{k}").count() > 0
+    rows = page.locator("#mission-vehicles tbody tr")
+    assert rows.count() == 2
+    lengths = page.locator("#mission-vehicles td.vehicle-length").all_text_contents()
+    assert lengths == [f"{r.length:.1f}" for r in want.routes]
+    legs = page.locator('#mission-legs tbody tr[data-vehicle="1"]')
+    assert legs.count() >= 2 * len(want.routes[1].order) + 1 - sum(
+        1 for i in want.routes[1].order if spec.targets[i].approach == 0)
+    page.screenshot(path=str(shots / "serve-team.png"))
+    page.click("#v2-delete")  # one vehicle again: the order as listed
+    _idle(page, "mission")
+    assert page.locator("#mission-map polyline.leg.vehicle-1").count() == 0
+    assert page.text_content("#mission-length") == f"{spec.solve().length:.1f} m"
+
+
+def test_a_footprint_is_drawn_and_flown_through(page):
+    page.click("#tab-mission")
+    _idle(page, "mission")
+    page.locator('#mission-targets tbody tr[data-index="0"]').click()
+    page.fill("#t-within", "200")
+    _idle(page, "mission")
+    disk = page.locator("#m-disk-0")
+    assert disk.count() == 1
+    # its radius on screen is 200 m at the map's scale (from two targets' handles)
+    (ax, ay), (bx, by) = _centre(page, "#m-target-0"), _centre(page, "#m-target-1")
+    scale = math.hypot(bx - ax, by - ay) / math.hypot(2000 - 800, 1600 - 1200)
+    assert float(disk.get_attribute("r")) == pytest.approx(200 * scale, rel=0.02)
+    spec = parse_mission({
+        "vehicle": {"radius": "150 m", "speed": "20 m/s"},
+        "start": {"x": "0 m", "y": "0 m", "heading": "90 deg"},
+        "goal": {"x": "0 m", "y": "-300 m", "heading": "-90 deg"},
+        "targets": [{"name": "T1", "x": "800 m", "y": "1200 m", "within": "200 m"},
+                    {"name": "T2", "x": "2000 m", "y": "1600 m", "approach": "300 m",
+                     "depart": "200 m"},
+                    {"name": "T3", "x": "2600 m", "y": "-400 m", "approach": "250 m",
+                     "depart": "250 m", "heading": "180 deg"}],
+        "planner": {"words": "all", "samples": 72}})
+    assert page.text_content("#mission-length") == f"{spec.solve().length:.1f} m"
+    page.fill("#t-within", "-3 m")
+    _idle(page, "mission")
+    error = page.locator("#t-errors .error")
+    assert error.is_visible() and "within" in error.text_content()
+
+
+def test_start_and_goal_typed_in_latitude_and_longitude(page):
+    page.click("#tab-mission")
+    _idle(page, "mission")
+    page.set_input_files("#mission-file", str(EXAMPLES / "geographic.toml"))
+    page.wait_for_function("() => document.querySelector('#mission-name').value === 'geographic'")
+    _idle(page, "mission")
+    spec = load_mission(EXAMPLES / "geographic.toml")
+    assert page.locator("#m-start-lat").is_visible()
+    assert float(page.input_value("#m-start-lat")) == pytest.approx(47.1838, abs=1e-7)
+    page.fill("#m-start-lat", "47.1900")
+    _idle(page, "mission")
+    x, y = spec.origin.from_latlon(47.1900, 7.4268)  # lon as it was
+    assert float(page.input_value("#m-start-x")) == pytest.approx(float(x), abs=0.05)
+    assert float(page.input_value("#m-start-y")) == pytest.approx(float(y), abs=0.05)
+    moved = parse_mission(_geographic_with_start(47.1900, 7.4268))
+    assert page.text_content("#mission-length") == f"{moved.solve().length:.1f} m"
+
+
+def _geographic_with_start(lat: float, lon: float) -> dict:
+    from dubtour.mission_file import tomllib  # tomli before Python 3.11
+
+    doc = tomllib.loads((EXAMPLES / "geographic.toml").read_text(encoding="utf-8"))
+    doc["start"] = {**{k: v for k, v in doc["start"].items() if k not in ("lat", "lon")},
+                    "lat": lat, "lon": lon}
+    return doc

@@ -1,6 +1,6 @@
-// The team's further vehicles: a table of name, start, goal (empty: back to the start),
-// radius, speed and endurance. The first vehicle is the form above the table; with a row
-// here (or an endurance) the mission is a team's, [[vehicle]] tables in the mission file.
+// The team's further vehicles: a card each with its name, radius, speed, endurance, start
+// and goal (empty: back to the start). The first vehicle is the form above the cards; with a
+// card here (or an endurance) the mission is a team's, [[vehicle]] tables in the mission file.
 
 import { html } from "./util.js";
 
@@ -8,10 +8,11 @@ import { html } from "./util.js";
 export const VEHICLE_COLOURS = ["#1f5fbf", "#c0392b", "#1e8449", "#8e44ad", "#d35400",
                                 "#117a8b", "#7d6608", "#c2185b"];
 
+const LINES = [["name", "radius", "speed", "endurance"], ["sx", "sy", "sh"], ["gx", "gy", "gh"]];
 const COLUMNS = [
   ["name", "name", "name"], ["sx", "start x", "start.x"], ["sy", "y", "start.y"],
-  ["sh", "heading°", "start.heading"], ["gx", "goal x", "goal.x"], ["gy", "y", "goal.y"],
-  ["gh", "heading°", "goal.heading"], ["radius", "radius m", "radius"],
+  ["sh", "start heading°", "start.heading"], ["gx", "goal x", "goal.x"], ["gy", "y", "goal.y"],
+  ["gh", "goal heading°", "goal.heading"], ["radius", "radius m", "radius"],
   ["speed", "speed m/s", "speed"], ["endurance", "endurance m", "endurance"],
 ];
 
@@ -20,8 +21,8 @@ const number = (text) => (text === undefined || text === null ? "" : parseFloat(
 
 export class TeamTable {
   /** `onChange()` after any edit; `onRows()` after a vehicle is added or removed. */
-  constructor(table, addButton, onChange, onRows) {
-    this.table = table;
+  constructor(box, addButton, onChange, onRows) {
+    this.box = box;
     this.onChange = onChange;
     this.onRows = onRows;
     this.rows = [];
@@ -61,36 +62,36 @@ export class TeamTable {
   /** Set a cell (a handle dragged on the map), in the model and in its field. */
   set(k, key, v) {
     this.rows[k][key] = v;
-    const input = this.table.querySelector(`[data-row="${k}"][data-key="${key}"]`);
+    const input = this.box.querySelector(`[data-row="${k}"][data-key="${key}"]`);
     if (input) input.value = v;
   }
 
+  /** One card per vehicle: its name, radius, speed and endurance on a line, then its start
+   * and its goal (x, y, heading; the goal empty to return to the start). */
   render() {
-    this.table.replaceChildren();
-    if (!this.rows.length) return;
-    const head = html("tr", {}, null, html("thead", {}, null, this.table));
-    html("th", {}, "", head);
-    for (const [, label] of COLUMNS) html("th", {}, label, head);
-    html("th", {}, "", head);
-    const body = html("tbody", {}, null, this.table);
+    this.box.replaceChildren();
     this.rows.forEach((row, k) => {
-      const tr = html("tr", { "data-vehicle": k + 1 }, null, body);
-      html("span", { class: `swatch vehicle-${(k + 1) % VEHICLE_COLOURS.length}` }, null,
-           html("td", {}, null, tr));
-      for (const [key, , field] of COLUMNS) {
-        const input = html("input", { "data-row": k, "data-key": key, id: `v${k + 1}-${key}`,
-                                      "data-field": `vehicle[${k + 1}].${field}`,
-                                      class: key === "name" ? "wide" : "" },
-                           null, html("td", {}, null, tr));
-        input.value = row[key];
-        input.addEventListener("input", () => { row[key] = input.value; this.onChange(); });
-      }
-      const del = html("button", { type: "button", class: "small danger", id: `v${k + 1}-delete`,
-                                   title: "remove this vehicle" }, "×", html("td", {}, null, tr));
+      const card = html("div", { class: "vehicle-card", "data-vehicle": k + 1 }, null, this.box);
+      const title = html("div", { class: "card-title" }, null, card);
+      html("span", { class: `swatch vehicle-${(k + 1) % VEHICLE_COLOURS.length}` }, null, title);
+      html("b", {}, ` vehicle ${k + 2}`, title);
+      const del = html("button", { type: "button", class: "small danger", id: `v${k + 2}-delete`,
+                                   title: "remove this vehicle" }, "remove", title);
       del.addEventListener("click", () => this.remove(k));
-      const err = html("tr", { class: "error-row" }, null, body);
-      html("p", { class: "error", "data-error-for": `vehicle[${k + 1}]`, hidden: "" }, null,
-           html("td", { colspan: COLUMNS.length + 2 }, null, err));
+      for (const line of LINES) {
+        const div = html("div", { class: "row" }, null, card);
+        for (const key of line) {
+          const [, label, field] = COLUMNS.find((c) => c[0] === key);
+          const box = html("label", {}, label, div);
+          const input = html("input", { "data-row": k, "data-key": key, id: `v${k + 2}-${key}`,
+                                        "data-field": `vehicle[${k + 1}].${field}` }, null, box);
+          input.value = row[key];
+          if (key === "endurance") input.placeholder = "unlimited";
+          if (key[0] === "g") input.placeholder = "start";
+          input.addEventListener("input", () => { row[key] = input.value; this.onChange(); });
+        }
+      }
+      html("p", { class: "error", "data-error-for": `vehicle[${k + 1}]`, hidden: "" }, null, card);
     });
   }
 
