@@ -422,3 +422,36 @@ def test_start_and_goal_in_lat_lon(client):
 def test_answers_are_strict_json(client):
     got = _post(client, _team())
     json.loads(got.text, parse_constant=lambda c: pytest.fail(f"{c} in an answer"))
+
+
+# ---------------------------------------------------------------------------- drawn legs
+
+def test_drawn_points_are_on_the_flown_path():
+    """Every drawn point of a batch of legs is the library's own state of its path at the
+    arc length of that point; the turning circles are centred a radius off the path."""
+    from dubtour.serve.wire import DRAFT_STEP, legs_geometry
+
+    rng = np.random.default_rng(7)
+    paths = [dubtour.shortest_path(rng.uniform(-5, 5, 3), rng.uniform(-5, 5, 3),
+                                   float(rng.uniform(0.2, 2.0)), words)
+             for words in ["all", "ccc", "csc", "LSL,RSR"] * 15]
+    for step in (math.pi / 90, DRAFT_STEP):
+        for path, drawn in zip(paths, legs_geometry(paths, step), strict=True):
+            if path is None:
+                assert drawn is None
+                continue
+            start = 0.0
+            for seg, length in zip(drawn["segments"], path.segment_lengths, strict=True):
+                pts = np.array(seg["points"])
+                s = np.linspace(start, start + length, len(pts))
+                assert np.allclose(pts, path.state_at(s)[:, :2], atol=1e-9)
+                turn = length / path.radius
+                if seg["type"] != "S":  # no two points more than a step of turn apart
+                    assert turn / (len(pts) - 1) <= step + 1e-12 or len(pts) == 400
+                start += length
+            for c in drawn["circles"]:
+                gap = np.hypot(*(np.array(drawn["start"][:2]) - [c["x"], c["y"]]))
+                assert gap >= c["radius"] - 1e-9  # the start is on or outside every circle
+            want = [v for c in path.circles for v in (c.x, c.y, c.direction)]
+            got = [v for c in drawn["circles"] for v in (c["x"], c["y"], c["direction"])]
+            assert got == pytest.approx(want, abs=1e-9)

@@ -53,7 +53,11 @@ export class MissionView {
     this.settling = false; // a full solve is due once the changes stop
     this.plane = new Plane(root.querySelector("#mission-map"), () => this.draw());
     this.plane.onClick = (world) => this.add(world);
-    this.latest = new Latest("/api/mission", (answer, body, more) => this.answered(answer, more));
+    this.latest = new Latest("/api/mission",
+                             (answer, body, more) => this.answered(answer, more, body));
+    this.since = undefined; // the first change not sent yet (for the benchmark's latencies)
+    this.sinceOf = new WeakMap();
+    this.latencies = [];
     this.input = (id) => root.querySelector(`#${id}`);
     this.team = new TeamTable(this.input("m-team-table"), this.input("m-add-vehicle"),
                               () => this.changed(), () => this.vehiclesChanged());
@@ -234,6 +238,7 @@ export class MissionView {
     ends.classList.toggle("returns", this.input("m-return").checked);
     clearTimeout(this.settle);
     this.settling = false;
+    if (this.since === undefined) this.since = performance.now();
     if (this.scheduled) return;
     this.scheduled = true;
     document.body.dataset.mission = "busy";
@@ -249,6 +254,8 @@ export class MissionView {
           this.settle = setTimeout(() => this.solveFully(), SETTLE_MS);
         }
       }
+      this.sinceOf.set(body, this.since);
+      this.since = undefined;
       this.latest.send(body);
     });
   }
@@ -275,7 +282,7 @@ export class MissionView {
     else this.changed();
   }
 
-  answered(answer, more) {
+  answered(answer, more, body) {
     clearErrors(this.root.querySelector("#mission-form"));
     this.root.querySelector("#mission-map").classList.toggle("stale", !answer.ok);
     this.errorAt = null;
@@ -290,7 +297,17 @@ export class MissionView {
       this.showError(answer.data);
       this.tables();
     }
+    this.timed(body);
     if (!more && !this.scheduled && !this.settling) document.body.dataset.mission = "idle";
+  }
+
+  /** How long from a change to its answer drawn, ms (the benchmark reads these). */
+  timed(body) {
+    const since = this.sinceOf.get(body);
+    if (since === undefined) return;
+    this.latencies.push(performance.now() - since);
+    if (this.latencies.length > 1000) this.latencies.shift();
+    document.body.dataset.missionMs = this.latencies.map((v) => v.toFixed(1)).join(",");
   }
 
   /** Targets typed in lat/lon get their local metres from the answer (to be drawn and
