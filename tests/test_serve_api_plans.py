@@ -449,9 +449,10 @@ def test_drawn_points_are_on_the_flown_path():
                 if seg["type"] != "S":  # no two points more than a step of turn apart
                     assert turn / (len(pts) - 1) <= step + 1e-12 or len(pts) == 400
                 start += length
-            for c in drawn["circles"]:
+            if path.word[0] != "S":  # the first turn's circle passes through the start
+                c = drawn["circles"][0]
                 gap = np.hypot(*(np.array(drawn["start"][:2]) - [c["x"], c["y"]]))
-                assert gap >= c["radius"] - 1e-9  # the start is on or outside every circle
+                assert gap == pytest.approx(c["radius"], abs=1e-9)
             want = [v for c in path.circles for v in (c.x, c.y, c.direction)]
             got = [v for c in drawn["circles"] for v in (c["x"], c["y"], c["direction"])]
             assert got == pytest.approx(want, abs=1e-9)
