@@ -456,3 +456,70 @@ def test_drawn_points_are_on_the_flown_path():
             want = [v for c in path.circles for v in (c.x, c.y, c.direction)]
             got = [v for c in drawn["circles"] for v in (c["x"], c["y"], c["direction"])]
             assert got == pytest.approx(want, abs=1e-9)
+
+
+# ---------------------------------------------------------------------------- held headings
+
+def _headings(answer) -> list[float]:
+    out = [0.0] * len(answer["targets"])
+    for row in answer["targets"]:
+        out[row["index"]] = row["heading_rad"]
+    return out
+
+
+def test_held_headings_are_flown_and_the_rest_solved(client):
+    doc = _single()
+    full = _post(client, doc).json()
+    hold = _headings(full)
+    hold[1] = None  # "b" solved again, the others flown at the full answer's headings
+    got = _post(client, doc, draft=True, hold=hold).json()
+    flown = _headings(got)
+    for i in (0, 2):
+        assert flown[i] == pytest.approx(hold[i] % (2 * math.pi), abs=1e-12)
+    assert [t["constraint"] for t in got["targets"]] == ["free", "free", "free", "fixed"]
+    # the held headings are the optimum's, so the draft is the optimum to within the samples
+    assert got["length"] == pytest.approx(full["length"], rel=1e-3)
+    assert got["length"] >= full["length"] * (1 - 1e-9)
+    # recomputed: the mission with those headings fixed, solved in full, is no longer
+    spec = parse_mission(doc)
+    fixed = [dubtour.Target(t.x, t.y, approach=t.approach, depart=t.depart, name=t.name,
+                            heading=hold[i] if hold[i] is not None and t.heading is None
+                            else t.heading) for i, t in enumerate(spec.targets)]
+    want = dubtour.solve_mission(spec.start, spec.goal, fixed, 150.0, samples=36)
+    assert want.length <= got["length"] * (1 + 1e-12)
+    assert got["length"] <= want.length * 1.001
+
+
+def test_a_held_heading_outside_a_window_is_not_held(client):
+    doc = _single()
+    doc["targets"][0]["window"] = ["0 deg", "40 deg"]
+    got = _post(client, doc, draft=True, hold=[math.pi, None, None, 0.0]).json()
+    h = _headings(got)
+    assert 0.0 <= h[0] <= 40 * DEG + 1e-9  # the window wins
+    assert h[3] == pytest.approx(math.pi)  # a fixed heading stays fixed
+
+
+def test_hold_with_kept_routes(client):
+    doc = _team()
+    full = _post(client, doc).json()
+    routes = [v["order"] for v in full["vehicles"]]
+    got = _post(client, doc, draft=True, routes=routes, hold=_headings(full)).json()
+    assert [v["order"] for v in got["vehicles"]] == routes
+    assert got["length"] == pytest.approx(full["length"], rel=1e-6)
+
+
+@pytest.mark.parametrize("hold, field, words", [
+    ([0.0, 0.0, 0.0], "hold", "for each of the 4 targets"),
+    ("north", "hold", "for each of the 4 targets"),
+    ([0.0, "1", None, None], "hold[1]", "expected a number or null"),
+    ([0.0, True, None, None], "hold[1]", "expected a number or null, got true"),
+    ([0.0, 1e9, None, None], "hold[1]", "hold[1]"),
+])
+def test_bad_hold(client, hold, field, words):
+    got = _post(client, _single(), draft=True, hold=hold).json()
+    assert got["field"] == field and words in got["error"], got
+
+
+def test_hold_only_with_a_draft(client):
+    got = _post(client, _single(), hold=[None] * 4).json()
+    assert got["field"] == "hold" and "only with draft" in got["error"]

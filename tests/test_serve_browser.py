@@ -458,7 +458,9 @@ def test_a_drag_under_optimize_order_ends_optimized(page, tmp_path):
     _idle(page, "mission")
     bodies = [json.loads(s) for s in seen]
     drafts = [b for b in bodies if b["draft"]]
-    assert drafts and all(b.get("routes") for b in drafts)  # cheap: the order kept
+    assert drafts and all(b.get("routes") for b in drafts)  # cheap: the order kept...
+    held = [b["hold"] for b in drafts if "hold" in b]  # ...and the headings far from it
+    assert held and all(h[0] is None and sum(v is None for v in h) <= 3 for h in held)
     assert bodies[-1]["draft"] is False  # then the order chosen again
     assert "draft" not in page.text_content("#mission-summary")
     row = page.locator('#mission-targets tbody tr[data-index="0"] >> td')

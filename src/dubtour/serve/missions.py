@@ -14,7 +14,11 @@ points. Where the order is chosen (optimize,
 or a team), a draft given ``routes`` (the target indices each vehicle flew in the last full
 answer) keeps those routes and only solves their headings: a few tens of milliseconds where
 choosing the order again takes up to a second; the page asks for the full solve once the
-changes stop.
+changes stop. A draft given ``hold`` (a heading per target, in radians, or null) flies the
+targets it gives a heading for at that heading, as fixed: the page holds the headings of its
+last answer except near the handle being dragged, so that only the dragged target and its
+neighbours in the route are solved again (a warm start, some three times quicker again). A
+held heading outside a target's window (or for a target whose heading is fixed) is not held.
 
 >>> doc = {"vehicle": {"radius": "100 m"},
 ...        "start": {"x": "0 m", "y": "0 m", "heading": "0 deg"},
@@ -44,7 +48,7 @@ import numpy as np
 
 from ..errors import DubtourError, InvalidParameterError, MissionFileError
 from ..export import SUFFIXES, render
-from ..mission import MissionResult, solve_mission
+from ..mission import MissionResult, Target, solve_mission
 from ..mission_file import (
     COMBINED_FORMATS,
     MissionSpec,
@@ -54,9 +58,10 @@ from ..mission_file import (
     team_geojson,
     team_kml,
 )
+from ..motion import TWO_PI
 from ..path import shortest_path
 from ..units import parse_length
-from ..validate import as_flag, as_step
+from ..validate import as_flag, as_heading, as_step
 from ..words import parse_words
 from .mission_doc import check_json, page_doc, to_toml
 from .wire import DRAFT_STEP, FINE_STEP, known, legs_geometry
@@ -78,7 +83,7 @@ EXPORTS: dict[str, tuple[str, str]] = {
 }
 """Download formats: the mission file itself and the exports of ``dubtour plan``."""
 
-_MISSION_KEYS = ("name", "mission", "draft", "routes")
+_MISSION_KEYS = ("name", "mission", "draft", "routes", "hold")
 _IMPORT_KEYS = ("name", "text")
 _EXPORT_KEYS = ("name", "mission", "format", "spacing", "vehicle")
 _NAME = re.compile(r"[^\w.-]+")
@@ -169,6 +174,36 @@ def _routes(value: Any, spec: Spec) -> list[list[int]]:
     return value
 
 
+def _holds(value: Any, spec: Spec) -> list[float | None]:
+    """``hold``: one heading in radians (a number) or null per target."""
+    n = len(spec.targets)
+    if not isinstance(value, list) or len(value) != n:
+        raise InvalidParameterError(f"hold: expected a heading (radians) or null for each of "
+                                    f"the {n} targets, got {json.dumps(value)[:60]}",
+                                    field="hold")
+    return [None if h is None else float(as_heading(_number(h, f"hold[{i}]"), f"hold[{i}]"))
+            for i, h in enumerate(value)]
+
+
+def _number(value: Any, key: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InvalidParameterError(f"{key}: expected a number or null, got "
+                                    f"{json.dumps(value)[:40]}", field=key)
+    return value
+
+
+def _held(targets: list[Target], hold: list[float | None] | None) -> list[Target]:
+    """The targets with the headings of ``hold`` fixed, where their constraints allow it."""
+    if hold is None:
+        return targets
+    out = []
+    for t, h in zip(targets, hold, strict=True):
+        inside = h is not None and t.heading is None and (
+            t.window is None or (h - t.window[0]) % TWO_PI <= t.window[1] - t.window[0])
+        out.append(dataclasses.replace(t, heading=h % TWO_PI, window=None) if inside else t)
+    return out
+
+
 def _fixed(q0, q1, targets, route: list[int], radius: float, spec: Spec) -> MissionResult:
     """The targets ``route`` flown in that order, as a draft (the sampled headings only)."""
     if not route:
@@ -210,10 +245,11 @@ def _solve_team(spec: TeamSpec, draft: bool, routes) -> Plan:
                 draft and routes is not None)
 
 
-def solve_plan(spec: Spec, draft: bool = False, routes: list[list[int]] | None = None
-               ) -> Plan:
+def solve_plan(spec: Spec, draft: bool = False, routes: list[list[int]] | None = None,
+               hold: list[float | None] | None = None) -> Plan:
     """The mission solved as ``dubtour plan`` solves it, or a draft (see the module's
-    docstring): ``routes`` are kept in a draft where the order is chosen, ignored elsewhere.
+    docstring): ``routes`` are kept in a draft where the order is chosen, ignored elsewhere;
+    ``hold`` headings are held in a draft (the answer's targets are the mission's own).
 
     >>> _, spec = mission_spec({"mission": {"vehicle": {"radius": "100 m"},
     ...     "start": {"x": "0 m", "y": "0 m", "heading": "0 deg"},
@@ -224,6 +260,14 @@ def solve_plan(spec: Spec, draft: bool = False, routes: list[list[int]] | None =
     (1, (0,))"""
     chosen = isinstance(spec, TeamSpec) or spec.order == "optimize"
     routes = routes if draft and chosen else None
+    if draft and hold is not None and (routes is not None or not chosen):
+        given = spec.targets
+        plan = solve_plan(dataclasses.replace(spec, targets=_held(given, hold)), True, routes)
+        flown = [dataclasses.replace(r, targets=[given[i] for i in r.order])
+                 for r in plan.routes]
+        return dataclasses.replace(plan, routes=flown, missions=[
+            dataclasses.replace(m, targets=r.targets) for m, r in zip(plan.missions, flown,
+                                                                       strict=True)])
     try:
         if isinstance(spec, TeamSpec):
             return _solve_team(spec, draft, routes)
@@ -298,13 +342,16 @@ def mission_result(doc: Mapping) -> dict:
     began = time.perf_counter()
     draft = as_flag(doc.get("draft", False), "draft")
     name, spec = mission_spec(doc)
-    routes = None
+    routes = hold = None
+    for key in ("routes", "hold"):
+        if key in doc and not draft:
+            raise InvalidParameterError(f"{key}: only with draft: true (the full solve "
+                                        f"solves every heading and route itself)", field=key)
     if "routes" in doc:
-        if not draft:
-            raise InvalidParameterError("routes: only with draft: true (the full solve "
-                                        "chooses the routes itself)", field="routes")
         routes = _routes(doc["routes"], spec)
-    plan = solve_plan(spec, draft, routes)
+    if "hold" in doc:
+        hold = _holds(doc["hold"], spec)
+    plan = solve_plan(spec, draft, routes, hold)
     team = isinstance(spec, TeamSpec)
     vehicles = [_route_doc(plan, i, spec, DRAFT_STEP if draft else FINE_STEP)
                 for i in range(len(plan.routes))]

@@ -245,15 +245,18 @@ export class MissionView {
     requestAnimationFrame(() => {
       this.scheduled = false;
       const body = { name: this.name(), mission: this.doc(), draft: this.dragging };
+      const routes = this.chosen() ? this.keptRoutes() : null;
       if (this.chosen()) { // a draft at once; the full solve when the changes stop
         body.draft = true;
-        const routes = this.keptRoutes();
         if (routes) body.routes = routes;
         if (!this.dragging) {
           this.settling = true;
           this.settle = setTimeout(() => this.solveFully(), SETTLE_MS);
         }
       }
+      const hold = this.dragging && (routes || !this.chosen()) ? this.holds(this.draggedWhat)
+        : null;
+      if (hold) body.hold = hold;
       this.sinceOf.set(body, this.since);
       this.since = undefined;
       this.latest.send(body);
@@ -269,15 +272,42 @@ export class MissionView {
                      { cancellable: true });
   }
 
-  dragged() {
+  /** A handle is being dragged: `what` is {target: i} or {vehicle: k, end: "start"|"goal"}. */
+  dragged(what) {
     this.dragging = true;
+    this.draggedWhat = what;
     this.changed();
+  }
+
+  /** While a handle is dragged: the headings of the last answer held, but for the targets
+   * next to the handle in their route (the draft solves those alone: a warm start). */
+  holds(what) {
+    const a = this.answer;
+    if (!a || !what || a.targets.length !== this.targets.length) return null;
+    const hold = this.targets.map(() => null);
+    for (const row of a.targets) hold[row.index] = row.heading_rad;
+    let near;
+    if (what.target !== undefined) {
+      const at = a.targets.find((row) => row.index === what.target);
+      if (!at) return null;
+      near = (row) => row.vehicle === at.vehicle && Math.abs(row.visit - at.visit) <= 1;
+    } else {
+      const last = a.vehicles[what.vehicle]?.targets.length ?? 0;
+      const returns = what.vehicle === 0 ? this.input("m-return").checked
+        : ![this.team.rows[what.vehicle - 1]?.gx].some((v) => String(v ?? "").trim());
+      near = (row) => row.vehicle === what.vehicle &&
+        ((what.end === "start" || returns) && row.visit === 1 ||
+         (what.end === "goal" || returns) && row.visit === last);
+    }
+    for (const row of a.targets) if (near(row)) hold[row.index] = null;
+    return hold;
   }
 
   /** A drag ended: the full solve (drafts were sent while it lasted). */
   dropped() {
     if (!this.dragging) return;
     this.dragging = false;
+    this.draggedWhat = null;
     if (this.chosen()) this.solveFully();
     else this.changed();
   }
@@ -535,14 +565,14 @@ export class MissionView {
         this.input(`m-${name}-x`).value = snap(wx, DIGITS);
         this.input(`m-${name}-y`).value = snap(wy, DIGITS);
         this.geo[name] = false;
-        this.dragged();
+        this.dragged({ vehicle: 0, end: name });
       }, () => this.dropped());
       draggable(this.plane, knob, ([wx, wy]) => {
         const x = value(this.input(`m-${name}-x`).value);
         const y = value(this.input(`m-${name}-y`).value);
         if (!isNumber(x) || !isNumber(y)) return;
         this.input(`m-${name}-h`).value = snap(wrapDeg(Math.atan2(wy - y, wx - x) / DEG), 1);
-        this.dragged();
+        this.dragged({ vehicle: 0, end: name });
       }, () => this.dropped());
     }
     this.teamHandles(layer);
@@ -567,7 +597,7 @@ export class MissionView {
           target[key] = snap(wrapDeg(Math.atan2(wy - y, wx - x) / DEG), 1);
           if (this.selected === i) this.input(`t-${key}`).value = target[key];
           this.draw();
-          this.dragged();
+          this.dragged({ target: i });
         }, () => this.dropped());
       }
       this.handles.targets.push({ body, label, knobs });
@@ -581,7 +611,7 @@ export class MissionView {
           this.input("t-x").value = target.x;
           this.input("t-y").value = target.y;
         }
-        this.dragged();
+        this.dragged({ target: i });
       }, () => this.dropped());
     });
   }
@@ -603,14 +633,14 @@ export class MissionView {
         draggable(this.plane, body, ([wx, wy]) => {
           this.team.set(k, `${p}x`, snap(wx, DIGITS));
           this.team.set(k, `${p}y`, snap(wy, DIGITS));
-          this.dragged();
+          this.dragged({ vehicle: k + 1, end });
         }, () => this.dropped());
         draggable(this.plane, knob, ([wx, wy]) => {
           const r = this.team.rows[k];
           const [x, y] = [value(r[`${p}x`]), value(r[`${p}y`])];
           if (!isNumber(x) || !isNumber(y)) return;
           this.team.set(k, `${p}h`, snap(wrapDeg(Math.atan2(wy - y, wx - x) / DEG), 1));
-          this.dragged();
+          this.dragged({ vehicle: k + 1, end });
         }, () => this.dropped());
       }
       return out;
