@@ -307,9 +307,16 @@ def test_a_fixed_heading_turned_by_its_knob(page):
     _idle(page, "mission")
     page.locator("#mission-targets tbody tr >> nth=2").click()
     assert float(page.input_value("#t-heading")) == pytest.approx(90.0, abs=1.5)
-    row = page.locator("#mission-targets tbody tr >> nth=2 >> td")
-    assert float(row.nth(8).text_content()) == pytest.approx(
+    assert float(_cell(page, 2, "heading°")) == pytest.approx(
         float(page.input_value("#t-heading")), abs=0.01)  # the heading flown is the one set
+
+
+def _cell(page, index: int, header: str) -> str:
+    """The text of the per-target table's cell of target ``index`` (as given) under
+    ``header``."""
+    headers = page.locator("#mission-targets thead th").all_text_contents()
+    row = page.locator(f'#mission-targets tbody tr[data-index="{index}"] >> td')
+    return row.nth(headers.index(header)).text_content()
 
 
 def _png() -> bytes:
@@ -463,8 +470,7 @@ def test_a_drag_under_optimize_order_ends_optimized(page, tmp_path):
     assert held and all(h[0] is None and sum(v is None for v in h) <= 3 for h in held)
     assert bodies[-1]["draft"] is False  # then the order chosen again
     assert "draft" not in page.text_content("#mission-summary")
-    row = page.locator('#mission-targets tbody tr[data-index="0"] >> td')
-    moved = (float(row.nth(3).text_content()), float(row.nth(4).text_content()))
+    moved = (float(_cell(page, 0, "x m")), float(_cell(page, 0, "y m")))
     assert moved != (3000.0, 0.0)
     spec = load_mission(path)
     targets = [dubtour.Target(*moved, name="far")] + spec.targets[1:]

@@ -80,9 +80,14 @@ def _vehicle(v) -> dict:
     return vehicle
 
 
-def _state(q) -> dict:
-    return {"x": _quantity(q[0], "m"), "y": _quantity(q[1], "m"),
-            "heading": _quantity(math.degrees(q[2]), "deg")}
+def _state(q, origin=None) -> dict:
+    """A start or goal: in latitude and longitude with an origin (the page shows the local
+    metres it answers), else in local metres; the heading in math degrees."""
+    heading = {"heading": _quantity(math.degrees(q[2]), "deg")}
+    if origin is not None:
+        lat, lon = origin.to_latlon(q[0], q[1])
+        return {"lat": round(float(lat), 9), "lon": round(float(lon), 9), **heading}
+    return {"x": _quantity(q[0], "m"), "y": _quantity(q[1], "m"), **heading}
 
 
 def _target(t) -> dict:
@@ -102,9 +107,10 @@ def _target(t) -> dict:
 
 def page_doc(spec: MissionSpec | TeamSpec) -> dict:
     """The page's form of a mission read from a file: local metres (east, north) for every
-    position, math headings in degrees, the radius as worked out (from the speed and bank
-    angle, say), so that the page can draw and edit it directly. A team keeps its array of
-    vehicles, each with its start (and goal, or none to return).
+    position (the start and goal of a mission with an origin in latitude and longitude, to
+    1e-9 degree: 0.1 mm), math headings in degrees, the radius as worked out (from the speed
+    and bank angle, say), so that the page can draw and edit it directly. A team keeps its
+    array of vehicles, each with its start (and goal, or none to return).
 
     >>> from dubtour.mission_file import parse_mission
     >>> spec = parse_mission('''
@@ -123,7 +129,7 @@ def page_doc(spec: MissionSpec | TeamSpec) -> dict:
         for v in spec.vehicles:
             item = {"name": v.name, **_vehicle(v.vehicle), "start": _state(v.start)}
             if v.goal is not None:
-                item["goal"] = _state(v.goal)
+                item["goal"] = _state(v.goal)  # a team's in local metres: its cards have x, y
             if v.endurance is not None:
                 item["endurance"] = _quantity(v.endurance, "m")
             doc["vehicle"].append(item)
@@ -134,8 +140,8 @@ def page_doc(spec: MissionSpec | TeamSpec) -> dict:
         if spec.origin_alt is not None:
             doc["origin"]["alt"] = _quantity(spec.origin_alt, "m")
     if not isinstance(spec, TeamSpec):
-        doc["start"] = _state(spec.start)
-        doc["goal"] = _state(spec.goal)
+        doc["start"] = _state(spec.start, spec.origin)
+        doc["goal"] = _state(spec.goal, spec.origin)
     doc["targets"] = [_target(t) for t in spec.targets]
     doc["planner"] = {"words": spec.words, "samples": spec.samples, "refine": spec.refine}
     if isinstance(spec, TeamSpec):

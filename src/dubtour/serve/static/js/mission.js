@@ -118,8 +118,9 @@ export class MissionView {
     this.geo = { start: false, goal: false };
     for (const key of ["start", "goal"]) {
       const q = ends[key] || ends.start;
-      set(`m-${key}-lat`, "");
-      set(`m-${key}-lon`, "");
+      this.geo[key] = q.lat !== undefined; // x, y come with the answer
+      set(`m-${key}-lat`, q.lat);
+      set(`m-${key}-lon`, q.lon);
       set(`m-${key}-x`, number(q.x));
       set(`m-${key}-y`, number(q.y));
       set(`m-${key}-h`, number(q.heading));

@@ -49,7 +49,7 @@ export function summary(box, a) {
     line.append(` (gap ${fmt(100 * a.gap, 2)} %${a.order_mode === "optimize"
       ? ", over every order" : ", for this order"})`);
   } else if (a.order_mode === "optimize" && !a.draft) {
-    line.append(a.team ? " · no lower bound for a team"
+    line.append(a.team ? "no lower bound for a team"
       : " · no certified lower bound (more than 8 targets)");
   }
   for (const w of a.warnings) html("p", { class: "error" }, `warning: ${w}`, box);
@@ -59,8 +59,10 @@ export function summary(box, a) {
 export function targetTable(table, a, { selected, errorAt, onSelect }) {
   const geo = a.origin !== null;
   const chosen = a.order_mode === "optimize";
+  const disks = a.targets.some((t) => t.within_m > 0);
   const names = ["#", ...(chosen ? ["visit"] : []), ...(a.team ? ["vehicle"] : []), "name",
-                 "x m", "y m", ...(geo ? ["lat", "lon"] : []), "within", "approach", "depart",
+                 "x m", "y m", ...(geo ? ["lat", "lon"] : []), ...(disks ? ["within"] : []),
+                 "approach", "depart",
                  "constraint", "heading°", "course°", "leg in", "reached m",
                  ...(a.timed ? ["at s"] : [])];
   const nameAt = names.indexOf("name");
@@ -73,7 +75,7 @@ export function targetTable(table, a, { selected, errorAt, onSelect }) {
     cells(row, [i + 1, ...(chosen ? [t.visit] : []),
                 ...(a.team ? [a.vehicles[t.vehicle].name] : []), t.name, fmt(t.x_m, 1),
                 fmt(t.y_m, 1), ...(geo ? [fmt(t.lat, 6), fmt(t.lon, 6)] : []),
-                t.within_m ? fmt(t.within_m, 1) : "", fmt(t.approach_m, 1),
+                ...(disks ? [t.within_m ? fmt(t.within_m, 1) : ""] : []), fmt(t.approach_m, 1),
                 fmt(t.depart_m, 1), t.constraint, fmt(wrapDeg(t.heading_deg), 2),
                 fmt(t.course_deg, 2), `${t.leg_word} ${fmt(t.leg_m, 1)}`, fmt(t.s_entry_m, 1),
                 ...(a.timed ? [fmt(t.t_entry_s, 1)] : [])], [nameAt]);
