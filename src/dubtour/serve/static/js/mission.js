@@ -254,13 +254,17 @@ export class MissionView {
           this.settling = true;
           this.settle = setTimeout(() => this.solveFully(), SETTLE_MS);
         }
+        if (!routes && this.isTeam()) { // no split to keep: a draft would be the full solve
+          this.since = undefined;
+          return;
+        }
       }
       const hold = this.dragging && (routes || !this.chosen()) ? this.holds(this.draggedWhat)
         : null;
       if (hold) body.hold = hold;
       this.sinceOf.set(body, this.since);
       this.since = undefined;
-      this.latest.send(body);
+      this.latest.send(body, { cancellable: !body.draft }); // a newer state supersedes it
     });
   }
 
