@@ -89,6 +89,7 @@ _EXPORT_KEYS = ("name", "mission", "format", "spacing", "vehicle")
 _NAME = re.compile(r"[^\w.-]+")
 
 Spec = MissionSpec | TeamSpec
+_ROWS = ("targets", "legs", "pieces")  # sent once, for every vehicle together
 
 
 @dataclass(frozen=True)
@@ -326,8 +327,8 @@ def _geo(spec: Spec, q) -> dict | None:
 
 def mission_result(doc: Mapping) -> dict:
     """Answer of ``POST /api/mission``: the solved mission, its legs and a per-piece table
-    (per vehicle in ``vehicles``; the rows of every vehicle together in ``targets``, ``legs``
-    and ``pieces``).
+    (each vehicle's route in ``vehicles``; the rows of every vehicle together in ``targets``,
+    ``legs`` and ``pieces``, each row naming its vehicle).
 
     >>> m = mission_result({"mission": {
     ...     "vehicle": {"radius": "100 m", "speed": "20 m/s"},
@@ -372,7 +373,7 @@ def mission_result(doc: Mapping) -> dict:
         "order": None if team else first["order"],
         "lower_bound": None if team else first["lower_bound"],
         "gap": None if team else first["gap"],
-        "vehicles": vehicles,
+        "vehicles": [{k: v for k, v in v.items() if k not in _ROWS} for v in vehicles],
         "targets": [row for v in vehicles for row in v["targets"]],
         "legs": [leg for v in vehicles for leg in v["legs"]],
         "pieces": [p for v in vehicles for p in v["pieces"]],

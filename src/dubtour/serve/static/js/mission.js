@@ -297,7 +297,7 @@ export class MissionView {
       if (!at) return null;
       near = (row) => row.vehicle === at.vehicle && Math.abs(row.visit - at.visit) <= 1;
     } else {
-      const last = a.vehicles[what.vehicle]?.targets.length ?? 0;
+      const last = a.vehicles[what.vehicle]?.order.length ?? 0;
       const returns = what.vehicle === 0 ? this.input("m-return").checked
         : ![this.team.rows[what.vehicle - 1]?.gx].some((v) => String(v ?? "").trim());
       near = (row) => row.vehicle === what.vehicle &&

@@ -91,10 +91,11 @@ export function vehicleTable(table, a) {
                             ...(a.timed ? ["time s"] : []), "endurance m"], [0, 1]);
   a.vehicles.forEach((v, k) => {
     const row = html("tr", { "data-vehicle": k }, null, body);
-    const name = html("td", { class: "name" }, null, row);
-    swatch(k, name);
-    name.append(` ${v.name}`);
-    const flown = v.targets.map((t) => t.name).join(" → ") || "(none)";
+    const cell = html("td", { class: "name" }, null, row);
+    swatch(k, cell);
+    cell.append(` ${v.name}`);
+    const name = (i) => a.targets.find((t) => t.index === i)?.name ?? i;
+    const flown = v.order.map(name).join(" → ") || "(none)";
     html("td", { class: "name" }, flown, row);
     html("td", { class: "vehicle-length" }, fmt(v.length, 1), row);
     if (a.timed) html("td", {}, fmt(v.duration, 1), row);
