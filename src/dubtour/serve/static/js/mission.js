@@ -2,7 +2,9 @@
 // constraints, the solved mission with a per-target and a per-leg table, import of a mission
 // file and downloads of the mission and its exports.
 
-import { Latest, post, save } from "./api.js";
+import { Latest } from "./api.js";
+import { fittingRoutes, heldHeadings, withAdded, withRemoved } from "./drafts.js";
+import { exportButtons, importFiles, LABELS } from "./mission_files.js";
 import { clearErrors, showError } from "./fields.js";
 import { arrowPoints, draggable, drawLeg, drawTiles, legMiddle, Plane, placeStateHandle } from "./plane.js";
 import { legTable, summary, targetTable, vehicleTable } from "./mission_tables.js";
@@ -15,8 +17,6 @@ const HANDLE = 44;
  * routes at once, and the full solve (choosing the order again, up to a second or so) once
  * the changes have stopped for this long, ms, or a drag has ended. */
 const SETTLE_MS = 350;
-const LABELS = { toml: "mission .toml", plan: ".plan", wpl: ".waypoints", kml: "KML",
-                 geojson: "GeoJSON", csv: "CSV" };
 
 /** A number from a quantity the server wrote ("150.0 m", "90.0 deg"), or "" when absent. */
 const number = (text) => (text === undefined || text === null ? "" : parseFloat(text));
@@ -82,8 +82,8 @@ export class MissionView {
       if (e.key === "Delete" || e.key === "Backspace") this.remove(this.selected);
     });
     this.input("mission-fit").addEventListener("click", () => { this.fit(); this.draw(); });
-    this.files();
-    this.exports();
+    importFiles(this);
+    exportButtons(this);
     this.load(info.mission || DEFAULT);
   }
 
@@ -215,11 +215,8 @@ export class MissionView {
 
   /** The last full answer's routes when they still fit the targets and vehicles. */
   keptRoutes() {
-    const r = this.routes;
-    const count = this.isTeam() ? this.team.rows.length + 1 : 1;
-    if (!r || r.length !== count) return null;
-    const flat = r.flat().sort((a, b) => a - b);
-    return flat.length === this.targets.length && flat.every((v, i) => v === i) ? r : null;
+    return fittingRoutes(this.routes, this.isTeam() ? this.team.rows.length + 1 : 1,
+                         this.targets.length);
   }
 
   vehiclesChanged() {
@@ -287,25 +284,9 @@ export class MissionView {
   /** While a handle is dragged: the headings of the last answer held, but for the targets
    * next to the handle in their route (the draft solves those alone: a warm start). */
   holds(what) {
-    const a = this.answer;
-    if (!a || !what || a.targets.length !== this.targets.length) return null;
-    const hold = this.targets.map(() => null);
-    for (const row of a.targets) hold[row.index] = row.heading_rad;
-    let near;
-    if (what.target !== undefined) {
-      const at = a.targets.find((row) => row.index === what.target);
-      if (!at) return null;
-      near = (row) => row.vehicle === at.vehicle && Math.abs(row.visit - at.visit) <= 1;
-    } else {
-      const last = a.vehicles[what.vehicle]?.order.length ?? 0;
-      const returns = what.vehicle === 0 ? this.input("m-return").checked
-        : ![this.team.rows[what.vehicle - 1]?.gx].some((v) => String(v ?? "").trim());
-      near = (row) => row.vehicle === what.vehicle &&
-        ((what.end === "start" || returns) && row.visit === 1 ||
-         (what.end === "goal" || returns) && row.visit === last);
-    }
-    for (const row of a.targets) if (near(row)) hold[row.index] = null;
-    return hold;
+    const returns = (k) => (k === 0 ? this.input("m-return").checked
+      : ![this.team.rows[k - 1]?.gx].some((v) => String(v ?? "").trim()));
+    return heldHeadings(this.answer, what, this.targets.length, returns);
   }
 
   /** A drag ended: the full solve (drafts were sent while it lasted). */
@@ -460,13 +441,7 @@ export class MissionView {
     this.targets.splice(at, 0, { name: `T${k}`, x: snap(x, DIGITS), y: snap(y, DIGITS),
                                  within: "", approach: "", depart: "", mode: "free",
                                  heading: "", lo: "", hi: "", geo: false, lat: "", lon: "" });
-    if (kept) { // the draft flies the new target after the selected one (or last)
-      const shifted = kept.map((r) => r.map((j) => (j >= at ? j + 1 : j)));
-      const home = shifted.findIndex((r) => r.includes(at - 1));
-      const route = shifted[home < 0 ? 0 : home];
-      route.splice(home < 0 ? route.length : route.indexOf(at - 1) + 1, 0, at);
-      this.routes = shifted;
-    }
+    if (kept) this.routes = withAdded(kept, at); // flown after the selected one (or last)
     this.rebuild();
     this.select(at);
     this.changed();
@@ -476,9 +451,7 @@ export class MissionView {
     if (i === null || i === undefined) return;
     const kept = this.keptRoutes();
     this.targets.splice(i, 1);
-    if (kept) {
-      this.routes = kept.map((r) => r.filter((j) => j !== i).map((j) => (j > i ? j - 1 : j)));
-    }
+    if (kept) this.routes = withRemoved(kept, i);
     this.rebuild();
     this.select(null);
     this.changed();
@@ -710,64 +683,6 @@ export class MissionView {
       if (!b) continue;
       b.disabled = reasons.length > 0;
       b.title = reasons.join("; ") || `download ${LABELS[fmtName]}`;
-    }
-  }
-
-  // ------------------------------------------------------------------ import and export
-
-  files() {
-    const drop = this.input("mission-drop");
-    const area = this.root;
-    const read = async (file) => {
-      const box = this.root.querySelector("#mission-drop");
-      clearErrors(box);
-      if (file.size > this.info.limits.body_bytes) {
-        showError(box, { error: `${file.name}: larger than ${this.info.limits.body_bytes} bytes`,
-                         field: "import" }, "import");
-        return;
-      }
-      const answer = await post("/api/mission/import", { name: file.name, text: await file.text() });
-      if (!answer.ok) {
-        showError(box, { ...answer.data, field: "import", error: answer.data.error }, "import");
-        return;
-      }
-      this.load(answer.data);
-    };
-    this.input("mission-file").addEventListener("change", (e) => {
-      if (e.target.files.length) read(e.target.files[0]);
-      e.target.value = "";
-    });
-    area.addEventListener("dragover", (e) => { e.preventDefault(); drop.classList.add("drop"); });
-    area.addEventListener("dragleave", () => drop.classList.remove("drop"));
-    area.addEventListener("drop", (e) => {
-      e.preventDefault();
-      drop.classList.remove("drop");
-      if (e.dataTransfer.files.length) read(e.dataTransfer.files[0]);
-    });
-  }
-
-  exports() {
-    const box = this.input("mission-exports");
-    for (const f of this.info.exports) {
-      const b = html("button", { type: "button", class: "small", id: `export-${f}` }, LABELS[f] || f,
-                     box);
-      b.addEventListener("click", async () => {
-        const form = this.root.querySelector("#mission-form");
-        clearErrors(form);
-        const body = { name: this.name(), mission: this.doc(), format: f,
-                       spacing: this.input("mission-spacing").value };
-        // a team's .plan, .waypoints and CSV: one file per vehicle, as dubtour plan writes
-        const each = this.isTeam() && !["toml", "kml", "geojson"].includes(f);
-        const count = each ? this.team.rows.length + 1 : 1;
-        for (let k = 0; k < count; k++) {
-          const answer = await post("/api/mission/export", each ? { ...body, vehicle: k } : body);
-          if (!(answer.ok && answer.blob)) {
-            showError(form, answer.data, "export");
-            return;
-          }
-          save(answer.blob, answer.filename || `${this.name()}.${f}`);
-        }
-      });
     }
   }
 }
