@@ -523,3 +523,14 @@ def test_bad_hold(client, hold, field, words):
 def test_hold_only_with_a_draft(client):
     got = _post(client, _single(), hold=[None] * 4).json()
     assert got["field"] == "hold" and "only with draft" in got["error"]
+
+
+def test_a_team_mission_given_on_the_command_line_is_offered(tmp_path):
+    path = tmp_path / "pair.toml"
+    path.write_text(to_toml(_team()), encoding="utf-8")
+    with TestClient(create_app(load_mission(path))) as c:
+        offered = c.get("/api/info").json()["mission"]
+        assert offered["name"] == "pair"
+        assert [v["name"] for v in offered["mission"]["vehicle"]] == ["north", "east"]
+        got = c.post("/api/mission", json=offered).json()
+    assert got["length"] == pytest.approx(load_mission(path).solve().length, rel=1e-9)

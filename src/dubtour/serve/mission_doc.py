@@ -195,6 +195,16 @@ def to_toml(doc: Mapping) -> str:
     name = "say \\"hi\\""
     window = ["0 deg", "90 deg"]
     <BLANKLINE>
+
+    A team's vehicles are ``[[vehicle]]`` tables, their start and goal inline tables:
+
+    >>> print(to_toml({"vehicle": [{"name": "a", "radius": "100 m",
+    ...                             "start": {"x": "0 m", "y": "0 m", "heading": "0 deg"}}]}))
+    [[vehicle]]
+    name = "a"
+    radius = "100 m"
+    start = { x = "0 m", y = "0 m", heading = "0 deg" }
+    <BLANKLINE>
     """
     parts = []
     for name in _TABLES:
