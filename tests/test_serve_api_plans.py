@@ -534,3 +534,14 @@ def test_a_team_mission_given_on_the_command_line_is_offered(tmp_path):
         assert [v["name"] for v in offered["mission"]["vehicle"]] == ["north", "east"]
         got = c.post("/api/mission", json=offered).json()
     assert got["length"] == pytest.approx(load_mission(path).solve().length, rel=1e-9)
+
+
+def test_a_team_vehicle_placed_in_lat_lon(client):
+    doc = _team()
+    doc["origin"] = {"lat": 47.18, "lon": 7.42}
+    doc["vehicle"][1]["start"] = {"lat": 47.17, "lon": 7.45, "heading": "180 deg"}
+    got = _post(client, doc).json()
+    x, y = LocalFrame(47.18, 7.42).from_latlon(47.17, 7.45)
+    east = got["vehicles"][1]
+    assert east["start"][:2] == pytest.approx([float(x), float(y)], abs=1e-6)
+    assert east["start_geo"] == pytest.approx({"lat": 47.17, "lon": 7.45}, abs=1e-9)

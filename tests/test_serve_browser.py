@@ -566,3 +566,22 @@ def _geographic_with_start(lat: float, lon: float) -> dict:
     doc["start"] = {**{k: v for k, v in doc["start"].items() if k not in ("lat", "lon")},
                     "lat": lat, "lon": lon}
     return doc
+
+
+def test_a_second_vehicle_placed_by_latitude_and_longitude(page):
+    page.click("#tab-mission")
+    _idle(page, "mission")
+    page.set_input_files("#mission-file", str(EXAMPLES / "geographic.toml"))
+    page.wait_for_function("() => document.querySelector('#mission-name').value === 'geographic'")
+    _idle(page, "mission")
+    page.click("#m-add-vehicle")
+    _idle(page, "mission")
+    assert page.locator("#v2-slat").is_visible()  # the mission has an origin
+    page.fill("#v2-slat", "47.1700")
+    page.fill("#v2-slon", "7.4500")
+    _idle(page, "mission")
+    spec = load_mission(EXAMPLES / "geographic.toml")
+    x, y = spec.origin.from_latlon(47.17, 7.45)
+    assert float(page.input_value("#v2-sx")) == pytest.approx(float(x), abs=0.05)
+    assert float(page.input_value("#v2-sy")) == pytest.approx(float(y), abs=0.05)
+    assert page.locator("#mission-vehicles tbody tr").count() == 2

@@ -233,6 +233,7 @@ export class MissionView {
     this.root.querySelector("#mission-form").classList.toggle("team", this.isTeam());
     const ends = this.input("m-ends");
     ends.classList.toggle("has-origin", this.hasOrigin());
+    this.input("m-team").classList.toggle("has-origin", this.hasOrigin());
     ends.classList.toggle("returns", this.input("m-return").checked);
     clearTimeout(this.settle);
     this.settling = false;
@@ -285,7 +286,7 @@ export class MissionView {
    * next to the handle in their route (the draft solves those alone: a warm start). */
   holds(what) {
     const returns = (k) => (k === 0 ? this.input("m-return").checked
-      : ![this.team.rows[k - 1]?.gx].some((v) => String(v ?? "").trim()));
+      : !this.team.rows[k - 1] || !this.team.hasGoal(this.team.rows[k - 1]));
     return heldHeadings(this.answer, what, this.targets.length, returns);
   }
 
@@ -343,6 +344,7 @@ export class MissionView {
         put(`m-${key}-lon`, a[`${key}_geo`].lon.toFixed(7));
       }
     }
+    this.team.positions(a.vehicles);
     if (rows.length !== this.targets.length || rows.includes(undefined)) return;
     this.targets.forEach((t, i) => {
       if (t.geo) {
