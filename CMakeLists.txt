@@ -29,6 +29,7 @@ nanobind_add_module(_core NB_STATIC NOMINSIZE
   src/cpp/python/kernel_bindings.cpp
   src/cpp/python/tour_bindings.cpp
   src/cpp/python/chain_bindings.cpp
+  src/cpp/python/interval_bindings.cpp
   src/cpp/tour_solver.cpp
   src/cpp/simd/kernel_batch.cpp
   src/cpp/simd/kernel_batch_baseline.cpp

@@ -7,10 +7,12 @@ namespace nb = nanobind;
 void bind_kernel(nb::module_& m);
 void bind_tour(nb::module_& m);
 void bind_chain(nb::module_& m);
+void bind_interval(nb::module_& m);
 
 NB_MODULE(_core, m) {
     m.doc() = "dubtour's compiled core: the six-word Dubins kernel and the touring solvers.";
     bind_kernel(m);
     bind_tour(m);
     bind_chain(m);
+    bind_interval(m);
 }
