@@ -122,3 +122,115 @@ def test_link_bound_below_dubins_on_random_pairs():
     assert np.all(shortest_length(np.column_stack([p0, h0]), np.column_stack([p1, h1]),
                                   radius) >= exact - 1e-9)
     assert np.mean(exact > d + 0.1) > 0.3
+
+
+# --- dense instances: targets ~2 r apart, where the interval links matter ----------------
+
+
+def dense_targets(rng, n, kinds=True):
+    """n targets in a square of side 2 r sqrt(n) (about 2 r apart); with ``kinds``, short
+    segments, windows and fixed headings among them."""
+    side = 2.0 * np.sqrt(n)
+    out = []
+    for i in range(n):
+        x, y = (float(v) for v in rng.uniform(0, side, 2))
+        la, lb = (float(v) for v in rng.uniform(0, 0.4, 2)) if kinds else (0.0, 0.0)
+        kind = i % 4 if kinds else 0
+        if kind == 1:
+            lo = float(rng.uniform(0, TWO_PI))
+            out.append(Target(x, y, approach=la, depart=lb, window=(lo, lo + 2.0)))
+        elif kind == 2:
+            out.append(Target(x, y, approach=la, heading=float(rng.uniform(0, TWO_PI))))
+        else:
+            out.append(Target(x, y, approach=la, depart=lb))
+    return out
+
+
+def sampled_chain(start, goal, flown, m=48, radius=1.0) -> float:
+    """The shortest tour through ``flown`` in this order over m sampled headings per target
+    (a layered programme written here; closed when start is None): a length some tour
+    reaches, so no lower bound may exceed it."""
+    heads = []
+    for t in flown:
+        if t.heading is not None:
+            heads.append(np.array([t.heading]))
+        elif t.window is not None:
+            lo, hi = t.window
+            heads.append(lo + np.linspace(0.0, (hi - lo) % TWO_PI, m))
+        else:
+            heads.append(np.arange(m) * TWO_PI / m)
+    states = [ends(t, h) for t, h in zip(flown, heads, strict=True)]
+    seg = sum(t.approach + t.depart for t in flown)
+
+    def leg(i, j):
+        return shortest_length(states[i][1][:, None], states[j][0][None], radius)
+
+    n = len(flown)
+    if start is None:
+        cost = np.where(np.eye(len(heads[0]), dtype=bool), 0.0, np.inf)
+        for i in range(n - 1):
+            cost = np.min(cost[:, :, None] + leg(i, i + 1)[None], axis=1)
+        total = np.min(cost[:, :, None] + leg(n - 1, 0)[None], axis=1)
+        return float(np.min(np.diagonal(total))) + seg
+    cost = shortest_length(np.asarray(start, float)[None], states[0][0], radius)
+    for i in range(n - 1):
+        cost = np.min(cost[:, None] + leg(i, i + 1), axis=0)
+    cost = cost + shortest_length(states[-1][1], np.asarray(goal, float)[None], radius)
+    return float(np.min(cost)) + seg
+
+
+@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("closed", [False, True])
+@pytest.mark.parametrize("kinds", [False, True])
+def test_dense_fixed_order_bound_below_every_tour(seed, closed, kinds):
+    rng = np.random.default_rng(500 + seed)
+    flown = dense_targets(rng, 7, kinds)
+    start, goal = (None, None) if closed else ((0.0, 0.0, 0.5), (3.0, 1.0, 2.0))
+    res = solve_mission(start, goal, flown, 1.0)
+    bound = res.lower_bound
+    assert bound is not None and bound <= res.length
+    assert bound <= sampled_chain(start, goal, flown)
+    old = fixed_order_bound(start, goal, flown, 1.0, interval_links=False)
+    assert bound >= old  # the largest of both bounds, link by link
+    lows = [tour_length(start, goal, flown, random_headings(rng, flown)) for _ in range(300)]
+    assert min(lows) >= bound
+    for _ in range(200):  # near the tour found: where a loose link would show
+        alpha = np.asarray(res.headings) + rng.normal(0, 0.01, len(flown))
+        for i, t in enumerate(flown):
+            if t.heading is not None:
+                alpha[i] = t.heading
+            elif t.window is not None:
+                lo, hi = t.window
+                alpha[i] = lo + np.clip((alpha[i] - lo) % TWO_PI, 0, (hi - lo) % TWO_PI)
+        assert tour_length(start, goal, flown, alpha) >= bound
+
+
+def test_dense_point_targets_gap_closes():
+    # free-heading points ~2 r apart: the floors leave a gap of tens of per cent, the
+    # interval links a few (measured against the tour the solver finds)
+    rng = np.random.default_rng(77)
+    gaps_old, gaps_new = [], []
+    for _ in range(3):
+        flown = dense_targets(rng, 8, kinds=False)
+        res = solve_mission((0.0, 0.0, 0.0), (0.0, 0.0, np.pi), flown, 1.0)
+        old = fixed_order_bound((0.0, 0.0, 0.0), (0.0, 0.0, np.pi), flown, 1.0,
+                                interval_links=False)
+        gaps_old.append(1 - old / res.length)
+        gaps_new.append(1 - res.lower_bound / res.length)
+    assert max(gaps_new) < 0.5 * min(gaps_old)
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_dense_free_order_bound_below_every_order(closed):
+    rng = np.random.default_rng(31)
+    targets = dense_targets(rng, 5)
+    start, goal = (None, None) if closed else ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0))
+    res = solve_mission(start, goal, targets, 1.0, order="optimize")
+    bound = free_order_bound(start, goal, targets, 1.0)
+    assert res.lower_bound == bound <= res.length
+    assert bound <= reference(start, goal, targets, 1.0)
+    assert bound >= free_order_bound(start, goal, targets, 1.0, interval_links=False)
+    for _ in range(200):
+        perm = rng.permutation(len(targets))
+        flown = [targets[i] for i in perm]
+        assert tour_length(start, goal, flown, random_headings(rng, flown)) >= bound

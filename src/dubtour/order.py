@@ -45,6 +45,7 @@ import numpy as np
 
 from .dubins import shortest_length
 from .errors import InvalidParameterError
+from .interval import interval_shortest
 from .motion import TWO_PI
 from .words import parse_words
 
@@ -202,6 +203,11 @@ def _link_bound(radius, p0, h0, w0, r0, p1, h1, w1, r1):
 
 @dataclass
 class _Intervals:
+    """The bound's heading intervals as nodes: per node its target, centre c and half-width w;
+    its entry A and exit B at c and how far they move over the interval (rho_a, rho_b); the
+    target's point, approach la, depart lb and whether it is a disk. The start and goal, when
+    given, are two more nodes after the targets' (one heading each, no segment)."""
+
     target: np.ndarray
     c: np.ndarray
     w: np.ndarray
@@ -209,10 +215,16 @@ class _Intervals:
     B: np.ndarray
     rho_a: np.ndarray
     rho_b: np.ndarray
+    point: np.ndarray
+    la: np.ndarray
+    lb: np.ndarray
+    disk: np.ndarray
     nodes: list[np.ndarray]
+    start: np.ndarray | None = None
+    goal: np.ndarray | None = None
 
 
-def _intervals(targets: Sequence, k: int) -> _Intervals:
+def _intervals(targets: Sequence, k: int, start=None, goal=None) -> _Intervals:
     cs, ws = [], []
     for t in targets:
         lo, span = t.span()
@@ -223,6 +235,9 @@ def _intervals(targets: Sequence, k: int) -> _Intervals:
             span = min(span, TWO_PI)
             cs.append((lo + (np.arange(k) + 0.5) * span / k) % TWO_PI)
             ws.append(np.full(k, 0.5 * span / k))
+    ends = [np.asarray(s, dtype=float) for s in (start, goal) if s is not None]
+    cs += [s[2:3] for s in ends]
+    ws += [np.zeros(1) for _ in ends]
     target = np.concatenate([np.full(len(c), i) for i, c in enumerate(cs)])
     c = np.concatenate(cs)
     w = np.concatenate(ws)
@@ -230,25 +245,69 @@ def _intervals(targets: Sequence, k: int) -> _Intervals:
     for cc in cs:
         nodes.append(np.arange(at, at + len(cc)))
         at += len(cc)
-    txy = np.array([[t.x, t.y] for t in targets], dtype=float)
-    la = np.array([t.approach for t in targets], dtype=float)[target]
-    lb = np.array([t.depart for t in targets], dtype=float)[target]
+    xy = np.array([[t.x, t.y] for t in targets] + [s[:2] for s in ends], dtype=float)
+    pad = [0.0] * len(ends)
+    la = np.array([t.approach for t in targets] + pad, dtype=float)[target]
+    lb = np.array([t.depart for t in targets] + pad, dtype=float)[target]
+    # a disk target (within > 0, no segment) is passed anywhere within its radius
+    within = np.array([float(t.within) for t in targets] + pad, dtype=float)[target]
     u = np.stack([np.cos(c), np.sin(c)], axis=-1)
     chord = 2.0 * np.sin(np.minimum(w, np.pi / 2) / 2.0)
-    # a disk target (within > 0, no segment) is passed anywhere within its radius
-    within = np.array([float(t.within) for t in targets], dtype=float)[target]
-    return _Intervals(target, c, w, txy[target] - la[:, None] * u, txy[target] + lb[:, None] * u,
-                      np.abs(la) * chord + within, np.abs(lb) * chord + within, nodes)
+    point = xy[target]
+    start_node, goal_node = (nodes[len(targets) + i] for i in range(2)) if ends else (None, None)
+    return _Intervals(target, c, w, point - la[:, None] * u, point + lb[:, None] * u,
+                      np.abs(la) * chord + within, np.abs(lb) * chord + within, point, la, lb,
+                      within > 0, nodes[:len(targets)], start_node, goal_node)
 
 
-def bound_graph(start, goal, targets: Sequence, radius: float, k: int = BOUND_INTERVALS
-                ) -> Graph:
+def _interval_link(radius, p0, c0, w0, p1, c1, w1, cut, skip):
+    """The interval problem's bound of legs, broadcasting: the shortest path from point p0
+    (heading within w0 of c0) to p1 (within w1 of c1), less ``cut`` and a margin for rounding;
+    0 where ``skip``.
+
+    The leg from the exit B(a) = p0 + depart u(a) to the entry A(b) = p1 - approach u(b),
+    with the depart and approach segments before and after it, is a path from (p0, a) to
+    (p1, b): so leg >= DIP - depart - approach (``cut``), for every a and b in the intervals.
+    The margin covers the rounding of the closed forms, whose worst case (square roots near
+    tangencies) loses about the square root of the rounding unit times the scale.
+    """
+    shape = np.broadcast_shapes(p0.shape[:-1], np.shape(c0), np.shape(w0), p1.shape[:-1],
+                                np.shape(c1), np.shape(w1))
+    q0, q1 = np.empty(shape + (3,)), np.empty(shape + (3,))
+    q0[..., :2], q0[..., 2] = p0, c0
+    q1[..., :2], q1[..., 2] = p1, c1
+    length = np.asarray(interval_shortest(q0, q1, radius, np.broadcast_to(w0, shape),
+                                          np.broadcast_to(w1, shape)).length)
+    far = max(float(np.max(np.abs(q0[..., :2]), initial=0.0)),
+              float(np.max(np.abs(q1[..., :2]), initial=0.0)))
+    margin = 1e-7 * np.sqrt(radius * (radius + far)) + 16e-12 * (length + far)
+    return np.where(skip, 0.0, np.maximum(length - cut - margin, 0.0))
+
+
+def _legs(radius, iv: _Intervals, a, b, interval_links: bool = True) -> np.ndarray:
+    """Bounds of the legs from the exits of nodes ``a`` to the entries of nodes ``b`` (index
+    arrays, broadcasting: (m, 1) and (1, m') give a matrix): the largest of the floors of
+    :func:`_link_bound` and, with ``interval_links``, :func:`_interval_link`."""
+    out = _link_bound(radius, iv.B[a], iv.c[a], iv.w[a], iv.rho_b[a], iv.A[b], iv.c[b],
+                      iv.w[b], iv.rho_a[b])
+    if interval_links:
+        out = np.maximum(out, _interval_link(radius, iv.point[a], iv.c[a], iv.w[a],
+                                             iv.point[b], iv.c[b], iv.w[b],
+                                             iv.lb[a] + iv.la[b], iv.disk[a] | iv.disk[b]))
+    return out
+
+
+def bound_graph(start, goal, targets: Sequence, radius: float, k: int = BOUND_INTERVALS, *,
+                interval_links: bool = True) -> Graph:
     """A graph whose tours are lower bounds: nodes are heading *intervals*, links bounds.
 
     Every target's allowed headings are covered by ``k`` intervals (its fixed heading by one
     of width 0). For a leg from heading interval I (centre c, half-width w) at target i to
     J (c', w') at target j, every Dubins path is at least as long as
 
+    - the Dubins interval problem (with ``interval_links``, the default): the shortest path
+      from target i's point, heading in I, to target j's point, heading in J, less the depart
+      and approach segments between them (:func:`_interval_link`; not for disk targets);
     - the straight-line distance between its ends: the exit B_i(a) lies within
       2 |depart_i| sin(w / 2) of B_i(c) for a in I, the entry A_j(b) within
       2 approach_j sin(w' / 2) of A_j(c'), so |A_j(c') - B_i(c)| less both radii;
@@ -258,27 +317,27 @@ def bound_graph(start, goal, targets: Sequence, radius: float, k: int = BOUND_IN
       d + r (a - sin a) + r (b - sin b), where a and b are how far the end headings are from
       that line's direction (conditions and proof in :func:`_link_bound`).
 
-    The largest, clipped at 0, is the link's bound, valid for every pair of
-    headings in I x J; so any programme over the intervals (fixed order: a layered shortest
-    path; free order: Held–Karp) is at or below the length of every tour with those targets,
-    in that order or any, over all continuous headings and with any word set. The relaxation
-    is loose where turning and distance interact (a U-turn in little room), so the gap it
-    certifies is an upper bound on the true one. The full graph has (n k)^2 links: for a
-    fixed order use :func:`fixed_order_bound`, which prices only consecutive targets.
+    The largest, clipped at 0, is the link's bound, valid for every pair of headings in
+    I x J; so any programme over the intervals (fixed order: a layered shortest path; free
+    order: Held–Karp) is at or below the length of every tour with those targets, in that
+    order or any, over all continuous headings and with any word set. The intervals are what
+    is left loose (a link's bound holds for the worst pair of headings in I x J, the tour
+    needs the same heading on both sides of a target), and the segments where they are long.
+    The full graph has (n k)^2 links: for a fixed order use :func:`fixed_order_bound`, which
+    prices only consecutive targets.
     """
-    iv = _intervals(targets, k)
-    c, w = iv.c, iv.w
-    link = _link_bound(radius, iv.B[:, None], c[:, None], w[:, None], iv.rho_b[:, None],
-                       iv.A[None], c[None], w[None], iv.rho_a[None])
-    link[iv.target[:, None] == iv.target[None, :]] = np.inf
-    loop = _link_bound(radius, iv.B, c, w, iv.rho_b, iv.A, c, 0.0 * w, iv.rho_a)
+    iv = _intervals(targets, k, start, goal)
+    m = sum(len(x) for x in iv.nodes)
+    every = np.arange(m)
+    link = _legs(radius, iv, every[:, None], every[None], interval_links)
+    link[iv.target[:m, None] == iv.target[None, :m]] = np.inf
+    loop = _legs(radius, iv, every, every, interval_links)  # back to its own entry
     first = last = None
     if start is not None:
-        s, g = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-        first = _link_bound(radius, s[None, :2], s[2], 0.0, 0.0, iv.A, c, w, iv.rho_a)
-        last = _link_bound(radius, iv.B, c, w, iv.rho_b, g[None, :2], g[2], 0.0, 0.0)
+        first = _legs(radius, iv, iv.start, every, interval_links)
+        last = _legs(radius, iv, every, iv.goal, interval_links)
     seg = np.array([t.approach + t.depart for t in targets], dtype=float)
-    return Graph(iv.target, c, iv.nodes, link, first, last, seg, loop)
+    return Graph(iv.target[:m], iv.c[:m], iv.nodes, link, first, last, seg, loop)
 
 
 def _certified(value: float) -> float | None:
@@ -289,31 +348,32 @@ def _certified(value: float) -> float | None:
 
 
 def fixed_order_bound(start, goal, flown: Sequence, radius: float,
-                      k: int = BOUND_INTERVALS) -> float | None:
+                      k: int = BOUND_INTERVALS, *, interval_links: bool = True
+                      ) -> float | None:
     """A certified lower bound on every tour through ``flown`` in this order (see
-    :func:`bound_graph`); ``start=None`` for a closed tour.
+    :func:`bound_graph`; ``interval_links=False``: the floors alone); ``start=None`` for a
+    closed tour.
 
     >>> from dubtour import Target
     >>> lb = fixed_order_bound((0, 0, 0), (10, 0, 0), [Target(5, 0)], 1.0)
     >>> 9.99 < lb <= 10.0
     True
+    >>> # a U-turn through a point 1 r ahead: the interval links see it, the floors do not
+    >>> args = ((0, 0, 0), (0, 0, np.pi), [Target(1, 0)], 1.0)
+    >>> round(fixed_order_bound(*args), 2), round(fixed_order_bound(*args, interval_links=False), 2)
+    (7.91, 3.05)
     """
-    iv = _intervals(flown, k)
+    iv = _intervals(flown, k, start, goal)
     seg = float(sum(t.approach + t.depart for t in flown))
 
     def leg(i, j):  # nodes of target i (exits) to nodes of target j (entries)
-        a, b = iv.nodes[i], iv.nodes[j]
-        return _link_bound(radius, iv.B[a][:, None], iv.c[a][:, None], iv.w[a][:, None],
-                           iv.rho_b[a][:, None], iv.A[b][None], iv.c[b][None], iv.w[b][None],
-                           iv.rho_a[b][None])
+        return _legs(radius, iv, iv.nodes[i][:, None], iv.nodes[j][None], interval_links)
 
     n = len(flown)
     if start is None:
         if n == 1:
             a = iv.nodes[0]
-            return _certified(float(np.min(_link_bound(
-                radius, iv.B[a], iv.c[a], iv.w[a], iv.rho_b[a], iv.A[a], iv.c[a], 0.0,
-                iv.rho_a[a]))) + seg)
+            return _certified(float(np.min(_legs(radius, iv, a, a, interval_links))) + seg)
         # a cycle: the first target's interval is a source and must be the sink
         cost = np.where(np.eye(len(iv.nodes[0]), dtype=bool), 0.0, np.inf)  # (S, K0)
         for i in range(n - 1):
@@ -321,25 +381,20 @@ def fixed_order_bound(start, goal, flown: Sequence, radius: float,
         close = leg(n - 1, 0)  # (K_last, K0)
         total = np.min(cost[:, :, None] + close[None], axis=1)  # (S, K0)
         return _certified(float(np.min(np.diagonal(total))) + seg)
-    s, g = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-    a = iv.nodes[0]
-    cost = _link_bound(radius, s[None, :2], s[2], 0.0, 0.0, iv.A[a], iv.c[a], iv.w[a],
-                       iv.rho_a[a])
+    cost = _legs(radius, iv, iv.start, iv.nodes[0], interval_links)
     for i in range(n - 1):
         cost = np.min(cost[:, None] + leg(i, i + 1), axis=0)
-    b = iv.nodes[n - 1]
-    cost = cost + _link_bound(radius, iv.B[b], iv.c[b], iv.w[b], iv.rho_b[b], g[None, :2],
-                              g[2], 0.0, 0.0)
+    cost = cost + _legs(radius, iv, iv.nodes[n - 1], iv.goal, interval_links)
     return _certified(float(np.min(cost)) + seg)
 
 
-def free_order_bound(start, goal, targets: Sequence, radius: float, k: int = 32
-                     ) -> float | None:
+def free_order_bound(start, goal, targets: Sequence, radius: float, k: int = 32, *,
+                     interval_links: bool = True) -> float | None:
     """A certified lower bound over every order (Held–Karp over the interval graph), for at
     most :data:`EXACT_TARGETS` targets; None beyond."""
     if len(targets) > EXACT_TARGETS:
         return None
-    graph = bound_graph(start, goal, targets, radius, k)
+    graph = bound_graph(start, goal, targets, radius, k, interval_links=interval_links)
     if len(targets) == 1:
         return _certified(order_cost(graph, [0])[0])
     return _certified(exact_order(graph)[0])
