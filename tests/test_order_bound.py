@@ -129,12 +129,13 @@ def test_link_bound_below_dubins_on_random_pairs():
 
 def dense_targets(rng, n, kinds=True):
     """n targets in a square of side 2 r sqrt(n) (about 2 r apart); with ``kinds``, short
-    segments, windows and fixed headings among them."""
+    segments (look-ahead ones too: depart < 0), windows and fixed headings among them."""
     side = 2.0 * np.sqrt(n)
     out = []
     for i in range(n):
         x, y = (float(v) for v in rng.uniform(0, side, 2))
-        la, lb = (float(v) for v in rng.uniform(0, 0.4, 2)) if kinds else (0.0, 0.0)
+        la = float(rng.uniform(0, 0.4)) if kinds else 0.0
+        lb = float(rng.uniform(-la if i % 3 == 0 else 0.0, 0.4)) if kinds else 0.0
         kind = i % 4 if kinds else 0
         if kind == 1:
             lo = float(rng.uniform(0, TWO_PI))
@@ -234,3 +235,19 @@ def test_dense_free_order_bound_below_every_order(closed):
         perm = rng.permutation(len(targets))
         flown = [targets[i] for i in perm]
         assert tour_length(start, goal, flown, random_headings(rng, flown)) >= bound
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_look_ahead_segments(seed):
+    # depart < 0: the exit is before the target point, which the path then never passes; the
+    # interval problem from the point would overstate the leg, so those links keep the floors
+    rng = np.random.default_rng(900 + seed)
+    flown = []
+    for _ in range(5):
+        x, y = (float(v) for v in rng.uniform(-2.5, 2.5, 2))
+        la = float(rng.uniform(0.3, 1.0))
+        flown.append(Target(x, y, approach=la, depart=-float(rng.uniform(0.2, 1.0)) * la))
+    start, goal = (0.0, 0.0, 0.0), (1.0, 1.0, 2.0)
+    res = solve_mission(start, goal, flown, 1.0)
+    assert res.lower_bound <= res.length
+    assert res.lower_bound <= sampled_chain(start, goal, flown)

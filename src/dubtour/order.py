@@ -43,9 +43,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .bound import (  # noqa: F401 (the bound's parts, used here and by the tests)
+    BOUND_INTERVALS,
+    _certified,
+    _intervals,
+    _legs,
+    _link_bound,
+    fixed_order_bound,
+)
 from .dubins import shortest_length
 from .errors import InvalidParameterError
-from .interval import interval_shortest
 from .motion import TWO_PI
 from .words import parse_words
 
@@ -157,145 +164,6 @@ def disk_positions(n: int) -> int:
 
 # --- certified lower bounds ----------------------------------------------------------------
 
-BOUND_INTERVALS = 64
-"""Heading intervals per free target (or window) in the lower bound."""
-
-
-def _turn(h0, h1):
-    return np.abs((h1 - h0 + np.pi) % TWO_PI - np.pi)
-
-
-def _link_bound(radius, p0, h0, w0, r0, p1, h1, w1, r1):
-    """The bound of :func:`bound_graph` for legs from (p0, h0 +- w0, position within r0) to
-    (p1, h1 +- w1, within r1), broadcasting.
-
-    With d the distance between the actual ends, phi the direction from one to the other, and
-    a (b) how far the start (end) heading is from phi (wrapped to [0, pi]): the heading is at
-    least a - s / r from phi at arc length s (curvature at most 1 / r), so
-    d = integral of cos(heading - phi) ds <= r sin a + (L - r a) once L >= r a, and
-    <= r sin a before. Hence L >= d + r (a - sin a) when d > r sin a; and with both ends,
-    L >= d + r (a - sin a) + r (b - sin b) when d > r min(sin a + b, sin b + a) (which rules
-    out L < r (a + b)). The lower ends of d, a and b over the intervals and disks go in
-    (every step holds for any a' <= a): d >= |p1 - p0| - r0 - r1; phi is within
-    asin((r0 + r1) / |p1 - p0|) of the centres' direction; a >= |h0 - phi| - w0 - that.
-    """
-    vx = p1[..., 0] - p0[..., 0]
-    vy = p1[..., 1] - p0[..., 1]
-    dc = np.hypot(vx, vy)
-    spread = r0 + r1
-    d = np.maximum(dc - spread, 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dphi = np.where(dc > spread, np.arcsin(np.clip(spread / np.where(dc > 0, dc, 1.0),
-                                                       0.0, 1.0)), np.pi)
-    phi = np.arctan2(vy, vx)
-    a = np.clip(_turn(h0, phi) - w0 - dphi, 0.0, np.pi)
-    b = np.clip(_turn(phi, h1) - w1 - dphi, 0.0, np.pi)
-    r = radius
-    ea = r * (a - np.sin(a))
-    eb = r * (b - np.sin(b))
-    rot = r * (_turn(h0, h1) - w0 - w1)
-    one_a = np.where(d > r * np.sin(a), d + ea, 0.0)
-    one_b = np.where(d > r * np.sin(b), d + eb, 0.0)
-    both = np.where(d > r * np.minimum(np.sin(a) + b, np.sin(b) + a), d + ea + eb, 0.0)
-    out = np.maximum(np.maximum(d, rot), np.maximum(np.maximum(one_a, one_b), both))
-    return np.maximum(out, 0.0)
-
-
-@dataclass
-class _Intervals:
-    """The bound's heading intervals as nodes: per node its target, centre c and half-width w;
-    its entry A and exit B at c and how far they move over the interval (rho_a, rho_b); the
-    target's point, approach la, depart lb and whether it is a disk. The start and goal, when
-    given, are two more nodes after the targets' (one heading each, no segment)."""
-
-    target: np.ndarray
-    c: np.ndarray
-    w: np.ndarray
-    A: np.ndarray
-    B: np.ndarray
-    rho_a: np.ndarray
-    rho_b: np.ndarray
-    point: np.ndarray
-    la: np.ndarray
-    lb: np.ndarray
-    disk: np.ndarray
-    nodes: list[np.ndarray]
-    start: np.ndarray | None = None
-    goal: np.ndarray | None = None
-
-
-def _intervals(targets: Sequence, k: int, start=None, goal=None) -> _Intervals:
-    cs, ws = [], []
-    for t in targets:
-        lo, span = t.span()
-        if t.heading is not None or span == 0.0:
-            cs.append(np.array([lo % TWO_PI]))
-            ws.append(np.zeros(1))
-        else:
-            span = min(span, TWO_PI)
-            cs.append((lo + (np.arange(k) + 0.5) * span / k) % TWO_PI)
-            ws.append(np.full(k, 0.5 * span / k))
-    ends = [np.asarray(s, dtype=float) for s in (start, goal) if s is not None]
-    cs += [s[2:3] for s in ends]
-    ws += [np.zeros(1) for _ in ends]
-    target = np.concatenate([np.full(len(c), i) for i, c in enumerate(cs)])
-    c = np.concatenate(cs)
-    w = np.concatenate(ws)
-    nodes, at = [], 0
-    for cc in cs:
-        nodes.append(np.arange(at, at + len(cc)))
-        at += len(cc)
-    xy = np.array([[t.x, t.y] for t in targets] + [s[:2] for s in ends], dtype=float)
-    pad = [0.0] * len(ends)
-    la = np.array([t.approach for t in targets] + pad, dtype=float)[target]
-    lb = np.array([t.depart for t in targets] + pad, dtype=float)[target]
-    # a disk target (within > 0, no segment) is passed anywhere within its radius
-    within = np.array([float(t.within) for t in targets] + pad, dtype=float)[target]
-    u = np.stack([np.cos(c), np.sin(c)], axis=-1)
-    chord = 2.0 * np.sin(np.minimum(w, np.pi / 2) / 2.0)
-    point = xy[target]
-    start_node, goal_node = (nodes[len(targets) + i] for i in range(2)) if ends else (None, None)
-    return _Intervals(target, c, w, point - la[:, None] * u, point + lb[:, None] * u,
-                      np.abs(la) * chord + within, np.abs(lb) * chord + within, point, la, lb,
-                      within > 0, nodes[:len(targets)], start_node, goal_node)
-
-
-def _interval_link(radius, p0, c0, w0, p1, c1, w1, cut, skip):
-    """The interval problem's bound of legs, broadcasting: the shortest path from point p0
-    (heading within w0 of c0) to p1 (within w1 of c1), less ``cut`` and a margin for rounding;
-    0 where ``skip``.
-
-    The leg from the exit B(a) = p0 + depart u(a) to the entry A(b) = p1 - approach u(b),
-    with the depart and approach segments before and after it, is a path from (p0, a) to
-    (p1, b): so leg >= DIP - depart - approach (``cut``), for every a and b in the intervals.
-    The margin covers the rounding of the closed forms, whose worst case (square roots near
-    tangencies) loses about the square root of the rounding unit times the scale.
-    """
-    shape = np.broadcast_shapes(p0.shape[:-1], np.shape(c0), np.shape(w0), p1.shape[:-1],
-                                np.shape(c1), np.shape(w1))
-    q0, q1 = np.empty(shape + (3,)), np.empty(shape + (3,))
-    q0[..., :2], q0[..., 2] = p0, c0
-    q1[..., :2], q1[..., 2] = p1, c1
-    length = np.asarray(interval_shortest(q0, q1, radius, np.broadcast_to(w0, shape),
-                                          np.broadcast_to(w1, shape)).length)
-    far = max(float(np.max(np.abs(q0[..., :2]), initial=0.0)),
-              float(np.max(np.abs(q1[..., :2]), initial=0.0)))
-    margin = 1e-7 * np.sqrt(radius * (radius + far)) + 16e-12 * (length + far)
-    return np.where(skip, 0.0, np.maximum(length - cut - margin, 0.0))
-
-
-def _legs(radius, iv: _Intervals, a, b, interval_links: bool = True) -> np.ndarray:
-    """Bounds of the legs from the exits of nodes ``a`` to the entries of nodes ``b`` (index
-    arrays, broadcasting: (m, 1) and (1, m') give a matrix): the largest of the floors of
-    :func:`_link_bound` and, with ``interval_links``, :func:`_interval_link`."""
-    out = _link_bound(radius, iv.B[a], iv.c[a], iv.w[a], iv.rho_b[a], iv.A[b], iv.c[b],
-                      iv.w[b], iv.rho_a[b])
-    if interval_links:
-        out = np.maximum(out, _interval_link(radius, iv.point[a], iv.c[a], iv.w[a],
-                                             iv.point[b], iv.c[b], iv.w[b],
-                                             iv.lb[a] + iv.la[b], iv.disk[a] | iv.disk[b]))
-    return out
-
 
 def bound_graph(start, goal, targets: Sequence, radius: float, k: int = BOUND_INTERVALS, *,
                 interval_links: bool = True) -> Graph:
@@ -338,54 +206,6 @@ def bound_graph(start, goal, targets: Sequence, radius: float, k: int = BOUND_IN
         last = _legs(radius, iv, every, iv.goal, interval_links)
     seg = np.array([t.approach + t.depart for t in targets], dtype=float)
     return Graph(iv.target[:m], iv.c[:m], iv.nodes, link, first, last, seg, loop)
-
-
-def _certified(value: float) -> float | None:
-    """A bound from floating-point sums, moved down by a margin for rounding."""
-    if not np.isfinite(value):
-        return None
-    return float(value - 1e-12 * max(1.0, abs(value)) * 16)
-
-
-def fixed_order_bound(start, goal, flown: Sequence, radius: float,
-                      k: int = BOUND_INTERVALS, *, interval_links: bool = True
-                      ) -> float | None:
-    """A certified lower bound on every tour through ``flown`` in this order (see
-    :func:`bound_graph`; ``interval_links=False``: the floors alone); ``start=None`` for a
-    closed tour.
-
-    >>> from dubtour import Target
-    >>> lb = fixed_order_bound((0, 0, 0), (10, 0, 0), [Target(5, 0)], 1.0)
-    >>> 9.99 < lb <= 10.0
-    True
-    >>> # a U-turn through a point 1 r ahead: the interval links see it, the floors do not
-    >>> args = ((0, 0, 0), (0, 0, np.pi), [Target(1, 0)], 1.0)
-    >>> round(fixed_order_bound(*args), 2), round(fixed_order_bound(*args, interval_links=False), 2)
-    (7.91, 3.05)
-    """
-    iv = _intervals(flown, k, start, goal)
-    seg = float(sum(t.approach + t.depart for t in flown))
-
-    def leg(i, j):  # nodes of target i (exits) to nodes of target j (entries)
-        return _legs(radius, iv, iv.nodes[i][:, None], iv.nodes[j][None], interval_links)
-
-    n = len(flown)
-    if start is None:
-        if n == 1:
-            a = iv.nodes[0]
-            return _certified(float(np.min(_legs(radius, iv, a, a, interval_links))) + seg)
-        # a cycle: the first target's interval is a source and must be the sink
-        cost = np.where(np.eye(len(iv.nodes[0]), dtype=bool), 0.0, np.inf)  # (S, K0)
-        for i in range(n - 1):
-            cost = np.min(cost[:, :, None] + leg(i, i + 1)[None], axis=1)
-        close = leg(n - 1, 0)  # (K_last, K0)
-        total = np.min(cost[:, :, None] + close[None], axis=1)  # (S, K0)
-        return _certified(float(np.min(np.diagonal(total))) + seg)
-    cost = _legs(radius, iv, iv.start, iv.nodes[0], interval_links)
-    for i in range(n - 1):
-        cost = np.min(cost[:, None] + leg(i, i + 1), axis=0)
-    cost = cost + _legs(radius, iv, iv.nodes[n - 1], iv.goal, interval_links)
-    return _certified(float(np.min(cost)) + seg)
 
 
 def free_order_bound(start, goal, targets: Sequence, radius: float, k: int = 32, *,

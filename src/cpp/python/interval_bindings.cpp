@@ -3,13 +3,16 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "arrays.hpp"
 #include "dubtour/interval.hpp"
 #include "dubtour/parallel.hpp"
+#include "dubtour/simd/batch.hpp"
 
 namespace nb = nanobind;
 using namespace dubtour;
@@ -34,6 +37,40 @@ struct Rows {
     const double* operator[](std::size_t i) const { return data + step * i; }
 };
 
+// Pairs [lo, hi): the corners of a block of pairs by the batch kernel in one call, then each
+// pair's free candidates.
+struct Block {
+    static constexpr std::size_t kPairs = 256;
+    std::vector<double> s0, s1, r, len;
+    std::vector<int> at;
+    Block() : s0(12 * kPairs), s1(12 * kPairs), r(4 * kPairs), len(4 * kPairs), at(kPairs + 1) {}
+};
+
+void solve_block(const interval::IntervalEnd* p, const interval::IntervalEnd* q,
+                 const double* radius, std::size_t n, Block& b, interval::IntervalPath* out) {
+    std::size_t m = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        b.at[i] = static_cast<int>(m);
+        const interval::Corners c = interval::corners(p[i], q[i]);
+        for (int k = 0; k < c.n; ++k, ++m) {
+            b.s0[3 * m] = p[i].x, b.s0[3 * m + 1] = p[i].y, b.s0[3 * m + 2] = c.h0[k];
+            b.s1[3 * m] = q[i].x, b.s1[3 * m + 1] = q[i].y, b.s1[3 * m + 2] = c.h1[k];
+            b.r[m] = radius[i];
+        }
+    }
+    b.at[n] = static_cast<int>(m);
+    const simd::Rows rows{b.s0.data(), 3, b.s1.data(), 3, b.r.data(), 1};
+    simd::shortest(rows, WordSet::all().bits, b.len.data(), 0, m, simd::active_level());
+    for (std::size_t i = 0; i < n; ++i) {
+        interval::IntervalPath best;
+        for (int k = b.at[i]; k < b.at[i + 1]; ++k)
+            interval::keep(best, b.len[k], b.s0[3 * k + 2], b.s1[3 * k + 2],
+                           interval::PathFamily::corner);
+        interval::free_candidates(p[i], q[i], radius[i], best);
+        out[i] = best;
+    }
+}
+
 // q0, q1 (n, 3): x, y, the interval's centre heading; half0, half1 (n,): half-widths in
 // [0, pi]; r (n,); each of them may have one row for every pair. Writes the DIP length and
 // the end headings of the path attaining it.
@@ -49,15 +86,25 @@ void interval_shortest_many(const CArray& q0, const CArray& half0, const CArray&
     double* o1 = h1.data();
     nb::gil_scoped_release release;
     parallel_for(n, workers, kMinPairsPerThread, [&](std::size_t lo, std::size_t hi) {
-        for (std::size_t i = lo; i < hi; ++i) {
-            const double* p = a[i];
-            const double* q = b[i];
-            const interval::IntervalEnd start{p[0], p[1], {p[2], wa[i][0]}};
-            const interval::IntervalEnd goal{q[0], q[1], {q[2], wb[i][0]}};
-            const interval::IntervalPath best = interval::interval_shortest(start, goal, rr[i][0]);
-            out[i] = best.length;
-            o0[i] = best.h0;
-            o1[i] = best.h1;
+        Block block;
+        interval::IntervalEnd p[Block::kPairs], q[Block::kPairs];
+        interval::IntervalPath best[Block::kPairs];
+        double radius[Block::kPairs];
+        for (std::size_t at = lo; at < hi; at += Block::kPairs) {
+            const std::size_t m = std::min(Block::kPairs, hi - at);
+            for (std::size_t k = 0; k < m; ++k) {
+                const double* u = a[at + k];
+                const double* v = b[at + k];
+                p[k] = {u[0], u[1], {u[2], wa[at + k][0]}};
+                q[k] = {v[0], v[1], {v[2], wb[at + k][0]}};
+                radius[k] = rr[at + k][0];
+            }
+            solve_block(p, q, radius, m, block, best);
+            for (std::size_t k = 0; k < m; ++k) {
+                out[at + k] = best[k].length;
+                o0[at + k] = best[k].h0;
+                o1[at + k] = best[k].h1;
+            }
         }
     });
 }

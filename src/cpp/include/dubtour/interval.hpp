@@ -106,36 +106,48 @@ inline void keep(IntervalPath& best, double length, double h0, double h1, PathFa
 
 // ---- a free start heading, the end heading fixed at b ----
 
-// S C: a straight from p tangent to the end circle (direction s), then the arc to (q, b).
-inline void straight_arc(const IntervalEnd& p, const IntervalEnd& q, double b, double s, double r,
-                         IntervalPath& best) {
-    const Point c = centre_of(q.x, q.y, b, s, r);
+// The circle the path ends on (direction s, centre c) and where the start is from its centre.
+struct EndCircle {
+    Point c;
+    double s;
+    double vx, vy, d;  // p - c and its length
+};
+
+inline EndCircle end_circle(const IntervalEnd& p, const IntervalEnd& q, double sb, double cb,
+                            double s, double r) {
+    const Point c{q.x - s * r * sb, q.y + s * r * cb};
     const double vx = p.x - c.x, vy = p.y - c.y;
-    const double d = std::hypot(vx, vy);
+    return {c, s, vx, vy, std::sqrt(vx * vx + vy * vy)};
+}
+
+// S C: a straight from p tangent to the end circle, then the arc to (q, b).
+inline void straight_arc(const IntervalEnd& p, const EndCircle& e, double b, double r,
+                         IntervalPath& best) {
+    const double d = e.d;
     if (d < r * (1.0 - 1e-9)) return;  // p inside the circle: no tangent
     const double tangent = d > r ? std::sqrt((d - r) * (d + r)) : 0.0;
+    if (tangent >= best.length) return;
     // the tangent point is gamma from p's radius, toward the turn; the length is stationary in
     // d here (its slope is tangent / d), so tangent and gamma from the same d keep it accurate
     const double gamma = std::atan2(tangent, r);
-    const double h0 = std::atan2(vy, vx) + s * (gamma + kHalfPi);
+    const double h0 = std::atan2(e.vy, e.vx) + e.s * (gamma + kHalfPi);
     if (!p.heading.contains(h0)) return;
-    keep(best, tangent + r * turn(h0, b, s), h0, b, PathFamily::straight_arc);
+    keep(best, tangent + r * turn(h0, b, e.s), h0, b, PathFamily::straight_arc);
 }
 
-// C C: an arc (direction -s) from p to the end circle (direction s), then the arc to (q, b).
-// Both circles tangent to each other; the first through p: up to two solutions.
-inline void arc_arc(const IntervalEnd& p, const IntervalEnd& q, double b, double s, double r,
+// C C: an arc (direction -s) from p to the end circle, then the arc to (q, b); the circles
+// tangent, the first through p: up to two solutions. (Only a first arc of pi or more can be
+// optimal, so the caller skips this when a path of pi r is known.)
+inline void arc_arc(const IntervalEnd& p, const EndCircle& e, double b, double r,
                     IntervalPath& best) {
-    const Point c2 = centre_of(q.x, q.y, b, s, r);
-    const double vx = p.x - c2.x, vy = p.y - c2.y;
-    const double d = std::hypot(vx, vy);
+    const double d = e.d, s = e.s;
     if (d < r * (1.0 - 1e-9) || d > 3.0 * r * (1.0 + 1e-9)) return;
-    const double ux = vx / d, uy = vy / d;
-    const double along = (d * d + 3.0 * r * r) / (2.0 * d);  // from c2 toward p
+    const double ux = e.vx / d, uy = e.vy / d;
+    const double along = (d * d + 3.0 * r * r) / (2.0 * d);  // from c toward p
     const double off = std::sqrt(std::fmax(4.0 * r * r - along * along, 0.0));
     for (double side : {1.0, -1.0}) {
-        const Point c1{c2.x + along * ux - side * off * uy, c2.y + along * uy + side * off * ux};
-        const Point j{0.5 * (c1.x + c2.x), 0.5 * (c1.y + c2.y)};
+        const Point c1{e.c.x + along * ux - side * off * uy, e.c.y + along * uy + side * off * ux};
+        const Point j{0.5 * (c1.x + e.c.x), 0.5 * (c1.y + e.c.y)};
         const double h0 = heading_on(c1, p.x, p.y, -s);
         if (!p.heading.contains(h0)) continue;
         const double hj = heading_on(c1, j.x, j.y, -s);
@@ -146,29 +158,30 @@ inline void arc_arc(const IntervalEnd& p, const IntervalEnd& q, double b, double
 // C C C (directions s, -s, s) with the first two arcs equal, 2 pi - 2 alpha each, ending on
 // the end circle. In the frame of the start heading h0 the start is at
 // r (2 sin 2 alpha, s (2 cos 2 alpha - 3)) from the end circle's centre, so
-// |p - c|^2 = r^2 (13 - 12 cos 2 alpha) fixes alpha and then h0.
-inline void three_arcs(const IntervalEnd& p, const IntervalEnd& q, double b, double s, double r,
+// |p - c|^2 = r^2 (13 - 12 cos 2 alpha) fixes alpha and then h0. (At least 2 pi r long.)
+inline void three_arcs(const IntervalEnd& p, const EndCircle& e, double b, double r,
                        IntervalPath& best) {
-    const Point c = centre_of(q.x, q.y, b, s, r);
-    const double vx = p.x - c.x, vy = p.y - c.y;
-    const double cos2a = (13.0 - (vx * vx + vy * vy) / (r * r)) / 12.0;
+    const double cos2a = (13.0 - e.d * e.d / (r * r)) / 12.0;
     if (std::fabs(cos2a) > 1.0 + 1e-9) return;
     // alpha rounded up (cos 2 alpha down): the arcs 2 pi - 2 alpha rounded down
     const double two_a = std::acos(std::fmax(std::fmin(cos2a - 4.0 * kEps, 1.0), -1.0));
-    const double fx = 2.0 * std::sin(two_a), fy = s * (2.0 * std::cos(two_a) - 3.0);
-    const double h0 = std::atan2(vy, vx) - std::atan2(fy, fx);
+    const double fx = 2.0 * std::sin(two_a), fy = e.s * (2.0 * std::cos(two_a) - 3.0);
+    const double h0 = std::atan2(e.vy, e.vx) - std::atan2(fy, fx);
     if (!p.heading.contains(h0)) return;
     const double arc = kTwoPi - two_a;
-    keep(best, r * (2.0 * arc + turn(h0, b, s)), h0, b, PathFamily::three_arcs);
+    keep(best, r * (2.0 * arc + turn(h0, b, e.s)), h0, b, PathFamily::three_arcs);
 }
 
-// Every candidate with the start heading free and the end heading b.
+// Every candidate with the start heading free and the end heading b; the families that
+// cannot beat the best path known (by their least length) are skipped.
 inline void free_start(const IntervalEnd& p, const IntervalEnd& q, double b, double r,
                        IntervalPath& best) {
+    const double sb = std::sin(b), cb = std::cos(b);
     for (double s : {1.0, -1.0}) {
-        straight_arc(p, q, b, s, r, best);
-        arc_arc(p, q, b, s, r, best);
-        three_arcs(p, q, b, s, r, best);
+        const EndCircle e = end_circle(p, q, sb, cb, s, r);
+        straight_arc(p, e, b, r, best);
+        if (best.length > kPi * r) arc_arc(p, e, b, r, best);
+        if (best.length > kTwoPi * r) three_arcs(p, e, b, r, best);
     }
 }
 
@@ -187,7 +200,7 @@ inline void free_end(const IntervalEnd& p, double a, const IntervalEnd& q, doubl
 
 inline void free_both(const IntervalEnd& p, const IntervalEnd& q, double r, IntervalPath& best) {
     const double dx = q.x - p.x, dy = q.y - p.y;
-    const double d = std::hypot(dx, dy);
+    const double d = std::sqrt(dx * dx + dy * dy);
     if (d == 0.0) {  // one point: the empty path where the intervals meet
         const HeadingInterval& i = p.heading;
         const HeadingInterval& j = q.heading;
@@ -200,8 +213,9 @@ inline void free_both(const IntervalEnd& p, const IntervalEnd& q, double r, Inte
     const double phi = std::atan2(dy, dx);
     if (d > 0.0 && p.heading.contains(phi) && q.heading.contains(phi))
         keep(best, d, phi, phi, PathFamily::straight);
-    // k arcs of 2 pi - 2 alpha each, crossing the chord at alpha: d = 2 k r sin alpha
-    for (int k = 1; k <= 3; ++k) {
+    // k arcs of 2 pi - 2 alpha each, crossing the chord at alpha: d = 2 k r sin alpha; at
+    // least k pi r long
+    for (int k = 1; k <= 3 && best.length > k * kPi * r; ++k) {
         const double x = d / (2.0 * k * r);
         if (x > 1.0 + 1e-12) continue;
         const double alpha = std::asin(std::fmin(x * (1.0 + 4.0 * kEps), 1.0));  // rounded up
@@ -228,23 +242,47 @@ inline int boundaries(const HeadingInterval& i, double out[2]) {
     return 2;
 }
 
-// The shortest path from p (heading in its interval) to q (heading in its), radius r: its
-// length and end headings.
-inline IntervalPath interval_shortest(const IntervalEnd& p, const IntervalEnd& q, double r) {
-    IntervalPath best;
+// The corners: every pair of boundary headings (at most four).
+struct Corners {
+    int n = 0;
+    double h0[4], h1[4];
+};
+
+inline Corners corners(const IntervalEnd& p, const IntervalEnd& q) {
     double hp[2], hq[2];
     const int np = boundaries(p.heading, hp), nq = boundaries(q.heading, hq);
+    Corners c;
     for (int i = 0; i < np; ++i)
-        for (int j = 0; j < nq; ++j)
-            keep(best,
-                 r * pair_shortest(Pose::of(p.x, p.y, hp[i]), Pose::of(q.x, q.y, hq[j]), r,
-                                   WordSet::all()),
-                 hp[i], hq[j], PathFamily::corner);
+        for (int j = 0; j < nq; ++j) {
+            c.h0[c.n] = hp[i];
+            c.h1[c.n++] = hq[j];
+        }
+    return c;
+}
+
+// The candidates with a free heading, given the best corner (or any path known) in best.
+inline void free_candidates(const IntervalEnd& p, const IntervalEnd& q, double r,
+                            IntervalPath& best) {
+    double hp[2], hq[2];
+    const int np = boundaries(p.heading, hp), nq = boundaries(q.heading, hq);
     if (p.heading.half > 0.0)
         for (int j = 0; j < nq; ++j) free_start(p, q, hq[j], r, best);
     if (q.heading.half > 0.0)
         for (int i = 0; i < np; ++i) free_end(p, hp[i], q, r, best);
     if (p.heading.half > 0.0 && q.heading.half > 0.0) free_both(p, q, r, best);
+}
+
+// The shortest path from p (heading in its interval) to q (heading in its), radius r: its
+// length and end headings. (The array driver prices the corners by the batch kernel instead.)
+inline IntervalPath interval_shortest(const IntervalEnd& p, const IntervalEnd& q, double r) {
+    IntervalPath best;
+    const Corners c = corners(p, q);
+    for (int i = 0; i < c.n; ++i)
+        keep(best,
+             r * pair_shortest(Pose::of(p.x, p.y, c.h0[i]), Pose::of(q.x, q.y, c.h1[i]), r,
+                               WordSet::all()),
+             c.h0[i], c.h1[i], PathFamily::corner);
+    free_candidates(p, q, r, best);
     return best;
 }
 
