@@ -1,16 +1,19 @@
-"""How tight the certified lower bound is: the floors alone against the floors and the Dubins
-interval problem (dubtour.order, ``interval_links``), and what each costs.
+"""How tight the certified lower bound is: the floors alone (the bound before the Dubins
+interval problem), the floors and the DIP on the same 64 intervals, and the default (DIP links,
+16 intervals refined where the optimum lies); and what each costs.
 
     python benchmarks/bench_bound.py [--sizes 5,10,20,50] [--spacings 2,6] [--seeds 3]
-                                     [--free 5,8] [--intervals 64] [--kinds]
+                                     [--free 5,8] [--kinds]
 
-Fixed order: ``n`` targets uniform in a square of side s r sqrt(n) for each spacing s (about
-s r apart), free headings (``--kinds``: short segments, windows and fixed headings among
-them), start at the origin heading east, goal at the origin heading west; flown in the order
-drawn. The tour is solve_mission's; the gap is (tour - bound) / tour, an upper bound on how
-far the tour is from the optimum. Free order (``--free``): the same targets at spacing 2,
-solve_mission(order="optimize") and free_order_bound (Held–Karp over 32 intervals per
-target). Times are of the bound alone, medians over the seeds, in seconds.
+Fixed order: ``n`` targets uniform in a square of side s r sqrt(n) for each spacing s, free
+headings (``--kinds``: short segments, look-aheads, windows and fixed headings among them),
+start at the origin heading east, goal at the origin heading west, flown in the best
+straight-line order (LKH-3 on the distances), so that consecutive targets are about s r apart.
+The tour is solve_mission's; the gap is (tour - bound) / tour, an upper bound on how far the
+tour is from the optimum. Free order (``--free``): the same targets at spacing 2,
+solve_mission(order="optimize") and free_order_bound (Held–Karp over 32 intervals per target,
+no refinement). Gaps: mean (min-max) over the seeds, in per cent; times of the bound alone,
+medians, in seconds.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import numpy as np  # noqa: E402
 
 from dubtour import Target, solve_mission  # noqa: E402
-from dubtour.order import BOUND_INTERVALS, fixed_order_bound, free_order_bound  # noqa: E402
+from dubtour.order import fixed_order_bound, free_order_bound, straight_line_order  # noqa: E402
 
 START, GOAL = (0.0, 0.0, 0.0), (0.0, 0.0, np.pi)
 
@@ -54,12 +57,20 @@ def timed(f, *args, **kw):
     return out, time.perf_counter() - t
 
 
-def row(label, lengths, old, new, t_old, t_new):
-    g_old = [1 - b / L for b, L in zip(old, lengths, strict=True)]
-    g_new = [1 - b / L for b, L in zip(new, lengths, strict=True)]
-    print(f"| {label} | {100 * np.mean(g_old):.1f} ({100 * min(g_old):.1f}-{100 * max(g_old):.1f})"
-          f" | {100 * np.mean(g_new):.2f} ({100 * min(g_new):.2f}-{100 * max(g_new):.2f})"
-          f" | {np.median(t_old):.3f} | {np.median(t_new):.3f} |", flush=True)
+def gaps(bounds, lengths) -> str:
+    g = [100 * (1 - b / L) for b, L in zip(bounds, lengths, strict=True)]
+    return f"{np.mean(g):.2f} ({min(g):.2f}-{max(g):.2f})"
+
+
+def measure(label, lengths, runs) -> None:
+    """runs: (bounds, times) per method."""
+    cells = [f"{gaps(b, lengths)} | {np.median(t):.3f}" if b else "- | -" for b, t in runs]
+    print(f"| {label} | " + " | ".join(cells) + " |", flush=True)
+
+
+METHODS = {"floors, 64 intervals": dict(k=64, interval_links=False, rounds=0),
+           "floors + DIP, 64 intervals": dict(k=64, rounds=0),
+           "default (DIP, refined)": {}}
 
 
 def main() -> None:
@@ -68,39 +79,34 @@ def main() -> None:
     ap.add_argument("--spacings", default="2,6")
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--free", default="5,8")
-    ap.add_argument("--intervals", type=int, default=BOUND_INTERVALS)
     ap.add_argument("--kinds", action="store_true")
     a = ap.parse_args()
-    k = a.intervals
-    print("| instance | gap, floors % (min-max) | gap, with DIP % (min-max) | time floors s "
-          "| time with DIP s |")
-    print("|---|---|---|---|---|")
+    print("| instance | " + " | ".join(f"gap % {m} | time s" for m in METHODS) + " |")
+    print("|---|" + "---|---|" * len(METHODS))
     for spacing in (float(s) for s in a.spacings.split(",")):
         for n in (int(s) for s in a.sizes.split(",")):
-            lengths, old, new, t_old, t_new = [], [], [], [], []
+            lengths, runs = [], [([], []) for _ in METHODS]
             for seed in range(a.seeds):
-                flown = instance(n, spacing, seed, a.kinds)
+                drawn = instance(n, spacing, seed, a.kinds)
+                flown = [drawn[i] for i in straight_line_order(START, GOAL, drawn)]
                 lengths.append(solve_mission(START, GOAL, flown, 1.0).length)
-                b, t = timed(fixed_order_bound, START, GOAL, flown, 1.0, k,
-                             interval_links=False)
-                old.append(b)
-                t_old.append(t)
-                b, t = timed(fixed_order_bound, START, GOAL, flown, 1.0, k)
-                new.append(b)
-                t_new.append(t)
-            row(f"fixed order, n = {n}, ~{spacing:g} r apart", lengths, old, new, t_old, t_new)
+                for (bounds, times), kw in zip(runs, METHODS.values(), strict=True):
+                    b, t = timed(fixed_order_bound, START, GOAL, flown, 1.0, **kw)
+                    bounds.append(b)
+                    times.append(t)
+            measure(f"fixed order, n = {n}, ~{spacing:g} r apart", lengths, runs)
+    free = {"floors": dict(interval_links=False), "floors + DIP": {}}
     for n in (int(s) for s in a.free.split(",") if s):
-        lengths, old, new, t_old, t_new = [], [], [], [], []
+        lengths, runs = [], [([], []) for _ in free]
         for seed in range(a.seeds):
             targets = instance(n, 2.0, seed, a.kinds)
             lengths.append(solve_mission(START, GOAL, targets, 1.0, order="optimize").length)
-            b, t = timed(free_order_bound, START, GOAL, targets, 1.0, interval_links=False)
-            old.append(b)
-            t_old.append(t)
-            b, t = timed(free_order_bound, START, GOAL, targets, 1.0)
-            new.append(b)
-            t_new.append(t)
-        row(f"free order, n = {n}, ~2 r apart", lengths, old, new, t_old, t_new)
+            for (bounds, times), kw in zip(runs, free.values(), strict=True):
+                b, t = timed(free_order_bound, START, GOAL, targets, 1.0, **kw)
+                bounds.append(b)
+                times.append(t)
+        measure(f"free order, n = {n}, ~2 r apart (32 intervals; no refinement)", lengths,
+                runs + [([], [])])
 
 
 if __name__ == "__main__":

@@ -193,13 +193,20 @@ def _certified(value: float) -> float | None:
 FIXED_INTERVALS = 16
 """Heading intervals per free target (or window) that the fixed-order bound starts from."""
 
-REFINE_ROUNDS = 24
-"""Rounds of refinement of the fixed-order bound at most."""
+def refine_rounds(n: int) -> int:
+    """Rounds of refinement of the fixed-order bound for ``n`` targets: 12 up to 100 targets,
+    fewer beyond (at least 2), so that its cost grows no faster than n.
 
-SPLIT = 4
+    >>> refine_rounds(50), refine_rounds(700)
+    (12, 2)
+    """
+    return 12 if n <= 100 else max(2, 1200 // n)
+
+
+SPLIT = 1
 """Nodes split per target and round: its best ones (by their least tour) that survive."""
 
-REFINE_GAP = 1e-4
+REFINE_GAP = 1e-3
 """The refinement stops once the bound is this close (relative) to the tour it flies."""
 
 
@@ -333,15 +340,15 @@ def _refine(chain: _Chain, through: list[np.ndarray], upper: float, radius: floa
 
 
 def fixed_order_bound(start, goal, flown: Sequence, radius: float, k: int = FIXED_INTERVALS,
-                      *, interval_links: bool = True, rounds: int = REFINE_ROUNDS,
+                      *, interval_links: bool = True, rounds: int | None = None,
                       gap: float = REFINE_GAP) -> float | None:
     """A certified lower bound on every tour through ``flown`` in this order; ``start=None``
     for a closed tour.
 
     A shortest path through ``k`` heading intervals per free target, its links priced as in
     :func:`dubtour.order.bound_graph` (``interval_links=False``: the floors alone), then up
-    to ``rounds`` rounds of refinement (module docstring) until the bound is within ``gap``
-    of a tour flown at the centres of its intervals.
+    to ``rounds`` rounds of refinement (module docstring; None: :func:`refine_rounds`) until
+    the bound is within ``gap`` of a tour flown at the centres of its intervals.
 
     >>> from dubtour import Target
     >>> lb = fixed_order_bound((0, 0, 0), (10, 0, 0), [Target(5, 0)], 1.0)
@@ -351,8 +358,8 @@ def fixed_order_bound(start, goal, flown: Sequence, radius: float, k: int = FIXE
     >>> # the floors (64 intervals, no refinement: the bound before the interval problem) not
     >>> args = ((0, 0, 0), (0, 0, np.pi), [Target(1, 0)], 1.0)
     >>> old = fixed_order_bound(*args, 64, interval_links=False, rounds=0)
-    >>> f"{fixed_order_bound(*args):.3f}", f"{old:.2f}"
-    ('7.927', '3.05')
+    >>> f"{fixed_order_bound(*args):.2f}", f"{old:.2f}"
+    ('7.91', '3.05')
     """
     seg = float(sum(t.approach + t.depart for t in flown))
     if start is None and len(flown) == 1:
@@ -360,6 +367,7 @@ def fixed_order_bound(start, goal, flown: Sequence, radius: float, k: int = FIXE
         a = iv.nodes[0]
         return _certified(float(np.min(_legs(radius, iv, a, a, interval_links))) + seg)
     chain = _chain(start, goal, flown, radius, k, interval_links)
+    rounds = refine_rounds(len(flown)) if rounds is None else rounds
     best, upper = -np.inf, np.inf
     for r in range(rounds + 1):
         value, through = chain.sweep()
