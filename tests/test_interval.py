@@ -89,6 +89,19 @@ def test_dense_grid_on_some_pairs():
             assert best - dip.length[i] <= (w0[i] + w1[i]) / 199 * (d[i] + 2.0) + 1e-9
 
 
+def test_batch_corners_match_the_scalar_reference():
+    # the array driver prices the corners by the batch kernel; interval.hpp's own function by
+    # the scalar one: the same value
+    from dubtour import _core
+
+    rng = np.random.default_rng(21)
+    q0, w0, q1, w1, _ = random_pairs(rng, 5000)
+    out = [[np.empty(len(w0)) for _ in range(3)] for _ in range(2)]
+    for o, scalar in zip(out, (False, True), strict=True):
+        _core.interval_shortest(q0, w0, q1, w1, np.ones(1), *o, 1, scalar)
+    assert np.all(np.abs(out[0][0] - out[1][0]) <= 1e-9)
+
+
 def test_zero_widths_are_the_dubins_length():
     rng = np.random.default_rng(5)
     q0, _, q1, _, _ = random_pairs(rng, 20_000)

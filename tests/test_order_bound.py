@@ -251,3 +251,17 @@ def test_look_ahead_segments(seed):
     res = solve_mission(start, goal, flown, 1.0)
     assert res.lower_bound <= res.length
     assert res.lower_bound <= sampled_chain(start, goal, flown)
+
+
+def test_far_from_the_origin():
+    # coordinates of 1e4 r: the rounding margins grow with the extent; still below every tour
+    rng = np.random.default_rng(61)
+    near = dense_targets(rng, 6, kinds=False)
+    off = np.array([1e4, -1e4])
+    flown = [Target(t.x + off[0], t.y + off[1]) for t in near]
+    start, goal = (off[0], off[1], 0.3), (off[0] + 2.0, off[1], 1.0)
+    bound = fixed_order_bound(start, goal, flown, 1.0)
+    assert bound <= sampled_chain(start, goal, flown)
+    near_bound = fixed_order_bound((0.0, 0.0, 0.3), (2.0, 0.0, 1.0), near, 1.0)
+    # less the margins (1e-7 sqrt(r extent) a link): within 1e-5 relative here
+    assert near_bound - 1e-5 * near_bound <= bound <= near_bound

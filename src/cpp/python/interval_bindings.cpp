@@ -76,7 +76,7 @@ void solve_block(const interval::IntervalEnd* p, const interval::IntervalEnd* q,
 // the end headings of the path attaining it.
 void interval_shortest_many(const CArray& q0, const CArray& half0, const CArray& q1,
                             const CArray& half1, const CArray& r, Array length, Array h0, Array h1,
-                            unsigned workers) {
+                            unsigned workers, bool scalar) {
     const std::size_t n = length.size();
     need(h0.size() == n && h1.size() == n, "h0, h1: expected n values");
     const Rows a(q0, n, 3, "q0"), b(q1, n, 3, "q1"), wa(half0, n, 1, "half0"),
@@ -99,7 +99,11 @@ void interval_shortest_many(const CArray& q0, const CArray& half0, const CArray&
                 q[k] = {v[0], v[1], {v[2], wb[at + k][0]}};
                 radius[k] = rr[at + k][0];
             }
-            solve_block(p, q, radius, m, block, best);
+            if (scalar)  // the reference: interval.hpp's own, corners by the scalar kernel
+                for (std::size_t k = 0; k < m; ++k)
+                    best[k] = interval::interval_shortest(p[k], q[k], radius[k]);
+            else
+                solve_block(p, q, radius, m, block, best);
             for (std::size_t k = 0; k < m; ++k) {
                 out[at + k] = best[k].length;
                 o0[at + k] = best[k].h0;
@@ -114,8 +118,9 @@ void interval_shortest_many(const CArray& q0, const CArray& half0, const CArray&
 void bind_interval(nb::module_& m) {
     m.attr("INTERVAL_TOL") = interval::kIntervalTol;
     m.def("interval_shortest", &interval_shortest_many, "q0"_a, "half0"_a, "q1"_a, "half1"_a,
-          "r"_a, "length"_a, "h0"_a, "h1"_a, "workers"_a = 0,
+          "r"_a, "length"_a, "h0"_a, "h1"_a, "workers"_a = 0, "scalar"_a = false,
           "The Dubins interval problem of every pair: the shortest length from (x, y) of q0,\n"
           "heading within half0 of q0's, to q1's point, heading within half1 of q1's; with the\n"
-          "end headings of a path attaining it.");
+          "end headings of a path attaining it. scalar: the corners by the scalar kernel (the\n"
+          "reference) instead of the batch kernel.");
 }
