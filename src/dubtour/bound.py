@@ -8,8 +8,8 @@ them (any order, :func:`dubtour.order.free_order_bound`) is then at or below eve
 
 The fixed order refines its intervals where the programme's optimum lies: each round splits
 the interval each target's best path uses in two, prices the new links, and drops the
-intervals whose best tour through them is longer than a tour flown at the best intervals'
-centres (they cannot hold the optimum); every round's value is a bound, the last the best.
+intervals whose best tour through them is longer than a tour flown (the shortest over the
+centres of the live intervals: they cannot hold the optimum); every round's value is a bound.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from .interval import interval_shortest
 from .motion import TWO_PI
 
 BOUND_INTERVALS = 64
-"""Heading intervals per free target (or window) in the bound over orders."""
+"""Heading intervals per free target (or window) in :func:`dubtour.order.bound_graph`."""
 
 
 def _turn(h0, h1):
@@ -193,6 +193,7 @@ def _certified(value: float) -> float | None:
 FIXED_INTERVALS = 16
 """Heading intervals per free target (or window) that the fixed-order bound starts from."""
 
+
 def refine_rounds(n: int) -> int:
     """Rounds of refinement of the fixed-order bound for ``n`` targets: 12 up to 100 targets,
     fewer beyond (at least 2), so that its cost grows no faster than n.
@@ -333,7 +334,7 @@ def _refine(chain: _Chain, through: list[np.ndarray], upper: float, radius: floa
     at = len(chain.iv.c)
     chain.iv = chain.iv.grown(np.array(targets), np.array(centres), np.array(halves))
     born = np.arange(at, at + len(targets))
-    for t in set(targets):
+    for t in sorted(set(targets)):
         chain.active[t] = np.concatenate([chain.active[t], born[np.array(targets) == t]])
     chain.reprice(old, radius, interval_links)
     return True
@@ -378,4 +379,4 @@ def fixed_order_bound(start, goal, flown: Sequence, radius: float, k: int = FIXE
         if upper - best <= gap * (upper + seg) or not _refine(chain, through, upper, radius,
                                                              interval_links):
             break
-    return _certified(min(best, upper) + seg)
+    return _certified(min(best, upper) + seg)  # (best <= upper unless a link bound is wrong)
