@@ -43,6 +43,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .bound import (  # noqa: F401 (the bound's parts, used here and by the tests)
+    BOUND_INTERVALS,
+    _certified,
+    _intervals,
+    _legs,
+    _link_bound,
+    fixed_order_bound,
+)
 from .dubins import shortest_length
 from .errors import InvalidParameterError
 from .motion import TWO_PI
@@ -156,99 +164,18 @@ def disk_positions(n: int) -> int:
 
 # --- certified lower bounds ----------------------------------------------------------------
 
-BOUND_INTERVALS = 64
-"""Heading intervals per free target (or window) in the lower bound."""
 
-
-def _turn(h0, h1):
-    return np.abs((h1 - h0 + np.pi) % TWO_PI - np.pi)
-
-
-def _link_bound(radius, p0, h0, w0, r0, p1, h1, w1, r1):
-    """The bound of :func:`bound_graph` for legs from (p0, h0 +- w0, position within r0) to
-    (p1, h1 +- w1, within r1), broadcasting.
-
-    With d the distance between the actual ends, phi the direction from one to the other, and
-    a (b) how far the start (end) heading is from phi (wrapped to [0, pi]): the heading is at
-    least a - s / r from phi at arc length s (curvature at most 1 / r), so
-    d = integral of cos(heading - phi) ds <= r sin a + (L - r a) once L >= r a, and
-    <= r sin a before. Hence L >= d + r (a - sin a) when d > r sin a; and with both ends,
-    L >= d + r (a - sin a) + r (b - sin b) when d > r min(sin a + b, sin b + a) (which rules
-    out L < r (a + b)). The lower ends of d, a and b over the intervals and disks go in
-    (every step holds for any a' <= a): d >= |p1 - p0| - r0 - r1; phi is within
-    asin((r0 + r1) / |p1 - p0|) of the centres' direction; a >= |h0 - phi| - w0 - that.
-    """
-    vx = p1[..., 0] - p0[..., 0]
-    vy = p1[..., 1] - p0[..., 1]
-    dc = np.hypot(vx, vy)
-    spread = r0 + r1
-    d = np.maximum(dc - spread, 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dphi = np.where(dc > spread, np.arcsin(np.clip(spread / np.where(dc > 0, dc, 1.0),
-                                                       0.0, 1.0)), np.pi)
-    phi = np.arctan2(vy, vx)
-    a = np.clip(_turn(h0, phi) - w0 - dphi, 0.0, np.pi)
-    b = np.clip(_turn(phi, h1) - w1 - dphi, 0.0, np.pi)
-    r = radius
-    ea = r * (a - np.sin(a))
-    eb = r * (b - np.sin(b))
-    rot = r * (_turn(h0, h1) - w0 - w1)
-    one_a = np.where(d > r * np.sin(a), d + ea, 0.0)
-    one_b = np.where(d > r * np.sin(b), d + eb, 0.0)
-    both = np.where(d > r * np.minimum(np.sin(a) + b, np.sin(b) + a), d + ea + eb, 0.0)
-    out = np.maximum(np.maximum(d, rot), np.maximum(np.maximum(one_a, one_b), both))
-    return np.maximum(out, 0.0)
-
-
-@dataclass
-class _Intervals:
-    target: np.ndarray
-    c: np.ndarray
-    w: np.ndarray
-    A: np.ndarray
-    B: np.ndarray
-    rho_a: np.ndarray
-    rho_b: np.ndarray
-    nodes: list[np.ndarray]
-
-
-def _intervals(targets: Sequence, k: int) -> _Intervals:
-    cs, ws = [], []
-    for t in targets:
-        lo, span = t.span()
-        if t.heading is not None or span == 0.0:
-            cs.append(np.array([lo % TWO_PI]))
-            ws.append(np.zeros(1))
-        else:
-            span = min(span, TWO_PI)
-            cs.append((lo + (np.arange(k) + 0.5) * span / k) % TWO_PI)
-            ws.append(np.full(k, 0.5 * span / k))
-    target = np.concatenate([np.full(len(c), i) for i, c in enumerate(cs)])
-    c = np.concatenate(cs)
-    w = np.concatenate(ws)
-    nodes, at = [], 0
-    for cc in cs:
-        nodes.append(np.arange(at, at + len(cc)))
-        at += len(cc)
-    txy = np.array([[t.x, t.y] for t in targets], dtype=float)
-    la = np.array([t.approach for t in targets], dtype=float)[target]
-    lb = np.array([t.depart for t in targets], dtype=float)[target]
-    u = np.stack([np.cos(c), np.sin(c)], axis=-1)
-    chord = 2.0 * np.sin(np.minimum(w, np.pi / 2) / 2.0)
-    # a disk target (within > 0, no segment) is passed anywhere within its radius
-    within = np.array([float(t.within) for t in targets], dtype=float)[target]
-    return _Intervals(target, c, w, txy[target] - la[:, None] * u, txy[target] + lb[:, None] * u,
-                      np.abs(la) * chord + within, np.abs(lb) * chord + within, nodes)
-
-
-def bound_graph(start, goal, targets: Sequence, radius: float, k: int = BOUND_INTERVALS
-                ) -> Graph:
+def bound_graph(start, goal, targets: Sequence, radius: float, k: int = BOUND_INTERVALS, *,
+                interval_links: bool = True) -> Graph:
     """A graph whose tours are lower bounds: nodes are heading *intervals*, links bounds.
 
     Every target's allowed headings are covered by ``k`` intervals (its fixed heading by one
     of width 0). For a leg from heading interval I (centre c, half-width w) at target i to
     J (c', w') at target j, every Dubins path is at least as long as
 
+    - the Dubins interval problem (with ``interval_links``, the default): the shortest path
+      from target i's point, heading in I, to target j's point, heading in J, less the depart
+      and approach segments between them (:func:`_interval_link`; not for disk targets);
     - the straight-line distance between its ends: the exit B_i(a) lies within
       2 |depart_i| sin(w / 2) of B_i(c) for a in I, the entry A_j(b) within
       2 approach_j sin(w' / 2) of A_j(c'), so |A_j(c') - B_i(c)| less both radii;
@@ -258,88 +185,36 @@ def bound_graph(start, goal, targets: Sequence, radius: float, k: int = BOUND_IN
       d + r (a - sin a) + r (b - sin b), where a and b are how far the end headings are from
       that line's direction (conditions and proof in :func:`_link_bound`).
 
-    The largest, clipped at 0, is the link's bound, valid for every pair of
-    headings in I x J; so any programme over the intervals (fixed order: a layered shortest
-    path; free order: Held–Karp) is at or below the length of every tour with those targets,
-    in that order or any, over all continuous headings and with any word set. The relaxation
-    is loose where turning and distance interact (a U-turn in little room), so the gap it
-    certifies is an upper bound on the true one. The full graph has (n k)^2 links: for a
-    fixed order use :func:`fixed_order_bound`, which prices only consecutive targets.
+    The largest, clipped at 0, is the link's bound, valid for every pair of headings in
+    I x J; so any programme over the intervals (fixed order: a layered shortest path; free
+    order: Held–Karp) is at or below the length of every tour with those targets, in that
+    order or any, over all continuous headings and with any word set. The intervals are what
+    is left loose (a link's bound holds for the worst pair of headings in I x J, the tour
+    needs the same heading on both sides of a target), and the segments where they are long.
+    The full graph has (n k)^2 links: for a fixed order use :func:`fixed_order_bound`, which
+    prices only consecutive targets.
     """
-    iv = _intervals(targets, k)
-    c, w = iv.c, iv.w
-    link = _link_bound(radius, iv.B[:, None], c[:, None], w[:, None], iv.rho_b[:, None],
-                       iv.A[None], c[None], w[None], iv.rho_a[None])
-    link[iv.target[:, None] == iv.target[None, :]] = np.inf
-    loop = _link_bound(radius, iv.B, c, w, iv.rho_b, iv.A, c, 0.0 * w, iv.rho_a)
+    iv = _intervals(targets, k, start, goal)
+    m = sum(len(x) for x in iv.nodes)
+    every = np.arange(m)
+    link = _legs(radius, iv, every[:, None], every[None], interval_links)
+    link[iv.target[:m, None] == iv.target[None, :m]] = np.inf
+    loop = _legs(radius, iv, every, every, interval_links)  # back to its own entry
     first = last = None
     if start is not None:
-        s, g = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-        first = _link_bound(radius, s[None, :2], s[2], 0.0, 0.0, iv.A, c, w, iv.rho_a)
-        last = _link_bound(radius, iv.B, c, w, iv.rho_b, g[None, :2], g[2], 0.0, 0.0)
+        first = _legs(radius, iv, iv.start, every, interval_links)
+        last = _legs(radius, iv, every, iv.goal, interval_links)
     seg = np.array([t.approach + t.depart for t in targets], dtype=float)
-    return Graph(iv.target, c, iv.nodes, link, first, last, seg, loop)
+    return Graph(iv.target[:m], iv.c[:m], iv.nodes, link, first, last, seg, loop)
 
 
-def _certified(value: float) -> float | None:
-    """A bound from floating-point sums, moved down by a margin for rounding."""
-    if not np.isfinite(value):
-        return None
-    return float(value - 1e-12 * max(1.0, abs(value)) * 16)
-
-
-def fixed_order_bound(start, goal, flown: Sequence, radius: float,
-                      k: int = BOUND_INTERVALS) -> float | None:
-    """A certified lower bound on every tour through ``flown`` in this order (see
-    :func:`bound_graph`); ``start=None`` for a closed tour.
-
-    >>> from dubtour import Target
-    >>> lb = fixed_order_bound((0, 0, 0), (10, 0, 0), [Target(5, 0)], 1.0)
-    >>> 9.99 < lb <= 10.0
-    True
-    """
-    iv = _intervals(flown, k)
-    seg = float(sum(t.approach + t.depart for t in flown))
-
-    def leg(i, j):  # nodes of target i (exits) to nodes of target j (entries)
-        a, b = iv.nodes[i], iv.nodes[j]
-        return _link_bound(radius, iv.B[a][:, None], iv.c[a][:, None], iv.w[a][:, None],
-                           iv.rho_b[a][:, None], iv.A[b][None], iv.c[b][None], iv.w[b][None],
-                           iv.rho_a[b][None])
-
-    n = len(flown)
-    if start is None:
-        if n == 1:
-            a = iv.nodes[0]
-            return _certified(float(np.min(_link_bound(
-                radius, iv.B[a], iv.c[a], iv.w[a], iv.rho_b[a], iv.A[a], iv.c[a], 0.0,
-                iv.rho_a[a]))) + seg)
-        # a cycle: the first target's interval is a source and must be the sink
-        cost = np.where(np.eye(len(iv.nodes[0]), dtype=bool), 0.0, np.inf)  # (S, K0)
-        for i in range(n - 1):
-            cost = np.min(cost[:, :, None] + leg(i, i + 1)[None], axis=1)
-        close = leg(n - 1, 0)  # (K_last, K0)
-        total = np.min(cost[:, :, None] + close[None], axis=1)  # (S, K0)
-        return _certified(float(np.min(np.diagonal(total))) + seg)
-    s, g = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-    a = iv.nodes[0]
-    cost = _link_bound(radius, s[None, :2], s[2], 0.0, 0.0, iv.A[a], iv.c[a], iv.w[a],
-                       iv.rho_a[a])
-    for i in range(n - 1):
-        cost = np.min(cost[:, None] + leg(i, i + 1), axis=0)
-    b = iv.nodes[n - 1]
-    cost = cost + _link_bound(radius, iv.B[b], iv.c[b], iv.w[b], iv.rho_b[b], g[None, :2],
-                              g[2], 0.0, 0.0)
-    return _certified(float(np.min(cost)) + seg)
-
-
-def free_order_bound(start, goal, targets: Sequence, radius: float, k: int = 32
-                     ) -> float | None:
+def free_order_bound(start, goal, targets: Sequence, radius: float, k: int = 32, *,
+                     interval_links: bool = True) -> float | None:
     """A certified lower bound over every order (Held–Karp over the interval graph), for at
     most :data:`EXACT_TARGETS` targets; None beyond."""
     if len(targets) > EXACT_TARGETS:
         return None
-    graph = bound_graph(start, goal, targets, radius, k)
+    graph = bound_graph(start, goal, targets, radius, k, interval_links=interval_links)
     if len(targets) == 1:
         return _certified(order_cost(graph, [0])[0])
     return _certified(exact_order(graph)[0])
