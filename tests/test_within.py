@@ -86,12 +86,6 @@ def test_repr_shows_within_only_when_set():
     assert repr(Target(1, 2, within=0.5)).endswith("name='', within=0.5)")
 
 
-def test_teams_refused_for_now():
-    ts = [Target(1, 1), Target(3, 1, within=0.5)]
-    with pytest.raises(InvalidParameterError, match=r"targets\[1\]\.within: .*teams"):
-        dubtour.solve_team([dubtour.Vehicle((0, 0, 0), radius=1.0)], ts)
-
-
 # --- delta = 0 is the point target ------------------------------------------------------------
 
 

@@ -17,7 +17,11 @@ The method (see docs/order.md):
 4. each route's continuous headings by the fixed-order chain solver, kept only where shorter
    than the sampled tour, so endurance found feasible on the samples stays met.
 
-The objective is ``"total"`` (the sum of the lengths) or ``"makespan"`` (the longest mission
+Disk targets (``within > 0``) take part as the free order takes them: a disk's graph nodes
+are its sampled boundary points x headings, and step 4 is the disk solver of
+:mod:`dubtour.within` on each route (docs/neighbourhoods.md).
+
+The objective is ``"total" (the sum of the lengths) or ``"makespan"`` (the longest mission
 time, length / speed; then the total time breaks ties). Endurance (a maximum length per
 vehicle) is a hard constraint: the search first drives the excess to zero.
 """
@@ -166,10 +170,6 @@ def _checked(vehicles, targets, objective):
         raise InvalidParameterError(f"objective: expected one of {OBJECTIVES}, got "
                                     f"{objective!r}")
     targets = checked_targets(targets)
-    for i, t in enumerate(targets):
-        if t.within > 0:  # the endurance floors and route moves assume point targets
-            raise InvalidParameterError(f"targets[{i}].within: disk targets (within > 0) "
-                                        "are not yet supported in teams")
     check_targets(targets)
     out = []
     for i, v in enumerate(vehicles):
@@ -193,10 +193,13 @@ def _checked(vehicles, targets, objective):
 
 
 def _floor(q0, q1, t: Target) -> float:
-    """A length no path from q0 through t's segment to q1 can beat (straight lines)."""
+    """A length no path from q0 through t's segment (or its disk) to q1 can beat (straight
+    lines: a disk's pass lies within ``within`` of its centre, and a disk has no segment)."""
     p = np.array([t.x, t.y])
-    return float(max(0.0, np.hypot(*(q0[:2] - p)) - t.approach) + (t.approach + t.depart)
-                 + max(0.0, np.hypot(*(p - q1[:2])) - abs(t.depart)))
+    reach = float(t.within)
+    return float(max(0.0, np.hypot(*(q0[:2] - p)) - t.approach - reach)
+                 + (t.approach + t.depart)
+                 + max(0.0, np.hypot(*(p - q1[:2])) - abs(t.depart) - reach))
 
 
 def solve_team(vehicles: Sequence[Vehicle], targets: Sequence[Target], *,
@@ -458,7 +461,7 @@ def _reorder(rt: _Route, seed: int, deadline, full: bool = False
     sub = Graph(np.repeat(np.arange(len(rt.order)), sizes), g.heading[sel],
                 [np.arange(edges[i], edges[i + 1]) for i in range(len(sizes))],
                 g.link[np.ix_(sel, sel)], g.first[sel], g.last[sel], g.segment[rt.order],
-                g.loop[sel])
+                g.loop[sel], None if g.position is None else g.position[sel])
     if len(rt.order) <= EXACT_TARGETS:
         local = exact_order(sub)[1]
     else:
@@ -534,7 +537,27 @@ def _finish(rt: _Route, vehicle: Vehicle, ends, targets, words, endurance) -> Mi
                              words, order=())
     flown = [targets[i] for i in rt.order]
     chain = solve_mission(q0, q1, flown, r, words=words)
-    sampled = _fixed_headings(q0, q1, flown, r, words, rt.graph.heading[rt.nodes])
+    if any(t.within > 0 for t in flown):
+        sampled = _sampled_disks(q0, q1, flown, r, words, rt.graph.position[rt.nodes],
+                                 rt.graph.heading[rt.nodes])
+    else:
+        sampled = _fixed_headings(q0, q1, flown, r, words, rt.graph.heading[rt.nodes])
     best = chain if sampled is None or chain.length <= sampled.length else sampled
     best = dataclasses.replace(best, order=tuple(rt.order), lower_bound=None, gap=None)
     return with_bound(best, fixed_order_bound(q0, q1, flown, r))
+
+
+def _sampled_disks(q0, q1, flown, r, words, places, headings) -> MissionResult | None:
+    """The sampled tour itself for a route with disk targets: every pass fixed at its sampled
+    point ``places[k]`` and heading ``headings[k]`` (flight order), flown as a point target
+    there, then reported with the route's own targets and those passes."""
+    from .mission import solve_mission
+
+    points = [Target(float(p[0]), float(p[1]), t.approach, t.depart, heading=float(h),
+                     name=t.name) for t, p, h in zip(flown, places, headings, strict=True)]
+    try:
+        res = solve_mission(q0, q1, points, r, words=words, refine=False)
+    except InvalidParameterError:
+        return None
+    passes = np.column_stack([places, res.headings])
+    return dataclasses.replace(res, targets=list(flown), flight_passes=passes)
