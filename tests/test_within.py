@@ -352,3 +352,61 @@ def test_closed_tours_with_disks():
             if order == "given":
                 ref = closed_reference(flown, 1.0)
                 assert res.length <= ref + 1e-9 * ref, (n, res.length, ref)
+
+
+# --- pictures ---------------------------------------------------------------------------------
+
+
+def _drawing_case():
+    targets = [Target(3, 2, within=0.5, name="a"), Target(6, -2, within=1.0, name="b"),
+               Target(9, 1, name="c"), Target(11, 3, within=0.8, name="d")]
+    return targets, solve_mission((0, 0, 0), (12, 0, 0), targets, 1.0)
+
+
+def test_svg_draws_each_disk_and_its_pass_point():
+    import xml.etree.ElementTree as ET
+
+    targets, res = _drawing_case()
+    root = ET.fromstring(res._repr_svg_())
+    ns = "{http://www.w3.org/2000/svg}"
+    circles = list(root.iter(f"{ns}circle"))
+    disks = [c for c in circles if c.get("class") == "disk"]
+    passes = [c for c in circles if c.get("class") == "pass"]
+    turning = [c for c in circles if c.get("stroke-dasharray")]
+    assert len(disks) == len(passes) == 3  # the point target "c" has neither
+    # the picture's scale, from a turning circle (radius 1): each disk is drawn at within
+    scale = float(turning[0].get("r")) / res.radius
+    # each disk round a target's diamond mark (path "M x y-6 ..."), its pass point inside it
+    marks = [tuple(float(v) for v in p.get("d")[1:].split("l")[0].split())
+             for p in root.iter(f"{ns}path") if p.get("fill") == "#f1c40f"]
+    for disk, pas, t in zip(disks, passes, [t for t in targets if t.within > 0], strict=True):
+        cx, cy, r = (float(disk.get(k)) for k in ("cx", "cy", "r"))
+        assert r == pytest.approx(t.within * scale, abs=0.02)
+        assert any(abs(cx - mx) < 0.02 and abs(cy - (my + 6)) < 0.02 for mx, my in marks)
+        px, py = float(pas.get("cx")), float(pas.get("cy"))
+        assert np.hypot(px - cx, py - cy) <= r + 0.03
+
+
+def test_plot_draws_each_disk_and_its_pass_point():
+    plt = pytest.importorskip("matplotlib.pyplot")
+    from matplotlib.patches import Circle
+
+    from dubtour.plot import _draw_mission
+
+    targets, res = _drawing_case()
+    fig, ax = plt.subplots()
+    try:
+        _draw_mission(ax, res)
+        rings = [p for p in ax.patches if isinstance(p, Circle) and not p.get_fill()]
+        got = sorted((p.center[0], p.center[1], p.radius) for p in rings)
+        assert got == sorted((t.x, t.y, t.within) for t in targets if t.within > 0)
+        dots = [ln for ln in ax.lines
+                if ln.get_marker() == "o" and ln.get_markerfacecolor() == "white"]
+        xy = sorted((float(ln.get_xdata()[0]), float(ln.get_ydata()[0])) for ln in dots)
+        assert xy == sorted((float(p[0]), float(p[1])) for p, t in zip(res.passes, targets,
+                                                                       strict=True)
+                            if t.within > 0)
+        legend = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert "disk targets (seen from within)" in legend and "pass points" in legend
+    finally:
+        plt.close(fig)

@@ -259,10 +259,40 @@ def plot_cost(result, filename, title: str | None = None, samples: int = 4000,
     save_figure(fig, filename)
 
 
+#: Fill and edge of a disk target's footprint, and the colour of its pass point.
+DISK_FILL = ("tab:red", 0.08)
+DISK_EDGE = ("tab:red", 0.45)
+PASS_COLOUR = "tab:red"
+
+
+def draw_disks(ax, result) -> None:
+    """Each disk target (``within > 0``) of a mission as a light circle of radius ``within``
+    round its centre, and the point where the tour passes it (:attr:`MissionResult.passes`)
+    as a white dot ringed in red."""
+    from matplotlib.patches import Circle
+
+    flight = result.flight_passes
+    disks = [(t, None if flight is None else flight[k])
+             for k, t in enumerate(result.targets) if float(t.within) > 0]
+    for k, (t, pas) in enumerate(disks):
+        ax.add_patch(Circle((t.x, t.y), float(t.within), facecolor=DISK_FILL[0],
+                            alpha=DISK_FILL[1], edgecolor="none", zorder=0,
+                            label="disk targets (seen from within)" if k == 0 else None))
+        ax.add_patch(Circle((t.x, t.y), float(t.within), fill=False, edgecolor=DISK_EDGE[0],
+                            alpha=DISK_EDGE[1], lw=0.8, zorder=1))
+        if pas is not None:
+            ax.plot([pas[0]], [pas[1]], "o", mfc="white", mec=PASS_COLOUR, mew=1.5, ms=7,
+                    zorder=6, label="pass points" if k == 0 else None)
+
+
 def _draw_mission(ax, result, title: str | None = None, unit: str | None = None) -> None:
     r = result.radius
     xs = [result.start[0], result.goal[0]] + [t.x for t in result.targets]
     ys = [result.start[1], result.goal[1]] + [t.y for t in result.targets]
+    centre = np.array([np.mean(xs), np.mean(ys)])
+    for t in result.targets:  # a disk's whole footprint counts in the picture's extent
+        xs += [t.x - t.within, t.x + t.within]
+        ys += [t.y - t.within, t.y + t.within]
     extent = max(np.ptp(xs), np.ptp(ys), 2.0 * r)
     size = max(0.5 * r, 0.06 * extent)  # arrows stay visible when the targets are far apart
     every = max(extent / 4.0, 1e-9)
@@ -272,14 +302,15 @@ def _draw_mission(ax, result, title: str | None = None, unit: str | None = None)
                   arrows=every)
     ax.plot([], [], "--", color="0.4", lw=0.8, label="turning circles (+ centres)")
     direction_legend(ax)
-    for i, (a, b) in enumerate(result.segments):
+    drawn = [(a, b) for a, b in result.segments if np.hypot(*(b[:2] - a[:2])) > 0]
+    for i, (a, b) in enumerate(drawn):  # (a disk or a point without one has none)
         ax.plot([a[0], b[0]], [a[1], b[1]], "-", color="tab:orange", lw=4, alpha=0.8,
                 label="constraint segments" if i == 0 else None)
-    centre = np.array([np.mean(xs), np.mean(ys)])
+    draw_disks(ax, result)
     texts = []
     for i, t in enumerate(result.targets):
-        ax.plot([t.x], [t.y], "*", color="tab:red", ms=14, label="targets" if i == 0 else None,
-                zorder=5)
+        ax.plot([t.x], [t.y], "*", color="tab:red", ms=14 if t.within == 0 else 9,
+                label="targets" if i == 0 else None, zorder=5)
         # the name outward from the picture's centre, clear of the marker
         texts.append(label_point(ax, t.name or f"T{i + 1}", (t.x, t.y),
                                  np.array([t.x, t.y]) - centre, "tab:red", gap=10.0))
@@ -297,7 +328,8 @@ def _draw_mission(ax, result, title: str | None = None, unit: str | None = None)
 
 def plot_mission(result, filename, title: str | None = None, unit: str | None = None) -> None:
     """Write a picture of a mission: every leg with its turning circles and the direction of
-    travel, the constraint segments, the targets labelled with their names, start and goal.
+    travel, the constraint segments, the targets labelled with their names, start and goal;
+    each disk target's footprint (a light circle) and the point where the tour passes it.
     ``unit``: the length unit for the axes (`dubtour plan` gives "m": a mission file's local
     frame is in metres)."""
     plt = _pyplot()

@@ -5,7 +5,9 @@
 here, so a result shows as a picture in a notebook without a plotting call. The pictures are
 plain SVG 1.1 text (no script, no external reference), drawn with north up and equal scales:
 each leg coloured by turn (left blue, right red, straight grey), its turning circles dashed,
-the constraint segments thick orange, targets as diamonds, start and goal as arrows.
+the constraint segments thick orange, targets as diamonds, start and goal as arrows; a disk
+target's footprint as a light circle of its radius ``within`` (class ``disk``) and the point
+where the tour passes it as a small ringed dot (class ``pass``).
 
 >>> import numpy as np
 >>> from dubtour import shortest_path
@@ -32,6 +34,7 @@ COLOURS = {"L": "#1f5fbf", "R": "#c0392b", "S": "#555555"}
 SEGMENT_COLOUR = "#e67e22"
 START_COLOUR = "#2e8b57"
 GOAL_COLOUR = "#8e44ad"
+DISK_COLOUR = "#c0392b"
 
 _POINTS_PER_LEG = 120
 
@@ -44,6 +47,8 @@ class _Picture:
         self.circles: list[tuple[float, float, float]] = []
         self.arrows: list[tuple[float, float, float, str]] = []
         self.marks: list[tuple[float, float, str]] = []
+        self.disks: list[tuple[float, float, float]] = []
+        self.passes: list[tuple[float, float]] = []
         self.labels: list[tuple[float, float, str]] = []
         self.extent: list[tuple[float, float]] = []
 
@@ -83,6 +88,13 @@ class _Picture:
         self.marks.append((float(x), float(y), name))
         self.extent.append((float(x), float(y)))
 
+    def disk(self, x: float, y: float, within: float, pas=None) -> None:
+        """A disk target's footprint round (x, y), and its pass point ``pas`` if given."""
+        self.disks.append((float(x), float(y), float(within)))
+        self.extent += [(x - within, y - within), (x + within, y + within)]
+        if pas is not None:
+            self.passes.append((float(pas[0]), float(pas[1])))
+
     def render(self, title: str, width: int = 480, height: int = 360) -> str:
         pts = np.array(self.extent, dtype=float).reshape(-1, 2)
         lo, hi = pts.min(axis=0), pts.max(axis=0)
@@ -103,6 +115,11 @@ class _Picture:
                f'viewBox="0 0 {width} {height}" font-family="sans-serif" font-size="12">',
                f"<title>{escape(title)}</title>",
                f'<rect width="{width}" height="{height}" fill="white"/>']
+        for x, y, r in self.disks:
+            sx, sy = at(x, y)
+            out.append(f'<circle class="disk" cx="{num(sx)}" cy="{num(sy)}" '
+                       f'r="{num(r * scale)}" fill="{DISK_COLOUR}" fill-opacity="0.08" '
+                       f'stroke="{DISK_COLOUR}" stroke-opacity="0.45"/>')
         for x, y, r in self.circles:
             sx, sy = at(x, y)
             out.append(f'<circle cx="{num(sx)}" cy="{num(sy)}" r="{num(r * scale)}" '
@@ -119,6 +136,10 @@ class _Picture:
                        f'stroke="black"/>')
             if name:
                 out.append(f'<text x="{num(sx + 8)}" y="{num(sy - 6)}">{escape(name)}</text>')
+        for x, y in self.passes:
+            sx, sy = at(x, y)
+            out.append(f'<circle class="pass" cx="{num(sx)}" cy="{num(sy)}" r="4" '
+                       f'fill="white" stroke="{DISK_COLOUR}" stroke-width="2"/>')
         for x, y, h, colour in self.arrows:
             sx, sy = at(x, y)
             dx, dy = math.cos(h), -math.sin(h)
@@ -179,7 +200,7 @@ def tour_svg(result: TourResult, width: int = 480, height: int = 360) -> str:
 
 def mission_svg(result: MissionResult, width: int = 560, height: int = 420) -> str:
     """An SVG picture of a mission: every leg with its word, every constraint segment, the
-    targets with their names, start and goal.
+    targets with their names, start and goal; each disk target's footprint and pass point.
 
     >>> import xml.etree.ElementTree as ET
     >>> from dubtour import Target, solve_mission
@@ -195,7 +216,10 @@ def mission_svg(result: MissionResult, width: int = 560, height: int = 420) -> s
     for a, b in result.segments:
         if np.hypot(*(np.asarray(b[:2]) - np.asarray(a[:2]))) > 0.0:
             pic.segment(a, b)
-    for t in result.targets:
+    flight = result.flight_passes
+    for k, t in enumerate(result.targets):
+        if float(t.within) > 0:
+            pic.disk(t.x, t.y, float(t.within), None if flight is None else flight[k])
         pic.mark(t.x, t.y, t.name)
     pic.arrow(result.start, START_COLOUR)
     pic.arrow(result.goal, GOAL_COLOUR)

@@ -151,7 +151,8 @@ def plot_team(result: TeamResult, filename, title: str | None = None,
 
     plt = _pyplot()
     m = len(result.routes)
-    fig, axes = plt.subplots(1, m, figsize=(6 * m, 6), squeeze=False)
+    # constrained layout leaves each panel's outside legend room (none covers the next panel)
+    fig, axes = plt.subplots(1, m, figsize=(8.5 * m, 6), squeeze=False, layout="constrained")
     for i, (ax, route, v) in enumerate(zip(axes[0], result.routes, result.vehicles,
                                            strict=True)):
         name = v.name or f"vehicle {i}"
