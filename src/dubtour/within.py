@@ -112,6 +112,8 @@ class _Problem:
     def ends(self, i: int, pas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Entry and exit states of target i passed at ``pas`` (..., 3)."""
         t = self.targets[i]
+        if t.approach == 0 and t.depart == 0:  # every disk, and a point without a segment
+            return pas, pas
         h = pas[..., 2]
         u = np.stack([np.cos(h), np.sin(h)], axis=-1)
         entry = np.concatenate([pas[..., :2] - t.approach * u, h[..., None]], axis=-1)
@@ -349,12 +351,14 @@ def _near(pb: _Problem, i: int, pas: np.ndarray, step_phi: float, step_h: float
 
 
 def solve_passes(start, goal, targets: Sequence, radius: float, words, *,
-                 positions: int = POSITIONS, headings: int = HEADINGS, sweeps: int = 30,
+                 positions: int | None = None, headings: int | None = None, sweeps: int = 30,
                  rounds: int = 2) -> tuple[np.ndarray, int]:
     """The pass state of every target of a fixed order: ((n, 3) passes, Dubins evaluations).
 
     ``start`` and ``goal`` are validated states, ``targets`` checked :class:`dubtour.Target`
-    (any mix of disks and points), ``words`` parsed.
+    (any mix of disks and points), ``words`` parsed. ``positions`` and ``headings`` per disk
+    in the programme default to :data:`POSITIONS` and :data:`HEADINGS` as they are at the
+    call (benchmarks/bench_within.py raises them for its longer runs).
 
     >>> from dubtour import Target
     >>> passes, _ = solve_passes(np.array([0.0, 0, 0]), np.array([10.0, 0, 0]),
@@ -363,6 +367,8 @@ def solve_passes(start, goal, targets: Sequence, radius: float, words, *,
     >>> bool(abs(passes[0, 1]) < 1e-9 and abs(passes[0, 2]) < 1e-9)  # straight through
     True
     """
+    positions = POSITIONS if positions is None else positions
+    headings = HEADINGS if headings is None else headings
     pb = _Problem(np.asarray(start, dtype=float), np.asarray(goal, dtype=float), list(targets),
                   float(radius), tuple(words))
     own = [_candidates(pb, i, positions, headings) for i in range(len(pb.targets))]
