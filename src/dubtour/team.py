@@ -21,7 +21,7 @@ Disk targets (``within > 0``) take part as the free order takes them: a disk's g
 are its sampled boundary points x headings, and step 4 is the disk solver of
 :mod:`dubtour.within` on each route (docs/neighbourhoods.md).
 
-The objective is ``"total" (the sum of the lengths) or ``"makespan"`` (the longest mission
+The objective is ``"total"`` (the sum of the lengths) or ``"makespan"`` (the longest mission
 time, length / speed; then the total time breaks ties). Endurance (a maximum length per
 vehicle) is a hard constraint: the search first drives the excess to zero.
 """
