@@ -237,3 +237,44 @@ def test_team_plot(tmp_path):
                                        "--format", "json", "--plot", str(picture)])
     assert result.exit_code == 0, result.output
     assert picture.stat().st_size > 1000
+
+
+IDLE_TEAM = """\
+[origin]
+lat = 47.37
+lon = 8.54
+
+[[vehicle]]
+name = "busy"
+radius = "100 m"
+speed = "20 m/s"
+altitude = "100 m"
+start = { x = "0 m", y = "0 m", heading = "0 deg" }
+
+[[vehicle]]
+name = "idle"
+radius = "100 m"
+speed = "20 m/s"
+altitude = "100 m"
+start = { x = "9000 m", y = "0 m", heading = "0 deg" }
+
+[[targets]]
+x = "300 m"
+y = "200 m"
+"""
+
+
+def test_a_vehicle_with_no_target_is_exported_as_staying_put(tmp_path):
+    # the far vehicle gets nothing and returns to its start: a mission of length 0
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, ["plan", str(write(tmp_path, IDLE_TEAM)), "--out",
+                                       str(out)])
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "mission-idle.json").read_text())
+    assert doc["length"] == 0.0
+    rows = (out / "mission-idle.csv").read_text().splitlines()[1:]
+    assert len(rows) == 2
+    t, x, y, _, _, rate = (float(v) for v in rows[0].split(","))
+    assert (t, x, y, rate) == (0.0, 9000.0, 0.0, 0.0) and rows[0] == rows[1]
+    plan = json.loads((out / "mission-idle.plan").read_text())
+    assert plan["mission"]["items"]

@@ -240,6 +240,11 @@ class MissionSpec:
             s = result.sample(spacing)
             d = {"t": s["s"], "x": s["x"], "y": s["y"], "heading": s["heading"],
                  "turn_rate": s["turn_rate_per_length"]}
+        if len(d["t"]) == 1:
+            # a mission of length 0 (a team vehicle with no target, back to its start): the
+            # vehicle stays at its start, a track of that state at its beginning and its end
+            d = {key: np.repeat(value, 2) for key, value in d.items()}
+            d["turn_rate"] = np.zeros(2)
         # the waypoint is where the tour passes: a disk target's pass point, not its centre
         flight = result.flight_passes
         points = [TargetPoint(t.name, float(flight[k][0]), float(flight[k][1]))
