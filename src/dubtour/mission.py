@@ -129,14 +129,19 @@ class Target:
         return self.heading is None and (self.window is None
                                          or _window_kind(*self.window) == "full")
 
-    def headings(self, samples: int) -> np.ndarray:
-        """The candidate headings of the dynamic programme."""
+    def headings(self, samples: int, offset: float = 0.0) -> np.ndarray:
+        """The candidate headings of the dynamic programme: ``samples`` evenly spread over a
+        free heading (a quarter as many, at least 2, over a window, its ends included), each
+        moved ``offset`` of a step (0 <= offset < 1; a window then keeps its ends out)."""
         if self.heading is not None:
             return np.array([float(self.heading) % TWO_PI])
         if not self.free:
             lo, span = self.span()
-            return (lo + np.linspace(0.0, span, max(samples // 4, 2))) % TWO_PI
-        return np.arange(samples) * (TWO_PI / samples)
+            m = max(samples // 4, 2)
+            if offset == 0.0:
+                return (lo + np.linspace(0.0, span, m)) % TWO_PI
+            return (lo + (np.arange(m) + offset) * (span / m)) % TWO_PI
+        return (np.arange(samples) + offset) * (TWO_PI / samples)
 
     def span(self) -> tuple[float, float]:
         """(lo, span) of the allowed arc; span = 2 pi when the heading is free."""
@@ -175,6 +180,17 @@ class _Chain:
     words: tuple[str, ...]
     evaluations: list = field(default_factory=lambda: [0])
     progress: Callable[[str], None] | None = None
+    windows: np.ndarray | None = None  # (n, 2): lo, span of each target's headings
+    grid: int = 64  # the exact single-target solver's grid
+
+    @property
+    def segments(self) -> float:
+        """The constraint segments' total length (the same for every choice of headings)."""
+        return float(np.sum(self.la + self.lb))
+
+    def table(self) -> np.ndarray:
+        """The targets as the core reads them: (n, 4) rows x, y, approach, depart."""
+        return np.ascontiguousarray(np.column_stack([self.txy, self.la, self.lb]), dtype=float)
 
     def say(self, text: str) -> None:
         """Report a step of long work to the caller's ``progress`` (if any)."""
@@ -205,31 +221,32 @@ class _Chain:
         return float(np.sum(self.dist(q0, q1)) + np.sum(self.la + self.lb))
 
 
-def _dynamic_programme(chain: _Chain, cands: list[np.ndarray]) -> np.ndarray:
+def _dynamic_programme(chain: _Chain, cands: list[np.ndarray], what: str = "",
+                       check: bool = True) -> tuple[np.ndarray, float]:
     """Best headings over the candidate sets: a shortest path through the layered graph,
     worked out by the compiled core (``chain.hpp``: every link's pairs, skipping those that
     their straight-line distance already rules out, the layers shared between all cores)."""
-    # the states the links join, checked as the kernel's NumPy API checks its inputs
-    entries = np.concatenate([chain.entry(i, c) for i, c in enumerate(cands)])
-    exits = np.concatenate([chain.exit(i, c) for i, c in enumerate(cands)])
-    check_extent(chain.radius, "start, goal", as_states(exits, "start")[:, :2],
-                 as_states(entries, "goal")[:, :2])
-    chain.say(f"programme over {len(cands)} targets, up to {max(len(c) for c in cands)} "
-              "headings each")
+    if check:  # the states the links join, checked as the kernel's NumPy API checks them
+        entries = np.concatenate([chain.entry(i, c) for i, c in enumerate(cands)])
+        exits = np.concatenate([chain.exit(i, c) for i, c in enumerate(cands)])
+        check_extent(chain.radius, "start, goal", as_states(exits, "start")[:, :2],
+                     as_states(entries, "goal")[:, :2])
     flat = np.ascontiguousarray(np.concatenate(cands), dtype=float)
     offsets = np.concatenate([[0], np.cumsum([len(c) for c in cands])]).astype(np.int64)
-    targets = np.ascontiguousarray(np.column_stack([chain.txy, chain.la, chain.lb]), dtype=float)
     choice, cost, evaluations = _core.chain_programme(
         np.ascontiguousarray(chain.start, dtype=float), np.ascontiguousarray(chain.goal,
                                                                              dtype=float),
-        targets, float(chain.radius), word_mask(chain.words), flat, offsets, 0)
+        chain.table(), float(chain.radius), word_mask(chain.words), flat, offsets, 0)
+    chain.say(f"programme over {len(cands)} targets, up to {max(len(c) for c in cands)} "
+              f"headings each{', ' + what if what else ''}: length "
+              f"{cost + chain.segments:.12g}")
     chain.evaluations[0] += int(evaluations)
     if choice.size == 0 or not np.isfinite(cost):
         raise InvalidParameterError(
             f"words: no mission exists with words {','.join(chain.words)} through these "
             "targets in this order"
         )
-    return np.array([cands[i][choice[i]] for i in range(len(cands))])
+    return flat[offsets[:-1] + choice], float(cost)
 
 
 def _sub_problems(chain: _Chain, idx: np.ndarray, alpha: np.ndarray, mask, lo_span) -> TourSet:
@@ -268,35 +285,71 @@ def _off_the_edge(chain: _Chain, targets, alpha: np.ndarray, grid: int) -> np.nd
     return alpha
 
 
-def _refine(chain: _Chain, targets, alpha: np.ndarray, sweeps: int, grid: int) -> np.ndarray:
-    """Block coordinate descent: exact single-target solves for every other free target."""
-    lo_span = np.array([t.span() for t in targets])
-    free = np.flatnonzero(lo_span[:, 1] > 0)
-    mask = word_mask(chain.words)
-    best = chain.length(alpha)
-    for sweep in range(sweeps):
-        before = best
-        for parity in (0, 1):
-            idx = free[free % 2 == parity]
-            if idx.size == 0:
-                continue
-            ts = _sub_problems(chain, idx, alpha, mask, lo_span)
-            prev, nxt = ts.start, ts.goal
-            new, total, _, _ = solve_exact(ts, grid)
-            chain.evaluations[0] += int(ts.evaluations.sum()) * 2
-            # Keep the old heading where the sub-problem found nothing better.
-            old_ts = TourSet.of(prev, nxt, chain.txy[idx], chain.radius, chain.la[idx],
-                                chain.lb[idx], mask)
-            pid = np.arange(idx.size)
-            o1, o2, _, _ = old_ts.tables(pid, alpha[idx])
-            old_total = old_ts.totals(pid, o1, o2)
-            better = np.isfinite(new) & (total < old_total)
-            alpha[idx[better]] = new[better]
-        best = chain.length(alpha)
-        chain.say(f"block descent, sweep {sweep + 1}: length {best:.9g}")
-        if before - best <= 1e-13 * max(1.0, abs(best)):
-            break
+def _descend(chain: _Chain, alpha: np.ndarray, sweeps: int, slides: bool) -> np.ndarray:
+    """Exact block coordinate descent from ``alpha`` (the core's ``chain_descent``,
+    ``chain_descent.hpp``): every other free target solved exactly with its neighbours fixed,
+    even ones then odd ones, until a sweep gains no more than :data:`TOLERANCE` (relative) or
+    after ``sweeps`` sweeps; with ``slides``, then pairs of neighbours slid together along the
+    edge of a breakpoint that holds one of them, and again while that helps. Each move is to a
+    strictly shorter chain."""
+    alpha = np.array(alpha, dtype=float)
+    if sweeps == 0 or not np.any(chain.windows[:, 1] > 0):
+        return alpha
+    cost, done, evaluations = _core.chain_descent(
+        chain.start, chain.goal, chain.table(), float(chain.radius), word_mask(chain.words),
+        chain.windows, alpha, int(chain.grid), TOLERANCE, int(sweeps),
+        SLIDE_WIDTH if slides else 0.0, 0)
+    chain.evaluations[0] += int(evaluations)
+    chain.say(f"block descent{' and slides' if slides else ''}, {done} sweeps: length "
+              f"{cost + chain.segments:.12g}")
     return alpha
+
+
+def _windowed(chain: _Chain, alpha: np.ndarray, half_width: float,
+              k: int) -> list[np.ndarray]:
+    """``k`` headings (``k`` odd: the incumbent is the middle one) evenly spread over
+    [alpha_i - half_width, alpha_i + half_width] for every target, clipped to its window;
+    a fixed heading stays alone."""
+    lo, span = chain.windows[:, 0], chain.windows[:, 1]
+    offsets = np.linspace(-half_width, half_width, k)
+    at = (alpha - lo) % TWO_PI
+    # a heading just outside its window (rounding) counts as on the nearer end
+    at = np.where(at <= span, at, np.where(at - span > TWO_PI - at, 0.0, span))
+    grid = np.where((span >= TWO_PI)[:, None], at[:, None] + offsets,
+                    np.clip(at[:, None] + offsets, 0.0, span[:, None]))
+    grid = (lo[:, None] + grid) % TWO_PI
+    return [row if w > 0 else row[k // 2:k // 2 + 1] for row, w in zip(grid, span, strict=True)]
+
+
+def _refine(chain: _Chain, alpha: np.ndarray, sweeps: int, first_width: float) -> np.ndarray:
+    """Block descent, and joint programmes over shrinking windows around the incumbent.
+
+    Each programme puts :data:`WINDOW_HEADINGS` headings on [alpha_i - w, alpha_i + w] for
+    every target and contains the incumbent, so it can only shorten the chain; unlike the
+    descent it moves every heading at once, so it follows the narrow valleys where the
+    descent, one heading at a time, crawls or stalls. w starts at ``first_width`` and halves
+    each round, down to :data:`MIN_WINDOW` or until :data:`PATIENCE` rounds in a row gain
+    nothing; a shorter chain gets :data:`INNER_SWEEPS` sweeps of descent. A descent to the
+    tolerance, with slides, closes each pass; passes repeat while that descent gains more than
+    :data:`TOLERANCE` (relative).
+    """
+    alpha = _descend(chain, alpha, min(sweeps, INNER_SWEEPS), False)
+    best = chain.length(alpha)
+    while True:
+        w, idle = first_width, 0
+        while w >= MIN_WINDOW and idle < PATIENCE:
+            trial, cost = _dynamic_programme(chain, _windowed(chain, alpha, w, WINDOW_HEADINGS),
+                                             f"window +-{w:.3g} rad", check=False)
+            idle += 1
+            if cost + chain.segments < best - TOLERANCE * max(1.0, best):
+                alpha = _descend(chain, trial, min(sweeps, INNER_SWEEPS), False)
+                best, idle = chain.length(alpha), 0
+            w /= 2
+        alpha = _descend(chain, alpha, sweeps, True)
+        length = chain.length(alpha)
+        if best - length <= TOLERANCE * max(1.0, length):
+            return alpha
+        best = length
 
 
 @dataclass(frozen=True)
@@ -460,21 +513,37 @@ class MissionResult:
         return doc
 
 
+#: Headings per free target of the coarse programme unless ``samples`` is given.
+COARSE_SAMPLES = 32
+#: Half-width (radians) of the slides of the block descent: a pair of neighbours moved
+#: together along the edge of a breakpoint that holds one of them (``chain_descent.hpp``).
+SLIDE_WIDTH = 0.05
+#: Headings per target of each windowed programme (odd: the incumbent is the middle one).
+WINDOW_HEADINGS = 25
+#: Windowed programmes in a row that gain nothing end a pass of them.
+PATIENCE = 4
+#: Sweeps of descent after a windowed programme that shortened the chain.
+INNER_SWEEPS = 2
+#: The windows' half-width (radians) at which the refinement stops.
+MIN_WINDOW = 1e-10
+#: A descent sweep or a programme that shortens the chain by no more than this (relative to
+#: max(1, length)) counts as no improvement.
+TOLERANCE = 1e-12
+
 #: Most headings per free target in the dynamic programme: each link is a samples x samples
 #: batch of Dubins lengths (2,048^2 pairs hold about 200 MB of states).
 MAX_SAMPLES = 2048
 
 
-def _with_neighbours(cands: np.ndarray, alpha: float, target: Target, samples: int):
-    """The sampled headings plus ``alpha`` and its neighbours a fraction of a sample away."""
+def _near(alpha: float, target: Target, step: float) -> np.ndarray:
+    """``alpha`` and its neighbours a fraction of ``step`` away, within the target's window."""
     lo, span = target.span()
     if span == 0.0:
-        return cands
-    step = TWO_PI / samples
+        return np.zeros(0)
     near = alpha + step * np.array([-0.5, -0.25, 0.0, 0.25, 0.5])
     if span < TWO_PI:
         near = near[(near - lo) % TWO_PI <= span]
-    return np.concatenate([cands, near % TWO_PI])
+    return near % TWO_PI
 
 
 def _stations(length: float, step: float) -> np.ndarray:
@@ -555,7 +624,7 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
                                  samples=samples, refine=refine, sweeps=sweeps, grid=grid,
                                  rounds=rounds))
     if samples is None:
-        samples = 360 if len(targets) <= 150 else 72
+        samples = COARSE_SAMPLES
     samples = as_count(samples, "samples", 4, MAX_SAMPLES,
                        "the dynamic programme holds samples^2 Dubins pairs per link")
     refine = as_flag(refine, "refine")
@@ -569,26 +638,10 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     chain = _Chain(q0, q1, np.array([[t.x, t.y] for t in targets], dtype=float),
                    np.array([t.approach for t in targets], dtype=float),
                    np.array([t.depart for t in targets], dtype=float), r, parse_words(words),
-                   progress=progress)
+                   progress=progress, grid=grid)
     if has_disks(targets):
         return _solve_disks(chain, targets, refine, sweeps, rounds)
-    base = [t.headings(samples) for t in targets]
-    alpha = _dynamic_programme(chain, base)
-    if refine:
-        alpha = _refine(chain, targets, alpha, sweeps, grid)
-        # Block descent can settle in a local minimum. A programme over the samples plus the
-        # refined headings (and their neighbours) is global over that set and contains the
-        # current tour, so it can only find a better basin, which is then refined again.
-        best = chain.length(alpha)
-        for _ in range(rounds):
-            cands = [_with_neighbours(c, a, t, samples) for c, a, t in
-                     zip(base, alpha, targets, strict=True)]
-            trial = _refine(chain, targets, _dynamic_programme(chain, cands), sweeps, grid)
-            length = chain.length(trial)
-            if length >= best - 1e-12 * max(1.0, best):
-                break
-            alpha, best = trial, length
-        alpha = _off_the_edge(chain, targets, alpha, grid)
+    alpha = _solve_chain(chain, targets, samples, refine, sweeps, rounds)
     alpha = np.asarray(wrap_heading(alpha), dtype=float)
     n = len(targets)
     idx = np.arange(n)
@@ -603,6 +656,37 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     result = MissionResult(total, alpha, legs, list(zip(a, b, strict=True)), targets, r, q0,
                            q1, chain.evaluations[0], chain.words, order=tuple(range(n)))
     return with_bound(result, fixed_order_bound(q0, q1, targets, r))
+
+
+def _solve_chain(chain: _Chain, targets: list[Target], samples: int, refine: bool, sweeps: int,
+                 rounds: int) -> np.ndarray:
+    """The headings of a fixed-order chain of point targets (see :func:`solve_mission`).
+
+    A coarse programme over ``samples`` headings per free target, refined by :func:`_refine`
+    (descent and shrinking windows, from one coarse step either side); then, up to ``rounds``
+    times, a safeguard against a wrong basin: a programme over the coarse headings moved half
+    a step plus the incumbent and its neighbours (global over that set, and it contains the
+    incumbent), refined in turn, kept while it shortens the chain.
+    """
+    chain.windows = np.ascontiguousarray([t.span() for t in targets], dtype=float)
+    alpha, _ = _dynamic_programme(chain, [t.headings(samples) for t in targets], "coarse")
+    if not refine:
+        return alpha
+    step = TWO_PI / samples
+    alpha = _refine(chain, alpha, sweeps, step)
+    best = chain.length(alpha)
+    for _ in range(rounds):
+        cands = [np.concatenate([t.headings(samples, 0.5), _near(a, t, step)])
+                 for a, t in zip(alpha, targets, strict=True)]
+        trial, cost = _dynamic_programme(chain, cands, "safeguard", check=False)
+        if cost + chain.segments >= best - TOLERANCE * max(1.0, best):
+            break
+        trial = _refine(chain, trial, sweeps, step)
+        length = chain.length(trial)
+        if length >= best - TOLERANCE * max(1.0, best):
+            break
+        alpha, best = trial, length
+    return _off_the_edge(chain, targets, alpha, chain.grid)
 
 
 def _solve_disks(chain: _Chain, targets: list[Target], refine: bool, sweeps: int,
