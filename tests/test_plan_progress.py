@@ -15,7 +15,7 @@ def test_solve_mission_reports_each_step():
     m = dubtour.solve_mission((0, 0, 0), (20, 0, 0), targets, 1.0, progress=seen.append)
     assert any(line.startswith("programme over 6 targets") for line in seen)
     sweeps = [float(line.rsplit(" ", 1)[1]) for line in seen
-              if line.startswith("block descent, sweep")]
+              if line.startswith("block descent")]
     assert sweeps  # the best length reported is the mission's (up to the knife-edge moves)
     assert abs(min(sweeps) - m.length) <= 1e-4 * len(targets) * (1 + m.length)
 
@@ -34,4 +34,4 @@ def test_plan_prints_progress_for_a_large_mission(tmp_path):
     lines = [line for line in res.stderr.splitlines() if line.startswith("plan:")]
     assert lines[0] == f"plan: {PROGRESS_TARGETS} targets; this takes a while"
     assert any("programme over" in line for line in lines)
-    assert any("block descent, sweep 1" in line for line in lines)
+    assert any("block descent" in line for line in lines)

@@ -25,7 +25,7 @@ from .errors import InvalidParameterError
 from .motion import TWO_PI, advance, wrap_heading
 from .path import DubinsPath, shortest_path
 from .tour import MAX_GRID
-from .tour_exact import TourSet, clear_headings, solve_exact
+from .tour_exact import MARGIN_COST, TourSet, clear_headings, solve_exact
 from .validate import (
     as_count,
     as_flag,
@@ -300,8 +300,8 @@ def _descend(chain: _Chain, alpha: np.ndarray, sweeps: int, slides: bool) -> np.
         chain.windows, alpha, int(chain.grid), TOLERANCE, int(sweeps),
         SLIDE_WIDTH if slides else 0.0, 0)
     chain.evaluations[0] += int(evaluations)
-    chain.say(f"block descent{' and slides' if slides else ''}, {done} sweeps: length "
-              f"{cost + chain.segments:.12g}")
+    chain.say(f"block descent{' and slides' if slides else ''}, {done} "
+              f"sweep{'' if done == 1 else 's'}: length {cost + chain.segments:.12g}")
     return alpha
 
 
@@ -518,6 +518,12 @@ COARSE_SAMPLES = 32
 #: Half-width (radians) of the slides of the block descent: a pair of neighbours moved
 #: together along the edge of a breakpoint that holds one of them (``chain_descent.hpp``).
 SLIDE_WIDTH = 0.05
+#: A target closer than this many radii to a neighbour in the chain (or to the start or the
+#: goal) gets :data:`DENSE_SAMPLES` headings in the coarse programme: there a leg without a
+#: loop needs headings within a corridor that fewer samples miss (chains 1.6-2.4 r apart
+#: settled up to 3 % longer from 128 headings a target, and up to 5e-6 from 180).
+DENSE_SPACING = 4.0
+DENSE_SAMPLES = 360
 #: Headings per target of each windowed programme (odd: the incumbent is the middle one).
 WINDOW_HEADINGS = 25
 #: Windowed programmes in a row that gain nothing end a pass of them.
@@ -591,15 +597,22 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     targets as given. ``goal=None`` returns to the start state; ``start=None, goal=None``
     asks for a closed tour without depot (it starts and ends at the first target's entry).
 
-    ``samples`` headings per free target feed the dynamic programme (default 360 up to 150
-    targets, 72 beyond, where the programme's cost, samples^2 per link, would dominate);
-    ``refine`` then runs up to ``sweeps`` sweeps of exact block coordinate descent (each
-    sub-problem on ``grid`` bracketing cells), and up to ``rounds`` more programmes over the
-    samples plus the refined headings, each refined in turn, while they improve.
-    ``samples`` is at most :data:`MAX_SAMPLES`, ``grid`` from 8 to
-    :data:`dubtour.tour.MAX_GRID`; ``sweeps`` and ``rounds`` are integers >= 0. ``progress``,
-    if given, is called with a line of text at each step of the fixed-order solve (each
-    programme, each sweep of the descent), for long missions.
+    The fixed order is solved in four steps. A coarse dynamic programme over ``samples``
+    headings per free target (default :data:`COARSE_SAMPLES`; :data:`DENSE_SAMPLES` for a
+    target within :data:`DENSE_SPACING` radii of a neighbour; a quarter as many over a
+    window), global over those headings. Then, if ``refine``, exact block coordinate descent
+    (every other target's heading solved exactly with its neighbours fixed, each on ``grid``
+    bracketing cells, at most ``sweeps`` sweeps a descent, stopping when a sweep gains no
+    more than :data:`TOLERANCE` relative), alternating with joint programmes over windows
+    that halve around the incumbent, from one coarse step down to :data:`MIN_WINDOW` rad,
+    until a pass gains nothing. Then up to ``rounds`` safeguard programmes over the
+    ``samples`` headings moved half a step plus the incumbent's neighbourhood, each refined
+    in turn while they shorten the chain (a wrong basin left behind). Last, knife-edge
+    headings move off the edge, as :func:`dubtour.solve_tour` reports them. ``refine=False``
+    stops after the coarse programme. ``samples`` is from 4 to :data:`MAX_SAMPLES`,
+    ``grid`` from 8 to :data:`dubtour.tour.MAX_GRID`; ``sweeps`` and ``rounds`` are integers
+    >= 0. ``progress``, if given, is called with a line of text at each step of the
+    fixed-order solve (each programme, each descent), for long missions.
 
     >>> r = solve_mission((0, 0, 0), (10, 0, 0), [Target(3, 2), Target(6, -2, approach=1.0)],
     ...                   1.0)
@@ -658,18 +671,32 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     return with_bound(result, fixed_order_bound(q0, q1, targets, r))
 
 
+def _sample_counts(chain: _Chain, samples: int) -> np.ndarray:
+    """Headings per target of the coarse programme: ``samples``, or :data:`DENSE_SAMPLES`
+    (if more) for a target closer than :data:`DENSE_SPACING` radii to its neighbour in the
+    chain (or to the start or goal), where the short legs (no loop) need headings within a
+    narrow corridor, which coarse samples miss."""
+    xy = np.vstack([chain.start[:2], chain.txy, chain.goal[:2]])
+    gap = np.hypot(*np.diff(xy, axis=0).T)
+    near = np.minimum(gap[:-1], gap[1:]) < DENSE_SPACING * chain.radius
+    return np.where(near, max(samples, DENSE_SAMPLES), samples)
+
+
 def _solve_chain(chain: _Chain, targets: list[Target], samples: int, refine: bool, sweeps: int,
                  rounds: int) -> np.ndarray:
     """The headings of a fixed-order chain of point targets (see :func:`solve_mission`).
 
-    A coarse programme over ``samples`` headings per free target, refined by :func:`_refine`
-    (descent and shrinking windows, from one coarse step either side); then, up to ``rounds``
-    times, a safeguard against a wrong basin: a programme over the coarse headings moved half
-    a step plus the incumbent and its neighbours (global over that set, and it contains the
-    incumbent), refined in turn, kept while it shortens the chain.
+    A coarse programme over ``samples`` headings per free target (more where targets are
+    close: :func:`_sample_counts`), refined by :func:`_refine` (descent and shrinking windows,
+    from one coarse step either side); then, up to ``rounds`` times, a safeguard against a
+    wrong basin: a programme over ``samples`` headings moved half a step plus the incumbent
+    and its neighbours (global over that set, and it contains the incumbent), refined in turn,
+    kept while it shortens the chain. Last, knife-edge headings move off the edge.
     """
     chain.windows = np.ascontiguousarray([t.span() for t in targets], dtype=float)
-    alpha, _ = _dynamic_programme(chain, [t.headings(samples) for t in targets], "coarse")
+    counts = _sample_counts(chain, samples)
+    alpha, _ = _dynamic_programme(chain, [t.headings(k) for t, k in
+                                          zip(targets, counts, strict=True)], "coarse")
     if not refine:
         return alpha
     step = TWO_PI / samples
@@ -686,7 +713,12 @@ def _solve_chain(chain: _Chain, targets: list[Target], samples: int, refine: boo
         if length >= best - TOLERANCE * max(1.0, best):
             break
         alpha, best = trial, length
-    return _off_the_edge(chain, targets, alpha, chain.grid)
+    moved = _off_the_edge(chain, targets, alpha, chain.grid)
+    # each move costs at most MARGIN_COST (1 + its sub-tour); more means a knife edge that the
+    # moves made worse, and the chain as found is kept
+    if chain.length(moved) <= best + MARGIN_COST * len(targets) * (1.0 + best):
+        return moved
+    return alpha
 
 
 def _solve_disks(chain: _Chain, targets: list[Target], refine: bool, sweeps: int,

@@ -123,20 +123,26 @@ inline bool slide(const ChainProblem& pb, const std::vector<HeadingWindow>& win,
         reach[1] = std::min(width, std::max(0.0, win[leader].span - off));
     }
     std::vector<double> trial = alpha;
-    // the pair's legs with the leader at x0 + t and the follower at its best response
+    const ChainTarget& f = pb.targets[follower];
+    const std::size_t n = pb.targets.size();
+    const Pose from = i == 0 ? pb.start : segment_ends(pb.targets[i - 1], alpha[i - 1]).exit;
+    const Pose to = i + 2 == n ? pb.goal : segment_ends(pb.targets[i + 2], alpha[i + 2]).entry;
+    // the pair's legs with the leader at x0 + t and the follower at its best response: the
+    // follower's two legs as the exact solver has them (never a word that exists at one heading
+    // only, which a leg evaluated at that heading may still find), and the leader's other leg
     struct Point {
         double t, cost, response;
     };
     auto at = [&](double t) {
         trial[leader] = x0 + t;
-        const TourSolution s = solve(sub_problem(pb, win, trial, follower), grid, false,
-                                     descent_workspace());
+        const TourProblem pr = sub_problem(pb, win, trial, follower);
+        const TourSolution s = solve(pr, grid, false, descent_workspace());
         evaluations += s.evaluations;
         if (!std::isfinite(s.total)) return Point{t, kInf, alpha[follower]};
-        trial[follower] = s.alpha;
-        const double c = pair_cost(pb, trial, i);
-        trial[follower] = alpha[follower];
-        return Point{t, c, s.alpha};
+        const SegmentEnds e = segment_ends(pb.targets[leader], x0 + t);
+        const double other = leader == i ? leg(from, e.entry, pb.radius, pb.words)
+                                         : leg(e.exit, to, pb.radius, pb.words);
+        return Point{t, s.total - f.approach - f.depart + other, s.alpha};
     };
     const double now = pair_cost(pb, alpha, i);
     Point best{0.0, now, alpha[follower]};
