@@ -16,7 +16,7 @@ from test_mission import chain_length, entry_exit, random_mission
 
 import dubtour
 from dubtour import Target, solve_mission
-from dubtour.mission import DENSE_SAMPLES, DENSE_SPACING
+from dubtour.mission import DENSE_TIERS
 from dubtour.tour_exact import MARGIN_COST
 
 TWO_PI = 2 * np.pi
@@ -172,16 +172,19 @@ def test_progress_reports_every_step_and_the_length_never_rises():
 
 
 def test_refine_false_is_the_coarse_programme_and_refinement_only_shortens():
-    for spacing in (6.0, 2.5):
+    for spacing in (6.0, 3.0, 1.5):
         start, goal, targets, r = dense_chain(np.random.default_rng(4), 8, spacing=spacing)
         coarse = solve_mission(start, goal, targets, r, refine=False, samples=16)
         fine = solve_mission(start, goal, targets, r, samples=16)
-        # on the grid of 16 headings, or of DENSE_SAMPLES within DENSE_SPACING of a neighbour
+        # on the grid of 16 headings, or of a dense tier's for a target close to a neighbour
         xy = np.array([start[:2]] + [(t.x, t.y) for t in targets] + [goal[:2]])
         gap = np.hypot(*np.diff(xy, axis=0).T)
-        grid = np.where(np.minimum(gap[:-1], gap[1:]) < DENSE_SPACING * r, DENSE_SAMPLES, 16)
+        near = np.minimum(gap[:-1], gap[1:]) / r
+        grid = np.full(len(targets), 16)
+        for tier, k in sorted(DENSE_TIERS, reverse=True):
+            grid[near < tier] = k
         assert np.allclose(np.cos(coarse.headings * grid), 1.0, atol=1e-9)
-        assert (grid == DENSE_SAMPLES).any() and (spacing < DENSE_SPACING) == (grid == 360).all()
+        assert (grid > 16).any()  # the goal is 2 r past the last target
         assert fine.length <= coarse.length * (1 + 1e-12)
         assert fine.length == pytest.approx(chain_length(start, goal, targets, fine.headings,
                                                          r), rel=1e-12)

@@ -25,7 +25,7 @@ from .errors import InvalidParameterError
 from .motion import TWO_PI, advance, wrap_heading
 from .path import DubinsPath, shortest_path
 from .tour import MAX_GRID
-from .tour_exact import MARGIN_COST, TourSet, clear_headings, solve_exact
+from .tour_exact import TourSet, clear_headings, solve_exact
 from .validate import (
     as_count,
     as_flag,
@@ -182,6 +182,7 @@ class _Chain:
     progress: Callable[[str], None] | None = None
     windows: np.ndarray | None = None  # (n, 2): lo, span of each target's headings
     grid: int = 64  # the exact single-target solver's grid
+    window_counts: np.ndarray | None = None  # (n,): headings of each windowed programme
 
     @property
     def segments(self) -> float:
@@ -305,29 +306,33 @@ def _descend(chain: _Chain, alpha: np.ndarray, sweeps: int, slides: bool) -> np.
     return alpha
 
 
-def _windowed(chain: _Chain, alpha: np.ndarray, half_width: float,
-              k: int) -> list[np.ndarray]:
-    """``k`` headings (``k`` odd: the incumbent is the middle one) evenly spread over
-    [alpha_i - half_width, alpha_i + half_width] for every target, clipped to its window;
-    a fixed heading stays alone."""
+def _windowed(chain: _Chain, alpha: np.ndarray, half_width: float) -> list[np.ndarray]:
+    """For every target, its :attr:`_Chain.window_counts` headings (odd: the incumbent is
+    the middle one) evenly spread over [alpha_i - half_width, alpha_i + half_width], clipped
+    to its window; a fixed heading stays alone."""
     lo, span = chain.windows[:, 0], chain.windows[:, 1]
-    offsets = np.linspace(-half_width, half_width, k)
     at = (alpha - lo) % TWO_PI
     # a heading just outside its window (rounding) counts as on the nearer end
     at = np.where(at <= span, at, np.where(at - span > TWO_PI - at, 0.0, span))
-    grid = np.where((span >= TWO_PI)[:, None], at[:, None] + offsets,
-                    np.clip(at[:, None] + offsets, 0.0, span[:, None]))
-    grid = (lo[:, None] + grid) % TWO_PI
-    return [row if w > 0 else row[k // 2:k // 2 + 1] for row, w in zip(grid, span, strict=True)]
+    out = []
+    for i, k in enumerate(chain.window_counts):
+        if span[i] == 0.0:
+            out.append(alpha[i:i + 1])
+            continue
+        row = at[i] + np.linspace(-half_width, half_width, k)
+        if span[i] < TWO_PI:
+            row = np.clip(row, 0.0, span[i])
+        out.append((lo[i] + row) % TWO_PI)
+    return out
 
 
 def _refine(chain: _Chain, alpha: np.ndarray, sweeps: int, first_width: float) -> np.ndarray:
     """Block descent, and joint programmes over shrinking windows around the incumbent.
 
-    Each programme puts :data:`WINDOW_HEADINGS` headings on [alpha_i - w, alpha_i + w] for
-    every target and contains the incumbent, so it can only shorten the chain; unlike the
-    descent it moves every heading at once, so it follows the narrow valleys where the
-    descent, one heading at a time, crawls or stalls. w starts at ``first_width`` and halves
+    Each programme puts :data:`WINDOW_HEADINGS` headings (:data:`DENSE_WINDOW_HEADINGS` at a
+    close target) on [alpha_i - w, alpha_i + w] for every target and contains the incumbent,
+    so it can only shorten the chain; unlike the descent it moves every heading at once, so
+    it follows the narrow valleys where the descent, one heading at a time, crawls or stalls. w starts at ``first_width`` and halves
     each round, down to :data:`MIN_WINDOW` or until :data:`PATIENCE` rounds in a row gain
     nothing; a shorter chain gets :data:`INNER_SWEEPS` sweeps of descent. A descent to the
     tolerance, with slides, closes each pass; passes repeat while that descent gains more than
@@ -338,7 +343,7 @@ def _refine(chain: _Chain, alpha: np.ndarray, sweeps: int, first_width: float) -
     while True:
         w, idle = first_width, 0
         while w >= MIN_WINDOW and idle < PATIENCE:
-            trial, cost = _dynamic_programme(chain, _windowed(chain, alpha, w, WINDOW_HEADINGS),
+            trial, cost = _dynamic_programme(chain, _windowed(chain, alpha, w),
                                              f"window +-{w:.3g} rad", check=False)
             idle += 1
             if cost + chain.segments < best - TOLERANCE * max(1.0, best):
@@ -518,14 +523,18 @@ COARSE_SAMPLES = 32
 #: Half-width (radians) of the slides of the block descent: a pair of neighbours moved
 #: together along the edge of a breakpoint that holds one of them (``chain_descent.hpp``).
 SLIDE_WIDTH = 0.05
-#: A target closer than this many radii to a neighbour in the chain (or to the start or the
-#: goal) gets :data:`DENSE_SAMPLES` headings in the coarse programme: there a leg without a
-#: loop needs headings within a corridor that fewer samples miss (chains 1.6-2.4 r apart
-#: settled up to 3 % longer from 128 headings a target, and up to 5e-6 from 180).
-DENSE_SPACING = 4.0
-DENSE_SAMPLES = 360
-#: Headings per target of each windowed programme (odd: the incumbent is the middle one).
-WINDOW_HEADINGS = 25
+#: (spacing, headings): a target closer than ``spacing`` radii to a neighbour in the chain
+#: (or to the start or the goal) gets ``headings`` in the coarse programme, the closest tier
+#: that holds: there a leg without a loop needs headings within a corridor that fewer samples
+#: miss (chains 1.6-2.4 r apart settled up to 3 % longer from 128 headings a target, and
+#: those under 2 r up to 0.2 % longer from 180).
+DENSE_TIERS = ((2.0, 360), (4.0, 180))
+#: Headings per target of each windowed programme (odd: the incumbent is the middle one), and
+#: at a close target (:data:`DENSE_TIERS`), where the optimum often lies along the edges of
+#: breakpoints of several legs in a row, a narrow valley that a coarser grid cannot follow
+#: (25 left a 19-target chain 5e-6 longer than the old solver).
+WINDOW_HEADINGS = 13
+DENSE_WINDOW_HEADINGS = 41
 #: Windowed programmes in a row that gain nothing end a pass of them.
 PATIENCE = 4
 #: Sweeps of descent after a windowed programme that shortened the chain.
@@ -535,6 +544,9 @@ MIN_WINDOW = 1e-10
 #: A descent sweep or a programme that shortens the chain by no more than this (relative to
 #: max(1, length)) counts as no improvement.
 TOLERANCE = 1e-12
+
+#: Most a knife-edge move of one target may lengthen the chain (relative to 1 + length).
+EDGE_COST = 1e-9
 
 #: Most headings per free target in the dynamic programme: each link is a samples x samples
 #: batch of Dubins lengths (2,048^2 pairs hold about 200 MB of states).
@@ -672,14 +684,15 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
 
 
 def _sample_counts(chain: _Chain, samples: int) -> np.ndarray:
-    """Headings per target of the coarse programme: ``samples``, or :data:`DENSE_SAMPLES`
-    (if more) for a target closer than :data:`DENSE_SPACING` radii to its neighbour in the
-    chain (or to the start or goal), where the short legs (no loop) need headings within a
-    narrow corridor, which coarse samples miss."""
+    """Headings per target of the coarse programme: ``samples``, or more for a target close
+    to its neighbour in the chain (:data:`DENSE_TIERS`)."""
     xy = np.vstack([chain.start[:2], chain.txy, chain.goal[:2]])
     gap = np.hypot(*np.diff(xy, axis=0).T)
-    near = np.minimum(gap[:-1], gap[1:]) < DENSE_SPACING * chain.radius
-    return np.where(near, max(samples, DENSE_SAMPLES), samples)
+    near = np.minimum(gap[:-1], gap[1:]) / chain.radius
+    counts = np.full(len(near), samples)
+    for spacing, k in reversed(DENSE_TIERS):  # the closest tier last
+        counts[near < spacing] = max(samples, k)
+    return counts
 
 
 def _solve_chain(chain: _Chain, targets: list[Target], samples: int, refine: bool, sweeps: int,
@@ -695,6 +708,7 @@ def _solve_chain(chain: _Chain, targets: list[Target], samples: int, refine: boo
     """
     chain.windows = np.ascontiguousarray([t.span() for t in targets], dtype=float)
     counts = _sample_counts(chain, samples)
+    chain.window_counts = np.where(counts > samples, DENSE_WINDOW_HEADINGS, WINDOW_HEADINGS)
     alpha, _ = _dynamic_programme(chain, [t.headings(k) for t, k in
                                           zip(targets, counts, strict=True)], "coarse")
     if not refine:
@@ -713,12 +727,23 @@ def _solve_chain(chain: _Chain, targets: list[Target], samples: int, refine: boo
         if length >= best - TOLERANCE * max(1.0, best):
             break
         alpha, best = trial, length
-    moved = _off_the_edge(chain, targets, alpha, chain.grid)
-    # each move costs at most MARGIN_COST (1 + its sub-tour); more means a knife edge that the
-    # moves made worse, and the chain as found is kept
-    if chain.length(moved) <= best + MARGIN_COST * len(targets) * (1.0 + best):
-        return moved
-    return alpha
+    return _cheap_moves(chain, alpha, _off_the_edge(chain, targets, alpha, chain.grid))
+
+
+def _cheap_moves(chain: _Chain, alpha: np.ndarray, moved: np.ndarray) -> np.ndarray:
+    """The knife-edge moves (``alpha`` to ``moved``) that cost at most :data:`EDGE_COST`
+    (relative) each: a target's move clears its own sub-tour's margins with its neighbours
+    held, which now and then takes a step that lengthens the chain far more than rounding
+    (8e-5 rad, 2e-6 of the tour, on Kaya's Example 4); such a target keeps its heading."""
+    moved = np.array(moved, dtype=float)
+    length = chain.length(moved)
+    for i in np.flatnonzero(moved != alpha):
+        trial = moved.copy()
+        trial[i] = alpha[i]
+        shorter = chain.length(trial)
+        if shorter < length - EDGE_COST * (1.0 + length):
+            moved, length = trial, shorter
+    return moved
 
 
 def _solve_disks(chain: _Chain, targets: list[Target], refine: bool, sweeps: int,
