@@ -526,9 +526,9 @@ SLIDE_WIDTH = 0.05
 #: (spacing, headings): a target closer than ``spacing`` radii to a neighbour in the chain
 #: (or to the start or the goal) gets ``headings`` in the coarse programme, the closest tier
 #: that holds: there a leg without a loop needs headings within a corridor that fewer samples
-#: miss (chains 1.6-2.4 r apart settled up to 3 % longer from 128 headings a target, and
-#: those under 2 r up to 0.2 % longer from 180).
-DENSE_TIERS = ((2.0, 360), (4.0, 180))
+#: miss (on 140 random chains, those 1.6-2.4 r apart settled up to 3 % longer than the old
+#: 360-heading solver from 128 headings a target, and those under 2.25 r up to 0.2 % from 180).
+DENSE_TIERS = ((2.25, 360), (4.0, 180))
 #: Headings per target of each windowed programme (odd: the incumbent is the middle one), and
 #: at a close target (:data:`DENSE_TIERS`), where the optimum often lies along the edges of
 #: breakpoints of several legs in a row, a narrow valley that a coarser grid cannot follow
