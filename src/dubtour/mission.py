@@ -332,10 +332,11 @@ def _refine(chain: _Chain, alpha: np.ndarray, sweeps: int, first_width: float) -
     Each programme puts :data:`WINDOW_HEADINGS` headings (:data:`DENSE_WINDOW_HEADINGS` at a
     close target) on [alpha_i - w, alpha_i + w] for every target and contains the incumbent,
     so it can only shorten the chain; unlike the descent it moves every heading at once, so
-    it follows the narrow valleys where the descent, one heading at a time, crawls or stalls. w starts at ``first_width`` and halves
-    each round, down to :data:`MIN_WINDOW` or until :data:`PATIENCE` rounds in a row gain
-    nothing; a shorter chain gets :data:`INNER_SWEEPS` sweeps of descent. A descent to the
-    tolerance, with slides, closes each pass; passes repeat while that descent gains more than
+    it follows the narrow valleys where the descent, one heading at a time, crawls or stalls.
+    w starts at ``first_width`` and halves each round, down to :data:`MIN_WINDOW` or until
+    :data:`PATIENCE` rounds in a row gain nothing; a shorter chain gets :data:`INNER_SWEEPS`
+    sweeps of descent. A descent to the tolerance, with slides, closes each pass; passes
+    repeat while that descent gains more than
     :data:`TOLERANCE` (relative).
     """
     alpha = _descend(chain, alpha, min(sweeps, INNER_SWEEPS), False)
