@@ -4,10 +4,10 @@
 
 For each size: random targets (uniform in a square whose side grows like sqrt(n), so the
 density is constant; approach and depart in [0, 1] radius; free headings), solved by
-dubtour.solve_mission (dynamic programme over 72 headings, then exact block coordinate
-descent), beside the same dynamic programme on ``--fine`` headings per target without
-refinement, both timed in the same run. The gap is (ours - fine) / fine: negative means ours
-is shorter. Single core (thread pools limited to one thread).
+dubtour.solve_mission (the fixed-order chain solver: docs/order.md), beside the coarse
+dynamic programme alone on ``--fine`` headings per target (``refine=False``; targets close to
+a neighbour get more), both timed in the same run. The gap is (ours - fine) / fine: negative
+means ours is shorter. Single core (thread pools limited to one thread).
 """
 
 from __future__ import annotations

@@ -2,14 +2,19 @@
 
 The tour is a chain: start -> (A_1, alpha_1) -segment- (B_1, alpha_1) -> (A_2, alpha_2) ... ->
 (B_n, alpha_n) -> goal, where A_i = T_i - approach_i u(alpha_i) and B_i = T_i + depart_i u(alpha_i).
-Each leg depends on two neighbouring headings only. The solver:
+Each leg depends on two neighbouring headings only. The solver (docs/order.md, "The fixed-order
+chain solver"):
 
-1. global quality: a dynamic programme over ``samples`` headings per target (every link is one
-   batch of Dubins lengths, samples x samples pairs);
-2. refinement: block coordinate descent. With its neighbours fixed, the choice of alpha_i is
-   exactly a single-target tour (from B_{i-1} to A_{i+1} through T_i), which the exact solver
-   answers globally; all even targets are solved at once, then all odd ones, and so on. Each
-   step solves its sub-problem exactly, so the length never increases.
+1. global quality: a coarse dynamic programme over ``samples`` headings per free target (more
+   where targets are close), every link one batch of Dubins lengths in the compiled core;
+2. refinement: joint programmes over windows that halve around the incumbent, alternating with
+   exact block coordinate descent (with its neighbours fixed, the choice of alpha_i is exactly
+   a single-target tour, which the exact solver answers globally; even targets, then odd ones,
+   in C++: ``chain_descent.hpp``), until a pass gains nothing (1e-12 relative). Every step
+   contains the incumbent or moves only to a shorter chain, so the length never increases
+   (but for the knife-edge moves of step 3, at most 1e-6 of it each);
+3. a safeguard programme over other coarse headings plus the incumbent's neighbourhood, against
+   a wrong basin; then knife-edge headings moved off the edge.
 """
 
 from __future__ import annotations
@@ -336,8 +341,7 @@ def _refine(chain: _Chain, alpha: np.ndarray, sweeps: int, first_width: float) -
     w starts at ``first_width`` and halves each round, down to :data:`MIN_WINDOW` or until
     :data:`PATIENCE` rounds in a row gain nothing; a shorter chain gets :data:`INNER_SWEEPS`
     sweeps of descent. A descent to the tolerance, with slides, closes each pass; passes
-    repeat while that descent gains more than
-    :data:`TOLERANCE` (relative).
+    repeat while that descent gains more than :data:`TOLERANCE` (relative).
     """
     alpha = _descend(chain, alpha, min(sweeps, INNER_SWEEPS), False)
     best = chain.length(alpha)
@@ -546,8 +550,11 @@ MIN_WINDOW = 1e-10
 #: max(1, length)) counts as no improvement.
 TOLERANCE = 1e-12
 
-#: Most a knife-edge move of one target may lengthen the chain (relative to 1 + length).
-EDGE_COST = 1e-9
+#: Most a knife-edge move of one target may lengthen the chain (relative to 1 + length): the
+#: margins let code with other tolerances fly the same tour, which is worth a little length,
+#: not the 2e-6 of it that a move cost on Kaya's Example 4 (a single target's move, as
+#: solve_tour reports it, cost 2e-7 on the paper's Fig. 1(e3) and is kept).
+EDGE_COST = 1e-6
 
 #: Most headings per free target in the dynamic programme: each link is a samples x samples
 #: batch of Dubins lengths (2,048^2 pairs hold about 200 MB of states).
@@ -611,9 +618,9 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     asks for a closed tour without depot (it starts and ends at the first target's entry).
 
     The fixed order is solved in four steps. A coarse dynamic programme over ``samples``
-    headings per free target (default :data:`COARSE_SAMPLES`; :data:`DENSE_SAMPLES` for a
-    target within :data:`DENSE_SPACING` radii of a neighbour; a quarter as many over a
-    window), global over those headings. Then, if ``refine``, exact block coordinate descent
+    headings per free target (default :data:`COARSE_SAMPLES`; more for a target close to a
+    neighbour, :data:`DENSE_TIERS`; a quarter as many over a window), global over those
+    headings. Then, if ``refine``, exact block coordinate descent
     (every other target's heading solved exactly with its neighbours fixed, each on ``grid``
     bracketing cells, at most ``sweeps`` sweeps a descent, stopping when a sweep gains no
     more than :data:`TOLERANCE` relative), alternating with joint programmes over windows

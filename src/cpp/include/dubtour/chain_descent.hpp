@@ -7,6 +7,15 @@
 // so on; a target moves only where its sub-problem's optimum is strictly shorter than its current
 // two legs, so the chain never lengthens. The sweeps stop when one shortens the chain by no more
 // than `tol` (relative to max(1, length)), or after `max_sweeps`.
+//
+// One heading at a time stalls where a target's optimum is a breakpoint of its sub-problem (a
+// word of a leg just appearing, an arc just vanishing) whose edge moves with the neighbour's
+// heading: the chain goes down along the edge, but every single move leaves it. A slide moves
+// the pair along it (the neighbour searched, the target at its exact best for each); `descend`
+// alternates sweeps with the slides of every such pair while they shorten the chain.
+//
+// Map: HeadingWindow, DescentResult; descent_detail (legs, sub-problems, one move, one slide);
+// sweep, slide_pairs, descend.
 #pragma once
 
 #include <algorithm>
