@@ -2,14 +2,19 @@
 
 The tour is a chain: start -> (A_1, alpha_1) -segment- (B_1, alpha_1) -> (A_2, alpha_2) ... ->
 (B_n, alpha_n) -> goal, where A_i = T_i - approach_i u(alpha_i) and B_i = T_i + depart_i u(alpha_i).
-Each leg depends on two neighbouring headings only. The solver:
+Each leg depends on two neighbouring headings only. The solver (docs/order.md, "The fixed-order
+chain solver"):
 
-1. global quality: a dynamic programme over ``samples`` headings per target (every link is one
-   batch of Dubins lengths, samples x samples pairs);
-2. refinement: block coordinate descent. With its neighbours fixed, the choice of alpha_i is
-   exactly a single-target tour (from B_{i-1} to A_{i+1} through T_i), which the exact solver
-   answers globally; all even targets are solved at once, then all odd ones, and so on. Each
-   step solves its sub-problem exactly, so the length never increases.
+1. global quality: a coarse dynamic programme over ``samples`` headings per free target (more
+   where targets are close), every link one batch of Dubins lengths in the compiled core;
+2. refinement: joint programmes over windows that halve around the incumbent, alternating with
+   exact block coordinate descent (with its neighbours fixed, the choice of alpha_i is exactly
+   a single-target tour, which the exact solver answers globally; even targets, then odd ones,
+   in C++: ``chain_descent.hpp``), until a pass gains nothing (1e-12 relative). Every step
+   contains the incumbent or moves only to a shorter chain, so the length never increases
+   (but for the knife-edge moves of step 3, at most 1e-6 of it each);
+3. a safeguard programme over other coarse headings plus the incumbent's neighbourhood, against
+   a wrong basin; then knife-edge headings moved off the edge.
 """
 
 from __future__ import annotations
@@ -129,14 +134,19 @@ class Target:
         return self.heading is None and (self.window is None
                                          or _window_kind(*self.window) == "full")
 
-    def headings(self, samples: int) -> np.ndarray:
-        """The candidate headings of the dynamic programme."""
+    def headings(self, samples: int, offset: float = 0.0) -> np.ndarray:
+        """The candidate headings of the dynamic programme: ``samples`` evenly spread over a
+        free heading (a quarter as many, at least 2, over a window, its ends included), each
+        moved ``offset`` of a step (0 <= offset < 1; a window then keeps its ends out)."""
         if self.heading is not None:
             return np.array([float(self.heading) % TWO_PI])
         if not self.free:
             lo, span = self.span()
-            return (lo + np.linspace(0.0, span, max(samples // 4, 2))) % TWO_PI
-        return np.arange(samples) * (TWO_PI / samples)
+            m = max(samples // 4, 2)
+            if offset == 0.0:
+                return (lo + np.linspace(0.0, span, m)) % TWO_PI
+            return (lo + (np.arange(m) + offset) * (span / m)) % TWO_PI
+        return (np.arange(samples) + offset) * (TWO_PI / samples)
 
     def span(self) -> tuple[float, float]:
         """(lo, span) of the allowed arc; span = 2 pi when the heading is free."""
@@ -175,6 +185,18 @@ class _Chain:
     words: tuple[str, ...]
     evaluations: list = field(default_factory=lambda: [0])
     progress: Callable[[str], None] | None = None
+    windows: np.ndarray | None = None  # (n, 2): lo, span of each target's headings
+    grid: int = 64  # the exact single-target solver's grid
+    window_counts: np.ndarray | None = None  # (n,): headings of each windowed programme
+
+    @property
+    def segments(self) -> float:
+        """The constraint segments' total length (the same for every choice of headings)."""
+        return float(np.sum(self.la + self.lb))
+
+    def table(self) -> np.ndarray:
+        """The targets as the core reads them: (n, 4) rows x, y, approach, depart."""
+        return np.ascontiguousarray(np.column_stack([self.txy, self.la, self.lb]), dtype=float)
 
     def say(self, text: str) -> None:
         """Report a step of long work to the caller's ``progress`` (if any)."""
@@ -205,31 +227,32 @@ class _Chain:
         return float(np.sum(self.dist(q0, q1)) + np.sum(self.la + self.lb))
 
 
-def _dynamic_programme(chain: _Chain, cands: list[np.ndarray]) -> np.ndarray:
+def _dynamic_programme(chain: _Chain, cands: list[np.ndarray], what: str = "",
+                       check: bool = True) -> tuple[np.ndarray, float]:
     """Best headings over the candidate sets: a shortest path through the layered graph,
     worked out by the compiled core (``chain.hpp``: every link's pairs, skipping those that
     their straight-line distance already rules out, the layers shared between all cores)."""
-    # the states the links join, checked as the kernel's NumPy API checks its inputs
-    entries = np.concatenate([chain.entry(i, c) for i, c in enumerate(cands)])
-    exits = np.concatenate([chain.exit(i, c) for i, c in enumerate(cands)])
-    check_extent(chain.radius, "start, goal", as_states(exits, "start")[:, :2],
-                 as_states(entries, "goal")[:, :2])
-    chain.say(f"programme over {len(cands)} targets, up to {max(len(c) for c in cands)} "
-              "headings each")
+    if check:  # the states the links join, checked as the kernel's NumPy API checks them
+        entries = np.concatenate([chain.entry(i, c) for i, c in enumerate(cands)])
+        exits = np.concatenate([chain.exit(i, c) for i, c in enumerate(cands)])
+        check_extent(chain.radius, "start, goal", as_states(exits, "start")[:, :2],
+                     as_states(entries, "goal")[:, :2])
     flat = np.ascontiguousarray(np.concatenate(cands), dtype=float)
     offsets = np.concatenate([[0], np.cumsum([len(c) for c in cands])]).astype(np.int64)
-    targets = np.ascontiguousarray(np.column_stack([chain.txy, chain.la, chain.lb]), dtype=float)
     choice, cost, evaluations = _core.chain_programme(
         np.ascontiguousarray(chain.start, dtype=float), np.ascontiguousarray(chain.goal,
                                                                              dtype=float),
-        targets, float(chain.radius), word_mask(chain.words), flat, offsets, 0)
+        chain.table(), float(chain.radius), word_mask(chain.words), flat, offsets, 0)
+    chain.say(f"programme over {len(cands)} targets, up to {max(len(c) for c in cands)} "
+              f"headings each{', ' + what if what else ''}: length "
+              f"{cost + chain.segments:.12g}")
     chain.evaluations[0] += int(evaluations)
     if choice.size == 0 or not np.isfinite(cost):
         raise InvalidParameterError(
             f"words: no mission exists with words {','.join(chain.words)} through these "
             "targets in this order"
         )
-    return np.array([cands[i][choice[i]] for i in range(len(cands))])
+    return flat[offsets[:-1] + choice], float(cost)
 
 
 def _sub_problems(chain: _Chain, idx: np.ndarray, alpha: np.ndarray, mask, lo_span) -> TourSet:
@@ -268,35 +291,75 @@ def _off_the_edge(chain: _Chain, targets, alpha: np.ndarray, grid: int) -> np.nd
     return alpha
 
 
-def _refine(chain: _Chain, targets, alpha: np.ndarray, sweeps: int, grid: int) -> np.ndarray:
-    """Block coordinate descent: exact single-target solves for every other free target."""
-    lo_span = np.array([t.span() for t in targets])
-    free = np.flatnonzero(lo_span[:, 1] > 0)
-    mask = word_mask(chain.words)
-    best = chain.length(alpha)
-    for sweep in range(sweeps):
-        before = best
-        for parity in (0, 1):
-            idx = free[free % 2 == parity]
-            if idx.size == 0:
-                continue
-            ts = _sub_problems(chain, idx, alpha, mask, lo_span)
-            prev, nxt = ts.start, ts.goal
-            new, total, _, _ = solve_exact(ts, grid)
-            chain.evaluations[0] += int(ts.evaluations.sum()) * 2
-            # Keep the old heading where the sub-problem found nothing better.
-            old_ts = TourSet.of(prev, nxt, chain.txy[idx], chain.radius, chain.la[idx],
-                                chain.lb[idx], mask)
-            pid = np.arange(idx.size)
-            o1, o2, _, _ = old_ts.tables(pid, alpha[idx])
-            old_total = old_ts.totals(pid, o1, o2)
-            better = np.isfinite(new) & (total < old_total)
-            alpha[idx[better]] = new[better]
-        best = chain.length(alpha)
-        chain.say(f"block descent, sweep {sweep + 1}: length {best:.9g}")
-        if before - best <= 1e-13 * max(1.0, abs(best)):
-            break
+def _descend(chain: _Chain, alpha: np.ndarray, sweeps: int, slides: bool) -> np.ndarray:
+    """Exact block coordinate descent from ``alpha`` (the core's ``chain_descent``,
+    ``chain_descent.hpp``): every other free target solved exactly with its neighbours fixed,
+    even ones then odd ones, until a sweep gains no more than :data:`TOLERANCE` (relative) or
+    after ``sweeps`` sweeps; with ``slides``, then pairs of neighbours slid together along the
+    edge of a breakpoint that holds one of them, and again while that helps. Each move is to a
+    strictly shorter chain."""
+    alpha = np.array(alpha, dtype=float)
+    if sweeps == 0 or not np.any(chain.windows[:, 1] > 0):
+        return alpha
+    cost, done, evaluations = _core.chain_descent(
+        chain.start, chain.goal, chain.table(), float(chain.radius), word_mask(chain.words),
+        chain.windows, alpha, int(chain.grid), TOLERANCE, int(sweeps),
+        SLIDE_WIDTH if slides else 0.0, 0)
+    chain.evaluations[0] += int(evaluations)
+    chain.say(f"block descent{' and slides' if slides else ''}, {done} "
+              f"sweep{'' if done == 1 else 's'}: length {cost + chain.segments:.12g}")
     return alpha
+
+
+def _windowed(chain: _Chain, alpha: np.ndarray, half_width: float) -> list[np.ndarray]:
+    """For every target, its :attr:`_Chain.window_counts` headings (odd: the incumbent is
+    the middle one) evenly spread over [alpha_i - half_width, alpha_i + half_width], clipped
+    to its window; a fixed heading stays alone."""
+    lo, span = chain.windows[:, 0], chain.windows[:, 1]
+    at = (alpha - lo) % TWO_PI
+    # a heading just outside its window (rounding) counts as on the nearer end
+    at = np.where(at <= span, at, np.where(at - span > TWO_PI - at, 0.0, span))
+    out = []
+    for i, k in enumerate(chain.window_counts):
+        if span[i] == 0.0:
+            out.append(alpha[i:i + 1])
+            continue
+        row = at[i] + np.linspace(-half_width, half_width, k)
+        if span[i] < TWO_PI:
+            row = np.clip(row, 0.0, span[i])
+        out.append((lo[i] + row) % TWO_PI)
+    return out
+
+
+def _refine(chain: _Chain, alpha: np.ndarray, sweeps: int, first_width: float) -> np.ndarray:
+    """Block descent, and joint programmes over shrinking windows around the incumbent.
+
+    Each programme puts :data:`WINDOW_HEADINGS` headings (:data:`DENSE_WINDOW_HEADINGS` at a
+    close target) on [alpha_i - w, alpha_i + w] for every target and contains the incumbent,
+    so it can only shorten the chain; unlike the descent it moves every heading at once, so
+    it follows the narrow valleys where the descent, one heading at a time, crawls or stalls.
+    w starts at ``first_width`` and halves each round, down to :data:`MIN_WINDOW` or until
+    :data:`PATIENCE` rounds in a row gain nothing; a shorter chain gets :data:`INNER_SWEEPS`
+    sweeps of descent. A descent to the tolerance, with slides, closes each pass; passes
+    repeat while that descent gains more than :data:`TOLERANCE` (relative).
+    """
+    alpha = _descend(chain, alpha, min(sweeps, INNER_SWEEPS), False)
+    best = chain.length(alpha)
+    while True:
+        w, idle = first_width, 0
+        while w >= MIN_WINDOW and idle < PATIENCE:
+            trial, cost = _dynamic_programme(chain, _windowed(chain, alpha, w),
+                                             f"window +-{w:.3g} rad", check=False)
+            idle += 1
+            if cost + chain.segments < best - TOLERANCE * max(1.0, best):
+                alpha = _descend(chain, trial, min(sweeps, INNER_SWEEPS), False)
+                best, idle = chain.length(alpha), 0
+            w /= 2
+        alpha = _descend(chain, alpha, sweeps, True)
+        length = chain.length(alpha)
+        if best - length <= TOLERANCE * max(1.0, length):
+            return alpha
+        best = length
 
 
 @dataclass(frozen=True)
@@ -460,21 +523,53 @@ class MissionResult:
         return doc
 
 
+#: Headings per free target of the coarse programme unless ``samples`` is given.
+COARSE_SAMPLES = 32
+#: Half-width (radians) of the slides of the block descent: a pair of neighbours moved
+#: together along the edge of a breakpoint that holds one of them (``chain_descent.hpp``).
+SLIDE_WIDTH = 0.05
+#: (spacing, headings): a target closer than ``spacing`` radii to a neighbour in the chain
+#: (or to the start or the goal) gets ``headings`` in the coarse programme, the closest tier
+#: that holds: there a leg without a loop needs headings within a corridor that fewer samples
+#: miss (on 140 random chains, those 1.6-2.4 r apart settled up to 3 % longer than the old
+#: 360-heading solver from 128 headings a target, and those under 2.25 r up to 0.2 % from 180).
+DENSE_TIERS = ((2.25, 360), (4.0, 180))
+#: Headings per target of each windowed programme (odd: the incumbent is the middle one), and
+#: at a close target (:data:`DENSE_TIERS`), where the optimum often lies along the edges of
+#: breakpoints of several legs in a row, a narrow valley that a coarser grid cannot follow
+#: (25 left a 19-target chain 5e-6 longer than the old solver).
+WINDOW_HEADINGS = 13
+DENSE_WINDOW_HEADINGS = 41
+#: Windowed programmes in a row that gain nothing end a pass of them.
+PATIENCE = 4
+#: Sweeps of descent after a windowed programme that shortened the chain.
+INNER_SWEEPS = 2
+#: The windows' half-width (radians) at which the refinement stops.
+MIN_WINDOW = 1e-10
+#: A descent sweep or a programme that shortens the chain by no more than this (relative to
+#: max(1, length)) counts as no improvement.
+TOLERANCE = 1e-12
+
+#: Most a knife-edge move of one target may lengthen the chain (relative to 1 + length): the
+#: margins let code with other tolerances fly the same tour, which is worth a little length,
+#: not the 2e-6 of it that a move cost on Kaya's Example 4 (a single target's move, as
+#: solve_tour reports it, cost 2e-7 on the paper's Fig. 1(e3) and is kept).
+EDGE_COST = 1e-6
+
 #: Most headings per free target in the dynamic programme: each link is a samples x samples
 #: batch of Dubins lengths (2,048^2 pairs hold about 200 MB of states).
 MAX_SAMPLES = 2048
 
 
-def _with_neighbours(cands: np.ndarray, alpha: float, target: Target, samples: int):
-    """The sampled headings plus ``alpha`` and its neighbours a fraction of a sample away."""
+def _near(alpha: float, target: Target, step: float) -> np.ndarray:
+    """``alpha`` and its neighbours a fraction of ``step`` away, within the target's window."""
     lo, span = target.span()
     if span == 0.0:
-        return cands
-    step = TWO_PI / samples
+        return np.zeros(0)
     near = alpha + step * np.array([-0.5, -0.25, 0.0, 0.25, 0.5])
     if span < TWO_PI:
         near = near[(near - lo) % TWO_PI <= span]
-    return np.concatenate([cands, near % TWO_PI])
+    return near % TWO_PI
 
 
 def _stations(length: float, step: float) -> np.ndarray:
@@ -522,15 +617,22 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     targets as given. ``goal=None`` returns to the start state; ``start=None, goal=None``
     asks for a closed tour without depot (it starts and ends at the first target's entry).
 
-    ``samples`` headings per free target feed the dynamic programme (default 360 up to 150
-    targets, 72 beyond, where the programme's cost, samples^2 per link, would dominate);
-    ``refine`` then runs up to ``sweeps`` sweeps of exact block coordinate descent (each
-    sub-problem on ``grid`` bracketing cells), and up to ``rounds`` more programmes over the
-    samples plus the refined headings, each refined in turn, while they improve.
-    ``samples`` is at most :data:`MAX_SAMPLES`, ``grid`` from 8 to
-    :data:`dubtour.tour.MAX_GRID`; ``sweeps`` and ``rounds`` are integers >= 0. ``progress``,
-    if given, is called with a line of text at each step of the fixed-order solve (each
-    programme, each sweep of the descent), for long missions.
+    The fixed order is solved in four steps. A coarse dynamic programme over ``samples``
+    headings per free target (default :data:`COARSE_SAMPLES`; more for a target close to a
+    neighbour, :data:`DENSE_TIERS`; a quarter as many over a window), global over those
+    headings. Then, if ``refine``, exact block coordinate descent
+    (every other target's heading solved exactly with its neighbours fixed, each on ``grid``
+    bracketing cells, at most ``sweeps`` sweeps a descent, stopping when a sweep gains no
+    more than :data:`TOLERANCE` relative), alternating with joint programmes over windows
+    that halve around the incumbent, from one coarse step down to :data:`MIN_WINDOW` rad,
+    until a pass gains nothing. Then up to ``rounds`` safeguard programmes over the
+    ``samples`` headings moved half a step plus the incumbent's neighbourhood, each refined
+    in turn while they shorten the chain (a wrong basin left behind). Last, knife-edge
+    headings move off the edge, as :func:`dubtour.solve_tour` reports them. ``refine=False``
+    stops after the coarse programme. ``samples`` is from 4 to :data:`MAX_SAMPLES`,
+    ``grid`` from 8 to :data:`dubtour.tour.MAX_GRID`; ``sweeps`` and ``rounds`` are integers
+    >= 0. ``progress``, if given, is called with a line of text at each step of the
+    fixed-order solve (each programme, each descent), for long missions.
 
     >>> r = solve_mission((0, 0, 0), (10, 0, 0), [Target(3, 2), Target(6, -2, approach=1.0)],
     ...                   1.0)
@@ -555,7 +657,7 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
                                  samples=samples, refine=refine, sweeps=sweeps, grid=grid,
                                  rounds=rounds))
     if samples is None:
-        samples = 360 if len(targets) <= 150 else 72
+        samples = COARSE_SAMPLES
     samples = as_count(samples, "samples", 4, MAX_SAMPLES,
                        "the dynamic programme holds samples^2 Dubins pairs per link")
     refine = as_flag(refine, "refine")
@@ -569,26 +671,10 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     chain = _Chain(q0, q1, np.array([[t.x, t.y] for t in targets], dtype=float),
                    np.array([t.approach for t in targets], dtype=float),
                    np.array([t.depart for t in targets], dtype=float), r, parse_words(words),
-                   progress=progress)
+                   progress=progress, grid=grid)
     if has_disks(targets):
         return _solve_disks(chain, targets, refine, sweeps, rounds)
-    base = [t.headings(samples) for t in targets]
-    alpha = _dynamic_programme(chain, base)
-    if refine:
-        alpha = _refine(chain, targets, alpha, sweeps, grid)
-        # Block descent can settle in a local minimum. A programme over the samples plus the
-        # refined headings (and their neighbours) is global over that set and contains the
-        # current tour, so it can only find a better basin, which is then refined again.
-        best = chain.length(alpha)
-        for _ in range(rounds):
-            cands = [_with_neighbours(c, a, t, samples) for c, a, t in
-                     zip(base, alpha, targets, strict=True)]
-            trial = _refine(chain, targets, _dynamic_programme(chain, cands), sweeps, grid)
-            length = chain.length(trial)
-            if length >= best - 1e-12 * max(1.0, best):
-                break
-            alpha, best = trial, length
-        alpha = _off_the_edge(chain, targets, alpha, grid)
+    alpha = _solve_chain(chain, targets, samples, refine, sweeps, rounds)
     alpha = np.asarray(wrap_heading(alpha), dtype=float)
     n = len(targets)
     idx = np.arange(n)
@@ -603,6 +689,69 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     result = MissionResult(total, alpha, legs, list(zip(a, b, strict=True)), targets, r, q0,
                            q1, chain.evaluations[0], chain.words, order=tuple(range(n)))
     return with_bound(result, fixed_order_bound(q0, q1, targets, r))
+
+
+def _sample_counts(chain: _Chain, samples: int) -> np.ndarray:
+    """Headings per target of the coarse programme: ``samples``, or more for a target close
+    to its neighbour in the chain (:data:`DENSE_TIERS`)."""
+    xy = np.vstack([chain.start[:2], chain.txy, chain.goal[:2]])
+    gap = np.hypot(*np.diff(xy, axis=0).T)
+    near = np.minimum(gap[:-1], gap[1:]) / chain.radius
+    counts = np.full(len(near), samples)
+    for spacing, k in reversed(DENSE_TIERS):  # the closest tier last
+        counts[near < spacing] = max(samples, k)
+    return counts
+
+
+def _solve_chain(chain: _Chain, targets: list[Target], samples: int, refine: bool, sweeps: int,
+                 rounds: int) -> np.ndarray:
+    """The headings of a fixed-order chain of point targets (see :func:`solve_mission`).
+
+    A coarse programme over ``samples`` headings per free target (more where targets are
+    close: :func:`_sample_counts`), refined by :func:`_refine` (descent and shrinking windows,
+    from one coarse step either side); then, up to ``rounds`` times, a safeguard against a
+    wrong basin: a programme over ``samples`` headings moved half a step plus the incumbent
+    and its neighbours (global over that set, and it contains the incumbent), refined in turn,
+    kept while it shortens the chain. Last, knife-edge headings move off the edge.
+    """
+    chain.windows = np.ascontiguousarray([t.span() for t in targets], dtype=float)
+    counts = _sample_counts(chain, samples)
+    chain.window_counts = np.where(counts > samples, DENSE_WINDOW_HEADINGS, WINDOW_HEADINGS)
+    alpha, _ = _dynamic_programme(chain, [t.headings(k) for t, k in
+                                          zip(targets, counts, strict=True)], "coarse")
+    if not refine:
+        return alpha
+    step = TWO_PI / samples
+    alpha = _refine(chain, alpha, sweeps, step)
+    best = chain.length(alpha)
+    for _ in range(rounds):
+        cands = [np.concatenate([t.headings(samples, 0.5), _near(a, t, step)])
+                 for a, t in zip(alpha, targets, strict=True)]
+        trial, cost = _dynamic_programme(chain, cands, "safeguard", check=False)
+        if cost + chain.segments >= best - TOLERANCE * max(1.0, best):
+            break
+        trial = _refine(chain, trial, sweeps, step)
+        length = chain.length(trial)
+        if length >= best - TOLERANCE * max(1.0, best):
+            break
+        alpha, best = trial, length
+    return _cheap_moves(chain, alpha, _off_the_edge(chain, targets, alpha, chain.grid))
+
+
+def _cheap_moves(chain: _Chain, alpha: np.ndarray, moved: np.ndarray) -> np.ndarray:
+    """The knife-edge moves (``alpha`` to ``moved``) that cost at most :data:`EDGE_COST`
+    (relative) each: a target's move clears its own sub-tour's margins with its neighbours
+    held, which now and then takes a step that lengthens the chain far more than rounding
+    (8e-5 rad, 2e-6 of the tour, on Kaya's Example 4); such a target keeps its heading."""
+    moved = np.array(moved, dtype=float)
+    length = chain.length(moved)
+    for i in np.flatnonzero(moved != alpha):
+        trial = moved.copy()
+        trial[i] = alpha[i]
+        shorter = chain.length(trial)
+        if shorter < length - EDGE_COST * (1.0 + length):
+            moved, length = trial, shorter
+    return moved
 
 
 def _solve_disks(chain: _Chain, targets: list[Target], refine: bool, sweeps: int,
