@@ -274,7 +274,7 @@ def test_a_vehicle_with_no_target_is_exported_as_staying_put(tmp_path):
     assert doc["length"] == 0.0
     rows = (out / "mission-idle.csv").read_text().splitlines()[1:]
     assert len(rows) == 2
-    t, x, y, _, _, rate = (float(v) for v in rows[0].split(","))
+    t, x, y, _, _, rate = (float(v) for v in rows[0].split(",")[:6])
     assert (t, x, y, rate) == (0.0, 9000.0, 0.0, 0.0) and rows[0] == rows[1]
     plan = json.loads((out / "mission-idle.plan").read_text())
     assert plan["mission"]["items"]
