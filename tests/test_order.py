@@ -19,13 +19,13 @@ K = 32
 TWO_PI = 2 * np.pi
 
 
-def samples(t: Target) -> np.ndarray:
+def samples(t: Target, k: int = K) -> np.ndarray:
     if t.heading is not None:
         return np.array([t.heading % TWO_PI])
     if t.window is not None:
         lo, hi = t.window
-        return (lo + np.linspace(0.0, (hi - lo) % TWO_PI, K)) % TWO_PI
-    return np.arange(K) * TWO_PI / K
+        return (lo + np.linspace(0.0, (hi - lo) % TWO_PI, k)) % TWO_PI
+    return np.arange(k) * TWO_PI / k
 
 
 def ends(t: Target, a: np.ndarray):
@@ -35,10 +35,10 @@ def ends(t: Target, a: np.ndarray):
     return entry, exit_
 
 
-def reference(start, goal, targets, radius) -> float:
+def reference(start, goal, targets, radius, k: int = K) -> float:
     """Held–Karp over (visited set, last target, heading index); closed when start is None."""
     n = len(targets)
-    heads = [samples(t) for t in targets]
+    heads = [samples(t, k) for t in targets]
     entry, exit_ = zip(*(ends(t, h) for t, h in zip(targets, heads, strict=True)), strict=True)
     link = {(i, j): shortest_length(exit_[i][:, None], entry[j][None], radius)
             for i in range(n) for j in range(n) if i != j}
@@ -268,3 +268,15 @@ def test_lkh_path_near_the_exact_sampled_optimum(seed, n, closed):
     assert sorted(res.order) == list(range(n))
     assert res.length <= 1.005 * reference(start, start, targets, 1.0)
     assert res.lower_bound is None
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_dense_targets_at_or_below_the_finer_sampled_optimum(seed):
+    # 8 free targets about 2 r apart (uniform in a square of side 2 r sqrt(8)): close targets
+    # are where coarse heading samples misprice the legs and choose a wrong order
+    rng = np.random.default_rng(100 + seed)
+    targets = [Target(*rng.uniform(0.0, 2.0 * np.sqrt(8.0), 2)) for _ in range(8)]
+    start, goal = (0.0, 0.0, 0.0), (0.0, 0.0, np.pi)
+    result = solve_mission(start, goal, targets, 1.0, order="optimize")
+    assert result.length <= reference(start, goal, targets, 1.0, k=64) + 1e-9
+    assert abs(result.length - recompute(result, start, goal)) <= 1e-9 * result.length

@@ -549,10 +549,18 @@ def _best_relocation(graph: Graph, order, nodes, size, X=None):
 
 
 def default_headings(n: int) -> int:
-    """Sampled headings per free target for ``n`` targets: 32 up to 12, 16 up to 50, 8 beyond
-    (the LKH-3 graph has n x headings nodes). At 10 targets, 16 headings led LKH-3 to an order
-    3.7 % above the exact optimum over 32 (one closed instance of four tried); with 32 it
-    found that optimum."""
+    """Sampled headings per free target for ``n`` targets: 64 where Held–Karp solves the
+    order exactly (up to :data:`EXACT_TARGETS`), 32 up to 12, 16 up to 50, 8 beyond (the
+    LKH-3 graph has n x headings nodes).
+
+    Why: with targets about 2 r apart, 32 headings misprice the legs enough to choose a wrong
+    order (8 targets, one instance of four: 13.8 % above the order that 64 headings find,
+    after the chain; 64 and 128 agreed on all four, for twice the time of 32). LKH-3 does the
+    opposite: on the Noon–Bean graph of 10–12 targets, 64 and 128 headings led it to orders
+    up to 5 % and 22 % longer than 32 did (eight instances). At 10 targets, 16 headings led
+    LKH-3 to an order 3.7 % above the exact optimum over 32 (one closed instance of four)."""
+    if n <= EXACT_TARGETS:
+        return 64
     return 32 if n <= 12 else (16 if n <= 50 else 8)
 
 
