@@ -35,3 +35,17 @@ def test_plan_prints_progress_for_a_large_mission(tmp_path):
     assert lines[0] == f"plan: {PROGRESS_TARGETS} targets; this takes a while"
     assert any("programme over" in line for line in lines)
     assert any("block descent" in line for line in lines)
+
+
+def test_order_search_reports_each_step():
+    # the steps are the search's own: the sampled order, the chain on it, the bound
+    seen: list[str] = []
+    rng = np.random.default_rng(1)
+    targets = [dubtour.Target(*rng.uniform(0.0, 30.0, 2)) for _ in range(12)]
+    m = dubtour.solve_mission((0, 0, 0), None, targets, 1.0, order="optimize",
+                              progress=seen.append)
+    assert seen[0].startswith("order: 12 targets, 32 headings each; LKH-3")
+    tours = [float(line.rsplit(" ", 1)[1]) for line in seen if " tour " in line]
+    # every reported tour is one the search had; the answer is the best of them
+    assert tours and abs(min(tours) - m.length) <= 1e-8 * m.length
+    assert seen[-1] == "order: lower bound"

@@ -412,13 +412,15 @@ def _write_all(texts: dict[str, str], plot: str | None, draw) -> None:
                 raise OutputError(f"{plot}: cannot write: {exc.strerror or exc}") from None
 
 
-#: Missions with this many targets or more say what they are doing while they solve.
+#: Missions with this many targets or more say what they are doing while they solve (in the
+#: given order; when the order is chosen, from :data:`PROGRESS_ORDER_TARGETS`).
 PROGRESS_TARGETS = 1000
+PROGRESS_ORDER_TARGETS = 50
 
 
-def _progress(targets: int):
+def _progress(targets: int, order: str = "given"):
     """A progress reporter (lines on stderr, with the time so far) for a long mission."""
-    if targets < PROGRESS_TARGETS:
+    if targets < (PROGRESS_ORDER_TARGETS if order == "optimize" else PROGRESS_TARGETS):
         return None
     import time
 
@@ -566,7 +568,7 @@ def plan(mission, out, formats, spacing, plot, as_json):
         _check_outputs({**{f"--out ({f})": p for f, p in planned.items()},
                         **({"--plot": plot} if plot else {})}, mission)
         team = None
-        units = [(spec, spec.solve(progress=_progress(len(spec.targets))), "")]
+        units = [(spec, spec.solve(progress=_progress(len(spec.targets), spec.order)), "")]
     texts = {}
     reports = []
     combined: dict[str, list[tuple[str, str]]] = {}

@@ -655,7 +655,7 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
         return solve_ordered(q0, q1, targets, r, order=order, seed=seed, time_limit=time_limit,
                              words=words, chain_options=dict(
                                  samples=samples, refine=refine, sweeps=sweeps, grid=grid,
-                                 rounds=rounds))
+                                 rounds=rounds), progress=progress)
     if samples is None:
         samples = COARSE_SAMPLES
     samples = as_count(samples, "samples", 4, MAX_SAMPLES,

@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -651,14 +651,19 @@ def check_targets(targets: Sequence) -> None:
 
 
 def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, seed: int,
-                  time_limit: float | None, words, chain_options: dict, rounds: int = 3):
+                  time_limit: float | None, words, chain_options: dict, rounds: int = 3,
+                  progress: Callable[[str], None] | None = None):
     """:func:`dubtour.solve_mission` for ``order="optimize"`` and for closed tours.
 
     ``start`` and ``goal`` are states or None (validated by the caller; ``goal=None`` with a
     start has already become the start). Returns a :class:`dubtour.MissionResult` whose
     ``targets``, ``headings`` and ``segments`` are in flight order and ``order`` maps them to
-    the targets as given.
+    the targets as given. ``progress``, if given, gets a line of text at each step.
     """
+    def say(text: str) -> None:
+        if progress is not None:
+            progress(text)
+
     targets = list(targets)
     words = parse_words(words)
     check_search(seed, time_limit)
@@ -669,8 +674,11 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
     deadline = None if time_limit is None else time.monotonic() + float(time_limit)
     if order == "optimize":
         check_targets(targets)
+        say(f"order: {len(targets)} targets, {default_headings(len(targets))} headings each; "
+            + ("Held-Karp" if len(targets) <= EXACT_TARGETS else "LKH-3") + " on the samples")
         seq, sampled, alpha = choose_order(start, goal, targets, radius, words, seed=seed,
                                            time_limit=time_limit)
+        say(f"order: {sampled:.9g} on the samples; continuous headings on that order")
         places = None
         if start is None and any(t.within > 0 for t in targets):
             graph = build_graph(start, goal, targets, radius, words, default_headings(
@@ -685,6 +693,7 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
         places = graph.position[nodes]
     result = _chain(start, goal, [targets[i] for i in seq], radius, words, alpha,
                     chain_options, places)
+    say(f"order: tour {result.length:.9g}")
     if order == "optimize" and len(targets) >= 3:
         # Where the targets are far apart for the radius, the Dubins order is nearly the
         # straight-line one, and the sampled graph (8 headings a target beyond 50) can miss
@@ -699,6 +708,7 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
             if sampled_line < LINE_SLACK * result.length:
                 candidate = _chain(start, goal, [targets[i] for i in line], radius, words,
                                    graph.heading[nodes], chain_options, graph.position[nodes])
+                say(f"order: the best straight-line order: tour {candidate.length:.9g}")
                 if candidate.length < result.length:
                     result, seq = candidate, line
         # The chain's continuous headings join the samples: the current tour is then a tour
@@ -722,9 +732,11 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
             if candidate.length >= result.length - tol:
                 break
             result, seq = candidate, trial
+            say(f"order: moves on the chain's headings: tour {result.length:.9g}")
     # a bound carried by a sub-result holds for its sub-problem only (an order, or headings)
     result = dataclasses.replace(result, order=tuple(int(i) for i in seq), lower_bound=None,
                                  gap=None)
+    say("order: lower bound")
     if order == "optimize":
         return with_bound(result, free_order_bound(start, goal, targets, radius))
     return with_bound(result, fixed_order_bound(start, goal, [targets[i] for i in seq],
