@@ -7,7 +7,9 @@ and, with --end-to-end, what solve_mission(order="optimize") gives.
 End to end: targets uniform in a square of side s r sqrt(n) for each spacing s, start = goal =
 origin; time and length of solve_mission(order="optimize"), its certified gap where it has
 one, and how much shorter it is than the best straight-line order (LKH-3 on the Euclidean
-distances) flown with optimal headings (solve_mission on that order).
+distances) flown with optimal headings (solve_mission on that order); up to 10 targets, how far
+it is above the exact optimum over orders (Held–Karp on 64 headings a target, flown with
+optimal headings: the best order the samples can show).
 
 Each instance: ``n`` targets uniform in a square of side 2 r sqrt(n) (about 2 r apart, where the
 Dubins order differs most from the straight-line one), free headings, start = goal = origin
@@ -136,7 +138,7 @@ def end_to_end(sizes, spacings, seed):
     from dubtour import solve_mission
 
     print(f"{'n':>4} {'spacing':>7} {'time s':>7} {'length':>10} {'gap':>7} "
-          f"{'straight':>10} {'gain':>7}")
+          f"{'straight':>10} {'gain':>7} {'vs exact':>8}")
     for n in sizes:
         for spacing in spacings:
             rng = np.random.default_rng(seed)
@@ -150,8 +152,30 @@ def end_to_end(sizes, spacings, seed):
             flat = solve_mission(start, None, [targets[i] for i in order], 1.0)
             gap = "-" if res.gap is None else f"{100 * res.gap:.1f}%"
             gain = 100 * (1 - res.length / flat.length)
+            exact = "-"
+            if n <= EXACT_REFERENCE:
+                best = exact_reference(start, targets)
+                exact = f"{100 * (res.length / min(best, res.length) - 1):.2f}%"
             print(f"{n:>4} {spacing:>7g} {dt:>7.2f} {res.length:>10.4f} {gap:>7} "
-                  f"{flat.length:>10.4f} {gain:>6.2f}%")
+                  f"{flat.length:>10.4f} {gain:>6.2f}% {exact:>8}")
+
+
+#: Up to this many targets the end-to-end run also gives the exact optimum over orders.
+EXACT_REFERENCE = 10
+
+
+def exact_reference(start, targets) -> float:
+    """The exact optimum over orders (Held–Karp on 64 headings a target, more than the
+    search's 32 above 8 targets), each order flown with optimal headings: the column
+    "vs exact" is how far the search's tour is above it."""
+    from dubtour import solve_mission
+    from dubtour.order import build_graph, exact_order
+    from dubtour.words import parse_words
+
+    q = np.asarray(start, float)
+    graph = build_graph(q, q, targets, 1.0, parse_words("all"), 64)
+    order = exact_order(graph)[1]
+    return solve_mission(start, None, [targets[i] for i in order], 1.0).length
 
 
 def main() -> None:

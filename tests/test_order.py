@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from dubtour import InvalidParameterError, Target, shortest_length, solve_mission
+from dubtour.order import exact_search
 
 K = 32
 TWO_PI = 2 * np.pi
@@ -259,15 +260,19 @@ def test_wide_random_instances(seed):
 
 @pytest.mark.parametrize("seed,n,closed", [(0, 9, False), (1, 10, True), (2, 11, False)])
 def test_lkh_path_near_the_exact_sampled_optimum(seed, n, closed):
-    # beyond the exhaustive size the order comes from LKH-3: within 0.5 % of the exact optimum
-    # over orders x 32 headings (the target; on these it is below it)
+    # beyond the exhaustive size the order comes from LKH-3 (9 and 10 targets: only closed
+    # tours; with a depot Held–Karp): within 0.5 % of the exact optimum over orders x 32
+    # headings (the target; on these it is below it), and a bound where it is exact
     rng = np.random.default_rng(500 + seed)
     targets = random_targets(rng, n)
     start = None if closed else (0.0, 0.0, 0.0)
     res = solve_mission(start, None, targets, 1.0, order="optimize", seed=seed)
     assert sorted(res.order) == list(range(n))
     assert res.length <= 1.005 * reference(start, start, targets, 1.0)
-    assert res.lower_bound is None
+    if exact_search(n, closed):
+        assert res.lower_bound is not None and res.lower_bound <= res.length
+    else:
+        assert res.lower_bound is None
 
 
 @pytest.mark.parametrize("seed", range(4))

@@ -87,10 +87,13 @@ def test_straight_line_bound_is_tight():
 
 
 def test_no_bound_beyond_the_exact_size():
+    from dubtour.order import EXACT_OPEN_TARGETS, EXACT_TARGETS
+
     rng = np.random.default_rng(4)
-    targets = random_targets(rng, 10, kinds=False)
-    res = solve_mission((0, 0, 0), None, targets, 1.0, order="optimize")
-    assert res.lower_bound is None and res.gap is None
+    for start, n in (((0, 0, 0), EXACT_OPEN_TARGETS + 1), (None, EXACT_TARGETS + 1)):
+        targets = random_targets(rng, n, kinds=False)
+        res = solve_mission(start, None, targets, 1.0, order="optimize")
+        assert res.lower_bound is None and res.gap is None
 
 
 def test_link_bound_below_dubins_on_random_pairs():

@@ -9,7 +9,8 @@ The method, in the order it runs:
 2. **Link costs.** The shortest Dubins length from every node's exit to every other target's
    node entries, in one batch (plus the start row and the goal column).
 3. **The order over the nodes** (a generalised TSP: one node per target). Up to
-   :data:`EXACT_TARGETS` targets, an exact Held–Karp programme over (subset, last node), so the
+   :data:`EXACT_OPEN_TARGETS` targets (:data:`EXACT_TARGETS` for a closed tour), an exact
+   Held–Karp programme over (subset, last node), so the
    order and headings are optimal *over the sampled headings*; beyond, LKH-3 (through
    ``elkai``) on the Noon–Bean transformation of the GTSP into an asymmetric TSP, then
    relocation moves of one to three consecutive targets, each move priced exactly on the
@@ -22,7 +23,7 @@ The method, in the order it runs:
    graph), relocation moves run again there, and the chain solves any shorter order found; up
    to 3 rounds while they help.
 6. **Lower bound.** :func:`bound_graph`: heading intervals and link floors that no flyable
-   leg beats; over all orders (Held–Karp) up to :data:`EXACT_TARGETS` targets, else None;
+   leg beats; over all orders (Held–Karp) where step 3 is exact, else None;
    every fixed order always (:func:`fixed_order_bound`).
 
 Deterministic for a given ``seed`` when ``time_limit`` is None (LKH-3 runs with that seed and a
@@ -58,6 +59,15 @@ from .words import parse_words
 
 EXACT_TARGETS = 8
 """Up to this many targets the order is searched exhaustively (Held–Karp) over the samples."""
+EXACT_OPEN_TARGETS = 10
+"""With a depot (a start), up to this many: a closed tour without depot runs Held–Karp from
+every heading of its first target at once, which costs that many times more time and memory,
+so it stops at :data:`EXACT_TARGETS`."""
+
+
+def exact_search(n: int, closed: bool) -> bool:
+    """Whether the order of ``n`` targets is searched exhaustively over the samples."""
+    return n <= (EXACT_TARGETS if closed else EXACT_OPEN_TARGETS)
 
 ORDER_MODES = ("given", "optimize")
 
@@ -211,8 +221,9 @@ def bound_graph(start, goal, targets: Sequence, radius: float, k: int = BOUND_IN
 def free_order_bound(start, goal, targets: Sequence, radius: float, k: int = 32, *,
                      interval_links: bool = True) -> float | None:
     """A certified lower bound over every order (Held–Karp over the interval graph), for at
-    most :data:`EXACT_TARGETS` targets; None beyond."""
-    if len(targets) > EXACT_TARGETS:
+    most :data:`EXACT_OPEN_TARGETS` targets (:data:`EXACT_TARGETS` for a closed tour);
+    None beyond."""
+    if not exact_search(len(targets), start is None):
         return None
     graph = bound_graph(start, goal, targets, radius, k, interval_links=interval_links)
     if len(targets) == 1:
@@ -548,10 +559,10 @@ def _best_relocation(graph: Graph, order, nodes, size, X=None):
 # --- the driver -----------------------------------------------------------------------------
 
 
-def default_headings(n: int) -> int:
+def default_headings(n: int, closed: bool = False) -> int:
     """Sampled headings per free target for ``n`` targets: 64 where Held–Karp solves the
-    order exactly (up to :data:`EXACT_TARGETS`), 32 up to 12, 16 up to 50, 8 beyond (the
-    LKH-3 graph has n x headings nodes).
+    order exactly (:func:`exact_search`), 32 up to 12, 16 up to 50, 8 beyond (the LKH-3 graph
+    has n x headings nodes).
 
     Why: with targets about 2 r apart, 32 headings misprice the legs enough to choose a wrong
     order (8 targets, one instance of four: 13.8 % above the order that 64 headings find,
@@ -559,7 +570,7 @@ def default_headings(n: int) -> int:
     opposite: on the Noon–Bean graph of 10–12 targets, 64 and 128 headings led it to orders
     up to 5 % and 22 % longer than 32 did (eight instances). At 10 targets, 16 headings led
     LKH-3 to an order 3.7 % above the exact optimum over 32 (one closed instance of four)."""
-    if n <= EXACT_TARGETS:
+    if exact_search(n, closed):
         return 64
     return 32 if n <= 12 else (16 if n <= 50 else 8)
 
@@ -576,13 +587,13 @@ def choose_order(start, goal, targets: Sequence, radius: float, words, *, seed: 
     deadline = None if time_limit is None else t0 + float(time_limit)
     n = len(targets)
     if headings is None:
-        headings = default_headings(n)
+        headings = default_headings(n, start is None)
     graph = build_graph(start, goal, targets, radius, words, headings)
     check_reachable(graph, targets, words)
     if n == 1:
         length, nodes = order_cost(graph, [0])
         return [0], length, graph.heading[nodes]
-    if n <= EXACT_TARGETS:
+    if exact_search(n, start is None):
         length, order = exact_order(graph)
         if not np.isfinite(length):
             raise InvalidParameterError("words: no tour exists with these words through "
@@ -674,15 +685,17 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
     deadline = None if time_limit is None else time.monotonic() + float(time_limit)
     if order == "optimize":
         check_targets(targets)
-        say(f"order: {len(targets)} targets, {default_headings(len(targets))} headings each; "
-            + ("Held-Karp" if len(targets) <= EXACT_TARGETS else "LKH-3") + " on the samples")
+        closed = start is None
+        say(f"order: {len(targets)} targets, {default_headings(len(targets), closed)} headings "
+            "each; " + ("Held-Karp" if exact_search(len(targets), closed) else "LKH-3")
+            + " on the samples")
         seq, sampled, alpha = choose_order(start, goal, targets, radius, words, seed=seed,
                                            time_limit=time_limit)
         say(f"order: {sampled:.9g} on the samples; continuous headings on that order")
         places = None
         if start is None and any(t.within > 0 for t in targets):
             graph = build_graph(start, goal, targets, radius, words, default_headings(
-                len(targets)))
+                len(targets), True))
             nodes = order_cost(graph, seq)[1]
             places, alpha = graph.position[nodes], graph.heading[nodes]
     else:
@@ -701,7 +714,7 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
         line = straight_line_order(start, goal, targets, seed)
         if line != seq:
             graph = build_graph(start, goal, targets, radius, words,
-                                default_headings(len(targets)))
+                                default_headings(len(targets), start is None))
             sampled_line, nodes = order_cost(graph, line)
             # the chain shortens a sampled tour by several per cent at most: an order whose
             # sampled tour is further off than that is not worth a chain solve
@@ -714,7 +727,7 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
         # The chain's continuous headings join the samples: the current tour is then a tour
         # of the graph, and moves priced there can only find shorter orders, which the chain
         # solves in turn while that helps.
-        k = default_headings(len(targets))
+        k = default_headings(len(targets), start is None)
         for _ in range(rounds):
             if deadline is not None and time.monotonic() > deadline:
                 break
