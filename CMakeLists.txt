@@ -23,8 +23,24 @@ endif()
 find_package(nanobind CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 
-# NOMINSIZE: nanobind otherwise compiles with -Os, which halves the kernel's speed (coordinator)
-nanobind_add_module(_core NB_STATIC NOMINSIZE
+# The AVX2 and AVX-512 copies of the kernels exist on x86-64 only; elsewhere (aarch64, ...)
+# the module has the baseline alone, in generic vector code, and the run-time dispatch offers
+# only baseline and scalar (DUBTOUR_X86=0 in the sources). OFF on x86-64 builds that
+# configuration there too (to test it).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64|x64)$")
+  set(DUBTOUR_IS_X86 ON)
+else()
+  set(DUBTOUR_IS_X86 OFF)
+endif()
+option(DUBTOUR_X86_LEVELS "Build the AVX2 and AVX-512 kernels (x86-64 only)" ${DUBTOUR_IS_X86})
+if(DUBTOUR_X86_LEVELS AND NOT DUBTOUR_IS_X86)
+  message(WARNING "DUBTOUR_X86_LEVELS needs x86-64 (CMAKE_SYSTEM_PROCESSOR is "
+                  "${CMAKE_SYSTEM_PROCESSOR}): building the baseline only")
+  set(DUBTOUR_X86_LEVELS OFF)
+endif()
+message(STATUS "dubtour: ${CMAKE_SYSTEM_PROCESSOR}, AVX2/AVX-512 kernels: ${DUBTOUR_X86_LEVELS}")
+
+set(DUBTOUR_SOURCES
   src/cpp/python/module.cpp
   src/cpp/python/kernel_bindings.cpp
   src/cpp/python/tour_bindings.cpp
@@ -32,10 +48,17 @@ nanobind_add_module(_core NB_STATIC NOMINSIZE
   src/cpp/tour_solver.cpp
   src/cpp/simd/kernel_batch.cpp
   src/cpp/simd/kernel_batch_baseline.cpp
-  src/cpp/simd/kernel_batch_avx2.cpp
-  src/cpp/simd/kernel_batch_avx512.cpp
-  src/cpp/simd/tour_tables_avx2.cpp
 )
+if(DUBTOUR_X86_LEVELS)
+  list(APPEND DUBTOUR_SOURCES
+    src/cpp/simd/kernel_batch_avx2.cpp
+    src/cpp/simd/kernel_batch_avx512.cpp
+    src/cpp/simd/tour_tables_avx2.cpp
+    src/cpp/simd/tour_tables_avx512.cpp
+  )
+endif()
+# NOMINSIZE: nanobind otherwise compiles with -Os, which halves the kernel's speed (coordinator)
+nanobind_add_module(_core NB_STATIC NOMINSIZE ${DUBTOUR_SOURCES})
 # The block kernel once per instruction set; which one runs is decided at run time
 # (dubtour/simd/batch.hpp). Everything else is built for the x86-64 baseline: never
 # -march=native, so a wheel runs on any x86-64 CPU. (The touring search in tour_solver.cpp has
@@ -44,14 +67,21 @@ nanobind_add_module(_core NB_STATIC NOMINSIZE
 # linkage only, so the note that their calling convention differs without AVX-512 is moot.)
 set_source_files_properties(src/cpp/simd/kernel_batch_baseline.cpp PROPERTIES
                             COMPILE_OPTIONS "-Wno-psabi")
-set_source_files_properties(src/cpp/simd/kernel_batch_avx2.cpp PROPERTIES
-                            COMPILE_OPTIONS "-mavx2;-mfma;-Wno-psabi")
-# pair_words over lanes for the touring solver's grid: AVX2 without FMA (the same bits as the
-# scalar kernel; dubtour/simd/tables.hpp)
-set_source_files_properties(src/cpp/simd/tour_tables_avx2.cpp PROPERTIES
-                            COMPILE_OPTIONS "-mavx2;-mno-fma")
-set_source_files_properties(src/cpp/simd/kernel_batch_avx512.cpp PROPERTIES
-                            COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-mfma")
+if(DUBTOUR_X86_LEVELS)
+  target_compile_definitions(_core PRIVATE DUBTOUR_X86=1)
+  set_source_files_properties(src/cpp/simd/kernel_batch_avx2.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx2;-mfma;-Wno-psabi")
+  set_source_files_properties(src/cpp/simd/kernel_batch_avx512.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;-mfma")
+  # pair_words over lanes for the touring solver's grid: no FMA outside the polynomials (the
+  # same existence tests and margins as the scalar kernel; dubtour/simd/tables.hpp)
+  set_source_files_properties(src/cpp/simd/tour_tables_avx2.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx2;-mno-fma")
+  set_source_files_properties(src/cpp/simd/tour_tables_avx512.cpp PROPERTIES
+                              COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl")
+else()
+  target_compile_definitions(_core PRIVATE DUBTOUR_X86=0)
+endif()
 target_include_directories(_core PRIVATE src/cpp/include)
 target_link_libraries(_core PRIVATE Threads::Threads)
 # IEEE arithmetic everywhere: no fused multiply-adds, so that every build of the kernel (and

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "dubtour/simd/batch.hpp"
+#include "dubtour/simd/bounds.hpp"
 #include "dubtour/simd/tables.hpp"
 #include "dubtour/tour.hpp"
 #include "dubtour/tour_floors.hpp"
@@ -38,6 +39,8 @@ namespace {
 constexpr int kSigAt[kWords] = {0, 3, 6, 9, 12, 16};
 constexpr int kSigWidth[kWords] = {3, 3, 3, 3, 4, 4};
 constexpr int kSigLeg = 20;
+
+constexpr double kEps = 2.220446049250313e-16;  // 2^-52
 
 // What the event search compares between neighbouring knots: where two knots' signatures agree
 // on a word, it has no event between them (an arc can only wrap between knots where it is past
@@ -97,8 +100,10 @@ const std::vector<std::array<double, 2>>& grid_cos_sin(int grid) {
 
 class Search {
   public:
-    Search(const TourProblem& pr, int grid, bool keep, Workspace& ws, bool blocks)
-        : pr_(pr), grid_(grid), keep_(keep), blocks_(blocks), ws_(ws) {}
+    // lanes: the lanes kernel for the grid (simd/tables.hpp), or null for pair_words
+    Search(const TourProblem& pr, int grid, bool keep, Workspace& ws, simd::PairWordsLanes lanes)
+        : pr_(pr), grid_(grid), keep_(keep),
+          lanes_(keep || !(arc_margin_of(pr) > 0) ? nullptr : lanes), ws_(ws) {}
 
     TourSolution run() {
         ws_.order.clear();
@@ -115,8 +120,13 @@ class Search {
     const TourProblem& pr_;
     const int grid_;
     const bool keep_;
-    const bool blocks_;  // the grid by the lanes kernel (AVX2)
+    // the grid by the lanes kernel (not for the analysis, which reports the knots' tables, nor
+    // at headings beyond kHeadingMax), or by pair_words where null
+    const simd::PairWordsLanes lanes_;
     Workspace& ws_;
+    const double arc_margin_ = arc_margin_of(pr_);         // an arc's error in the lanes kernel
+    const double len_margin_ = 4.0 * pr_.r * arc_margin_;  // a word length's
+    int n_grid_ = 0;           // knots 0 .. n_grid_ - 1 are the grid's, maybe approximate
     int nk_ = 0;               // knots stored
     std::int64_t count_ = 0;   // headings evaluated
     double best_ = kInf;       // the best knot in the window so far
@@ -131,6 +141,7 @@ class Search {
     Knot& put(int i, double x, double c, double s) {
         Knot& k = slot(i);
         k.tab = evaluate_both(pr_, pr_.allowed, x, c, s);
+        ++count_;
         return finish(k, x);
     }
 
@@ -141,19 +152,22 @@ class Search {
 
     // The rest of a knot whose tables are in place.
     Knot& finish(Knot& k, double x) {
-        ++count_;
         k.alpha = x;
         k.sig = signature(k.tab);
         double b[2] = {kInf, kInf};
         k.best = {0, 0};
+        k.runner_up = {kInf, kInf};
         for (int leg = 0; leg < 2; ++leg)
             for (int w = 0; w < kWords; ++w) {
                 double v = k.tab[leg].seg[w].sum() * pr_.r;
                 if (v != v) v = kInf;
                 k.len[leg][w] = v;
                 if (v < b[leg]) {
+                    k.runner_up[leg] = b[leg];
                     b[leg] = v;
                     k.best[leg] = w;
+                } else if (v < k.runner_up[leg]) {
+                    k.runner_up[leg] = v;
                 }
             }
         k.total = b[0] + b[1] + (pr_.la + pr_.lb);
@@ -179,7 +193,7 @@ class Search {
 
     void place_knots() {
         const std::vector<std::array<double, 2>>& cs = grid_cos_sin(grid_);
-        if (blocks_) {
+        if (lanes_) {
             grid_in_blocks(cs);
         } else {
             for (int i = 0; i <= grid_; ++i) put(nk_++, kTwoPi * i / grid_, cs[i][0], cs[i][1]);
@@ -207,8 +221,10 @@ class Search {
             if (pr_.inside(knot(k).alpha)) best_ = std::min(best_, knot(k).total);
     }
 
-    // The grid's knots with both legs' tables from the lanes kernel (simd/tables.hpp: the same
-    // bits as pair_words), the rest as put() does.
+    // The grid's knots with both legs' tables from the lanes kernel (simd/tables.hpp: arcs
+    // within arc_margin_of of pair_words'), the rest as put() does. The knots the lanes kernel
+    // flags, and those whose values decide something at once, get pair_words' tables
+    // (settle_grid); the others stay approximate until a decision needs them (make_exact).
     void grid_in_blocks(const std::vector<std::array<double, 2>>& cs) {
         const std::size_t n = static_cast<std::size_t>(grid_) + 1;
         const std::size_t m = (n + simd::kTableLanes - 1) / simd::kTableLanes * simd::kTableLanes;
@@ -239,15 +255,17 @@ class Search {
         double* marg0 = tab0 + m * kWords * 3;
         double* tab1 = marg0 + m * kWords;
         double* marg1 = tab1 + m * kWords * 3;
+        std::vector<unsigned char>& doubt = ws_.approx;
+        doubt.assign(2 * m, 0);
         // leg 0: start -> (A, alpha); leg 1: (B, alpha) -> goal (its heading's cos and sin
         // in the start's columns, which are free again)
-        simd::pair_words_avx2({sx, sy, sh, sc, ss, ax, ay, h, c, s}, pr_.r, pr_.allowed.bits,
-                              tab0, marg0, m);
+        lanes_({sx, sy, sh, sc, ss, ax, ay, h, c, s}, pr_.r, pr_.allowed.bits, arc_margin_, tab0,
+               marg0, doubt.data(), m);
         std::fill(sx, sx + m, pr_.goal.h);
         std::fill(sy, sy + m, pr_.goal.c);
         std::fill(sh, sh + m, pr_.goal.s);
-        simd::pair_words_avx2({bx, by, h, c, s, gx, gy, sx, sy, sh}, pr_.r, pr_.allowed.bits,
-                              tab1, marg1, m);
+        lanes_({bx, by, h, c, s, gx, gy, sx, sy, sh}, pr_.r, pr_.allowed.bits, arc_margin_, tab1,
+               marg1, doubt.data() + m, m);
         for (std::size_t i = 0; i < n; ++i) {
             Knot& k = slot(nk_++);
             for (int leg = 0; leg < 2; ++leg) {
@@ -258,8 +276,76 @@ class Search {
                     k.tab[leg].margin[w] = g[w];
                 }
             }
+            ++count_;
             finish(k, h[i]);
+            doubt[i] = doubt[i] | doubt[m + i];
         }
+        doubt.resize(n);
+        n_grid_ = static_cast<int>(n);
+        settle_grid();
+    }
+
+    // ---- the grid's approximate knots ----
+    //
+    // A lanes-kernel knot differs from pair_words' only in its arcs, each by at most
+    // arc_margin_, and so in each word's length by at most len_margin_ (three arcs, r times);
+    // whether a word exists, the signature (the lanes kernel flags arcs near its edges) and
+    // every margin are the same. So a decision that compares lengths is the same as with
+    // pair_words' tables wherever the values compared are further apart than the error could
+    // move them (differs_by_more); every other decision on a knot's values is taken only after
+    // make_exact. The answers are then pair_words' bit for bit.
+
+    // An arc's largest error in the lanes kernel, at this problem's headings: vatan2 and vacos
+    // are within ~1.5e-15 of libm; the few additions and mod2pi after them round to an ulp of
+    // at most 8 pi + |h0| + |h1| each (under 2e-15 (13 + |h0| + |h1|) in all). Taken with a
+    // hundredfold margin; 0 (no lanes kernel) beyond kHeadingMax, as the block kernel does.
+    static double arc_margin_of(const TourProblem& pr) {
+        const double heading = std::fabs(pr.start.h) + std::fabs(pr.goal.h);
+        if (!(heading <= simd::kHeadingMax)) return 0.0;
+        return 1e-12 + 2e-13 * heading;
+    }
+
+    bool is_approx(int i) const { return i < n_grid_ && ws_.approx[i]; }
+
+    // Knot i with pair_words' tables (a grid knot: its heading is the grid's i-th).
+    void make_exact(int i) {
+        if (!is_approx(i)) return;
+        const std::vector<std::array<double, 2>>& cs = grid_cos_sin(grid_);
+        Knot& k = knot(i);
+        k.tab = evaluate_both(pr_, pr_.allowed, k.alpha, cs[i][0], cs[i][1]);
+        finish(k, k.alpha);  // not counted again: the heading was evaluated once
+        ws_.approx[i] = 0;
+    }
+
+    // Is a above b by more than the tables' error could make up (a may be infinite)?
+    bool differs_by_more(double a, double b) const {
+        return a - b > 2.0 * len_margin_ + 8.0 * kEps * (std::fabs(a) + std::fabs(b));
+    }
+
+    // Does each leg's best word at knot k win by more than the tables' error?
+    bool best_is_sure(const Knot& k) const {
+        for (int leg = 0; leg < 2; ++leg)
+            if (k.runner_up[leg] < kInf &&
+                !differs_by_more(k.runner_up[leg], k.len[leg][k.best[leg]]))
+                return false;
+        return true;
+    }
+
+    // The decisions taken on the grid at once: the knots the lanes kernel flags, those whose
+    // best word is a near tie, and those in the window that could be the shortest (best_ and
+    // best_of_all then see pair_words' values: every knot left approximate is longer than the
+    // shortest grid knot by more than the error, in either tables) get pair_words' tables.
+    void settle_grid() {
+        double low = kInf;
+        for (int i = 0; i < n_grid_; ++i) {
+            const bool now = ws_.approx[i] || !best_is_sure(knot(i));  // flagged, or a near tie
+            ws_.approx[i] = 1;
+            if (now) make_exact(i);
+            if (pr_.inside(knot(i).alpha)) low = std::min(low, knot(i).total);
+        }
+        if (!(low < kInf)) return;
+        for (int i = 0; i < n_grid_; ++i)
+            if (pr_.inside(knot(i).alpha) && !differs_by_more(knot(i).total, low)) make_exact(i);
     }
 
     // ---- 2. events ----
@@ -288,6 +374,23 @@ class Search {
     void search_cell(int i0, int i1, int known) {
         const std::uint64_t differ = knot(i0).sig ^ knot(i1).sig;
         if (differ == 0) return;  // no event of any word here
+        const std::size_t recorded = ws_.events.size();
+        if (cell_events(i0, i1, known, differ)) return;
+        // an approximate end could not decide the cell: again with pair_words' tables (the
+        // same signatures: the lanes kernel flags arcs near the signature's edges)
+        ws_.events.resize(recorded);
+        make_exact(i0);
+        make_exact(i1);
+        cell_events(i0, i1, known, differ);
+    }
+
+    // search_cell's work. With an approximate end a decision is taken only where the tables'
+    // error cannot change it (a wrap is a jump of nearly a full turn, a pruned event's floor is
+    // above the bound by more than the error); otherwise the cell is left, before any event of
+    // it is refined, and false returned.
+    bool cell_events(int i0, int i1, int known, std::uint64_t differ) {
+        const bool approx = is_approx(i0) || is_approx(i1);
+        const double pad = approx ? 4.0 * arc_margin_ : 0.0;  // floors' arc tests
         bool have_floors = false;  // the cell's floors, worked out for its first event
         floors::CellFloors cf{};
         for (int leg = 0; leg < 2; ++leg) {
@@ -301,9 +404,11 @@ class Search {
                     if (e0 != e1) {
                         if (seg > 0) break;
                         kind = kExist;
-                    } else if (e0 && kCurvature[w][seg] != 0.0 &&
-                               std::fabs(segment(knot(i1).tab[leg], w, seg) -
-                                         segment(knot(i0).tab[leg], w, seg)) > kPi) {
+                    } else if (e0 && kCurvature[w][seg] != 0.0) {
+                        const double jump = std::fabs(segment(knot(i1).tab[leg], w, seg) -
+                                                      segment(knot(i0).tab[leg], w, seg));
+                        if (approx && std::fabs(jump - kPi) <= 2.0 * arc_margin_) return false;
+                        if (!(jump > kPi)) continue;
                         kind = kWrap;
                     } else {
                         continue;
@@ -324,19 +429,26 @@ class Search {
                         continue;
                     if (!keep_) {  // the breakpoint report (keep) needs every event refined
                         if (!have_floors) {
-                            cf = floors::cell_floors(pr_, knot(i0).tab, knot(i1).tab, lo, hi);
+                            cf = floors::cell_floors(pr_, knot(i0).tab, knot(i1).tab, lo, hi,
+                                                     pad);
                             have_floors = true;
                         }
                         const double slack = kFloorSlack * (1.0 + std::fabs(best_));
-                        if (cf.tours_with(pr_, leg, w) > best_ + slack) {
+                        const double floor = cf.tours_with(pr_, leg, w);
+                        // approximate floors: each word's within 2 len_margin_ (floors.hpp),
+                        // a tour's (two of them) within 4
+                        if (approx ? differs_by_more(floor, best_ + slack + 2.0 * len_margin_)
+                                   : floor > best_ + slack) {
                             ws_.events.push_back({kind + kPruned, leg, w, seg, lo, hi});
                             continue;
                         }
                     }
+                    if (approx) return false;
                     refine_event(Event{kind, leg, w, seg, lo, hi}, flo, fhi);
                 }
             }
         }
+        return true;
     }
 
     // Refine the event bracketed by ev.lo, ev.hi (f = flo, fhi there), put a knot on either side
@@ -483,46 +595,104 @@ class Search {
         }
     }
 
-    // Bracket and refine a stationary point of the word pair (w1, w2) near the knot of rank k,
-    // whose neighbours have ranks kl (-1: none) and kr (m: none), if it is a discrete local
-    // minimum there that could come down to `bound`.
-    void stationary_pair(int k, int kl, int kr, int w1, int w2, double bound, double pair_rate) {
+    // a > b (1) or not (0); with approximate tables -1 where their error could change that
+    // (infinities are exact: they stand for absent words, which the lanes kernel gets right)
+    int above(double a, double b, bool approx) const {
+        if (!approx || !(std::isfinite(a) && std::isfinite(b))) return a > b;
+        if (differs_by_more(a, b)) return 1;
+        if (differs_by_more(b, a)) return 0;
+        return -1;
+    }
+
+    enum Verdict { kDrop, kKeep, kUnsure };
+
+    // stationary_pair's tests on lengths, at the knots of ranks k, kl, kr: is the pair at a
+    // discrete local minimum there that could come down to `bound`? With approximate tables
+    // (approx) kUnsure where their error could change the answer.
+    Verdict length_tests(int k, int kl, int kr, int w1, int w2, double bound, double pair_rate,
+                         bool approx, double& left, double& right) {
         const int m = static_cast<int>(ws_.order.size());
         const std::vector<double>& ka = ws_.ka;
         const double f = pair_length(k, w1, w2);
-        if (!std::isfinite(f)) return;
-        double left = kInf, right = kInf;
+        left = kInf, right = kInf;
+        if (!std::isfinite(f)) return kDrop;
         // is the pair smooth all the way to the neighbour: no event of either word?
         if (kl >= 0 && smooth(k, kl, w1, w2)) left = pair_length(kl, w1, w2);
         if (kr < m && smooth(kr, k, w1, w2)) right = pair_length(kr, w1, w2);
-        if (!(f <= left && f <= right && (left < kInf || right < kInf))) return;
+        const int up_l = above(f, left, approx), up_r = above(f, right, approx);
+        if (up_l == 1 || up_r == 1 || !(left < kInf || right < kInf)) return kDrop;
+        if (up_l < 0 || up_r < 0) return kUnsure;
         // a CSC pair's slope is at most pair_rate: drop the pairs that cannot come down to the
         // best knot between the neighbours
         if (w1 < RLR && w2 < RLR) {
             double low = kInf;
             if (left < kInf) low = 0.5 * (f + left - pair_rate * (ka[k] - ka[kl]));
             if (right < kInf) low = std::min(low, 0.5 * (f + right - pair_rate * (ka[kr] - ka[k])));
-            if (low > bound) return;
+            const int high = above(low, bound, approx);  // (low's error is a length's)
+            if (high != 0) return high == 1 ? kDrop : kUnsure;
         }
         // the parabola through the three knots bounds the dip: drop pairs that cannot come near
         // the best knot even allowing twice that dip
         if (left < kInf && right < kInf) {
             const double ha = ka[k] - ka[kl], hb = ka[kr] - ka[k];
+            if (approx) return parabola_clear(f, left, right, ha, hb, bound) ? kDrop : kUnsure;
             const double sa = (f - left) / ha, sb = (right - f) / hb;
             const double curv = 2.0 * (sb - sa) / (ha + hb);
             if (std::isfinite(curv) && curv > 0 && f - std::max(sa * sa, sb * sb) / curv > bound)
-                return;
+                return kDrop;
         }
+        return kKeep;
+    }
+
+    // Does the parabola's test drop the pair for every f, left, right within the approximate
+    // tables' error of these (the least curvature, the steepest slopes)?
+    bool parabola_clear(double f, double left, double right, double ha, double hb,
+                        double bound) const {
+        const double e = 2.0 * len_margin_;
+        const double sa_lo = (f - left - 2.0 * e) / ha, sa_hi = (f - left + 2.0 * e) / ha;
+        const double sb_lo = (right - f - 2.0 * e) / hb, sb_hi = (right - f + 2.0 * e) / hb;
+        const double curv = 2.0 * (sb_lo - sa_hi) / (ha + hb);
+        const double s2 = std::max({sa_lo * sa_lo, sa_hi * sa_hi, sb_lo * sb_lo, sb_hi * sb_hi});
+        return std::isfinite(curv) && curv > 0 && differs_by_more(f - e - s2 / curv, bound);
+    }
+
+    // Bracket and refine a stationary point of the word pair (w1, w2) near the knot of rank k,
+    // whose neighbours have ranks kl (-1: none) and kr (m: none), if it is a discrete local
+    // minimum there that could come down to `bound`. Approximate grid knots are decided on
+    // where their error cannot matter; the slopes and the root use pair_words' tables.
+    void stationary_pair(int k, int kl, int kr, int w1, int w2, double bound, double pair_rate) {
+        const int m = static_cast<int>(ws_.order.size());
+        const std::vector<double>& ka = ws_.ka;
+        auto approx_at = [&](int rank) {
+            return rank >= 0 && rank < m && is_approx(ws_.order[rank]);
+        };
+        double left, right;
+        Verdict v = kUnsure;
+        if (approx_at(k) || approx_at(kl) || approx_at(kr)) {
+            v = length_tests(k, kl, kr, w1, w2, bound, pair_rate, true, left, right);
+            if (v == kUnsure)
+                for (int rank : {k, kl, kr})
+                    if (approx_at(rank)) make_exact(ws_.order[rank]);
+        }
+        if (v == kUnsure) v = length_tests(k, kl, kr, w1, w2, bound, pair_rate, false, left, right);
+        if (v == kDrop) return;
         const int kl2 = left < kInf ? kl : k;
         const int kr2 = right < kInf ? kr : k;
-        const double dm = pair_slope(k, w1, w2);
-        const double dr = pair_slope(kr2, w1, w2);
+        // the slopes where they decide (the same decisions as taking all three at once)
+        auto slope = [&](int rank) {
+            make_exact(ws_.order[rank]);
+            return pair_slope(rank, w1, w2);
+        };
+        const double dm = slope(k);
         double lo, hi, flo, fhi;
+        double dr = kNaN;
+        if (dm < 0 && kr2 > k) dr = slope(kr2);
         if (dm < 0 && dr > 0 && kr2 > k) {
             lo = ka[k], hi = ka[kr2], flo = dm, fhi = dr;
         } else {
-            const double dl = pair_slope(kl2, w1, w2);
-            if (!(dm > 0 && dl < 0 && kl2 < k)) return;
+            if (!(dm > 0 && kl2 < k)) return;
+            const double dl = slope(kl2);
+            if (!(dl < 0)) return;
             lo = ka[kl2], hi = ka[k], flo = dl, fhi = dm;
         }
         const WordSet one = WordSet::only(w1), two = WordSet::only(w2);
@@ -584,24 +754,35 @@ class Search {
 // copy of the code is its own and none is shared with the rest of the module; the AVX2 copy
 // uses no FMA (-ffp-contract=off holds, and FMA is not enabled), so both round alike: the same
 // answers, bit for bit. The AVX2 copy also works out the grid's knots by the lanes kernel
-// (simd/tables.hpp, the same bits as pair_words): together ~18 % faster than the baseline copy.
+// (simd/tables.hpp; its AVX-512 build where the level is avx512), whose approximate tables the
+// search uses only where they decide as pair_words' would: the same answers again.
+// (Targets other than x86-64 build the baseline copy only: DUBTOUR_X86 is 0, CMakeLists.txt.)
 __attribute__((flatten)) TourSolution solve_baseline(const TourProblem& pr, int grid, bool keep,
                                                      Workspace& ws) {
-    return Search(pr, grid, keep, ws, false).run();
+    return Search(pr, grid, keep, ws, nullptr).run();
 }
 
+#if DUBTOUR_X86
 __attribute__((flatten, target("avx2"))) TourSolution solve_avx2(const TourProblem& pr, int grid,
-                                                                 bool keep, Workspace& ws) {
-    return Search(pr, grid, keep, ws, true).run();
+                                                                 bool keep, Workspace& ws,
+                                                                 simd::PairWordsLanes lanes) {
+    return Search(pr, grid, keep, ws, lanes).run();
 }
+#endif
 
 }  // namespace
 
 // The copy for this CPU, chosen once, as the batch kernel's level (DUBTOUR_SIMD=baseline or
 // scalar selects the baseline copy).
 TourSolution solve(const TourProblem& pr, int grid, bool keep, Workspace& ws) {
-    static const bool avx2 = simd::active_level() >= simd::Level::avx2;
-    return avx2 ? solve_avx2(pr, grid, keep, ws) : solve_baseline(pr, grid, keep, ws);
+#if DUBTOUR_X86
+    static const simd::Level level = simd::active_level();
+    if (level >= simd::Level::avx2)
+        return solve_avx2(pr, grid, keep, ws,
+                          level >= simd::Level::avx512 ? simd::pair_words_avx512
+                                                       : simd::pair_words_avx2);
+#endif
+    return solve_baseline(pr, grid, keep, ws);
 }
 
 }  // namespace dubtour

@@ -45,10 +45,15 @@ bool supported(Level level) {
     switch (level) {
         case Level::scalar:
         case Level::baseline: return true;  // SSE2 is part of x86-64
+#if DUBTOUR_X86
         case Level::avx2: return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
         case Level::avx512:
             return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
                    __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("fma");
+#else
+        case Level::avx2:
+        case Level::avx512: return false;  // not built (CMakeLists.txt: DUBTOUR_X86_LEVELS)
+#endif
     }
     return false;
 }
@@ -78,12 +83,14 @@ void shortest(const Rows& rows, unsigned bits, double* out, std::size_t lo, std:
                       rows.r + lo * rows.sr, rows.sr};
         unsigned char* marks = redone ? redone + lo : nullptr;
         switch (level) {
+#if DUBTOUR_X86
             case Level::avx512:
                 shortest_blocks_avx512(at, bits, out + lo, blocks, scalar_pair, marks);
                 break;
             case Level::avx2:
                 shortest_blocks_avx2(at, bits, out + lo, blocks, scalar_pair, marks);
                 break;
+#endif
             default: shortest_blocks_baseline(at, bits, out + lo, blocks, scalar_pair, marks);
         }
         i = lo + 8 * blocks;
@@ -95,8 +102,10 @@ void shortest(const Rows& rows, unsigned bits, double* out, std::size_t lo, std:
 
 void math(Level level, int fn, const double* x, const double* y, double* out, std::size_t n) {
     switch (level) {
+#if DUBTOUR_X86
         case Level::avx512: math_avx512(fn, x, y, out, n); break;
         case Level::avx2: math_avx2(fn, x, y, out, n); break;
+#endif
         default: math_baseline(fn, x, y, out, n);
     }
 }

@@ -147,6 +147,7 @@ struct Knot {
     std::array<std::array<double, kWords>, 2> len;  // every word's length (inf where absent)
     double total;                                // L
     std::array<int, 2> best;                     // each leg's best word
+    std::array<double, 2> runner_up;             // and the next shortest length
 };
 
 // A wrap of segment `seg` of word `word` of leg `leg` through 0 / 2 pi, or the word appearing
@@ -230,6 +231,9 @@ class Workspace {
     // the running count of the (interval, event) pairs before it
     std::array<std::vector<std::array<int, kWords>>, 2> cover, cum;
     std::vector<double> columns;  // the grid's pairs and tables for the lanes kernel
+    // per grid knot: 1 while its tables are still the lanes kernel's (within the solver's
+    // error margin of pair_words'), 0 once they are pair_words' own
+    std::vector<unsigned char> approx;
 };
 
 // The best heading of one problem on a grid of `grid` cells. With `keep`, every event is

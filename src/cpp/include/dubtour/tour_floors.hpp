@@ -79,8 +79,12 @@ inline double sweep(double p, double margin, int w, double dd) {
 // it disappears unless the arcs there are clear of 0 and 2 pi by more than they can turn (sweep,
 // plus the turn of the line of centres and of the heading). A word present at neither end is
 // taken as absent from the cell, as the event search does.
+//
+// pad widens the tests on arcs (a wrap, the clearance) for tables whose arcs may be off by up
+// to pad / 4 (the solver's approximate grid knots): a bound found with it then holds, and is
+// within 2 (its arcs' error) r (1 + 2) of the same bound from exact tables; 0 for exact tables.
 inline double word_floor(const TourProblem& pr, const WordTable& t0, const WordTable& t1,
-                         double width, int leg, int w) {
+                         double width, int leg, int w, double pad = 0.0) {
     const bool e0 = exists(t0, w), e1 = exists(t1, w);
     if (!(e0 || e1)) return kInf;
     const double r = pr.r;
@@ -89,13 +93,13 @@ inline double word_floor(const TourProblem& pr, const WordTable& t0, const WordT
         int n = 0;
         for (int seg = 0; seg < 3; ++seg)
             if (kCurvature[w][seg] != 0.0 &&
-                std::fabs(segment(t1, w, seg) - segment(t0, w, seg)) > kPi)
+                std::fabs(segment(t1, w, seg) - segment(t0, w, seg)) > kPi - pad)
                 ++n;
         if (n > 1) return -kInf;
     } else {
         const WordTable& t = e0 ? t0 : t1;
         const double clear = sweep(t.seg[w].p, t.margin[w], w, (rate + 1.0) * width) +
-                             (rate + 2.0) * width + 0.01;
+                             (rate + 2.0) * width + 0.01 + pad;
         for (double a : {t.seg[w].t, t.seg[w].q})
             if (!(clear <= a && a <= kTwoPi - clear)) return -kInf;
     }
@@ -145,7 +149,7 @@ struct CellFloors {
 // The cell between headings lo < hi (no knot between) with both legs' tables a and b at its
 // ends.
 inline CellFloors cell_floors(const TourProblem& pr, const LegTables& a, const LegTables& b,
-                              double lo, double hi) {
+                              double lo, double hi, double pad = 0.0) {
     const double width = hi - lo;
     const Ends e0 = pr.ends(std::cos(lo), std::sin(lo));
     const Ends e1 = pr.ends(std::cos(hi), std::sin(hi));
@@ -154,7 +158,8 @@ inline CellFloors cell_floors(const TourProblem& pr, const LegTables& a, const L
         const double chord = chord_floor(pr, e0, e1, lo, hi, leg);
         double least = kInf;
         for (int w = 0; w < kWords; ++w) {
-            const double f = std::max(word_floor(pr, a[leg], b[leg], width, leg, w), chord);
+            const double f =
+                std::max(word_floor(pr, a[leg], b[leg], width, leg, w, pad), chord);
             out.word[leg][w] = f;
             least = std::min(least, f);
         }

@@ -1,13 +1,19 @@
-// pair_words (kernel.hpp) over lanes: the word tables and margins of many pairs at once, the
-// same bits as the scalar kernel.
+// pair_words (kernel.hpp) over lanes: the word tables and margins of many pairs at once, for
+// the touring solver's grid of knots.
 //
 // The arithmetic (the frame, the straights, the existence quantities, mod2pi and every word's
-// segments) is done on registers, operation for operation as pair_words does it; the
-// transcendentals are libm's own atan2 and acos, called lane by lane (a polynomial would move
-// the last bits, and the touring solver's event search depends on them). So the tables are
-// bit for bit pair_words', and the solver uses them for its grid of knots. Compiled for AVX2
-// without FMA (src/cpp/simd/tour_tables_avx2.cpp); nothing here is inline, so no copy of it
-// can be merged into the baseline code.
+// segments) is done on registers, operation for operation as pair_words does it, so the
+// margins and which words exist are pair_words' bit for bit. The transcendentals are the block
+// kernel's polynomials (simd/math.hpp: vatan2 within kAtan2Err, vacos within kAcosErr of the
+// truth), so an arc (t, p or q) may be off pair_words' by a few units in the last place, and
+// by more where the arithmetic around it rounds at a large heading: at most `arc_margin`, which
+// the caller derives from the headings (tour_solver.cpp, arc_margin_of). Each lane also gets a
+// flag, `doubt`, where that error could move an arc across a place where the solver's decisions
+// change (0 and a full turn, where mod2pi wraps or snaps; half a turn, the signature's bit), or
+// where a present word's angle is atan2(0, 0): the solver evaluates those headings again with
+// the scalar kernel. Compiled for AVX2 and for AVX-512, without FMA outside the polynomials
+// (src/cpp/simd/tour_tables_*.cpp, the body in tables_lanes.hpp); nothing here is inline, so
+// no copy of it can be merged into the baseline code.
 #pragma once
 
 #include <cstddef>
@@ -19,12 +25,17 @@ struct PairColumns {
     const double *x0, *y0, *h0, *c0, *s0, *x1, *y1, *h1, *c1, *s1;
 };
 
-// Lanes of the AVX2 version: n must be a multiple of this.
-constexpr std::size_t kTableLanes = 4;
+// n must be a multiple of this (the AVX-512 version's lanes; the AVX2 one's divide it).
+constexpr std::size_t kTableLanes = 8;
 
 // pair_words(start_i, goal_i, r, WordSet{bits}) of pairs [0, n): the segments into tab
-// (n, 6, 3) and the margins into marg (n, 6). Only where the CPU has AVX2.
-void pair_words_avx2(const PairColumns& in, double r, unsigned bits, double* tab, double* marg,
-                     std::size_t n);
+// (n, 6, 3) (each arc within arc_margin of pair_words'), the margins into marg (n, 6) (the same
+// bits) and into doubt[i] 1 where pair i must be evaluated by pair_words instead (see above),
+// else 0. Only where the CPU has AVX2 (AVX-512 F, DQ, VL for the second).
+void pair_words_avx2(const PairColumns& in, double r, unsigned bits, double arc_margin,
+                     double* tab, double* marg, unsigned char* doubt, std::size_t n);
+void pair_words_avx512(const PairColumns& in, double r, unsigned bits, double arc_margin,
+                       double* tab, double* marg, unsigned char* doubt, std::size_t n);
+using PairWordsLanes = decltype(&pair_words_avx2);
 
 }  // namespace dubtour::simd

@@ -16,7 +16,9 @@
 #error "include dubtour/simd/vec.hpp only from a per-ISA translation unit (kernel_batch_*.cpp)"
 #endif
 
+#if DUBTOUR_X86
 #include <immintrin.h>
+#endif
 
 #include <cstdint>
 
@@ -26,6 +28,8 @@ namespace {
 
 // One register of doubles: the lane count is the instruction set's (a wider generic vector
 // would be split by the compiler, but its selects and comparisons partly scalarised).
+// (Without DUBTOUR_X86, on targets other than x86-64, the baseline is generic vector code of
+// two lanes: the compiler's own instructions for + - * / and selects, lane by lane sqrt.)
 #if defined(__AVX512F__)
 constexpr int kLanes = 8;
 #elif defined(__AVX__)
@@ -49,7 +53,11 @@ inline V vmin(V a, V b) { return a < b ? a : b; }
 inline V vmax(V a, V b) { return a > b ? a : b; }
 
 inline bool any(M m) {
-#if defined(__AVX512F__)
+#if !DUBTOUR_X86
+    bool out = false;
+    for (int k = 0; k < kLanes; ++k) out = out || m[k] != 0;
+    return out;
+#elif defined(__AVX512F__)
     return _mm512_test_epi64_mask((__m512i)m, (__m512i)m) != 0;
 #elif defined(__AVX__)
     return _mm256_movemask_pd((__m256d)m) != 0;
@@ -59,7 +67,11 @@ inline bool any(M m) {
 }
 
 inline V vsqrt(V x) {
-#if defined(__AVX512F__)
+#if !DUBTOUR_X86
+    V out;
+    for (int k = 0; k < kLanes; ++k) out[k] = __builtin_sqrt(x[k]);
+    return out;
+#elif defined(__AVX512F__)
     // the masked form with x as the pass-through: the plain one starts from
     // _mm512_undefined_pd(), which GCC 12 reports as maybe uninitialised
     return (V)_mm512_mask_sqrt_pd((__m512d)x, 0xff, (__m512d)x);
@@ -72,13 +84,13 @@ inline V vsqrt(V x) {
 
 // floor, exact for every double (NaN and infinities pass through).
 inline V vfloor(V x) {
-#if defined(__AVX512F__)
+#if DUBTOUR_X86 && defined(__AVX512F__)
     return (V)_mm512_mask_roundscale_pd((__m512d)x, 0xff, (__m512d)x,
                                         _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
-#elif defined(__AVX__)
+#elif DUBTOUR_X86 && defined(__AVX__)
     return (V)_mm256_round_pd((__m256d)x, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
 #else
-    // SSE2 has no rounding instruction: below 2^52 in magnitude, adding and subtracting 2^52
+    // SSE2 (and the generic code) has no rounding instruction: below 2^52 in magnitude, adding and subtracting 2^52
     // (with x's sign) rounds to the nearest integer, which is lowered by one where above x.
     // From 2^52 on every double is an integer; NaN fails the comparison and is kept.
     const V big = splat(4503599627370496.0);
@@ -93,9 +105,9 @@ inline V vfloor(V x) {
 // error bounds hold either way; everything that must round as the scalar kernel does is
 // compiled with -ffp-contract=off and written without it).
 inline V fmadd(V a, V b, V c) {
-#if defined(__AVX512F__)
+#if DUBTOUR_X86 && defined(__AVX512F__)
     return (V)_mm512_fmadd_pd((__m512d)a, (__m512d)b, (__m512d)c);
-#elif defined(__FMA__)
+#elif DUBTOUR_X86 && defined(__FMA__)
     return (V)_mm256_fmadd_pd((__m256d)a, (__m256d)b, (__m256d)c);
 #else
     return a * b + c;
@@ -105,7 +117,9 @@ inline V fmadd(V a, V b, V c) {
 // A bound from above on 1 / x for 1e-30 < x < 1e30 (a relative error below 1e-3, at a
 // fraction of a division's cost): for error estimates, never for results.
 inline V recip_over(V x) {
-#if defined(__AVX512F__)
+#if !DUBTOUR_X86
+    return 1.001 / x;
+#elif defined(__AVX512F__)
     return 1.001 * (V)_mm512_mask_rcp14_pd((__m512d)x, 0xff, (__m512d)x);
 #elif defined(__AVX__)
     return 1.001 * (V)_mm256_cvtps_pd(_mm_rcp_ps(_mm256_cvtpd_ps((__m256d)x)));
