@@ -28,6 +28,7 @@ from functools import cached_property
 
 import numpy as np
 
+from . import _core
 from .errors import InvalidParameterError, InvalidRadiusError
 from .motion import TWO_PI
 from .path import DubinsPath, _path
@@ -106,6 +107,15 @@ class Breakpoint:
             "left": self.left,
             "right": self.right,
         }
+
+
+@dataclass(frozen=True)
+class _AtHeading:
+    """L at one heading and both legs' shortest paths there (None where a leg has no word)."""
+
+    total: float
+    inbound: DubinsPath | None
+    outbound: DubinsPath | None
 
 
 @dataclass(frozen=True)
@@ -219,6 +229,27 @@ class TourProblem:
             with np.errstate(invalid="ignore"):  # inf - inf where no word exists nearby
                 g[bad] = (self.length(a + h) - self.length(a - h)) / (2 * h)
         return np.nan_to_num(g, nan=0.0, posinf=0.0, neginf=0.0)
+
+    def _at(self, alpha: float) -> _AtHeading:
+        """L and both legs' shortest paths at one heading, in one call of the core: the same
+        numbers as :meth:`length` and :meth:`legs` give (and counted as one evaluation)."""
+        ts = self.tours
+        t1, t2, bx, by = _core.tour_at(ts.problems(), 0, alpha)
+        ts.evaluations[0] += 1
+        r = self.radius
+        least, paths = [], []
+        for q0, tab in ((self.start, t1), ((bx, by, alpha), t2)):
+            best, i, low = np.inf, -1, np.inf
+            for k in range(0, 18, 3):
+                s = tab[k] + tab[k + 1] + tab[k + 2]
+                if s < best:  # the first shortest word, as legs() picks it (NaN never below)
+                    best, i = s, k
+                if s * r < low:  # the least length, as lengths() and totals() find it
+                    low = s * r
+            least.append(low)
+            paths.append(_path(q0, r, i // 3, tab[i:i + 3]) if i >= 0 else None)
+        return _AtHeading(least[0] + least[1] + (self.approach + self.depart), paths[0],
+                          paths[1])
 
     def legs(self, alpha: float) -> tuple[DubinsPath | None, DubinsPath | None]:
         """The two shortest leg paths at heading ``alpha``."""
@@ -505,7 +536,8 @@ def solve_tour(start, goal, target, radius: float, *, approach: float = 0.0, dep
     # L at the infimum; for a stationary optimum of the exact search it is the legs' sum
     # worked out below (no heading from that search: no tour)
     stationary = method == "exact" and optimum == "stationary"
-    inf_length = np.inf if stationary else problem.length(infimum)
+    at = None if stationary else problem._at(infimum)
+    inf_length = np.inf if at is None else at.total
     if not np.isfinite(infimum if stationary else inf_length):
         raise _no_tour(problem)
     alpha = infimum
@@ -514,7 +546,11 @@ def solve_tour(start, goal, target, radius: float, *, approach: float = 0.0, dep
                               np.array([optimum == "breakpoint"]))
         alpha = _wrap(float(h[0]))
     problem.tours.evaluations[:] = counted
-    inbound, outbound = problem.legs(alpha)
+    if at is None or alpha != infimum:
+        at = problem._at(alpha)
+    else:  # the same heading again: the same legs (counted as legs() would count them)
+        problem.tours.evaluations[0] += 1
+    inbound, outbound = at.inbound, at.outbound
     if inbound is None or outbound is None:
         raise _no_tour(problem)
     legs = inbound.length + outbound.length

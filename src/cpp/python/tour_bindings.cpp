@@ -136,6 +136,24 @@ void evaluate(const nb::tuple& problems, const CIndex& pid, const CArray& alpha,
     }
 }
 
+// Problem i at one heading, for solve_tour's result: both legs' tables as 18 floats each (word
+// by word, t, p, q) and the exit point B, as tour_evaluate and tour_ends give them, in one call.
+nb::tuple at_one(const nb::tuple& problems, std::size_t i, double alpha) {
+    const TourProblems ps(problems);
+    need(i < ps.size(), "problem out of range");
+    const TourProblem pr = ps[i];
+    const LegTables t = evaluate_both(pr, pr.allowed, alpha);
+    const Ends e = pr.ends(std::cos(alpha), std::sin(alpha));
+    nb::list legs;
+    for (int leg = 0; leg < 2; ++leg) {
+        nb::list tab;
+        for (int w = 0; w < kWords; ++w)
+            for (int seg = 0; seg < 3; ++seg) tab.append(segment(t[leg], w, seg));
+        legs.append(tab);
+    }
+    return nb::make_tuple(legs[0], legs[1], e.bx, e.by);
+}
+
 // d(word length)/d(alpha) of every word of both legs into out (n, 2, 6), from the tables.
 void slopes(const nb::tuple& problems, const CIndex& pid, const CArray& alpha, const CArray& tab,
             Array out) {
@@ -343,6 +361,9 @@ void bind_tour(nb::module_& m) {
     m.def("tour_floors", &floors_many, "problems"_a, "pid"_a, "lo"_a, "hi"_a, "tab_lo"_a,
           "tab_hi"_a, "marg_lo"_a, "marg_hi"_a, "word"_a, "cell"_a,
           "The pruning bounds of cells [lo, hi] (word floors and tour floors, (n, 2, 6)).");
+    m.def("tour_at", &at_one, "problems"_a, "i"_a, "alpha"_a,
+          "Problem i at one heading: (inbound table, outbound table (18 floats each), B x, "
+          "B y).");
     m.def("tour_ends", &ends_many, "problems"_a, "pid"_a, "alpha"_a, "a"_a, "b"_a,
           "Entry and exit states (n, 3) of the constraint segment.");
     m.def("tour_solve_many", &solve_many, "problems"_a, "grid"_a, "alpha"_a, "total"_a,
