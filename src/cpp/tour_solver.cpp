@@ -295,14 +295,9 @@ class Search {
     // move them (differs_by_more); every other decision on a knot's values is taken only after
     // make_exact. The answers are then pair_words' bit for bit.
 
-    // An arc's largest error in the lanes kernel, at this problem's headings: vatan2 and vacos
-    // are within ~1.5e-15 of libm; the few additions and mod2pi after them round to an ulp of
-    // at most 8 pi + |h0| + |h1| each (under 2e-15 (13 + |h0| + |h1|) in all). Taken with a
-    // hundredfold margin; 0 (no lanes kernel) beyond kHeadingMax, as the block kernel does.
+    // An arc's largest error in the lanes kernel at this problem's headings (0: not used).
     static double arc_margin_of(const TourProblem& pr) {
-        const double heading = std::fabs(pr.start.h) + std::fabs(pr.goal.h);
-        if (!(heading <= simd::kHeadingMax)) return 0.0;
-        return 1e-12 + 2e-13 * heading;
+        return simd::lanes_arc_margin(pr.start.h, pr.goal.h);
     }
 
     bool is_approx(int i) const { return i < n_grid_ && ws_.approx[i]; }
@@ -771,6 +766,15 @@ __attribute__((flatten, target("avx2"))) TourSolution solve_avx2(const TourProbl
 #endif
 
 }  // namespace
+
+// vatan2 and vacos are within ~1.5e-15 of libm; the few additions and mod2pi after them round
+// to an ulp of at most 8 pi + |h0| + |h1| each (under 2e-15 (13 + |h0| + |h1|) in all). Taken
+// with a hundredfold margin; 0 (no lanes kernel) beyond kHeadingMax, as the block kernel does.
+double simd::lanes_arc_margin(double h0, double h1) {
+    const double heading = std::fabs(h0) + std::fabs(h1);
+    if (!(heading <= simd::kHeadingMax)) return 0.0;
+    return 1e-12 + 2e-13 * heading;
+}
 
 // The copy for this CPU, chosen once, as the batch kernel's level (DUBTOUR_SIMD=baseline or
 // scalar selects the baseline copy).

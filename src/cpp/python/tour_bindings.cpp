@@ -4,6 +4,7 @@
 // threads, one Workspace each.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
 
 #include <stdexcept>
 #include <string>
@@ -11,6 +12,8 @@
 
 #include "arrays.hpp"
 #include "dubtour/parallel.hpp"
+#include "dubtour/simd/batch.hpp"
+#include "dubtour/simd/tables.hpp"
 #include "dubtour/tour.hpp"
 #include "dubtour/tour_margin.hpp"
 #include "dubtour/tour_floors.hpp"
@@ -152,6 +155,48 @@ nb::tuple at_one(const nb::tuple& problems, std::size_t i, double alpha) {
         legs.append(tab);
     }
     return nb::make_tuple(legs[0], legs[1], e.bx, e.by);
+}
+
+// The touring solver's lanes kernel (simd/tables.hpp) on pairs of states, for the tests of its
+// error flags: tables into tab (n, 6, 3), margins into marg (n, 6), flags into doubt (n,), at
+// level avx2 or avx512 (which the CPU must run) with the bound arc_margin (what the solver
+// gives: tour_lanes_arc_margin); n must be a multiple of simd::kTableLanes (8).
+void lanes_tables(const CArray& q0, const CArray& q1, double r, const CFlags1& allowed,
+                  double arc_margin, const std::string& level, Array tab, Array marg,
+                  Flags1 doubt) {
+#if DUBTOUR_X86
+    const std::size_t n = doubt.shape(0);
+    need(n % simd::kTableLanes == 0, "n must be a multiple of 8");
+    need_size(q0, 3 * n, "q0");
+    need_size(q1, 3 * n, "q1");
+    need_size(tab, n * kWords * 3, "tab");
+    need_size(marg, n * kWords, "marg");
+    need(allowed.shape(0) == kWords, "allowed: six flags");
+    simd::Level lv;
+    need(simd::parse_level(level.c_str(), lv) && lv >= simd::Level::avx2,
+         "level: avx2 or avx512");
+    need(simd::supported(lv), "level: this CPU does not run it");
+    std::vector<double> col(10 * n);
+    double* c = col.data();
+    for (std::size_t i = 0; i < n; ++i) {
+        const double* a = q0.data() + 3 * i;
+        const double* b = q1.data() + 3 * i;
+        const double v[10] = {a[0], a[1], a[2], std::cos(a[2]), std::sin(a[2]),
+                              b[0], b[1], b[2], std::cos(b[2]), std::sin(b[2])};
+        for (int k = 0; k < 10; ++k) c[k * n + i] = v[k];
+    }
+    const simd::PairColumns in{c, c + n, c + 2 * n, c + 3 * n, c + 4 * n,
+                               c + 5 * n, c + 6 * n, c + 7 * n, c + 8 * n, c + 9 * n};
+    const simd::PairWordsLanes fn =
+        lv == simd::Level::avx512 ? simd::pair_words_avx512 : simd::pair_words_avx2;
+    std::vector<unsigned char> flags(n);
+    fn(in, r, word_set(allowed.data()).bits, arc_margin, tab.data(), marg.data(), flags.data(), n);
+    for (std::size_t i = 0; i < n; ++i) doubt.data()[i] = flags[i] != 0;
+#else
+    (void)q0, (void)q1, (void)r, (void)allowed, (void)arc_margin, (void)level, (void)tab,
+        (void)marg, (void)doubt;
+    throw std::invalid_argument("level: this build has no AVX2 or AVX-512 kernels");
+#endif
 }
 
 // d(word length)/d(alpha) of every word of both legs into out (n, 2, 6), from the tables.
@@ -364,6 +409,11 @@ void bind_tour(nb::module_& m) {
     m.def("tour_at", &at_one, "problems"_a, "i"_a, "alpha"_a,
           "Problem i at one heading: (inbound table, outbound table (18 floats each), B x, "
           "B y).");
+    m.def("tour_lanes_arc_margin", &simd::lanes_arc_margin, "h0"_a, "h1"_a,
+          "The bound of the lanes kernel's arc error the solver uses at these headings.");
+    m.def("tour_lanes_tables", &lanes_tables, "q0"_a, "q1"_a, "r"_a, "allowed"_a,
+          "arc_margin"_a, "level"_a, "tab"_a, "marg"_a, "doubt"_a,
+          "The solver's lanes kernel on pairs (tests): tables, margins and error flags.");
     m.def("tour_ends", &ends_many, "problems"_a, "pid"_a, "alpha"_a, "a"_a, "b"_a,
           "Entry and exit states (n, 3) of the constraint segment.");
     m.def("tour_solve_many", &solve_many, "problems"_a, "grid"_a, "alpha"_a, "total"_a,

@@ -38,4 +38,9 @@ void pair_words_avx512(const PairColumns& in, double r, unsigned bits, double ar
                        double* tab, double* marg, unsigned char* doubt, std::size_t n);
 using PairWordsLanes = decltype(&pair_words_avx2);
 
+// The arc_margin the touring solver gives the lanes kernel for pairs with headings h0 and h1
+// (the fixed ends' raw headings; the moving end's is in [0, 2 pi)): a bound of the kernel's
+// error in an arc, or 0 where the solver does not use the kernel (tour_solver.cpp).
+double lanes_arc_margin(double h0, double h1);
+
 }  // namespace dubtour::simd
