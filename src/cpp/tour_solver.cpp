@@ -141,6 +141,7 @@ class Search {
     Knot& put(int i, double x, double c, double s) {
         Knot& k = slot(i);
         k.tab = evaluate_both(pr_, pr_.allowed, x, c, s);
+        k.u = {c, s};
         ++count_;
         return finish(k, x);
     }
@@ -276,6 +277,7 @@ class Search {
                     k.tab[leg].margin[w] = g[w];
                 }
             }
+            k.u = {c[i], s[i]};
             ++count_;
             finish(k, h[i]);
             doubt[i] = doubt[i] | doubt[m + i];
@@ -425,7 +427,7 @@ class Search {
                     if (!keep_) {  // the breakpoint report (keep) needs every event refined
                         if (!have_floors) {
                             cf = floors::cell_floors(pr_, knot(i0).tab, knot(i1).tab, lo, hi,
-                                                     pad);
+                                                     knot(i0).u, knot(i1).u, pad);
                             have_floors = true;
                         }
                         const double slack = kFloorSlack * (1.0 + std::fabs(best_));
@@ -651,6 +653,26 @@ class Search {
         return std::isfinite(curv) && curv > 0 && differs_by_more(f - e - s2 / curv, bound);
     }
 
+    // The most a CSC pair's slope can be off with approximate tables: a leg's costate is the
+    // straight's direction (h + t, within an arc's error) and its last arc's offset r (1 - cos
+    // q); the slope weighs the direction by the lever and, for the outbound leg, by B's
+    // distance from the goal (at most |goal - target| + |depart|).
+    double slope_margin() const {
+        const double gt = std::hypot(pr_.goal.x - pr_.tx, pr_.goal.y - pr_.ty);
+        return 8.0 * arc_margin_ *
+               (std::fabs(pr_.la) + std::fabs(pr_.lb) + pr_.r + gt + 1.0);
+    }
+
+    // Could the slopes of the CSC pair (w1, w2) at ranks k, kl2, kr2 bracket a root as
+    // stationary_pair looks for one (dm < 0 < dr to the right, dl < 0 < dm to the left), in
+    // pair_words' tables? The slopes of approximate knots are within slope_margin.
+    bool slopes_may_bracket(int k, int kl2, int kr2, int w1, int w2) {
+        const double e = slope_margin();
+        const double dm = pair_slope(k, w1, w2);  // NaN (undefined) in both tables alike
+        if (dm < e && kr2 > k && pair_slope(kr2, w1, w2) > -e) return true;
+        return dm > -e && kl2 < k && pair_slope(kl2, w1, w2) < e;
+    }
+
     // Bracket and refine a stationary point of the word pair (w1, w2) near the knot of rank k,
     // whose neighbours have ranks kl (-1: none) and kr (m: none), if it is a discrete local
     // minimum there that could come down to `bound`. Approximate grid knots are decided on
@@ -673,6 +695,9 @@ class Search {
         if (v == kDrop) return;
         const int kl2 = left < kInf ? kl : k;
         const int kr2 = right < kInf ? kr : k;
+        if (w1 < RLR && w2 < RLR && (approx_at(k) || approx_at(kl2) || approx_at(kr2)) &&
+            !slopes_may_bracket(k, kl2, kr2, w1, w2))
+            return;
         // the slopes where they decide (the same decisions as taking all three at once)
         auto slope = [&](int rank) {
             make_exact(ws_.order[rank]);

@@ -142,6 +142,7 @@ inline double leg_slope(const TourProblem& pr, double alpha, const WordTable& t,
 // A heading the solver has evaluated.
 struct Knot {
     double alpha;
+    std::array<double, 2> u;                     // cos(alpha), sin(alpha)
     LegTables tab;
     std::uint64_t sig;                           // see signature() in tour_solver.cpp
     std::array<std::array<double, kWords>, 2> len;  // every word's length (inf where absent)

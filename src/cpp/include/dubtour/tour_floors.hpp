@@ -148,11 +148,13 @@ struct CellFloors {
 
 // The cell between headings lo < hi (no knot between) with both legs' tables a and b at its
 // ends.
+// u0, u1: the cosines and sines of lo and hi.
 inline CellFloors cell_floors(const TourProblem& pr, const LegTables& a, const LegTables& b,
-                              double lo, double hi, double pad = 0.0) {
+                              double lo, double hi, std::array<double, 2> u0,
+                              std::array<double, 2> u1, double pad = 0.0) {
     const double width = hi - lo;
-    const Ends e0 = pr.ends(std::cos(lo), std::sin(lo));
-    const Ends e1 = pr.ends(std::cos(hi), std::sin(hi));
+    const Ends e0 = pr.ends(u0[0], u0[1]);
+    const Ends e1 = pr.ends(u1[0], u1[1]);
     CellFloors out;
     for (int leg = 0; leg < 2; ++leg) {
         const double chord = chord_floor(pr, e0, e1, lo, hi, leg);
@@ -166,6 +168,12 @@ inline CellFloors cell_floors(const TourProblem& pr, const LegTables& a, const L
         out.least[leg] = least;
     }
     return out;
+}
+
+inline CellFloors cell_floors(const TourProblem& pr, const LegTables& a, const LegTables& b,
+                              double lo, double hi) {
+    return cell_floors(pr, a, b, lo, hi, {std::cos(lo), std::sin(lo)},
+                       {std::cos(hi), std::sin(hi)});
 }
 
 }  // namespace floors
