@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from dubtour import _core
-from dubtour.tour_exact import TourSet, solve_exact
+from dubtour.tour_exact import TourSet
 
 LEVELS = [lvl for lvl in _core.simd_levels() if lvl in ("avx2", "avx512")]
 pytestmark = pytest.mark.skipif(not LEVELS, reason="no AVX2 on this CPU or in this build")
@@ -162,16 +162,19 @@ def problems(seed: int = 11, n: int = 6000) -> TourSet:
                       span)
 
 
-def test_search_same_bits_with_and_without_the_lanes_kernel(tmp_path):
-    ts = problems()
-    alpha, total, at_event, _ = solve_exact(ts, 128, workers=1)
-    out = tmp_path / "baseline.npz"
-    env = dict(os.environ, DUBTOUR_SIMD="baseline")
-    code = SOLVE.format(tests=os.path.dirname(__file__), out=str(out))
+def solve_at(level: str, path) -> dict[str, np.ndarray]:
+    """solve_exact on problems() in a process whose SIMD level is `level`."""
+    env = dict(os.environ, DUBTOUR_SIMD=level)
+    code = SOLVE.format(tests=os.path.dirname(__file__), out=str(path))
     subprocess.run([sys.executable, "-c", code], env=env, check=True)
-    ref = np.load(out)
-    np.testing.assert_array_equal(alpha, ref["alpha"])
-    np.testing.assert_array_equal(total, ref["total"])
-    np.testing.assert_array_equal(at_event, ref["at_event"])
-    np.testing.assert_array_equal(ts.evaluations, ref["evals"])
+    return dict(np.load(path))
+
+
+@pytest.mark.parametrize("level", LEVELS)
+def test_search_same_bits_with_and_without_the_lanes_kernel(level, tmp_path):
+    ref = solve_at("baseline", tmp_path / "baseline.npz")  # every knot by pair_words
+    got = solve_at(level, tmp_path / f"{level}.npz")
+    for key in ("alpha", "total", "at_event", "evals"):
+        np.testing.assert_array_equal(got[key], ref[key])
+    total, at_event = got["total"], got["at_event"]
     assert np.isfinite(total).mean() > 0.9 and at_event.any() and not at_event.all()
