@@ -290,12 +290,13 @@ class Search {
     // ---- the grid's approximate knots ----
     //
     // A lanes-kernel knot differs from pair_words' only in its arcs, each by at most
-    // arc_margin_, and so in each word's length by at most len_margin_ (three arcs, r times);
-    // whether a word exists, the signature (the lanes kernel flags arcs near its edges) and
-    // every margin are the same. So a decision that compares lengths is the same as with
-    // pair_words' tables wherever the values compared are further apart than the error could
-    // move them (differs_by_more); every other decision on a knot's values is taken only after
-    // make_exact. The answers are then pair_words' bit for bit.
+    // arc_margin_, and so in each word's length by at most 3 r arc_margin_ (len_margin_ is 4 r
+    // arc_margin_), in a tour's or a word pair's by twice that; whether a word exists, the
+    // signature (the lanes kernel flags arcs near its edges) and every margin are the same. So
+    // a decision that compares lengths is the same as with pair_words' tables wherever the
+    // values compared are further apart than the error could move them (differs_by_more: two
+    // tours' errors, 3 len_margin_, and their rounding); every other decision on a knot's
+    // values is taken only after make_exact. The answers are then pair_words' bit for bit.
 
     // An arc's largest error in the lanes kernel at this problem's headings (0: not used).
     static double arc_margin_of(const TourProblem& pr) {
@@ -316,7 +317,7 @@ class Search {
 
     // Is a above b by more than the tables' error could make up (a may be infinite)?
     bool differs_by_more(double a, double b) const {
-        return a - b > 2.0 * len_margin_ + 8.0 * kEps * (std::fabs(a) + std::fabs(b));
+        return a - b > 4.0 * len_margin_ + 8.0 * kEps * (std::fabs(a) + std::fabs(b));
     }
 
     // Does each leg's best word at knot k win by more than the tables' error?
@@ -432,9 +433,9 @@ class Search {
                         }
                         const double slack = kFloorSlack * (1.0 + std::fabs(best_));
                         const double floor = cf.tours_with(pr_, leg, w);
-                        // approximate floors: each word's within 2 len_margin_ (floors.hpp),
-                        // a tour's (two of them) within 4
-                        if (approx ? differs_by_more(floor, best_ + slack + 2.0 * len_margin_)
+                        // approximate floors: each word's within 1.25 len_margin_ (three
+                        // arcs and the middle arc's term: floors.hpp), a tour's (two) within 2.5
+                        if (approx ? differs_by_more(floor, best_ + slack)
                                    : floor > best_ + slack) {
                             ws_.events.push_back({kind + kPruned, leg, w, seg, lo, hi});
                             continue;

@@ -82,7 +82,8 @@ inline double sweep(double p, double margin, int w, double dd) {
 //
 // pad widens the tests on arcs (a wrap, the clearance) for tables whose arcs may be off by up
 // to pad / 4 (the solver's approximate grid knots): a bound found with it then holds, and is
-// within 2 (its arcs' error) r (1 + 2) of the same bound from exact tables; 0 for exact tables.
+// within 5 r (the arcs' error) of the same bound from exact tables (three arcs in the length,
+// twice the middle arc in a CCC word's term); 0 for exact tables.
 inline double word_floor(const TourProblem& pr, const WordTable& t0, const WordTable& t1,
                          double width, int leg, int w, double pad = 0.0) {
     const bool e0 = exists(t0, w), e1 = exists(t1, w);
