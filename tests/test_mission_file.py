@@ -18,6 +18,7 @@ pyproj = pytest.importorskip("pyproj")
 from dubtour import mission_file  # noqa: E402
 from dubtour.errors import DubtourError, MissionFileError  # noqa: E402
 from dubtour.mission_file import load_mission  # noqa: E402
+from dubtour.mission import solve_mission  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -386,12 +387,27 @@ def test_unknown_key_in_origin(tmp_path):
     refused(tmp_path, edit(GEO, 'alt = "408 m"', 'altitude = "408 m"'), "origin.altitude")
 
 
-@pytest.mark.parametrize("table", ["vehicle", "start", "goal"])
+@pytest.mark.parametrize("table", ["vehicle", "start"])
 def test_missing_table(tmp_path, table):
     start = BASE.index(f"[{table}]")
     end = BASE.index("\n\n", start)
     message = refused(tmp_path, BASE[:start] + BASE[end + 2:], table)
     assert "missing" in message
+
+
+def test_no_goal_returns_to_the_start(tmp_path):
+    start = BASE.index("[goal]")
+    end = BASE.index("\n\n", start)
+    path = tmp_path / "back.toml"
+    path.write_text(BASE[:start] + BASE[end + 2:])
+    spec = load_mission(path)
+    assert spec.goal == spec.start
+    back = spec.solve()
+    assert np.array_equal(back.goal, back.start)
+    # the same tour as solve_mission's goal=None
+    alone = solve_mission(spec.start, None, spec.targets, spec.vehicle.radius,
+                          samples=spec.samples)
+    assert back.length == pytest.approx(alone.length, rel=1e-12)
 
 
 def test_missing_targets(tmp_path):

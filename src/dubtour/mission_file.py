@@ -779,14 +779,15 @@ class _Reader:
         if "objective" in top.get("planner", {}):
             self.fail("planner.objective", "only for a team: give [[vehicle]] tables, or "
                                            "leave objective out")
-        for key in ("vehicle", "start", "goal", "targets"):
+        for key in ("vehicle", "start", "targets"):
             if key not in top:
                 what = "[[targets]] tables" if key == "targets" else f"a [{key}] table"
                 self.fail(key, f"missing: the mission needs {what} (see docs/mission-file.md)")
         vehicle = self.vehicle(top["vehicle"])
         origin, origin_alt = (self.origin(top["origin"]) if "origin" in top else (None, None))
         start = self.state(top["start"], "start", origin)
-        goal = self.state(top["goal"], "goal", origin)
+        # without a [goal], back to the start state (solve_mission's goal=None)
+        goal = self.state(top["goal"], "goal", origin) if "goal" in top else start
         targets = self.targets(top["targets"], origin)
         words, samples, refine = (self.planner(top["planner"]) if "planner" in top
                                   else ("all", 72, True))
