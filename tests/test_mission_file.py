@@ -17,8 +17,8 @@ pyproj = pytest.importorskip("pyproj")
 
 from dubtour import mission_file  # noqa: E402
 from dubtour.errors import DubtourError, MissionFileError  # noqa: E402
-from dubtour.mission_file import load_mission  # noqa: E402
 from dubtour.mission import solve_mission  # noqa: E402
+from dubtour.mission_file import load_mission  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
