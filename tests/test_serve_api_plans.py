@@ -176,6 +176,25 @@ def test_routes_only_with_a_draft(client):
     assert got["field"] == "routes" and "only with draft" in got["error"]
 
 
+def test_a_team_with_footprints_is_solve_team(client):
+    # disk targets in a team: the API's answer is solve_team's, each disk entered at its pass
+    doc = _team()
+    doc["targets"][0]["within"] = "200 m"
+    doc["targets"][1]["within"] = "300 m"
+    got = _post(client, doc).json()
+    assert "error" not in got, got
+    vehicles, spec = _team_vehicles(doc)
+    want = solve_team(vehicles, spec.targets)
+    assert got["length"] == pytest.approx(want.length, rel=1e-9)
+    rows = {t["index"]: t for t in got["targets"]}
+    for i, radius in ((0, 200.0), (1, 300.0)):
+        t = spec.targets[i]
+        assert rows[i]["within_m"] == radius
+        route = next(r for r in want.routes if i in r.order)
+        px, py = route.passes[sorted(route.order).index(i)][:2]  # ascending order
+        assert math.hypot(px - t.x, py - t.y) <= radius + 1e-6
+
+
 def test_team_routes_need_one_list_per_vehicle(client):
     got = _post(client, _team(), draft=True, routes=[[0, 1, 2, 3]]).json()
     assert got["field"] == "routes" and "expected 2 lists" in got["error"]
