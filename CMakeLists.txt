@@ -30,6 +30,7 @@ nanobind_add_module(_core NB_STATIC NOMINSIZE
   src/cpp/python/tour_bindings.cpp
   src/cpp/python/chain_bindings.cpp
   src/cpp/python/interval_bindings.cpp
+  src/cpp/python/held_karp_bindings.cpp
   src/cpp/tour_solver.cpp
   src/cpp/simd/kernel_batch.cpp
   src/cpp/simd/kernel_batch_baseline.cpp

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _core
 from .bound import (  # noqa: F401 (the bound's parts, used here and by the tests)
     BOUND_INTERVALS,
     _certified,
@@ -55,6 +56,7 @@ from .bound import (  # noqa: F401 (the bound's parts, used here and by the test
 from .dubins import shortest_length
 from .errors import InvalidParameterError
 from .motion import TWO_PI
+from .validate import as_workers
 from .words import parse_words
 
 EXACT_TARGETS = 8
@@ -288,73 +290,38 @@ def order_cost(graph: Graph, order: Sequence[int]) -> tuple[float, np.ndarray]:
 # --- exact search over orders (small n) -----------------------------------------------------
 
 
-def exact_order(graph: Graph) -> tuple[float, list[int]]:
-    """Held–Karp over (subset of targets, last node): the optimal order over the samples.
+def exact_order(graph: Graph, workers: int | None = None) -> tuple[float, list[int]]:
+    """Held–Karp over (subset of targets, source, last node): the optimal order over the
+    samples, as (length, order of the targets); (inf, []) when no tour exists.
 
-    For a closed tour the first target is fixed (a cycle has no start) and the programme is
-    run for each of its nodes at once.
+    For a closed tour the first target is fixed (a cycle has no start) and every one of its
+    nodes is a source, the tour closing to the same node. The programme is the compiled
+    core's (``dubtour/held_karp.hpp``); ``workers``: its threads (None: every core). Up to
+    :data:`EXACT_OPEN_TARGETS` targets with a depot, :data:`EXACT_TARGETS` closed.
+
+    >>> from dubtour import Target
+    >>> ts = [Target(4, 0), Target(-4, 0), Target(0, 4)]
+    >>> g = build_graph((0, 0, 0), (0, 0, 0), ts, 1.0, "all", 8)
+    >>> length, order = exact_order(g)
+    >>> sorted(order), bool(abs(length - order_cost(g, order)[0]) < 1e-9)
+    ([0, 1, 2], True)
     """
-    n = graph.n
-    t_of = graph.target
-    bit = 1 << t_of
-    if graph.first is not None:
-        src = np.array([0])  # one source: the depot
-        init = graph.first[None, :].copy()  # (S, N)
-        close = graph.last[:, None]  # (N, S)
-        mask0 = 0
-        start_mask_of = bit  # each node starts its own subset
-    else:
-        src = graph.nodes[0]
-        init = graph.link[src, :].copy()
-        init[:, graph.nodes[0]] = np.inf
-        close = graph.link[:, src]
-        mask0 = 1
-        start_mask_of = bit | 1
-    S, N = init.shape
-    full = (1 << n) - 1
-    dp = np.full((1 << n, S, N), np.inf)
-    par = np.full((1 << n, S, N), -1, dtype=np.int32)
-    for v in range(N):
-        if graph.first is None and t_of[v] == 0:
-            continue
-        dp[start_mask_of[v], :, v] = init[:, v]
-    for mask in range(1, full + 1):
-        if mask0 and not mask & 1:
-            continue
-        row = dp[mask]
-        if not np.isfinite(row).any():
-            continue
-        inside = (mask >> t_of) & 1
-        alive = np.flatnonzero(inside & np.isfinite(row).any(axis=0))
-        out = np.flatnonzero(inside == 0)
-        if out.size == 0 or alive.size == 0:
-            continue
-        cand = row[:, alive, None] + graph.link[np.ix_(alive, out)][None]  # (S, A, O)
-        k = np.argmin(cand, axis=1)
-        val = np.take_along_axis(cand, k[:, None, :], axis=1)[:, 0, :]
-        new = mask | bit[out]
-        cur = dp[new, :, out].T  # (S, O)
-        better = val < cur
-        ss, oo = np.nonzero(better)
-        dp[new[oo], ss, out[oo]] = val[ss, oo]
-        par[new[oo], ss, out[oo]] = alive[k[ss, oo]]
-    final = dp[full] + close.T  # (S, N)
-    if not np.isfinite(final).any():
+    n, closed = graph.n, graph.first is None
+    cap = EXACT_TARGETS if closed else EXACT_OPEN_TARGETS
+    if not 1 <= n <= cap:
+        kind = "a closed tour" if closed else "a tour with a depot"
+        raise InvalidParameterError(f"targets: {n} targets in {kind}; Held–Karp takes 1 to {cap}")
+    if closed and n == 1:
+        return order_cost(graph, [0])[0], [0]
+    perm = np.concatenate(graph.nodes)  # the core wants each target's nodes contiguous
+    offsets = np.concatenate([[0], np.cumsum([len(v) for v in graph.nodes])]).astype(np.int64)
+    link = np.ascontiguousarray(graph.link[np.ix_(perm, perm)], dtype=float)
+    ends = [None, None] if closed else [np.ascontiguousarray(e[perm], dtype=float)
+                                        for e in (graph.first, graph.last)]
+    length, order, _ = _core.held_karp_order(link, offsets, *ends, as_workers(workers))
+    if not np.isfinite(length):
         return np.inf, []
-    s, v = np.unravel_index(int(np.argmin(final)), final.shape)
-    length = float(final[s, v])
-    seq, mask = [int(v)], full
-    while True:
-        u = int(par[mask, s, seq[-1]])
-        mask ^= 1 << int(t_of[seq[-1]])
-        if u < 0:
-            break
-        seq.append(u)
-    seq.reverse()
-    order = [int(t_of[u]) for u in seq]
-    if graph.first is None:
-        order = [0] + order
-    return length + graph.fixed, order
+    return float(length) + graph.fixed, [int(i) for i in order]
 
 
 # --- LKH-3 on the Noon-Bean transformation --------------------------------------------------
