@@ -2,7 +2,13 @@
 and, with --end-to-end, what solve_mission(order="optimize") gives.
 
     python benchmarks/bench_order.py [--sizes 10,20,50] [--headings 8] [--budget 1.0] [--seed 0]
-    python benchmarks/bench_order.py --end-to-end [--sizes 10,20] [--spacings 1,2,4]
+    python benchmarks/bench_order.py --end-to-end [--sizes 10,20] [--spacings 1,2,4] [--numpy-peer]
+    python benchmarks/bench_order.py --held-karp [--repeat 3]
+
+Held–Karp (--held-karp): exact_order (the C++ core, single thread and every core) against the
+NumPy programme it replaced (:func:`numpy_exact_order`, kept in this script as the peer only)
+on 8 and 10 targets x 32 and 64 headings with a depot, 8 closed; both must give the same
+length. --numpy-peer runs the end-to-end rows with that NumPy programme in place of the core's.
 
 End to end: targets uniform in a square of side s r sqrt(n) for each spacing s, start = goal =
 origin; time and length of solve_mission(order="optimize"), its certified gap where it has
@@ -178,6 +184,106 @@ def exact_reference(start, targets) -> float:
     return solve_mission(start, None, [targets[i] for i in order], 1.0).length
 
 
+# --- the peer: the NumPy Held–Karp that exact_order replaced ------------------------------
+
+
+def numpy_exact_order(graph) -> tuple[float, list[int]]:
+    """THE PEER, NOT THE LIBRARY: the NumPy Held–Karp that dubtour.order.exact_order was
+    before the programme moved to the C++ core (integ 97d6110), kept here to time against.
+
+    For a closed tour the first target is fixed (a cycle has no start) and the programme is
+    run for each of its nodes at once.
+    """
+    n = graph.n
+    t_of = graph.target
+    bit = 1 << t_of
+    if graph.first is not None:
+        src = np.array([0])  # one source: the depot
+        init = graph.first[None, :].copy()  # (S, N)
+        close = graph.last[:, None]  # (N, S)
+        mask0 = 0
+        start_mask_of = bit  # each node starts its own subset
+    else:
+        src = graph.nodes[0]
+        init = graph.link[src, :].copy()
+        init[:, graph.nodes[0]] = np.inf
+        close = graph.link[:, src]
+        mask0 = 1
+        start_mask_of = bit | 1
+    S, N = init.shape
+    full = (1 << n) - 1
+    dp = np.full((1 << n, S, N), np.inf)
+    par = np.full((1 << n, S, N), -1, dtype=np.int32)
+    for v in range(N):
+        if graph.first is None and t_of[v] == 0:
+            continue
+        dp[start_mask_of[v], :, v] = init[:, v]
+    for mask in range(1, full + 1):
+        if mask0 and not mask & 1:
+            continue
+        row = dp[mask]
+        if not np.isfinite(row).any():
+            continue
+        inside = (mask >> t_of) & 1
+        alive = np.flatnonzero(inside & np.isfinite(row).any(axis=0))
+        out = np.flatnonzero(inside == 0)
+        if out.size == 0 or alive.size == 0:
+            continue
+        cand = row[:, alive, None] + graph.link[np.ix_(alive, out)][None]  # (S, A, O)
+        k = np.argmin(cand, axis=1)
+        val = np.take_along_axis(cand, k[:, None, :], axis=1)[:, 0, :]
+        new = mask | bit[out]
+        cur = dp[new, :, out].T  # (S, O)
+        better = val < cur
+        ss, oo = np.nonzero(better)
+        dp[new[oo], ss, out[oo]] = val[ss, oo]
+        par[new[oo], ss, out[oo]] = alive[k[ss, oo]]
+    final = dp[full] + close.T  # (S, N)
+    if not np.isfinite(final).any():
+        return np.inf, []
+    s, v = np.unravel_index(int(np.argmin(final)), final.shape)
+    length = float(final[s, v])
+    seq, mask = [int(v)], full
+    while True:
+        u = int(par[mask, s, seq[-1]])
+        mask ^= 1 << int(t_of[seq[-1]])
+        if u < 0:
+            break
+        seq.append(u)
+    seq.reverse()
+    order = [int(t_of[u]) for u in seq]
+    if graph.first is None:
+        order = [0] + order
+    return length + graph.fixed, order
+
+
+def held_karp(repeat: int, seed: int) -> None:
+    """exact_order (the core) against numpy_exact_order, same graphs, best of ``repeat``."""
+    print(f"{'n':>4} {'k':>4} {'tour':>6} {'numpy s':>8} {'core 1t s':>9} {'core s':>7} "
+          f"{'ratio 1t':>8} {'ratio':>7}")
+    cases = [(8, 32, False), (8, 64, False), (10, 32, False), (10, 64, False), (8, 32, True)]
+    for n, k, closed in cases:
+        start, targets = instance(n, seed)
+        graph = build_graph(None if closed else start, None if closed else start, targets,
+                            1.0, "all", k)
+        times = {}
+        for name, fn in (("numpy", numpy_exact_order),
+                         ("core1", lambda g: exact_order(g, workers=1)),
+                         ("core", exact_order)):
+            best, length = np.inf, None
+            for _ in range(repeat):
+                t0 = time.perf_counter()
+                length = fn(graph)[0]
+                best = min(best, time.perf_counter() - t0)
+            times[name] = (best, length)
+        ln, lc = times["numpy"][1], times["core"][1]
+        assert abs(ln - lc) <= 1e-9 * abs(ln), (n, k, ln, lc)
+        print(f"{n:>4} {k:>4} {'closed' if closed else 'open':>6} {times['numpy'][0]:>8.4f} "
+              f"{times['core1'][0]:>9.4f} {times['core'][0]:>7.4f} "
+              f"{times['numpy'][0] / times['core1'][0]:>7.1f}x "
+              f"{times['numpy'][0] / times['core'][0]:>6.1f}x")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="10,20,50")
@@ -187,9 +293,21 @@ def main() -> None:
     ap.add_argument("--solvers", default=",".join(SOLVERS))
     ap.add_argument("--end-to-end", action="store_true")
     ap.add_argument("--spacings", default="1,2,4")
+    ap.add_argument("--numpy-peer", action="store_true")
+    ap.add_argument("--held-karp", action="store_true")
+    ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
-    if args.end_to_end:
+    if args.held_karp:
         print(f"load average {os.getloadavg()[0]:.2f}")
+        held_karp(args.repeat, args.seed)
+        return
+    if args.numpy_peer:
+        import dubtour.order
+
+        dubtour.order.exact_order = numpy_exact_order
+    if args.end_to_end:
+        print(f"load average {os.getloadavg()[0]:.2f}"
+              + ("; Held-Karp: the NumPy peer" if args.numpy_peer else ""))
         end_to_end([int(v) for v in args.sizes.split(",")],
                    [float(v) for v in args.spacings.split(",")], args.seed)
         return

@@ -10,7 +10,7 @@ The method, in the order it runs:
    node entries, in one batch (plus the start row and the goal column).
 3. **The order over the nodes** (a generalised TSP: one node per target). Up to
    :data:`EXACT_OPEN_TARGETS` targets (:data:`EXACT_TARGETS` for a closed tour), an exact
-   Held–Karp programme over (subset, last node), so the
+   Held–Karp programme over (subset, last node) in the compiled core, so the
    order and headings are optimal *over the sampled headings*; beyond, LKH-3 (through
    ``elkai``) on the Noon–Bean transformation of the GTSP into an asymmetric TSP, then
    relocation moves of one to three consecutive targets, each move priced exactly on the
