@@ -86,6 +86,9 @@ inline Layout layout_of(const HeldKarpGraph& g) {
 }
 
 inline void check_size(const HeldKarpGraph& g) {
+    if (g.offsets.size() < 2) throw std::invalid_argument("held_karp: no targets");
+    if ((g.first == nullptr) != (g.last == nullptr))
+        throw std::invalid_argument("held_karp: first and last legs: both or neither");
     const std::size_t n = g.targets();
     const std::size_t cap = g.closed() ? kHeldKarpClosedTargets : kHeldKarpOpenTargets;
     if (n < (g.closed() ? 2u : 1u) || n > cap)
