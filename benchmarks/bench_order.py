@@ -14,7 +14,7 @@ End to end: targets uniform in a square of side s r sqrt(n) for each spacing s, 
 origin; time and length of solve_mission(order="optimize"), its certified gap where it has
 one, and how much shorter it is than the best straight-line order (LKH-3 on the Euclidean
 distances) flown with optimal headings (solve_mission on that order); up to 10 targets, how far
-it is above the exact optimum over orders (Held–Karp on 64 headings a target, flown with
+it is above the exact optimum over orders (Held–Karp on 128 headings a target, flown with
 optimal headings: the best order the samples can show).
 
 Each instance: ``n`` targets uniform in a square of side 2 r sqrt(n) (about 2 r apart, where the
@@ -171,15 +171,15 @@ EXACT_REFERENCE = 10
 
 
 def exact_reference(start, targets) -> float:
-    """The exact optimum over orders (Held–Karp on 64 headings a target, more than the
-    search's 32 above 8 targets), each order flown with optimal headings: the column
+    """The exact optimum over orders (Held–Karp on 128 headings a target, twice the
+    search's 64), each order flown with optimal headings: the column
     "vs exact" is how far the search's tour is above it."""
     from dubtour import solve_mission
     from dubtour.order import build_graph, exact_order
     from dubtour.words import parse_words
 
     q = np.asarray(start, float)
-    graph = build_graph(q, q, targets, 1.0, parse_words("all"), 64)
+    graph = build_graph(q, q, targets, 1.0, parse_words("all"), 128)
     order = exact_order(graph)[1]
     return solve_mission(start, None, [targets[i] for i in order], 1.0).length
 
