@@ -32,6 +32,21 @@ void need_size(const A& a, std::size_t n, const char* name) {
     need(a.size() == n, std::string(name) + ": expected " + std::to_string(n) + " values");
 }
 
+// `width` values per pair that broadcast over n pairs: row i, or row 0 for an array of one row.
+struct BroadcastRows {
+    const double* data;
+    std::size_t step;
+    BroadcastRows(const CArray& a, std::size_t n, std::size_t width, const char* name)
+        : data(a.data()) {
+        need(a.size() % width == 0,
+             std::string(name) + ": expected rows of " + std::to_string(width) + " values");
+        const std::size_t rows = a.size() / width;
+        need(rows == 1 || rows == n, std::string(name) + ": expected 1 or n rows");
+        step = rows == 1 ? 0 : width;
+    }
+    const double* operator[](std::size_t i) const { return data + step * i; }
+};
+
 // Six flags (one per word, in Word order) from p as a WordSet.
 inline WordSet word_set(const bool* p) {
     WordSet s = WordSet::none();

@@ -23,20 +23,6 @@ namespace {
 
 constexpr std::size_t kMinPairsPerThread = 2048;
 
-// A column of `width` values per pair: row i, or row 0 for an array of one row.
-struct Rows {
-    const double* data;
-    std::size_t step;
-    Rows(const CArray& a, std::size_t n, std::size_t width, const char* name) : data(a.data()) {
-        need(a.size() % width == 0, std::string(name) + ": expected rows of " +
-                                        std::to_string(width) + " values");
-        const std::size_t rows = a.size() / width;
-        need(rows == 1 || rows == n, std::string(name) + ": expected 1 or n rows");
-        step = rows == 1 ? 0 : width;
-    }
-    const double* operator[](std::size_t i) const { return data + step * i; }
-};
-
 // Pairs [lo, hi): the corners of a block of pairs by the batch kernel in one call, then each
 // pair's free candidates.
 struct Block {
@@ -79,7 +65,7 @@ void interval_shortest_many(const CArray& q0, const CArray& half0, const CArray&
                             unsigned workers, bool scalar) {
     const std::size_t n = length.size();
     need(h0.size() == n && h1.size() == n, "h0, h1: expected n values");
-    const Rows a(q0, n, 3, "q0"), b(q1, n, 3, "q1"), wa(half0, n, 1, "half0"),
+    const BroadcastRows a(q0, n, 3, "q0"), b(q1, n, 3, "q1"), wa(half0, n, 1, "half0"),
         wb(half1, n, 1, "half1"), rr(r, n, 1, "radius");
     double* out = length.data();
     double* o0 = h0.data();

@@ -29,19 +29,18 @@ namespace {
 
 constexpr std::size_t kMinPairsPerThread = 16384;
 
+// An (n, 3) array of states, checked as such.
+const CArray& states(const CArray& a, const char* name) {
+    need(a.ndim() == 2 && a.shape(1) == 3, std::string(name) + ": expected an (n, 3) array");
+    return a;
+}
+
 // Rows of states that broadcast over n pairs: row i, or row 0 for a batch of one.
-struct StateRows {
-    const double* data;
-    std::size_t step;
-    StateRows(const CArray& a, std::size_t n, const char* name) : data(a.data()) {
-        if (a.ndim() != 2 || a.shape(1) != 3)
-            throw std::invalid_argument(std::string(name) + ": expected an (n, 3) array");
-        step = a.shape(0) == 1 ? 0 : 3;
-        if (step && a.shape(0) != n)
-            throw std::invalid_argument(std::string(name) + ": expected 1 or n rows");
-    }
+struct StateRows : BroadcastRows {
+    StateRows(const CArray& a, std::size_t n, const char* name)
+        : BroadcastRows(states(a, name), n, 3, name) {}
     Pose pose(std::size_t i) const {
-        const double* q = data + step * i;
+        const double* q = (*this)[i];
         return Pose::of(q[0], q[1], q[2]);
     }
 };
