@@ -6,8 +6,11 @@
 #include <nanobind/ndarray.h>
 
 #include <cstdint>
+#include <initializer_list>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "dubtour/kernel.hpp"
 
@@ -30,6 +33,20 @@ inline void need(bool ok, const std::string& what) {
 template <class A>
 void need_size(const A& a, std::size_t n, const char* name) {
     need(a.size() == n, std::string(name) + ": expected " + std::to_string(n) + " values");
+}
+
+// A NumPy array of `shape` that owns `v` (moved into it).
+template <class T>
+nb::ndarray<nb::numpy, T> to_numpy(std::vector<T>&& v, std::initializer_list<std::size_t> shape) {
+    auto* owned = new std::vector<T>(std::move(v));
+    nb::capsule del(owned, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
+    return nb::ndarray<nb::numpy, T>(owned->data(), shape, del);
+}
+
+// A 1-d NumPy int64 array that owns `values`.
+inline nb::ndarray<nb::numpy, std::int64_t> index_array(std::vector<std::int64_t>&& values) {
+    const std::size_t n = values.size();
+    return to_numpy(std::move(values), {n});
 }
 
 // `width` values per pair that broadcast over n pairs: row i, or row 0 for an array of one row.

@@ -19,8 +19,6 @@ using namespace nb::literals;
 
 namespace {
 
-using IndexOut = nb::ndarray<nb::numpy, std::int64_t, nb::ndim<1>>;
-
 // The chain of the arrays: start, goal (3,); targets (n, 4): x, y, approach, depart.
 ChainProblem chain_of(const CArray& start, const CArray& goal, const CArray& targets,
                       double radius, const CFlags1& allowed) {
@@ -67,10 +65,7 @@ nb::tuple chain_programme(const CArray& start, const CArray& goal, const CArray&
         nb::gil_scoped_release release;
         res = best_headings(pb, cands, workers);
     }
-    auto* choice = new std::vector<std::int64_t>(std::move(res.choice));
-    nb::capsule owner(choice, [](void* p) noexcept { delete static_cast<std::vector<std::int64_t>*>(p); });
-    IndexOut arr(choice->data(), {choice->size()}, owner);
-    return nb::make_tuple(arr, res.cost, res.evaluations);
+    return nb::make_tuple(index_array(std::move(res.choice)), res.cost, res.evaluations);
 }
 
 // Block coordinate descent from alpha (n,), in place; windows (n, 2): lo, span of each target's

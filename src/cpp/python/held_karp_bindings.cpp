@@ -19,14 +19,6 @@ using namespace nb::literals;
 
 namespace {
 
-using IndexOut = nb::ndarray<nb::numpy, std::int64_t, nb::ndim<1>>;
-
-IndexOut index_array(std::vector<std::int64_t>&& values) {
-    auto* v = new std::vector<std::int64_t>(std::move(values));
-    nb::capsule owner(v, [](void* p) noexcept { delete static_cast<std::vector<std::int64_t>*>(p); });
-    return IndexOut(v->data(), {v->size()}, owner);
-}
-
 // link (N, N); offsets (n + 1,): target i's nodes at [offsets[i], offsets[i + 1]); first, last
 // (N,) with a depot, both None for a closed tour. Returns (length of the legs or inf, order
 // (n,) of targets, node (n,) flown at each).

@@ -342,13 +342,6 @@ void clear_many(const nb::tuple& problems, Array heading, Array length, const CF
     });
 }
 
-template <class T>
-nb::ndarray<nb::numpy, T> to_numpy(std::vector<T>&& v, std::initializer_list<std::size_t> shape) {
-    auto* owned = new std::vector<T>(std::move(v));
-    nb::capsule del(owned, [](void* p) noexcept { delete static_cast<std::vector<T>*>(p); });
-    return nb::ndarray<nb::numpy, T>(owned->data(), shape, del);
-}
-
 // One problem, every event refined: (alpha, total, at_event, evaluations, knot headings (K,),
 // knot tables (K, 2, 6, 3) in heading order, events (E, 6): kind, leg, word, segment, lo, hi).
 // With keep false, the pruned search and no knots or events.
