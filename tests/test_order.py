@@ -285,3 +285,13 @@ def test_dense_targets_at_or_below_the_finer_sampled_optimum(seed):
     result = solve_mission(start, goal, targets, 1.0, order="optimize")
     assert result.length <= reference(start, goal, targets, 1.0, k=64) + 1e-9
     assert abs(result.length - recompute(result, start, goal)) <= 1e-9 * result.length
+
+
+def test_a_time_limit_still_gives_a_checked_tour():
+    # anytime: a short limit cuts the search, never the answer's validity
+    rng = np.random.default_rng(9)
+    targets = random_targets(rng, 30, kinds=True)
+    start = (0.0, 0.0, 0.0)
+    res = solve_mission(start, None, targets, 1.0, order="optimize", time_limit=0.2)
+    assert sorted(res.order) == list(range(30))
+    assert res.length == pytest.approx(recompute(res, start, None), rel=1e-9)

@@ -29,9 +29,9 @@ The method, in the order it runs:
 Deterministic for a given ``seed`` when ``time_limit`` is None (LKH-3 runs with that seed and a
 fixed number of trials). ``time_limit`` (seconds) bounds the order search: LKH-3 runs (its
 own TIME_LIMIT, 30 % of what is left, which leaves out its set-up) from seed, seed + 1, ...
-while half the limit is left, the best kept; the moves stop at the first check past it, and
-the chain's programme drops to 72 headings unless ``samples`` is given; the chain solve itself
-is not interrupted, so the whole call can run past the limit. With a limit the answer depends
+while half the limit is left, the best kept; the moves stop at the first check past it; the
+chain solve itself is not interrupted, so the whole call can run past the limit (by about one
+chain solve). With a limit the answer depends
 on the machine's speed.
 """
 
@@ -645,10 +645,6 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
     targets = list(targets)
     words = parse_words(words)
     check_search(seed, time_limit)
-    if time_limit is not None and chain_options.get("samples") is None:
-        # the chain's default programme (360 headings) costs ~9 s at 100 targets on the
-        # Numba core, 72 headings ~2 s for a length 1e-4 longer (one instance, one run)
-        chain_options = dict(chain_options, samples=72)
     deadline = None if time_limit is None else time.monotonic() + float(time_limit)
     if order == "optimize":
         check_targets(targets)
