@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from test_order import TWO_PI, ends, random_targets, reference
 
-from dubtour import Target, shortest_length, solve_mission
+from dubtour import InvalidParameterError, Target, shortest_length, solve_mission
 from dubtour.order import fixed_order_bound, free_order_bound
 
 
@@ -268,3 +268,16 @@ def test_far_from_the_origin():
     near_bound = fixed_order_bound((0.0, 0.0, 0.3), (2.0, 0.0, 1.0), near, 1.0)
     # less the margins (1e-7 sqrt(r extent) a link): within 1e-5 relative here
     assert near_bound - 1e-5 * near_bound <= bound <= near_bound
+
+
+@pytest.mark.parametrize("order", ["given", "optimize"])
+def test_bound_false_skips_only_the_bound(order):
+    rng = np.random.default_rng(11)
+    targets = random_targets(rng, 5, kinds=True)
+    with_it = solve_mission((0, 0, 0), None, targets, 1.0, order=order)
+    without = solve_mission((0, 0, 0), None, targets, 1.0, order=order, bound=False)
+    assert with_it.lower_bound is not None and with_it.lower_bound <= with_it.length
+    assert without.lower_bound is None and without.gap is None
+    assert without.length == with_it.length and without.order == with_it.order
+    with pytest.raises(InvalidParameterError, match="bound"):
+        solve_mission((0, 0, 0), None, targets, 1.0, bound="no")

@@ -609,7 +609,8 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
                   samples: int | None = None, refine: bool = True, sweeps: int = 50,
                   grid: int = 64, rounds: int = 3, order: str = "given", seed: int = 0,
                   time_limit: float | None = None,
-                  progress: Callable[[str], None] | None = None) -> MissionResult:
+                  progress: Callable[[str], None] | None = None,
+                  bound: bool = True) -> MissionResult:
     """Shortest tour from ``start`` through ``targets`` (in this order) to ``goal``.
 
     ``order="optimize"`` chooses the order too (see :mod:`dubtour.order`; ``seed`` and
@@ -632,7 +633,9 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     stops after the coarse programme. ``samples`` is from 4 to :data:`MAX_SAMPLES`,
     ``grid`` from 8 to :data:`dubtour.tour.MAX_GRID`; ``sweeps`` and ``rounds`` are integers
     >= 0. ``progress``, if given, is called with a line of text at each step of the
-    fixed-order solve (each programme, each descent), for long missions.
+    fixed-order solve (each programme, each descent), for long missions. ``bound=False``
+    skips the certified lower bound (``lower_bound`` and ``gap`` None), which can cost more
+    than a quick solve (``refine=False``) itself.
 
     >>> r = solve_mission((0, 0, 0), (10, 0, 0), [Target(3, 2), Target(6, -2, approach=1.0)],
     ...                   1.0)
@@ -651,11 +654,12 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     if not isinstance(r, float):
         raise InvalidParameterError(f"radius: expected one number, got shape {np.shape(r)}")
     targets = checked_targets(targets)
+    bound = as_flag(bound, "bound")
     if order == "optimize" or q0 is None:
         return solve_ordered(q0, q1, targets, r, order=order, seed=seed, time_limit=time_limit,
                              words=words, chain_options=dict(
                                  samples=samples, refine=refine, sweeps=sweeps, grid=grid,
-                                 rounds=rounds), progress=progress)
+                                 rounds=rounds), progress=progress, bound=bound)
     if samples is None:
         samples = COARSE_SAMPLES
     samples = as_count(samples, "samples", 4, MAX_SAMPLES,
@@ -673,7 +677,8 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
                    np.array([t.depart for t in targets], dtype=float), r, parse_words(words),
                    progress=progress, grid=grid)
     if has_disks(targets):
-        return _solve_disks(chain, targets, refine, sweeps, rounds)
+        result = _solve_disks(chain, targets, refine, sweeps, rounds)
+        return with_bound(result, fixed_order_bound(q0, q1, targets, r) if bound else None)
     alpha = _solve_chain(chain, targets, samples, refine, sweeps, rounds)
     alpha = np.asarray(wrap_heading(alpha), dtype=float)
     n = len(targets)
@@ -688,7 +693,7 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
     total = sum(leg.length for leg in legs) + float(np.sum(chain.la + chain.lb))
     result = MissionResult(total, alpha, legs, list(zip(a, b, strict=True)), targets, r, q0,
                            q1, chain.evaluations[0], chain.words, order=tuple(range(n)))
-    return with_bound(result, fixed_order_bound(q0, q1, targets, r))
+    return with_bound(result, fixed_order_bound(q0, q1, targets, r) if bound else None)
 
 
 def _sample_counts(chain: _Chain, samples: int) -> np.ndarray:
@@ -756,15 +761,12 @@ def _cheap_moves(chain: _Chain, alpha: np.ndarray, moved: np.ndarray) -> np.ndar
 
 def _solve_disks(chain: _Chain, targets: list[Target], refine: bool, sweeps: int,
                  rounds: int) -> MissionResult:
-    """:func:`solve_mission` for a fixed order with disk targets (:mod:`dubtour.within`)."""
-    from .order import fixed_order_bound, with_bound
-
+    """:func:`solve_mission` for a fixed order with disk targets (:mod:`dubtour.within`),
+    without its bound."""
     passes, evaluations = solve_passes(chain.start, chain.goal, targets, chain.radius,
                                        chain.words, sweeps=sweeps if refine else 0,
                                        rounds=rounds if refine else 0)
-    result = _disk_result(chain, targets, passes, evaluations)
-    return with_bound(result, fixed_order_bound(chain.start, chain.goal, targets,
-                                                chain.radius))
+    return _disk_result(chain, targets, passes, evaluations)
 
 
 def _disk_result(chain: _Chain, targets: list[Target], passes: np.ndarray,

@@ -630,7 +630,7 @@ def check_targets(targets: Sequence) -> None:
 
 def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, seed: int,
                   time_limit: float | None, words, chain_options: dict, rounds: int = 3,
-                  progress: Callable[[str], None] | None = None):
+                  progress: Callable[[str], None] | None = None, bound: bool = True):
     """:func:`dubtour.solve_mission` for ``order="optimize"`` and for closed tours.
 
     ``start`` and ``goal`` are states or None (validated by the caller; ``goal=None`` with a
@@ -712,6 +712,8 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
     # a bound carried by a sub-result holds for its sub-problem only (an order, or headings)
     result = dataclasses.replace(result, order=tuple(int(i) for i in seq), lower_bound=None,
                                  gap=None)
+    if not bound:
+        return result
     say("order: lower bound")
     if order == "optimize":
         return with_bound(result, free_order_bound(start, goal, targets, radius))
@@ -741,7 +743,7 @@ def _chain(start, goal, flown, radius, words, alpha, chain_options, places=None)
 def _given(start, goal, flown, radius, words, chain_options):
     from .mission import solve_mission
 
-    return solve_mission(start, goal, flown, radius, words=words, **chain_options)
+    return solve_mission(start, goal, flown, radius, words=words, bound=False, **chain_options)
 
 
 def _fixed(t, alpha):
@@ -755,7 +757,7 @@ def _fixed_headings(start, goal, flown, radius, words, alpha):
     try:
         res = solve_mission(start, goal, [_fixed(t, a) for t, a in
                                           zip(flown, alpha, strict=True)], radius,
-                            words=words, refine=False)
+                            words=words, refine=False, bound=False)
     except InvalidParameterError:
         return None
     return dataclasses.replace(res, targets=list(flown))
@@ -786,7 +788,8 @@ def _closed_chain(flown, radius, words, alpha, chain_options):
             res = _closed_one(flown[0], radius, words, a)
         else:
             rest = [flown[i] for i in rot[1:]]
-            part = solve_mission(exit_, entry, rest, radius, words=words, **chain_options)
+            part = solve_mission(exit_, entry, rest, radius, words=words, bound=False,
+                                 **chain_options)
             res = _as_closed(flown, rot, [a] + list(part.headings), radius, words)
         if res is None:
             continue
@@ -824,7 +827,7 @@ def _as_closed(flown, rot, alpha_rot, radius, words):
     a = alpha[0] % TWO_PI
     entry = (t.x - t.approach * np.cos(a), t.y - t.approach * np.sin(a), a)
     try:
-        res = solve_mission(entry, entry, fixed, radius, words=words, refine=False)
+        res = solve_mission(entry, entry, fixed, radius, words=words, refine=False, bound=False)
     except InvalidParameterError:
         return None
     return dataclasses.replace(res, targets=list(flown))

@@ -214,7 +214,7 @@ def _fixed(q0, q1, targets, route: list[int], radius: float, spec: Spec) -> Miss
                              parse_words(spec.words), order=())
     flown = [targets[i] for i in route]
     r = solve_mission(q0, q1, flown, radius, words=spec.words, samples=spec.samples,
-                      refine=False, rounds=0)
+                      refine=False, rounds=0, bound=False)
     # the bound of this order is no bound on the optimum over every order: none is shown
     return dataclasses.replace(r, order=tuple(route), lower_bound=None, gap=None)
 
@@ -228,7 +228,7 @@ def _solve_one(spec: MissionSpec, draft: bool, routes) -> Plan:
     else:
         result = solve_mission(spec.start, spec.goal, spec.targets, spec.vehicle.radius,
                                words=spec.words, samples=spec.samples, refine=False,
-                               rounds=0)
+                               rounds=0, bound=False)
     sub = dataclasses.replace(spec, targets=list(result.targets))
     return Plan([result], [sub], [""], [None], None, draft and routes is not None)
 
