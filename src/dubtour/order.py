@@ -220,11 +220,15 @@ def bound_graph(start, goal, targets: Sequence, radius: float, k: int = BOUND_IN
     return Graph(iv.target[:m], iv.c[:m], iv.nodes, link, first, last, seg, loop)
 
 
-def free_order_bound(start, goal, targets: Sequence, radius: float, k: int = 32, *,
+def free_order_bound(start, goal, targets: Sequence, radius: float, k: int = 64, *,
                      interval_links: bool = True) -> float | None:
     """A certified lower bound over every order (Held–Karp over the interval graph), for at
     most :data:`EXACT_OPEN_TARGETS` targets (:data:`EXACT_TARGETS` for a closed tour);
-    None beyond."""
+    None beyond.
+
+    ``k`` intervals per free target: 64 by default. On two 10-target instances (targets 1 and
+    2 r apart, benchmarks/bench_order.py's end to end) 32 left gaps of 4.0 % and 13.3 %, 64
+    1.8 % and 0.8 % (0.35 s, against 0.09 s), 128 0.7 % and 0.4 % (about 2 s)."""
     if not exact_search(len(targets), start is None):
         return None
     graph = bound_graph(start, goal, targets, radius, k, interval_links=interval_links)
