@@ -379,3 +379,32 @@ def test_failed_run_leaves_nothing_and_keeps_good_files(tmp_path, monkeypatch):
     assert "Traceback" not in result.output
     assert [p.name for p in out.iterdir()] == ["geographic.json"]
     assert good.read_text() == "good"
+
+
+def test_survey_team_example(tmp_path):
+    """The team example: every site flown by one vehicle, each footprint entered by the track
+    that vehicle's files carry (read back from its CSV), the bridge overflown on its course."""
+    path = EXAMPLES / "survey-team.toml"
+    result = run(path, "--out", tmp_path, "--format", "csv,json", "--spacing", "2m")
+    assert result.exit_code == 0, result.output
+    spec = load_mission(path)
+    summary = json.loads((tmp_path / "survey-team.json").read_text())
+    assert summary["objective"] == "makespan"
+    flown_by = {}
+    for v in spec.vehicles:
+        doc = json.loads((tmp_path / f"survey-team-{v.name}.json").read_text())
+        with open(tmp_path / f"survey-team-{v.name}.csv", newline="") as fh:
+            rows = list(csv.DictReader(fh))
+        xy = np.array([[float(r["x_m"]), float(r["y_m"])] for r in rows])
+        for t in doc["mission"]["targets"]:
+            assert t["name"] not in flown_by, t["name"]
+            flown_by[t["name"]] = v.name
+            gap = np.min(np.hypot(xy[:, 0] - t["x_m"], xy[:, 1] - t["y_m"]))
+            # a disk's pass is a junction of two legs, a sample of its own; a point target
+            # lies on its constraint segment, within half the 2 m spacing of a sample
+            tol = t["within_m"] + 1e-6 if t["within_m"] > 0 else 1.0
+            assert gap <= tol, (t["name"], gap)
+    assert sorted(flown_by) == sorted(t.name for t in spec.targets)
+    bravo = next(v for v in spec.vehicles if v.name == "bravo")
+    assert json.loads((tmp_path / "survey-team-bravo.json").read_text())["length"] \
+        <= bravo.endurance

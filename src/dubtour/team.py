@@ -156,7 +156,8 @@ def plot_team(result: TeamResult, filename, title: str | None = None,
     for i, (ax, route, v) in enumerate(zip(axes[0], result.routes, result.vehicles,
                                            strict=True)):
         name = v.name or f"vehicle {i}"
-        _draw_mission(ax, route, f"{name}: {len(route.order)} targets, L = "
+        count = len(route.order)
+        _draw_mission(ax, route, f"{name}: {count} target{'s' if count != 1 else ''}, L = "
                                  f"{route.length:.6g}, r = {route.radius:g}", unit)
     fig.suptitle(title or f"{result.objective}: total {result.length:.6g}, makespan "
                           f"{result.makespan:.6g}", fontsize=10)
