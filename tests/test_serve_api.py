@@ -468,3 +468,15 @@ def test_no_request_writes_a_file(tmp_path, monkeypatch):
             assert c.post("/api/mission/export", json={**doc, "format": fmt}).status_code == 200
         c.post("/api/tour", json=PAPER)
     assert set(os.listdir(tmp_path)) == before
+
+
+def test_the_team_survey_example_imports_and_solves_as_dubtour_plan(client):
+    doc = _imported(client, "survey-team.toml")
+    r = client.post("/api/mission", json=doc)
+    assert r.status_code == 200, r.text
+    got = r.json()
+    want = load_mission(EXAMPLES / "survey-team.toml").solve()
+    assert got["team"] and got["objective"] == "makespan"
+    assert got["length"] == pytest.approx(want.length, rel=1e-9)
+    assert got["makespan"] == pytest.approx(want.makespan, rel=1e-9)
+    assert [v["order"] for v in got["vehicles"]] == [list(rt.order) for rt in want.routes]
