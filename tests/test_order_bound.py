@@ -35,6 +35,18 @@ def random_headings(rng, flown):
     return np.array(out)
 
 
+
+def perturbed(headings, flown, rng, sigma: float) -> np.ndarray:
+    """``headings`` moved by N(0, sigma) each, kept in each target's allowed headings."""
+    alpha = np.asarray(headings) + rng.normal(0, sigma, len(flown))
+    for i, t in enumerate(flown):
+        if t.heading is not None:
+            alpha[i] = t.heading
+        elif t.window is not None:
+            lo, hi = t.window
+            alpha[i] = lo + np.clip((alpha[i] - lo) % TWO_PI, 0, (hi - lo) % TWO_PI)
+    return alpha
+
 @pytest.mark.parametrize("seed", range(4))
 @pytest.mark.parametrize("closed", [False, True])
 def test_fixed_order_bound_below_every_tour(seed, closed):
@@ -49,13 +61,7 @@ def test_fixed_order_bound_below_every_tour(seed, closed):
     assert min(lows) >= res.lower_bound
     # tight cases: a tour near the optimum found, headings perturbed a little
     for _ in range(100):
-        alpha = np.asarray(res.headings) + rng.normal(0, 0.02, len(flown))
-        for i, t in enumerate(flown):
-            if t.heading is not None:
-                alpha[i] = t.heading
-            elif t.window is not None:
-                lo, hi = t.window
-                alpha[i] = lo + np.clip((alpha[i] - lo) % TWO_PI, 0, (hi - lo) % TWO_PI)
+        alpha = perturbed(res.headings, flown, rng, 0.02)
         assert tour_length(start, goal, flown, alpha) >= res.lower_bound
 
 
@@ -199,13 +205,7 @@ def test_dense_fixed_order_bound_below_every_tour(seed, closed, kinds):
     lows = [tour_length(start, goal, flown, random_headings(rng, flown)) for _ in range(300)]
     assert min(lows) >= bound
     for _ in range(200):  # near the tour found: where a loose link would show
-        alpha = np.asarray(res.headings) + rng.normal(0, 0.01, len(flown))
-        for i, t in enumerate(flown):
-            if t.heading is not None:
-                alpha[i] = t.heading
-            elif t.window is not None:
-                lo, hi = t.window
-                alpha[i] = lo + np.clip((alpha[i] - lo) % TWO_PI, 0, (hi - lo) % TWO_PI)
+        alpha = perturbed(res.headings, flown, rng, 0.01)
         assert tour_length(start, goal, flown, alpha) >= bound
 
 
