@@ -226,7 +226,8 @@ def free_order_bound(start, goal, targets: Sequence, radius: float, k: int = 64,
     most :data:`EXACT_OPEN_TARGETS` targets (:data:`EXACT_TARGETS` for a closed tour);
     None beyond.
 
-    ``k`` intervals per free target: 64 by default. On two 10-target instances (targets 1 and
+    ``k`` intervals per free target: 64 by default (``python
+    benchmarks/bench_order_choices.py --studies bound``). On two 10-target instances (targets 1 and
     2 r apart, benchmarks/bench_order.py's end to end) 32 left gaps of 4.0 % and 13.3 %, 64
     1.8 % and 0.8 % (0.35 s, against 0.09 s), 128 0.7 % and 0.4 % (about 2 s)."""
     if not exact_search(len(targets), start is None):
@@ -535,8 +536,8 @@ def default_headings(n: int, closed: bool = False) -> int:
     order exactly (:func:`exact_search`), 32 up to 12, 16 up to 50, 8 beyond (the LKH-3 graph
     has n x headings nodes).
 
-    Why: with targets about 2 r apart, 32 headings misprice the legs enough to choose a wrong
-    order (8 targets, one instance of four: 13.8 % above the order that 64 headings find,
+    Why (``python benchmarks/bench_order_choices.py --studies headings``): with targets
+    about 2 r apart, 32 headings misprice the legs enough to choose a wrong order (8 targets, one instance of four: 13.8 % above the order that 64 headings find,
     after the chain; 64 and 128 agreed on all four, for twice the time of 32). LKH-3 does the
     opposite: on the Noon–Bean graph of 10–12 targets, 64 and 128 headings led it to orders
     up to 5 % and 22 % longer than 32 did (eight instances). At 10 targets, 16 headings led
