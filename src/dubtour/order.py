@@ -537,8 +537,9 @@ def default_headings(n: int, closed: bool = False) -> int:
     has n x headings nodes).
 
     Why (``python benchmarks/bench_order_choices.py --studies headings``): with targets
-    about 2 r apart, 32 headings misprice the legs enough to choose a wrong order (8 targets, one instance of four: 13.8 % above the order that 64 headings find,
-    after the chain; 64 and 128 agreed on all four, for twice the time of 32). LKH-3 does the
+    about 2 r apart, 32 headings misprice the legs enough to choose a wrong order (8
+    targets, one instance of four: 13.8 % above the order that 64 headings find, after the
+    chain; 64 and 128 agreed on all four, for twice the time of 32). LKH-3 does the
     opposite: on the Noon–Bean graph of 10–12 targets, 64 and 128 headings led it to orders
     up to 5 % and 22 % longer than 32 did (eight instances). At 10 targets, 16 headings led
     LKH-3 to an order 3.7 % above the exact optimum over 32 (one closed instance of four)."""
