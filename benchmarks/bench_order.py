@@ -189,7 +189,7 @@ def exact_reference(start, targets) -> float:
 
 def numpy_exact_order(graph) -> tuple[float, list[int]]:
     """THE PEER, NOT THE LIBRARY: the NumPy Held–Karp that dubtour.order.exact_order was
-    before the programme moved to the C++ core (integ 97d6110), kept here to time against.
+    before the programme moved to the C++ core (integ 11619e9), kept here to time against.
 
     For a closed tour the first target is fixed (a cycle has no start) and the programme is
     run for each of its nodes at once.
