@@ -126,7 +126,7 @@ class Search {
     Workspace& ws_;
     const double arc_margin_ = arc_margin_of(pr_);         // an arc's error in the lanes kernel
     const double len_margin_ = 4.0 * pr_.r * arc_margin_;  // a word length's
-    int n_grid_ = 0;           // knots 0 .. n_grid_ - 1 are the grid's, maybe approximate
+    int n_lanes_ = 0;          // knots 0 .. n_lanes_ - 1 are the lanes kernel's, maybe approximate
     int nk_ = 0;               // knots stored
     std::int64_t count_ = 0;   // headings evaluated
     double best_ = kInf;       // the best knot in the window so far
@@ -192,16 +192,18 @@ class Search {
 
     // ---- 1. knots ----
 
-    void place_knots() {
-        const std::vector<std::array<double, 2>>& cs = grid_cos_sin(grid_);
-        if (lanes_) {
-            grid_in_blocks(cs);
-        } else {
-            for (int i = 0; i <= grid_; ++i) put(nk_++, kTwoPi * i / grid_, cs[i][0], cs[i][1]);
-        }
+    // The knots beside the grid: the ends of a heading window, and on either side of where a
+    // leg's two same-side turning circles come closest (there the leg collapses to one arc).
+    struct ExtraKnots {
+        std::array<double, 14> x;
+        int n = 0;
+    };
+
+    ExtraKnots extra_knots() const {
+        ExtraKnots out;
         if (pr_.window_span < kTwoPi) {
-            add(pr_.window_lo);
-            add(py_mod(pr_.window_lo + pr_.window_span, kTwoPi));
+            out.x[out.n++] = pr_.window_lo;
+            out.x[out.n++] = py_mod(pr_.window_lo + pr_.window_span, kTwoPi);
         }
         const double r = pr_.r;
         for (double side : {1.0, -1.0}) {  // left circles, right circles
@@ -214,20 +216,34 @@ class Search {
                 const double a0 =
                     py_mod(std::atan2(wy, wx) - std::atan2(side * r, lever), kTwoPi);
                 for (double off : {-10 * kNeighbourGap, 0.0, 10 * kNeighbourGap})
-                    add(py_mod(a0 + off, kTwoPi));
+                    out.x[out.n++] = py_mod(a0 + off, kTwoPi);
             }
+        }
+        return out;
+    }
+
+    void place_knots() {
+        const std::vector<std::array<double, 2>>& cs = grid_cos_sin(grid_);
+        const ExtraKnots extra = extra_knots();
+        if (lanes_) {
+            knots_in_lanes(cs, extra);
+        } else {
+            for (int i = 0; i <= grid_; ++i) put(nk_++, kTwoPi * i / grid_, cs[i][0], cs[i][1]);
+            for (int j = 0; j < extra.n; ++j) add(extra.x[j]);
         }
         insert_knots(0);
         for (int k = 0; k < nk_; ++k)
             if (pr_.inside(knot(k).alpha)) best_ = std::min(best_, knot(k).total);
     }
 
-    // The grid's knots with both legs' tables from the lanes kernel (simd/tables.hpp: arcs
-    // within arc_margin_of of pair_words'), the rest as put() does. The knots the lanes kernel
-    // flags, and those whose values decide something at once, get pair_words' tables
-    // (settle_grid); the others stay approximate until a decision needs them (make_exact).
-    void grid_in_blocks(const std::vector<std::array<double, 2>>& cs) {
-        const std::size_t n = static_cast<std::size_t>(grid_) + 1;
+    // The grid's knots and then the extra ones (in the slots put() would give them), with both
+    // legs' tables from the lanes kernel (simd/tables.hpp: arcs within arc_margin_of of
+    // pair_words'), the rest as put() does. The knots the lanes kernel flags, and those whose
+    // values decide something at once, get pair_words' tables (settle_lanes); the others stay
+    // approximate until a decision needs them (make_exact).
+    void knots_in_lanes(const std::vector<std::array<double, 2>>& cs, const ExtraKnots& extra) {
+        const std::size_t n_grid = static_cast<std::size_t>(grid_) + 1;
+        const std::size_t n = n_grid + static_cast<std::size_t>(extra.n);
         const std::size_t m = (n + simd::kTableLanes - 1) / simd::kTableLanes * simd::kTableLanes;
         std::vector<double>& col = ws_.columns;
         col.resize(14 * m + 2 * m * kWords * 4);
@@ -238,9 +254,15 @@ class Search {
                *ss = h + 11 * m, *gx = h + 12 * m, *gy = h + 13 * m;
         for (std::size_t i = 0; i < m; ++i) {
             const std::size_t j = i < n ? i : n - 1;  // the padding repeats the last heading
-            h[i] = kTwoPi * static_cast<int>(j) / grid_;
-            c[i] = cs[j][0];
-            s[i] = cs[j][1];
+            if (j < n_grid) {
+                h[i] = kTwoPi * static_cast<int>(j) / grid_;
+                c[i] = cs[j][0];
+                s[i] = cs[j][1];
+            } else {  // as put(x) does
+                h[i] = extra.x[j - n_grid];
+                c[i] = std::cos(h[i]);
+                s[i] = std::sin(h[i]);
+            }
             const Ends e = pr_.ends(c[i], s[i]);
             ax[i] = e.ax, ay[i] = e.ay, bx[i] = e.bx, by[i] = e.by;
         }
@@ -283,8 +305,8 @@ class Search {
             doubt[i] = doubt[i] | doubt[m + i];
         }
         doubt.resize(n);
-        n_grid_ = static_cast<int>(n);
-        settle_grid();
+        n_lanes_ = static_cast<int>(n);
+        settle_lanes();
     }
 
     // ---- the grid's approximate knots ----
@@ -303,14 +325,13 @@ class Search {
         return simd::lanes_arc_margin(pr.start.h, pr.goal.h);
     }
 
-    bool is_approx(int i) const { return i < n_grid_ && ws_.approx[i]; }
+    bool is_approx(int i) const { return i < n_lanes_ && ws_.approx[i]; }
 
-    // Knot i with pair_words' tables (a grid knot: its heading is the grid's i-th).
+    // Knot i with pair_words' tables (at the cosine and sine it was evaluated at).
     void make_exact(int i) {
         if (!is_approx(i)) return;
-        const std::vector<std::array<double, 2>>& cs = grid_cos_sin(grid_);
         Knot& k = knot(i);
-        k.tab = evaluate_both(pr_, pr_.allowed, k.alpha, cs[i][0], cs[i][1]);
+        k.tab = evaluate_both(pr_, pr_.allowed, k.alpha, k.u[0], k.u[1]);
         finish(k, k.alpha);  // not counted again: the heading was evaluated once
         ws_.approx[i] = 0;
     }
@@ -333,16 +354,16 @@ class Search {
     // best word is a near tie, and those in the window that could be the shortest (best_ and
     // best_of_all then see pair_words' values: every knot left approximate is longer than the
     // shortest grid knot by more than the error, in either tables) get pair_words' tables.
-    void settle_grid() {
+    void settle_lanes() {
         double low = kInf;
-        for (int i = 0; i < n_grid_; ++i) {
+        for (int i = 0; i < n_lanes_; ++i) {
             const bool now = ws_.approx[i] || !best_is_sure(knot(i));  // flagged, or a near tie
             ws_.approx[i] = 1;
             if (now) make_exact(i);
             if (pr_.inside(knot(i).alpha)) low = std::min(low, knot(i).total);
         }
         if (!(low < kInf)) return;
-        for (int i = 0; i < n_grid_; ++i)
+        for (int i = 0; i < n_lanes_; ++i)
             if (pr_.inside(knot(i).alpha) && !differs_by_more(knot(i).total, low)) make_exact(i);
     }
 
