@@ -190,6 +190,32 @@ class Search {
         }
     }
 
+    // The order of the first knots, as insert_knots(0) would make it: the grid's n_grid knots
+    // (slots 0 .. n_grid - 1, in heading order already) merged with the extra ones after them
+    // (sorted by heading, then slot), each heading once (its first slot).
+    void order_first_knots(int n_grid) {
+        std::array<int, 14> ex;
+        int ne = 0;
+        for (int j = n_grid; j < nk_; ++j) {  // insertion sort: a stable sort of <= 14
+            int at = ne++;
+            while (at > 0 && knot(ex[at - 1]).alpha > knot(j).alpha) {
+                ex[at] = ex[at - 1];
+                --at;
+            }
+            ex[at] = j;
+        }
+        std::vector<int>& order = ws_.order;
+        order.clear();
+        int g = 0, e = 0;
+        while (g < n_grid || e < ne) {
+            const bool take_grid =
+                e == ne || (g < n_grid && knot(g).alpha <= knot(ex[e]).alpha);
+            const int j = take_grid ? g++ : ex[e++];
+            if (!order.empty() && knot(order.back()).alpha == knot(j).alpha) continue;
+            order.push_back(j);
+        }
+    }
+
     // ---- 1. knots ----
 
     // The knots beside the grid: the ends of a heading window, and on either side of where a
@@ -231,7 +257,7 @@ class Search {
             for (int i = 0; i <= grid_; ++i) put(nk_++, kTwoPi * i / grid_, cs[i][0], cs[i][1]);
             for (int j = 0; j < extra.n; ++j) add(extra.x[j]);
         }
-        insert_knots(0);
+        order_first_knots(grid_ + 1);
         for (int k = 0; k < nk_; ++k)
             if (pr_.inside(knot(k).alpha)) best_ = std::min(best_, knot(k).total);
     }
