@@ -155,22 +155,25 @@ class Search {
     Knot& finish(Knot& k, double x) {
         k.alpha = x;
         k.sig = signature(k.tab);
-        double b[2] = {kInf, kInf};
-        k.best = {0, 0};
-        k.runner_up = {kInf, kInf};
-        for (int leg = 0; leg < 2; ++leg)
+        double b[2];
+        for (int leg = 0; leg < 2; ++leg) {
+            // the shortest word (the first of equals) and the next shortest length, by selects
+            // rather than branches (which words are shortest varies from knot to knot)
+            double lo = kInf, next = kInf;
+            int at = 0;
             for (int w = 0; w < kWords; ++w) {
                 double v = k.tab[leg].seg[w].sum() * pr_.r;
-                if (v != v) v = kInf;
+                v = v == v ? v : kInf;
                 k.len[leg][w] = v;
-                if (v < b[leg]) {
-                    k.runner_up[leg] = b[leg];
-                    b[leg] = v;
-                    k.best[leg] = w;
-                } else if (v < k.runner_up[leg]) {
-                    k.runner_up[leg] = v;
-                }
+                const bool below = v < lo;
+                next = below ? lo : std::min(next, v);
+                at = below ? w : at;
+                lo = below ? v : lo;
             }
+            b[leg] = lo;
+            k.best[leg] = at;
+            k.runner_up[leg] = next;
+        }
         k.total = b[0] + b[1] + (pr_.la + pr_.lb);
         return k;
     }
