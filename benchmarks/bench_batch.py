@@ -12,6 +12,12 @@ estimated time (from the previous size's rate) exceeds --budget seconds is run f
 seconds, killed, and its rate taken from the rows on disk (the batch output is resumable, so
 this is an honest sample of the same job). The per-problem solver is ``dubtour.solve_tour`` in
 a Python loop on --sample problems, in this process, on one core.
+
+With ``--peer SRC`` (the src directory of another checkout, its core built there), each size's
+job is also run by that dubtour, right after this one's on the same input, and the ratio of the
+two rates is printed: the comparison that survives the shared machine's drift.
+
+    python benchmarks/bench_batch.py --sizes 1000000 --peer /path/to/main/src
 """
 
 from __future__ import annotations
@@ -98,7 +104,7 @@ class TreeMemory:
         return self.peak / 2**20
 
 
-def run_batch(inp: str, out: str, args, limit: float | None) -> dict:
+def run_batch(inp: str, out: str, args, limit: float | None, src: str | None = None) -> dict:
     cmd = [sys.executable, "-m", "dubtour.cli", "batch", inp, "--out", out]
     if args.chunk_size:
         cmd += ["--chunk-size", str(args.chunk_size)]
@@ -106,8 +112,9 @@ def run_batch(inp: str, out: str, args, limit: float | None) -> dict:
         cmd += ["--workers", str(args.workers)]
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     t0 = time.perf_counter()
+    env = dict(os.environ, PYTHONPATH=src) if src else None
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, env=env)
     mem = TreeMemory(proc.pid)
     killed = False
     try:
@@ -168,6 +175,13 @@ def one_chunk(n: int, profile: bool, workers: int | None = 1) -> tuple[float, st
     return rate, text
 
 
+def clear(path: str) -> None:
+    """Remove a benchmark file and its parts directory, if there."""
+    if os.path.exists(path):
+        os.unlink(path)
+    shutil.rmtree(path + ".parts", ignore_errors=True)
+
+
 def machine() -> dict:
     model = cpu_model()
     try:
@@ -193,6 +207,7 @@ def main() -> None:
     ap.add_argument("--sample", type=int, default=300, help="Problems for solve_tour's loop.")
     ap.add_argument("--profile", action="store_true", help="cProfile one chunk.")
     ap.add_argument("--json", help="Also write the results here.")
+    ap.add_argument("--peer", help="src directory of another dubtour checkout: its job runs too")
     args = ap.parse_args()
 
     report = {"machine": machine(), "sizes": []}
@@ -229,10 +244,15 @@ def main() -> None:
                   f"{r['rate']:,.0f} tours/s, est. {r['estimated_seconds'] / 60:.1f} min for "
                   f"all; peak tree RSS {r['peak_tree_mb']:.0f} MB, largest process "
                   f"{r['max_single_rss_mb']:.0f} MB", flush=True)
-            for path in (inp, out):
-                if os.path.exists(path):
-                    os.unlink(path)
-            shutil.rmtree(out + ".parts", ignore_errors=True)
+            if args.peer:
+                clear(out)
+                other = run_batch(inp, out, args, limit, args.peer)
+                r["peer"] = other
+                print(f"    peer {args.peer}: {other['rows']:,} rows in {other['seconds']:.1f} s, "
+                      f"{other['rate']:,.0f} tours/s; this / peer = "
+                      f"{r['rate'] / other['rate']:.3f}", flush=True)
+            clear(inp)
+            clear(out)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     report["machine"]["load_average_after"] = os.getloadavg()
