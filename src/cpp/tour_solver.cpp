@@ -126,6 +126,7 @@ class Search {
     Workspace& ws_;
     const double arc_margin_ = arc_margin_of(pr_);         // an arc's error in the lanes kernel
     const double len_margin_ = 4.0 * pr_.r * arc_margin_;  // a word length's
+    const double slope_margin_ = slope_margin_of(pr_, arc_margin_);  // a CSC pair slope's
     int n_lanes_ = 0;          // knots 0 .. n_lanes_ - 1 are the lanes kernel's, maybe approximate
     int nk_ = 0;               // knots stored
     std::int64_t count_ = 0;   // headings evaluated
@@ -599,7 +600,9 @@ class Search {
 
     double pair_slope(int rank, int w1, int w2) {
         const Knot& k = knot(ws_.order[rank]);
-        return leg_slope(pr_, k.alpha, k.tab[0], 0, w1) + leg_slope(pr_, k.alpha, k.tab[1], 1, w2);
+        const double c = k.u[0], s = k.u[1];
+        return leg_slope(pr_, k.alpha, c, s, k.tab[0], 0, w1) +
+               leg_slope(pr_, k.alpha, c, s, k.tab[1], 1, w2);
     }
 
     double pair_length(int rank, int w1, int w2) {
@@ -708,17 +711,16 @@ class Search {
     // straight's direction (h + t, within an arc's error) and its last arc's offset r (1 - cos
     // q); the slope weighs the direction by the lever and, for the outbound leg, by B's
     // distance from the goal (at most |goal - target| + |depart|).
-    double slope_margin() const {
-        const double gt = std::hypot(pr_.goal.x - pr_.tx, pr_.goal.y - pr_.ty);
-        return 8.0 * arc_margin_ *
-               (std::fabs(pr_.la) + std::fabs(pr_.lb) + pr_.r + gt + 1.0);
+    static double slope_margin_of(const TourProblem& pr, double arc_margin) {
+        const double gt = std::hypot(pr.goal.x - pr.tx, pr.goal.y - pr.ty);
+        return 8.0 * arc_margin * (std::fabs(pr.la) + std::fabs(pr.lb) + pr.r + gt + 1.0);
     }
 
     // Could the slopes of the CSC pair (w1, w2) at ranks k, kl2, kr2 bracket a root as
     // stationary_pair looks for one (dm < 0 < dr to the right, dl < 0 < dm to the left), in
-    // pair_words' tables? The slopes of approximate knots are within slope_margin.
+    // pair_words' tables? The slopes of approximate knots are within slope_margin_.
     bool slopes_may_bracket(int k, int kl2, int kr2, int w1, int w2) {
-        const double e = slope_margin();
+        const double e = slope_margin_;
         const double dm = pair_slope(k, w1, w2);  // NaN (undefined) in both tables alike
         if (dm < e && kr2 > k && pair_slope(kr2, w1, w2) > -e) return true;
         return dm > -e && kl2 < k && pair_slope(kl2, w1, w2) < e;
@@ -772,7 +774,7 @@ class Search {
             [&](double x, double c, double s) {
                 const WordTable t0 = evaluate_leg(pr_, one, x, c, s, 0);
                 const WordTable t1 = evaluate_leg(pr_, two, x, c, s, 1);
-                return leg_slope(pr_, x, t0, 0, w1) + leg_slope(pr_, x, t1, 1, w2);
+                return leg_slope(pr_, x, c, s, t0, 0, w1) + leg_slope(pr_, x, c, s, t1, 1, w2);
             },
             lo, hi, flo, fhi, 1e-12, count_));
     }

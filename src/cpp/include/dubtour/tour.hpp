@@ -121,9 +121,10 @@ inline double segment(const WordTable& t, int w, int seg) {
     return seg == 0 ? s.t : (seg == 1 ? s.p : s.q);
 }
 
-// d(length of word w of the leg)/d(alpha), from the costate (NaN where it is undefined).
-inline double leg_slope(const TourProblem& pr, double alpha, const WordTable& t, int leg, int w) {
-    const double c = std::cos(alpha), s = std::sin(alpha);
+// d(length of word w of the leg)/d(alpha), from the costate (NaN where it is undefined);
+// c, s: cos(alpha) and sin(alpha).
+inline double leg_slope(const TourProblem& pr, double alpha, double c, double s,
+                        const WordTable& t, int leg, int w) {
     if (leg == 0) {
         // the end state (A, alpha) moves by (la (sin, -cos), 1) per radian of alpha
         const Costate k = costate({pr.start.x, pr.start.y, pr.start.h}, w, t.seg[w], pr.r);
@@ -135,6 +136,10 @@ inline double leg_slope(const TourProblem& pr, double alpha, const WordTable& t,
     const Costate k = costate({e.bx, e.by, alpha}, w, t.seg[w], pr.r);
     const double g0h = -k.lh + k.lx * (pr.goal.y - e.by) - k.ly * (pr.goal.x - e.bx);
     return pr.lb * (k.lx * s - k.ly * c) + g0h;
+}
+
+inline double leg_slope(const TourProblem& pr, double alpha, const WordTable& t, int leg, int w) {
+    return leg_slope(pr, alpha, std::cos(alpha), std::sin(alpha), t, leg, w);
 }
 
 // ---- knots and events ----
