@@ -22,6 +22,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 #include "dubtour/simd/batch.hpp"
@@ -440,8 +441,7 @@ class Search {
     bool cell_events(int i0, int i1, int known, std::uint64_t differ) {
         const bool approx = is_approx(i0) || is_approx(i1);
         const double pad = approx ? 4.0 * arc_margin_ : 0.0;  // floors' arc tests
-        bool have_floors = false;  // the cell's floors, worked out for its first event
-        floors::CellFloors cf{};
+        std::optional<floors::LazyCellFloors> cf;  // the cell's floors, from its first event
         for (int leg = 0; leg < 2; ++leg) {
             for (int w = 0; w < kWords; ++w) {
                 const std::uint64_t bits =
@@ -477,13 +477,11 @@ class Search {
                         ((flo > 0) == (fhi > 0) && (flo < 0) == (fhi < 0)))
                         continue;
                     if (!keep_) {  // the breakpoint report (keep) needs every event refined
-                        if (!have_floors) {
-                            cf = floors::cell_floors(pr_, knot(i0).tab, knot(i1).tab, lo, hi,
-                                                     knot(i0).u, knot(i1).u, pad);
-                            have_floors = true;
-                        }
+                        if (!cf)
+                            cf.emplace(pr_, knot(i0).tab, knot(i1).tab, lo, hi, knot(i0).u,
+                                       knot(i1).u, pad);
                         const double slack = kFloorSlack * (1.0 + std::fabs(best_));
-                        const double floor = cf.tours_with(pr_, leg, w);
+                        const double floor = cf->tours_with(leg, w);
                         // approximate floors: each word's within 1.25 len_margin_ (three
                         // arcs and the middle arc's term: floors.hpp), a tour's (two) within 2.5
                         if (approx ? differs_by_more(floor, best_ + slack)

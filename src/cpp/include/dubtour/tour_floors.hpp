@@ -13,7 +13,8 @@
 //   sweep ........... how far the outer arcs can turn near an appearance
 //   word_floor ...... floor of one word's length over a cell
 //   chord_floor ..... floor of a leg's end-to-end distance over a cell
-//   cell_floors ..... every word's floor and each leg's least floor over a cell
+//   LazyCellFloors .. each word's floor and each leg's least floor over a cell, as asked for
+//   cell_floors ..... all of them at once
 #pragma once
 
 #include <algorithm>
@@ -136,9 +137,54 @@ inline double chord_floor(const TourProblem& pr, const Ends& e0, const Ends& e1,
     return 0.5 * (d0 + d1 - std::fabs(pr.lever(leg)) * (hi - lo));
 }
 
-// The floors of one cell: word[leg][w] of the length of word w of the leg, least[leg] of the
-// leg's shortest length. The tours using word w on one leg are then at least
-// word[leg][w] + least[1 - leg] + la + lb long there (tours_with).
+// The floors of one cell, each worked out when first asked for (an event's cell needs the
+// floor of its word and the least floor of the other leg, seldom all twelve): word(leg, w) of
+// the length of word w of the leg, least(leg) of the leg's shortest length. The tours using word
+// w on one leg are then at least word(leg, w) + least(1 - leg) + la + lb long there
+// (tours_with). The cell lies between headings lo < hi (no knot between), with both legs'
+// tables a and b at its ends (copied: the caller's store may move) and u0, u1 the cosines and
+// sines of lo and hi; pad as for word_floor.
+class LazyCellFloors {
+  public:
+    LazyCellFloors(const TourProblem& pr, const LegTables& a, const LegTables& b, double lo,
+                   double hi, std::array<double, 2> u0, std::array<double, 2> u1,
+                   double pad = 0.0)
+        : pr_(pr), a_(a), b_(b), lo_(lo), hi_(hi), pad_(pad), e0_(pr.ends(u0[0], u0[1])),
+          e1_(pr.ends(u1[0], u1[1])) {}
+
+    double word(int leg, int w) {
+        if (!(known_[leg] >> w & 1u)) {
+            if (!(chord_known_ >> leg & 1u)) {
+                chord_[leg] = chord_floor(pr_, e0_, e1_, lo_, hi_, leg);
+                chord_known_ |= 1u << leg;
+            }
+            word_[leg][w] =
+                std::max(word_floor(pr_, a_[leg], b_[leg], hi_ - lo_, leg, w, pad_), chord_[leg]);
+            known_[leg] |= 1u << w;
+        }
+        return word_[leg][w];
+    }
+
+    double least(int leg) {
+        double out = kInf;
+        for (int w = 0; w < kWords; ++w) out = std::min(out, word(leg, w));
+        return out;
+    }
+
+    double tours_with(int leg, int w) { return word(leg, w) + least(1 - leg) + (pr_.la + pr_.lb); }
+
+  private:
+    const TourProblem& pr_;
+    const LegTables a_, b_;
+    const double lo_, hi_, pad_;
+    const Ends e0_, e1_;
+    std::array<std::array<double, kWords>, 2> word_{};
+    std::array<double, 2> chord_{};
+    std::array<unsigned, 2> known_{};  // bit w: word_[leg][w] is worked out
+    unsigned chord_known_ = 0;         // bit leg: chord_[leg] is
+};
+
+// Every floor of one cell at once (for the tests of the floors through the bindings).
 struct CellFloors {
     std::array<std::array<double, kWords>, 2> word;
     std::array<double, 2> least;
@@ -147,34 +193,16 @@ struct CellFloors {
     }
 };
 
-// The cell between headings lo < hi (no knot between) with both legs' tables a and b at its
-// ends.
-// u0, u1: the cosines and sines of lo and hi.
-inline CellFloors cell_floors(const TourProblem& pr, const LegTables& a, const LegTables& b,
-                              double lo, double hi, std::array<double, 2> u0,
-                              std::array<double, 2> u1, double pad = 0.0) {
-    const double width = hi - lo;
-    const Ends e0 = pr.ends(u0[0], u0[1]);
-    const Ends e1 = pr.ends(u1[0], u1[1]);
-    CellFloors out;
-    for (int leg = 0; leg < 2; ++leg) {
-        const double chord = chord_floor(pr, e0, e1, lo, hi, leg);
-        double least = kInf;
-        for (int w = 0; w < kWords; ++w) {
-            const double f =
-                std::max(word_floor(pr, a[leg], b[leg], width, leg, w, pad), chord);
-            out.word[leg][w] = f;
-            least = std::min(least, f);
-        }
-        out.least[leg] = least;
-    }
-    return out;
-}
-
 inline CellFloors cell_floors(const TourProblem& pr, const LegTables& a, const LegTables& b,
                               double lo, double hi) {
-    return cell_floors(pr, a, b, lo, hi, {std::cos(lo), std::sin(lo)},
-                       {std::cos(hi), std::sin(hi)});
+    LazyCellFloors lazy(pr, a, b, lo, hi, {std::cos(lo), std::sin(lo)},
+                        {std::cos(hi), std::sin(hi)});
+    CellFloors out;
+    for (int leg = 0; leg < 2; ++leg) {
+        for (int w = 0; w < kWords; ++w) out.word[leg][w] = lazy.word(leg, w);
+        out.least[leg] = lazy.least(leg);
+    }
+    return out;
 }
 
 }  // namespace floors
