@@ -570,7 +570,7 @@ class Search {
     void count_cover(int m) {
         for (int leg = 0; leg < 2; ++leg) {
             ws_.cover[leg].assign(m + 1, {});
-            ws_.cum[leg].assign(m + 1, {});
+            ws_.cum[leg].resize(m + 1);  // every entry is written below
         }
         ws_.sides.clear();
         for (const Event& ev : ws_.events) {
@@ -581,14 +581,19 @@ class Search {
                     ws_.sides.insert(std::upper_bound(ws_.sides.begin(), ws_.sides.end(), x), x);
             }
         }
-        for (int leg = 0; leg < 2; ++leg)
-            for (int w = 0; w < kWords; ++w) {
-                int run = 0;
-                for (int k = 0; k < m; ++k) {
-                    run += ws_.cover[leg][k][w];
-                    ws_.cum[leg][k + 1][w] = ws_.cum[leg][k][w] + run;
+        for (int leg = 0; leg < 2; ++leg) {
+            // the running sums in registers, all words at once (reading back the entry just
+            // stored would wait on the store at every step)
+            std::array<int, kWords> run{}, sum{};
+            ws_.cum[leg][0] = sum;
+            for (int k = 0; k < m; ++k) {
+                for (int w = 0; w < kWords; ++w) {
+                    run[w] += ws_.cover[leg][k][w];
+                    sum[w] += run[w];
                 }
+                ws_.cum[leg][k + 1] = sum;
             }
+        }
     }
 
     // Is the word pair (w1, w2) free of events between the knots of ranks a and b?
