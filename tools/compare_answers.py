@@ -1,0 +1,60 @@
+"""Compare the answer files of tools/portable_check.cpp builds (tools/check_portable.sh).
+
+The first file is the reference. Pairs: the scalar kernel's length must agree to 1e-12
+relative across builds, and each build's batch driver must be within 1e-13 (1 + L) of its own
+scalar kernel (the block kernel's stated bound). Tours: heading and length to 1e-12 relative,
+the same kind of optimum (breakpoint or stationary). Counts of bit-identical answers are
+printed too. Exit status 1 if any check fails.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+
+def read(path: str) -> dict[str, list[list[float]]]:
+    out: dict[str, list[list[float]]] = {"pair": [], "tour": []}
+    with open(path) as f:
+        for line in f:
+            kind, _, *vals = line.split()
+            out[kind].append([float.fromhex(v) if ("x" in v or "n" in v) else float(v)
+                              for v in vals])
+    return out
+
+
+def rel(a: float, b: float) -> float:
+    if a == b or (math.isnan(a) and math.isnan(b)):
+        return 0.0
+    return abs(a - b) / max(1.0, abs(a), abs(b))
+
+
+def main(paths: list[str]) -> int:
+    ref = read(paths[0])
+    bad = 0
+    for path in paths:
+        got = read(path)
+        name = path.rsplit("/", 1)[-1]
+        own = max(abs(b - s) / (1 + s) for s, b in got["pair"] if math.isfinite(s))
+        worst_p = max(rel(g[0], r[0]) for g, r in zip(got["pair"], ref["pair"]))
+        same_p = sum(g[0] == r[0] for g, r in zip(got["pair"], ref["pair"]))
+        worst_t = max(max(rel(g[0], r[0]), rel(g[1], r[1]))
+                      for g, r in zip(got["tour"], ref["tour"]))
+        same_t = sum(g[:2] == r[:2] for g, r in zip(got["tour"], ref["tour"]))
+        kind = sum(g[2] != r[2] for g, r in zip(got["tour"], ref["tour"]))
+        evals = sum(g[3] != r[3] for g, r in zip(got["tour"], ref["tour"]))
+        n_p, n_t = len(got["pair"]), len(got["tour"])
+        print(f"{name}: pairs {n_p} (scalar vs reference: max rel {worst_p:.1e}, "
+              f"{same_p} same bits; batch vs own scalar: max {own:.1e} (1 + L)); "
+              f"tours {n_t} (max rel {worst_t:.1e}, {same_t} same bits, {kind} other kind, "
+              f"{evals} other evaluation count)")
+        if n_p != len(ref["pair"]) or n_t != len(ref["tour"]):
+            bad += 1
+        if worst_p > 1e-12 or own > 1e-13 or worst_t > 1e-12 or kind:
+            bad += 1
+    print("ok" if not bad else "FAILED")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
