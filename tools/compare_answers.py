@@ -35,21 +35,23 @@ def main(paths: list[str]) -> int:
     for path in paths:
         got = read(path)
         name = path.rsplit("/", 1)[-1]
-        own = max(abs(b - s) / (1 + s) for s, b in got["pair"] if math.isfinite(s))
-        worst_p = max(rel(g[0], r[0]) for g, r in zip(got["pair"], ref["pair"]))
-        same_p = sum(g[0] == r[0] for g, r in zip(got["pair"], ref["pair"]))
-        worst_t = max(max(rel(g[0], r[0]), rel(g[1], r[1]))
-                      for g, r in zip(got["tour"], ref["tour"]))
-        same_t = sum(g[:2] == r[:2] for g, r in zip(got["tour"], ref["tour"]))
-        kind = sum(g[2] != r[2] for g, r in zip(got["tour"], ref["tour"]))
-        evals = sum(g[3] != r[3] for g, r in zip(got["tour"], ref["tour"]))
-        n_p, n_t = len(got["pair"]), len(got["tour"])
-        print(f"{name}: pairs {n_p} (scalar vs reference: max rel {worst_p:.1e}, "
-              f"{same_p} same bits; batch vs own scalar: max {own:.1e} (1 + L)); "
-              f"tours {n_t} (max rel {worst_t:.1e}, {same_t} same bits, {kind} other kind, "
-              f"{evals} other evaluation count)")
-        if n_p != len(ref["pair"]) or n_t != len(ref["tour"]):
+        if len(got["pair"]) != len(ref["pair"]) or len(got["tour"]) != len(ref["tour"]):
+            print(f"{name}: another number of answers than {paths[0]}")
             bad += 1
+            continue
+        pairs = list(zip(got["pair"], ref["pair"], strict=True))
+        tours = list(zip(got["tour"], ref["tour"], strict=True))
+        own = max(abs(b - s) / (1 + s) for s, b in got["pair"] if math.isfinite(s))
+        worst_p = max(rel(g[0], r[0]) for g, r in pairs)
+        same_p = sum(g[0] == r[0] for g, r in pairs)
+        worst_t = max(max(rel(g[0], r[0]), rel(g[1], r[1])) for g, r in tours)
+        same_t = sum(g[:2] == r[:2] for g, r in tours)
+        kind = sum(g[2] != r[2] for g, r in tours)
+        evals = sum(g[3] != r[3] for g, r in tours)
+        print(f"{name}: pairs {len(pairs)} (scalar vs reference: max rel {worst_p:.1e}, "
+              f"{same_p} same bits; batch vs own scalar: max {own:.1e} (1 + L)); "
+              f"tours {len(tours)} (max rel {worst_t:.1e}, {same_t} same bits, {kind} other "
+              f"kind, {evals} other evaluation count)")
         if worst_p > 1e-12 or own > 1e-13 or worst_t > 1e-12 or kind:
             bad += 1
     print("ok" if not bad else "FAILED")
