@@ -1,10 +1,11 @@
 """Compare the answer files of tools/portable_check.cpp builds (tools/check_portable.sh).
 
-The first file is the reference. Pairs: the scalar kernel's length must agree to 1e-12
-relative across builds, and each build's batch driver must be within 1e-13 (1 + L) of its own
-scalar kernel (the block kernel's stated bound). Tours: heading and length to 1e-12 relative,
-the same kind of optimum (breakpoint or stationary). Counts of bit-identical answers are
-printed too. Exit status 1 if any check fails.
+The first file is the reference. The builds use no fused multiply-add (-ffp-contract=off)
+and the same libm algorithms, so they must round alike: the scalar kernel's lengths and the
+solver's headings, lengths, kinds of optimum and evaluation counts must be the same bits in
+every build (the largest relative difference is printed too). Each build's batch driver must be
+within 1e-13 (1 + L) of its own scalar kernel (the block kernel's stated bound). Exit status 1
+if any check fails.
 """
 
 from __future__ import annotations
@@ -52,7 +53,7 @@ def main(paths: list[str]) -> int:
               f"{same_p} same bits; batch vs own scalar: max {own:.1e} (1 + L)); "
               f"tours {len(tours)} (max rel {worst_t:.1e}, {same_t} same bits, {kind} other "
               f"kind, {evals} other evaluation count)")
-        if worst_p > 1e-12 or own > 1e-13 or worst_t > 1e-12 or kind:
+        if same_p < len(pairs) or same_t < len(tours) or kind or evals or own > 1e-13:
             bad += 1
     print("ok" if not bad else "FAILED")
     return 1 if bad else 0
