@@ -691,7 +691,8 @@ class _JobError(click.ClickException):
 @click.option("--workers", "-j", type=click.IntRange(min=1),
               help="Solver threads in this process  [default: every core]")
 @click.option("--chunk-size", type=click.IntRange(min=1),
-              help="Rows solved and written together  [default: 2048]")
+              help="Rows solved and written together  [default: 8192; an eighth of the "
+                   "input, not under 2048, below 65,536 rows]")
 @click.option("--scheduler", metavar="ADDRESS",
               help="Run the chunks on an existing Dask cluster, e.g. tcp://host:8786.")
 @click.option("--grid", type=click.IntRange(min=8),

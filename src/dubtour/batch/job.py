@@ -20,10 +20,25 @@ from .progress import Progress
 from .readers import RowCursor, Source, open_source, suffix_format
 from .rows import Chunk, Layout, finish, prepare, problem_digest
 
-DEFAULT_CHUNK_SIZE = 2048
-"""Rows a chunk. A chunk costs a few hundred bytes a row wherever it is held; each is written
-and synced as a part of its own, which costs ~3 ms, so chunks much smaller than this spend a
-noticeable share of the run on that (256: 13,500 tours/s against 17,500 for 10^5 problems)."""
+DEFAULT_CHUNK_SIZE = 8192
+"""Rows a chunk, unless the input is small (auto_chunk_size). A chunk costs a few hundred bytes
+a row wherever it is held; each is written and synced as a part of its own, which costs ~3 ms,
+so smaller chunks spend a share of the run on that (256: 13,500 tours/s against 17,500 for
+10^5 problems; 2,048 took 7 % more CPU than 8,192 on 2 x 10^5 rows, docs/benchmarks-batch.md)."""
+MIN_AUTO_CHUNK = 2048
+
+
+def auto_chunk_size(total: int | None) -> int:
+    """The chunk size of a run that does not choose one: an eighth of the input's rows, within
+    MIN_AUTO_CHUNK .. DEFAULT_CHUNK_SIZE, so that a small input still gives every solver thread
+    work to the end. It depends on the input alone, so a resumed run cuts the same chunks.
+
+    >>> auto_chunk_size(10_000), auto_chunk_size(40_000), auto_chunk_size(10**6)
+    (2048, 5000, 8192)
+    """
+    if total is None:
+        return DEFAULT_CHUNK_SIZE
+    return max(MIN_AUTO_CHUNK, min(DEFAULT_CHUNK_SIZE, total // 8))
 
 
 @dataclass
@@ -235,8 +250,8 @@ def _job(source: Source, layout: Layout, store: PartStore, resume: bool, workers
             bar.note(f"recomputing {which} not the one the manifest recorded (truncated, "
                      "changed or missing)")
         if not m["finished"]:
-            _solve_all(source, layout, store, chunk_size or DEFAULT_CHUNK_SIZE, executor, grid,
-                       bar)
+            size = chunk_size or auto_chunk_size(source.total)
+            _solve_all(source, layout, store, size, executor, grid, bar)
         else:
             bar.close()
     finally:
