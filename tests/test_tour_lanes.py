@@ -72,10 +72,33 @@ def both_kernels(q0, q1, level, allowed):
     q0, q1 = np.ascontiguousarray(q0[:n]), np.ascontiguousarray(q1[:n])
     m = _core.tour_lanes_arc_margin(np.abs(q0[:, 2]).max(), np.abs(q1[:, 2]).max())
     tab, marg, doubt = np.empty((n, 6, 3)), np.empty((n, 6)), np.empty(n, dtype=bool)
-    _core.tour_lanes_tables(q0, q1, 1.0, allowed, m, level, tab, marg, doubt)
+    length, sig = np.empty((n, 6)), np.empty(n, dtype=np.uint32)
+    _core.tour_lanes_tables(q0, q1, 1.0, allowed, m, level, tab, marg, doubt, length, sig)
+    # what the solver's knots take from the registers: each word's length and the signature,
+    # the same bits as worked out from the lanes kernel's own tables
+    with np.errstate(invalid="ignore"):
+        sums = tab[:, :, 0] + tab[:, :, 1] + tab[:, :, 2]
+    np.testing.assert_array_equal(length, np.where(np.isnan(sums), np.inf, sums))
+    np.testing.assert_array_equal(sig, signature(tab))
     ref, ref_marg = np.empty((n, 6, 3)), np.empty((n, 6))
     _core.tables(q0, q1, np.ones(1), allowed, ref, ref_marg)
     return tab, marg, doubt, ref, ref_marg, m
+
+
+def signature(tab):
+    """(n,) the solver's signature bits of one leg's tables (n, 6, 3), as tour_solver.cpp's
+    signature() lays them out: per word from bit (0, 3, 6, 9, 12, 16), whether it exists, then
+    each turning segment past half a turn (t, q for CSC; t, p, q for CCC)."""
+    at = (0, 3, 6, 9, 12, 16)
+    out = np.zeros(len(tab), dtype=np.uint32)
+    with np.errstate(invalid="ignore"):
+        for w in range(6):
+            t, p, q = tab[:, w, 0], tab[:, w, 1], tab[:, w, 2]
+            turns = [t > np.pi, q > np.pi] if w < 4 else [t > np.pi, p > np.pi, q > np.pi]
+            bits = [~np.isnan(t)] + turns
+            for k, b in enumerate(bits):
+                out |= b.astype(np.uint32) << np.uint32(at[w] + k)
+    return out
 
 
 def near_edge(arc, m):

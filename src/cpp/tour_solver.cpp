@@ -37,9 +37,10 @@ namespace {
 // Bits of a knot's signature per word: whether it exists, and for each turning segment whether
 // it is past half a turn. Word w of leg l starts at bit l * kSigLeg + kSigAt[w] and has
 // kSigWidth[w] bits.
-constexpr int kSigAt[kWords] = {0, 3, 6, 9, 12, 16};
-constexpr int kSigWidth[kWords] = {3, 3, 3, 3, 4, 4};
-constexpr int kSigLeg = 20;
+// (The layout is simd/tables.hpp's, which the lanes kernel fills in on its registers.)
+constexpr const int* kSigAt = simd::kSignatureAt;
+constexpr const int* kSigWidth = simd::kSignatureWidth;
+constexpr int kSigLeg = simd::kSignatureLeg;
 
 constexpr double kEps = 2.220446049250313e-16;  // 2^-52
 
@@ -157,6 +158,16 @@ class Search {
     Knot& finish(Knot& k, double x) {
         k.alpha = x;
         k.sig = signature(k.tab);
+        for (int leg = 0; leg < 2; ++leg)
+            for (int w = 0; w < kWords; ++w) {
+                const double v = k.tab[leg].seg[w].sum() * pr_.r;
+                k.len[leg][w] = v == v ? v : kInf;
+            }
+        return rank_words(k);
+    }
+
+    // Each leg's best word and runner-up, and L, from the knot's lengths.
+    Knot& rank_words(Knot& k) {
         double b[2];
         for (int leg = 0; leg < 2; ++leg) {
             // the shortest word (the first of equals) and the next shortest length, by selects
@@ -164,9 +175,7 @@ class Search {
             double lo = kInf, next = kInf;
             int at = 0;
             for (int w = 0; w < kWords; ++w) {
-                double v = k.tab[leg].seg[w].sum() * pr_.r;
-                v = v == v ? v : kInf;
-                k.len[leg][w] = v;
+                const double v = k.len[leg][w];
                 const bool below = v < lo;
                 next = below ? lo : std::min(next, v);
                 at = below ? w : at;
@@ -277,7 +286,9 @@ class Search {
         const std::size_t n = n_grid + static_cast<std::size_t>(extra.n);
         const std::size_t m = (n + simd::kTableLanes - 1) / simd::kTableLanes * simd::kTableLanes;
         std::vector<double>& col = ws_.columns;
-        col.resize(14 * m + 2 * m * kWords * 4);
+        col.resize(14 * m + 2 * m * kWords * 5);
+        std::vector<std::uint32_t>& sig = ws_.signatures;
+        sig.resize(2 * m);
         double* h = col.data();
         double *c = h + m, *s = h + 2 * m, *ax = h + 3 * m, *ay = h + 4 * m, *bx = h + 5 * m,
                *by = h + 6 * m;
@@ -309,30 +320,38 @@ class Search {
         double* marg0 = tab0 + m * kWords * 3;
         double* tab1 = marg0 + m * kWords;
         double* marg1 = tab1 + m * kWords * 3;
+        double* len0 = marg1 + m * kWords;
+        double* len1 = len0 + m * kWords;
+        const simd::LaneKnots knots0{len0, sig.data()}, knots1{len1, sig.data() + m};
         std::vector<unsigned char>& doubt = ws_.approx;
         doubt.assign(2 * m, 0);
         // leg 0: start -> (A, alpha); leg 1: (B, alpha) -> goal (its heading's cos and sin
         // in the start's columns, which are free again)
         lanes_({sx, sy, sh, sc, ss, ax, ay, h, c, s}, pr_.r, pr_.allowed.bits, arc_margin_, tab0,
-               marg0, doubt.data(), m);
+               marg0, doubt.data(), m, &knots0);
         std::fill(sx, sx + m, pr_.goal.h);
         std::fill(sy, sy + m, pr_.goal.c);
         std::fill(sh, sh + m, pr_.goal.s);
         lanes_({bx, by, h, c, s, gx, gy, sx, sy, sh}, pr_.r, pr_.allowed.bits, arc_margin_, tab1,
-               marg1, doubt.data() + m, m);
+               marg1, doubt.data() + m, m, &knots1);
         for (std::size_t i = 0; i < n; ++i) {
             Knot& k = slot(nk_++);
             for (int leg = 0; leg < 2; ++leg) {
                 const double* t = (leg == 0 ? tab0 : tab1) + i * kWords * 3;
                 const double* g = (leg == 0 ? marg0 : marg1) + i * kWords;
+                const double* l = (leg == 0 ? len0 : len1) + i * kWords;
                 for (int w = 0; w < kWords; ++w) {
                     k.tab[leg].seg[w] = {t[3 * w], t[3 * w + 1], t[3 * w + 2]};
                     k.tab[leg].margin[w] = g[w];
+                    k.len[leg][w] = l[w];
                 }
             }
             k.u = {c[i], s[i]};
             ++count_;
-            finish(k, h[i]);
+            // finish()'s work, with the lengths and signature from the lanes kernel
+            k.alpha = h[i];
+            k.sig = sig[i] | std::uint64_t{sig[m + i]} << kSigLeg;
+            rank_words(k);
             doubt[i] = doubt[i] | doubt[m + i];
         }
         doubt.resize(n);

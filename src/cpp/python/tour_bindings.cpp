@@ -157,13 +157,16 @@ nb::tuple at_one(const nb::tuple& problems, std::size_t i, double alpha) {
     return nb::make_tuple(legs[0], legs[1], e.bx, e.by);
 }
 
+using Signatures = nb::ndarray<std::uint32_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+
 // The touring solver's lanes kernel (simd/tables.hpp) on pairs of states, for the tests of its
-// error flags: tables into tab (n, 6, 3), margins into marg (n, 6), flags into doubt (n,), at
+// error flags: tables into tab (n, 6, 3), margins into marg (n, 6), flags into doubt (n,), each
+// word's length into len (n, 6) and the signature bits into sig (n,) (simd::LaneKnots), at
 // level avx2 or avx512 (which the CPU must run) with the bound arc_margin (what the solver
 // gives: tour_lanes_arc_margin); n must be a multiple of simd::kTableLanes (8).
 void lanes_tables(const CArray& q0, const CArray& q1, double r, const CFlags1& allowed,
                   double arc_margin, const std::string& level, Array tab, Array marg,
-                  Flags1 doubt) {
+                  Flags1 doubt, Array len, Signatures sig) {
 #if DUBTOUR_X86
     const std::size_t n = doubt.shape(0);
     need(n % simd::kTableLanes == 0, "n must be a multiple of 8");
@@ -171,6 +174,8 @@ void lanes_tables(const CArray& q0, const CArray& q1, double r, const CFlags1& a
     need_size(q1, 3 * n, "q1");
     need_size(tab, n * kWords * 3, "tab");
     need_size(marg, n * kWords, "marg");
+    need_size(len, n * kWords, "len");
+    need_size(sig, n, "sig");
     need(allowed.shape(0) == kWords, "allowed: six flags");
     simd::Level lv;
     need(simd::parse_level(level.c_str(), lv) && lv >= simd::Level::avx2,
@@ -190,11 +195,13 @@ void lanes_tables(const CArray& q0, const CArray& q1, double r, const CFlags1& a
     const simd::PairWordsLanes fn =
         lv == simd::Level::avx512 ? simd::pair_words_avx512 : simd::pair_words_avx2;
     std::vector<unsigned char> flags(n);
-    fn(in, r, word_set(allowed.data()).bits, arc_margin, tab.data(), marg.data(), flags.data(), n);
+    const simd::LaneKnots knots{len.data(), sig.data()};
+    fn(in, r, word_set(allowed.data()).bits, arc_margin, tab.data(), marg.data(), flags.data(), n,
+       &knots);
     for (std::size_t i = 0; i < n; ++i) doubt.data()[i] = flags[i] != 0;
 #else
     (void)q0, (void)q1, (void)r, (void)allowed, (void)arc_margin, (void)level, (void)tab,
-        (void)marg, (void)doubt;
+        (void)marg, (void)doubt, (void)len, (void)sig;
     throw std::invalid_argument("level: this build has no AVX2 or AVX-512 kernels");
 #endif
 }
@@ -405,8 +412,9 @@ void bind_tour(nb::module_& m) {
     m.def("tour_lanes_arc_margin", &simd::lanes_arc_margin, "h0"_a, "h1"_a,
           "The bound of the lanes kernel's arc error the solver uses at these headings.");
     m.def("tour_lanes_tables", &lanes_tables, "q0"_a, "q1"_a, "r"_a, "allowed"_a,
-          "arc_margin"_a, "level"_a, "tab"_a, "marg"_a, "doubt"_a,
-          "The solver's lanes kernel on pairs (tests): tables, margins and error flags.");
+          "arc_margin"_a, "level"_a, "tab"_a, "marg"_a, "doubt"_a, "len"_a, "sig"_a,
+          "The solver's lanes kernel on pairs (tests): tables, margins, error flags, word "
+          "lengths and signature bits.");
     m.def("tour_ends", &ends_many, "problems"_a, "pid"_a, "alpha"_a, "a"_a, "b"_a,
           "Entry and exit states (n, 3) of the constraint segment.");
     m.def("tour_solve_many", &solve_many, "problems"_a, "grid"_a, "alpha"_a, "total"_a,

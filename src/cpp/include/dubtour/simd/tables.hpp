@@ -17,12 +17,28 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 
 namespace dubtour::simd {
 
 // n pairs in columns: start (x0, y0, h0 and its cos c0, sin s0), goal (x1, y1, h1, c1, s1).
 struct PairColumns {
     const double *x0, *y0, *h0, *c0, *s0, *x1, *y1, *h1, *c1, *s1;
+};
+
+// The touring solver's signature of one leg's table (tour_solver.cpp, signature()): word w's
+// bits start at kSignatureAt[w]: whether it exists, then each turning segment (t, q for CSC;
+// t, p, q for CCC) past half a turn. The second leg's bits sit kSignatureLeg higher.
+constexpr int kSignatureAt[6] = {0, 3, 6, 9, 12, 16};
+constexpr int kSignatureWidth[6] = {3, 3, 3, 3, 4, 4};
+constexpr int kSignatureLeg = 20;
+
+// What the solver's knots take from each pair besides its tables, worked out on the registers:
+// every word's length r (t + p + q) into len (n, 6) (inf where absent, as the solver sums it:
+// the same bits), and the leg's signature into sig (n). Null: not wanted.
+struct LaneKnots {
+    double* len;
+    std::uint32_t* sig;
 };
 
 // n must be a multiple of this (the AVX-512 version's lanes; the AVX2 one's divide it).
@@ -32,10 +48,13 @@ constexpr std::size_t kTableLanes = 8;
 // (n, 6, 3) (each arc within arc_margin of pair_words'), the margins into marg (n, 6) (the same
 // bits) and into doubt[i] 1 where pair i must be evaluated by pair_words instead (see above),
 // else 0. Only where the CPU has AVX2 (AVX-512 F, DQ, VL for the second).
+// knots, if not null, gets the lengths and signatures too.
 void pair_words_avx2(const PairColumns& in, double r, unsigned bits, double arc_margin,
-                     double* tab, double* marg, unsigned char* doubt, std::size_t n);
+                     double* tab, double* marg, unsigned char* doubt, std::size_t n,
+                     const LaneKnots* knots);
 void pair_words_avx512(const PairColumns& in, double r, unsigned bits, double arc_margin,
-                       double* tab, double* marg, unsigned char* doubt, std::size_t n);
+                       double* tab, double* marg, unsigned char* doubt, std::size_t n,
+                       const LaneKnots* knots);
 using PairWordsLanes = decltype(&pair_words_avx2);
 
 // The arc_margin the touring solver gives the lanes kernel for pairs with headings h0 and h1

@@ -66,8 +66,27 @@ void store(double* tab, int w, const Seg& s, std::size_t lane0) {
     }
 }
 
+// Each word's length r (t + p + q) (inf where absent) and the leg's signature bits, as the
+// solver works them out from the tables (simd::LaneKnots).
+void summarise(const Seg* out, double r, const simd::LaneKnots& knots, std::size_t i0) {
+    M sig = {};
+    for (int w = 0; w < kWords; ++w) {
+        const Seg& g = out[w];
+        const V v = (g.t + g.p + g.q) * r;
+        const V len = sel(v == v, v, splat(kInf));
+        for (int k = 0; k < kLanes; ++k) knots.len[(i0 + k) * kWords + w] = len[k];
+        M b = ((g.t == g.t) & 1) | ((g.t > kPi) & 1) << 1;
+        if (w < RLR)
+            b |= ((g.q > kPi) & 1) << 2;
+        else
+            b |= ((g.p > kPi) & 1) << 2 | ((g.q > kPi) & 1) << 3;
+        sig |= b << simd::kSignatureAt[w];
+    }
+    for (int k = 0; k < kLanes; ++k) knots.sig[i0 + k] = static_cast<std::uint32_t>(sig[k]);
+}
+
 void lanes(const simd::PairColumns& in, double r, unsigned bits, double arc_margin, double* tab,
-           double* marg, unsigned char* doubt, std::size_t i0) {
+           double* marg, unsigned char* doubt, std::size_t i0, const simd::LaneKnots* knots) {
     const V x0 = load(in.x0 + i0), y0 = load(in.y0 + i0), h0 = load(in.h0 + i0);
     const V c0 = load(in.c0 + i0), s0 = load(in.s0 + i0);
     const V x1 = load(in.x1 + i0), y1 = load(in.y1 + i0), h1 = load(in.h1 + i0);
@@ -155,14 +174,16 @@ void lanes(const simd::PairColumns& in, double r, unsigned bits, double arc_marg
         bad |= doubtful(out[w], w, m);
     }
     for (int k = 0; k < kLanes; ++k) doubt[i0 + k] = bad[k] != 0;
+    if (knots) summarise(out, r, *knots, i0);
 }
 
 static_assert(simd::kTableLanes % kLanes == 0, "lanes");
 
 inline void pair_words_impl(const simd::PairColumns& in, double r, unsigned bits,
                             double arc_margin, double* tab, double* marg, unsigned char* doubt,
-                            std::size_t n) {
-    for (std::size_t i = 0; i < n; i += kLanes) lanes(in, r, bits, arc_margin, tab, marg, doubt, i);
+                            std::size_t n, const simd::LaneKnots* knots) {
+    for (std::size_t i = 0; i < n; i += kLanes)
+        lanes(in, r, bits, arc_margin, tab, marg, doubt, i, knots);
 }
 
 }  // namespace
