@@ -206,7 +206,10 @@ inline void free_both(const IntervalEnd& p, const IntervalEnd& q, double r, Inte
         const HeadingInterval& j = q.heading;
         if (i.full() || j.full() ||
             std::fabs(wrap_pi(i.centre - j.centre)) <= i.half + j.half + kIntervalTol) {
-            const double h = j.full() ? i.centre : (i.full() ? j.centre : i.centre);
+            // a heading in both: j's centre, or the end of i nearest it
+            const double h = i.full() ? j.centre
+                                      : i.centre + std::fmax(-i.half, std::fmin(
+                                                     i.half, wrap_pi(j.centre - i.centre)));
             keep(best, 0.0, h, h, PathFamily::straight);
         }
     }
