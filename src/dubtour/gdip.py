@@ -21,7 +21,7 @@ from .validate import as_lengths, as_radius, as_states, as_workers, check_extent
 __all__ = ["GDIP_FAMILIES", "GdipPaths", "gdip_shortest"]
 
 GDIP_FAMILIES = ("point", "empty", "arc_inside", "arc_crossing", "line", "arc_straight", "csc",
-                 "arc_arc", "arc_arc_free", "ccc_free", "centred")
+                 "arc_arc", "arc_arc_free", "ccc_free", "centred", "centre")
 """The names of the candidate families (``GdipPaths.family`` indexes this; -1: none)."""
 
 

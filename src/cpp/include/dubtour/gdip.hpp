@@ -76,6 +76,7 @@ enum class Family : int {
     arc_arc_free = 8,  // C C, the last arc from l to l
     ccc_free = 9,      // C C C, the last two arcs equal
     centred = 10,      // concentric disks: lines through the centre
+    centre = 11,       // the disk's centre (a seed that rarely wins)
 };
 
 // A solution: its length, the start and end states, and the family of its end point.
@@ -110,6 +111,31 @@ struct Reduced {
     HeadingInterval i0, i1;
 };
 
+// A floor of every path from (O, heading in i0) to (v, heading in i1), cheap beside the DIP
+// (the floors of dubtour.bound._link_bound, proved there): the distance d; the turn between
+// the intervals; and with a (b) the least angle between the start (end) interval and the chord
+// direction, d + r (a - sin a) once d > r sin a (likewise b), d + r (a - sin a) + r (b - sin b)
+// once d > r min(sin a + b, sin b + a).
+inline double floor_to(double vx, double vy, const HeadingInterval& i0,
+                       const HeadingInterval& i1, double r) {
+    const double d = std::sqrt(vx * vx + vy * vy);
+    double out = d;
+    const double rot = std::fabs(interval::wrap_pi(i1.centre - i0.centre)) - std::fmin(i0.half, kPi)
+                       - std::fmin(i1.half, kPi);
+    out = std::fmax(out, r * rot);
+    if (d == 0.0) return out;
+    const double phi = std::atan2(vy, vx);
+    const double a = std::fmax(std::fabs(interval::wrap_pi(phi - i0.centre)) - i0.half, 0.0);
+    const double b = std::fmax(std::fabs(interval::wrap_pi(phi - i1.centre)) - i1.half, 0.0);
+    const double sa = std::sin(a), sb = std::sin(b);
+    const double ea = r * (a - sa), eb = r * (b - sb);
+    if (d > r * sa) out = std::fmax(out, d + ea);
+    if (d > r * sb) out = std::fmax(out, d + eb);
+    if (d > r * std::fmin(sa + b, sb + a)) out = std::fmax(out, d + ea + eb);
+    // shaved by a relative 1e-12 so that rounding never lifts it above a path
+    return out * (1.0 - 1e-12);
+}
+
 // The least DIP over the candidate points of P. A candidate is priced in the frame of `orig`;
 // one found on the reversed problem is mapped back (v -> -v, the fixed headings swapped).
 struct Search {
@@ -126,16 +152,28 @@ struct Search {
             const double a0 = b + kPi, b1 = a + kPi;
             fix0 = f0, fix1 = f1, a = a0, b = b1;
         }
-        if (!(std::sqrt(vx * vx + vy * vy) < best.length)) return;  // NaN or no shorter
+        const HeadingInterval j0 = fix0 ? HeadingInterval{a, 0.0} : orig.i0;
+        const HeadingInterval j1 = fix1 ? HeadingInterval{b, 0.0} : orig.i1;
+        if (!(vx * vx + vy * vy < best.length * best.length)) return;  // NaN, or too far
+        if (!(floor_to(vx, vy, j0, j1, r) < best.length)) return;       // cannot be shorter
         if (fix0 && fix1) {
             const double len =
                 r * pair_shortest(Pose::of(0.0, 0.0, a), Pose::of(vx, vy, b), r, WordSet::all());
             if (len < best.length) best = {len, 0.0, 0.0, a, vx, vy, b, f};
             return;
         }
-        const IntervalEnd p{0.0, 0.0, fix0 ? HeadingInterval{a, 0.0} : orig.i0};
-        const IntervalEnd q{vx, vy, fix1 ? HeadingInterval{b, 0.0} : orig.i1};
-        const interval::IntervalPath path = interval::interval_shortest(p, q, r);
+        // a family with a free heading at an end is priced by the DIP's families with that
+        // heading free only: its optimum has that heading inside its interval (one on the
+        // interval's end is a corner family's, at that family's own points)
+        const IntervalEnd p{0.0, 0.0, j0};
+        const IntervalEnd q{vx, vy, j1};
+        interval::IntervalPath path{best.length, kNaN, kNaN, interval::PathFamily::none};
+        if (fix0)
+            interval::free_end(p, a, q, r, path);
+        else if (fix1)
+            interval::free_start(p, q, b, r, path);
+        else
+            interval::free_both(p, q, r, path);
         if (path.length < best.length)
             best = {path.length, 0.0, 0.0, path.h0, vx, vy, path.h1, f};
     }
@@ -370,6 +408,12 @@ inline GdipPath gdip_shortest(const DiskEnd& p, const DiskEnd& q, double r) {
     const bool free0 = p.heading.half > 0.0, free1 = q.heading.half > 0.0;
     if (P.cx * P.cx + P.cy * P.cy <= R * R)
         S.add(0.0, 0.0, false, 0.0, false, 0.0, Family::empty);
+    {  // a seed for the floors' pruning: the DIP to the disk's centre, a path that is there
+        const interval::IntervalPath d =
+            interval::interval_shortest({0.0, 0.0, p.heading}, {P.cx, P.cy, q.heading}, r);
+        if (d.length < S.best.length)
+            S.best = {d.length, 0.0, 0.0, d.h0, P.cx, P.cy, d.h1, Family::centre};
+    }
     if (free0 && free1) detail::free_free(P, r, S);
     if (free1) detail::corner_free(P, r, S);
     detail::corners_both(P, r, S);
