@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .bound import _link_bound, fixed_order_bound
 from .gdip import gdip_shortest
 from .motion import TWO_PI
 
@@ -43,15 +44,26 @@ ARCS = 8
 HEADING_CELLS = 4
 """Heading intervals per arc (over its inward half turn), window or free point target."""
 
-REFINE_GAP = 0.004
+REFINE_GAP = 0.008
 """The refinement stops once the bound is this close (relative) to ``upper``."""
 
-MAX_ROUNDS = 40
-SPLIT = 3
-"""Cells split per layer and round: those of its least tours."""
-TIME_LIMIT = 6.0
+MAX_ROUNDS = 60
+"""Rounds of refinement at most."""
+
+SPLIT = 6
+"""Cells split per layer and round: those of its least tours below the bound wanted."""
+
 _DEBUG = False
-"""Seconds the refinement may take (it stops after the round that passes them)."""
+
+
+def time_budget(n: int) -> float:
+    """Seconds the refinement may take for ``n`` targets by default (it stops after the round
+    that passes them): 0.5 + n / 4.
+
+    >>> time_budget(20)
+    5.5
+    """
+    return 0.5 + 0.25 * n
 
 
 def applies(start, targets: Sequence) -> bool:
@@ -78,9 +90,10 @@ class _Cells:
     centre angle and half-width (NaN otherwise)."""
 
     cols: dict[str, list[float]] = field(default_factory=lambda: {
-        k: [] for k in ("x", "y", "rho", "hc", "hw", "target", "phi", "half")})
+        k: [] for k in ("x", "y", "rho", "hc", "hw", "target", "phi", "half", "parent")})
 
     def add(self, **values) -> int:
+        values.setdefault("parent", -1)
         for k, col in self.cols.items():
             col.append(float(values.get(k, np.nan)))
         return len(self.cols["x"]) - 1
@@ -116,7 +129,7 @@ def _intersect(c1, w1, c2, w2):
 
 
 def _arc_cell(cells: _Cells, spec: _Spec, t: int, phi: float, half: float, hc: float,
-              hw: float) -> int | None:
+              hw: float, parent: int = -1) -> int | None:
     """A boundary arc's cell: the disk round its midpoint holding the arc, the headings of
     (hc +- hw) within pi/2 + half of the inward normal (None if none)."""
     inward = _intersect(phi + np.pi, 0.5 * np.pi + half, hc, hw) if hw < np.pi else (
@@ -128,7 +141,7 @@ def _arc_cell(cells: _Cells, spec: _Spec, t: int, phi: float, half: float, hc: f
     # every point of the arc is within 2 delta sin(half / 2) of its midpoint (a chord)
     rho = 2.0 * d * np.sin(0.5 * half) * (1.0 + 1e-12) + 1e-15 * (1.0 + d)
     return cells.add(x=x, y=y, rho=rho, hc=inward[0], hw=inward[1], target=t, phi=phi,
-                     half=half)
+                     half=half, parent=parent)
 
 
 def _own_cells(cells: _Cells, spec: _Spec, t: int) -> list[int]:
@@ -163,7 +176,7 @@ def _split(cells: _Cells, spec: _Spec, i: int, radius: float) -> list[int]:
         if len(heads) == 1:
             return []
         x, y, rho = (cells.get(i, k) for k in ("x", "y", "rho"))
-        return [cells.add(x=x, y=y, rho=rho, hc=c, hw=w, target=t) for c, w in heads]
+        return [cells.add(x=x, y=y, rho=rho, hc=c, hw=w, target=t, parent=i) for c, w in heads]
     arcs = [(phi - half / 2, half / 2), (phi + half / 2, half / 2)] if half > 1e-7 else [
         (phi, half)]
     if len(arcs) == 1 and len(heads) == 1:
@@ -174,7 +187,7 @@ def _split(cells: _Cells, spec: _Spec, i: int, radius: float) -> list[int]:
             heads = [(hc, hw)]
         else:
             arcs = [(phi, half)]
-    out = [_arc_cell(cells, spec, t, p, h, c, w) for p, h in arcs for c, w in heads]
+    out = [_arc_cell(cells, spec, t, p, h, c, w, i) for p, h in arcs for c, w in heads]
     return [j for j in out if j is not None]
 
 
@@ -211,54 +224,131 @@ def _layers(cells: _Cells, spec: _Spec, own: list[np.ndarray], start: int, goal:
 
 @dataclass
 class _Prices:
-    """GDIP link floors between cells, priced once each (a cache over pairs of ids)."""
+    """Link floors between cells, by pair of ids (a sorted table of keys a * K + b): first the
+    cheap floors of :func:`dubtour.bound._link_bound`, then, for the pairs that a tour below
+    the target could use, the GDIP (``exact``). Both are at or below every path between the
+    cells, so a programme over any mix of them is a bound."""
 
     cells: _Cells
     radius: float
-    known: dict[tuple[int, int], float] = field(default_factory=dict)
+    keys: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    vals: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    exact: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    gdip_pairs: int = 0
 
-    def matrix(self, a: np.ndarray, b: np.ndarray, own_b: np.ndarray) -> np.ndarray:
-        """Floors from each cell of ``a`` to each of ``b`` (columns not ``own_b``: NaN)."""
-        cols = np.flatnonzero(own_b)
-        want = [(int(i), int(j)) for i in a for j in b[cols] if (int(i), int(j)) not in
-                self.known]
-        if want:
-            self._price(np.array(want, dtype=int))
-        out = np.full((len(a), len(b)), np.nan)
-        for r, i in enumerate(a):
-            out[r, cols] = [self.known[(int(i), int(j))] for j in b[cols]]
+    K = 1 << 31
+
+    def _find(self, key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        at = np.minimum(np.searchsorted(self.keys, key), max(len(self.keys) - 1, 0))
+        found = (self.keys[at] == key) if len(self.keys) else np.zeros(len(key), dtype=bool)
+        return at, found
+
+    def lookup(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Floors and exact flags of pairs (a[i], b[i]), pricing the new ones cheaply."""
+        key = a.astype(np.int64) * self.K + b.astype(np.int64)
+        at, found = self._find(key)
+        if not np.all(found):
+            new = np.unique(key[~found])
+            floors = self._floors(new)
+            order = np.argsort(np.concatenate([self.keys, new]), kind="stable")
+            self.keys = np.concatenate([self.keys, new])[order]
+            self.vals = np.concatenate([self.vals, floors])[order]
+            self.exact = np.concatenate([self.exact, np.zeros(len(new), dtype=bool)])[order]
+            at, found = self._find(key)
+        return self.vals[at], self.exact[at]
+
+    def make_exact(self, a: np.ndarray, b: np.ndarray) -> None:
+        key = np.unique(a.astype(np.int64) * self.K + b.astype(np.int64))
+        at, _ = self._find(key)
+        at = at[~self.exact[at]]
+        if len(at):
+            self.vals[at] = np.maximum(self.vals[at], self._gdip(self.keys[at]))
+            self.exact[at] = True
+            self.gdip_pairs += len(at)
+
+    def _ends(self, key: np.ndarray):
+        c = self.cells
+        i, j = key // self.K, key % self.K
+        return [np.column_stack([c["x"][k], c["y"][k], c["hc"][k]]) for k in (i, j)] + [
+            c["rho"][i], c["rho"][j], np.minimum(c["hw"][i], np.pi),
+            np.minimum(c["hw"][j], np.pi)]
+
+    def _floors(self, key: np.ndarray) -> np.ndarray:
+        """The cheap floors, raised to the pairs of the cells' parents where those are
+        known: a cell is inside its parent, so a link from it is at least the parent's."""
+        q0, q1, d0, d1, w0, w1 = self._ends(key)
+        out = _link_bound(self.radius, q0[:, :2], q0[:, 2], w0, d0, q1[:, :2], q1[:, 2], w1, d1)
+        out = np.maximum(out * (1.0 - 1e-12) - 1e-12, 0.0)
+        if len(self.keys):
+            parent = self.cells["parent"].astype(np.int64)
+            i, j = key // self.K, key % self.K
+            pi, pj = np.where(parent[i] >= 0, parent[i], i), np.where(parent[j] >= 0, parent[j], j)
+            for up in (pi * self.K + j, i * self.K + pj, pi * self.K + pj):
+                at, found = self._find(up)
+                out = np.where(found, np.maximum(out, self.vals[at]), out)
         return out
 
-    def _price(self, pairs: np.ndarray) -> None:
-        c = self.cells
-        i, j = pairs[:, 0], pairs[:, 1]
-        q0 = np.column_stack([c["x"][i], c["y"][i], c["hc"][i]])
-        q1 = np.column_stack([c["x"][j], c["y"][j], c["hc"][j]])
-        g = gdip_shortest(q0, q1, self.radius, c["rho"][i], c["rho"][j],
-                          np.minimum(c["hw"][i], np.pi), np.minimum(c["hw"][j], np.pi))
+    def _gdip(self, key: np.ndarray) -> np.ndarray:
+        q0, q1, d0, d1, w0, w1 = self._ends(key)
+        g = gdip_shortest(q0, q1, self.radius, d0, d1, w0, w1)
         far = max(float(np.abs(q0[:, :2]).max()), float(np.abs(q1[:, :2]).max()))
         r = self.radius
         length = np.asarray(g.length)
         margin = 1e-7 * np.sqrt(r * (r + far)) + 16e-12 * (length + far)
-        floor = np.maximum(length - margin, 0.0)
-        for (a, b), v in zip(pairs.tolist(), floor.tolist(), strict=True):
-            self.known[(a, b)] = v
+        return np.maximum(length - margin, 0.0)
 
 
-def _legs(layers: list[_Layer], prices: _Prices) -> list[np.ndarray]:
-    legs = []
+@dataclass
+class _Programme:
+    """The layers' link matrices and which of their entries are GDIP-priced."""
+
+    layers: list[_Layer]
+    legs: list[np.ndarray]
+    exact: list[np.ndarray]
+
+
+def _programme(layers: list[_Layer], prices: _Prices) -> _Programme:
+    legs, exact = [], []
     for la, lb in zip(layers[:-1], layers[1:], strict=True):
         own = lb.origin < 0
-        m = prices.matrix(la.ids, lb.ids, own)
+        m = np.full((len(la.ids), len(lb.ids)), np.inf)
+        e = np.ones(m.shape, dtype=bool)
+        cols = np.flatnonzero(own)
+        A, B = np.meshgrid(la.ids, lb.ids[cols], indexing="ij")
+        v, x = prices.lookup(A.ravel(), B.ravel())
+        m[:, cols] = v.reshape(A.shape)
+        e[:, cols] = x.reshape(A.shape)
         for col in np.flatnonzero(~own):  # a copy: 0 from its origin, no other way in
-            m[:, col] = np.inf
             m[lb.origin[col], col] = 0.0
         legs.append(m)
-    return legs
+        exact.append(e)
+    return _Programme(layers, legs, exact)
 
 
-def _sweep(legs: list[np.ndarray]) -> tuple[float, list[np.ndarray]]:
-    """The programme's value and the least tour through each node of every layer."""
+def _solve(prog: _Programme, prices: _Prices, target: float) -> tuple[float, list[np.ndarray]]:
+    """The programme's value and through-costs once every link a tour below ``target`` could
+    use is GDIP-priced (the cheap floors only raise to it, so the others stay above)."""
+    while True:
+        F, G = _costs(prog.legs)
+        a_all, b_all, where = [], [], []
+        for j, (m, e) in enumerate(zip(prog.legs, prog.exact, strict=True)):
+            need = ~e & (F[j][:, None] + m + G[j + 1][None, :] < target)
+            r, c = np.nonzero(need)
+            if len(r):
+                a_all.append(prog.layers[j].ids[r])
+                b_all.append(prog.layers[j + 1].ids[c])
+                where.append((j, r, c))
+        if not where:
+            return float(F[-1][0]), [f + g for f, g in zip(F, G, strict=True)]
+        prices.make_exact(np.concatenate(a_all), np.concatenate(b_all))
+        for (j, r, c), a, b in zip(where, a_all, b_all, strict=True):
+            v, _ = prices.lookup(a, b)
+            prog.legs[j][r, c] = v
+            prog.exact[j][r, c] = True
+
+
+def _costs(legs: list[np.ndarray]) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Least costs from the start to each node (F) and from each node to the goal (G)."""
     F = [np.zeros(1)]
     for m in legs:
         F.append(np.min(F[-1][:, None] + m, axis=0))
@@ -266,7 +356,7 @@ def _sweep(legs: list[np.ndarray]) -> tuple[float, list[np.ndarray]]:
     for m in reversed(legs):
         G.append(np.min(m + G[-1][None, :], axis=1))
     G.reverse()
-    return float(F[-1][0]), [f + g for f, g in zip(F, G, strict=True)]
+    return F, G
 
 
 def _spec(targets: Sequence) -> _Spec:
@@ -286,12 +376,12 @@ def _own_of(layers: list[_Layer], j: int, k: int) -> tuple[int, int]:
 
 def disk_order_bound(start, goal, targets: Sequence, radius: float, upper: float, *,
                      gap: float = REFINE_GAP, rounds: int = MAX_ROUNDS,
-                     time_limit: float = TIME_LIMIT) -> float | None:
+                     time_limit: float | None = None) -> float | None:
     """A certified lower bound on every tour from ``start`` to ``goal`` (states) through
     ``targets`` in this order (disks, windows and points mixed; no segments), by the
     first-touch programme over GDIP cells (module docstring), refined until it is within
     ``gap`` of ``upper`` (the length of a tour known), ``rounds`` rounds or ``time_limit``
-    seconds. None where it does not apply (:func:`applies`).
+    seconds (None: :func:`time_budget`). None where it does not apply (:func:`applies`).
 
     >>> from dubtour import Target
     >>> ts = [Target(4, 1, within=0.5), Target(8, -1, within=0.5)]
@@ -302,6 +392,8 @@ def disk_order_bound(start, goal, targets: Sequence, radius: float, upper: float
     if not applies(start, targets):
         return None
     t0 = time.monotonic()
+    if time_limit is None:
+        time_limit = time_budget(len(targets))
     spec = _spec(targets)
     cells = _Cells()
     q0, q1 = (np.asarray(q, dtype=float) for q in (start, goal))
@@ -312,39 +404,42 @@ def disk_order_bound(start, goal, targets: Sequence, radius: float, upper: float
     best = -np.inf
     for r in range(rounds + 1):
         layers = _layers(cells, spec, own, s, g)
-        value, through = _sweep(_legs(layers, prices))
+        value, through = _solve(_programme(layers, prices), prices, upper * (1.0 - gap))
         best = max(best, value)
         if _DEBUG:
-            print(f"round {r}: {value:.6f} cells {sum(len(o) for o in own)} priced "
-                  f"{len(prices.known)} t {time.monotonic() - t0:.2f}")
+            print(f"round {r}: {value:.6f} cells {sum(len(o) for o in own)} pairs "
+                  f"{len(prices.keys)} GDIP {prices.gdip_pairs} t {time.monotonic() - t0:.2f}")
         if (r == rounds or best >= upper * (1.0 - gap) or not np.isfinite(value)
                 or time.monotonic() - t0 > time_limit):
             break
-        own = _refined(cells, spec, layers, own, through, upper, float(radius))
+        own = _refined(cells, spec, layers, own, through, upper, float(radius), gap)
         if own is None:
             break
-    value = min(best, upper)
+    value = min(best, upper * (1.0 - gap))
     if not np.isfinite(value):
         return None
     return float(value - 16e-12 * max(1.0, abs(value)))
 
 
 def _refined(cells: _Cells, spec: _Spec, layers: list[_Layer], own: list[np.ndarray],
-             through: list[np.ndarray], upper: float, radius: float
+             through: list[np.ndarray], upper: float, radius: float, gap: float
              ) -> list[np.ndarray] | None:
     """Each target's cells after one round: those whose least tour is above ``upper`` dropped,
     the own cell behind each layer's best node replaced by its children. None if no cell
     splits."""
-    slack = upper * (1 + 1e-9) + 1e-9
+    # every cell whose least tour is below the bound wanted must be split for the bound to
+    # reach it (the cheapest SPLIT of them per layer); the others are dropped (module
+    # docstring: the bound stops at target)
+    target = upper * (1.0 - gap)
     live = [set(ids.tolist()) for ids in own]
     for j, layer in enumerate(layers[1:-1], start=1):
         cost = through[j]
-        for k in np.flatnonzero((cost > slack) & (layer.origin < 0)):
+        for k in np.flatnonzero((cost > target) & (layer.origin < 0)):
             live[j - 1].discard(int(layer.ids[k]))
     split = False
     for j in range(1, len(layers) - 1):
         for k in np.argsort(through[j])[:SPLIT]:
-            if through[j][k] > slack:
+            if through[j][k] > target:
                 break
             lj, cid = _own_of(layers, j, int(k))
             t = lj - 1
@@ -358,3 +453,23 @@ def _refined(cells: _Cells, spec: _Spec, layers: list[_Layer], own: list[np.ndar
     if not split:
         return None
     return [np.array(sorted(ids), dtype=int) for ids in live]
+
+
+def disk_bound(start, goal, targets: Sequence, radius: float, upper: float) -> float | None:
+    """The certified lower bound :func:`dubtour.solve_mission` reports for a fixed order with
+    disk targets: the larger of :func:`disk_order_bound` (where it applies) and the interval
+    relaxation widened by the disks (:func:`dubtour.bound.fixed_order_bound`; closed tours
+    and segments), both bounds.
+
+    >>> from dubtour import Target
+    >>> ts = [Target(4, 1, within=0.5), Target(8, -1, within=0.5)]
+    >>> old = fixed_order_bound((0, 0, 0), (12, 0, 0), ts, 1.0)
+    >>> new = disk_bound((0, 0, 0), (12, 0, 0), ts, 1.0, upper=12.25)
+    >>> bool(old <= new <= 12.25)
+    True
+    """
+    old = fixed_order_bound(start, goal, targets, radius)
+    new = disk_order_bound(start, goal, targets, radius, upper) if applies(start, targets) \
+        else None
+    found = [v for v in (old, new) if v is not None]
+    return max(found) if found else None

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
+from .bound_disks import disk_bound
 from .dubins import shortest_length
 from .errors import InvalidParameterError
 from .motion import TWO_PI, advance, wrap_heading
@@ -678,7 +679,8 @@ def solve_mission(start, goal, targets, radius: float, *, words: WordsLike = "al
                    progress=progress, grid=grid)
     if has_disks(targets):
         result = _solve_disks(chain, targets, refine, sweeps, rounds)
-        return with_bound(result, fixed_order_bound(q0, q1, targets, r) if bound else None)
+        return with_bound(result, disk_bound(q0, q1, targets, r, result.length) if bound
+                          else None)
     alpha = _solve_chain(chain, targets, samples, refine, sweeps, rounds)
     alpha = np.asarray(wrap_heading(alpha), dtype=float)
     n = len(targets)

@@ -272,6 +272,10 @@ inline void ccc_free(const Reduced& P, double a, double s, double r, Search& S) 
         for (int i = 0; i < m; ++i) {
             if (x[i] < -1e-9 || x[i] > 1.0 + 1e-9) continue;
             const double xs = std::fmax(std::fmin(x[i], 1.0), 0.0);
+            // the last two arcs alone are 2 (2 pi - 2 alpha) r (alpha rounded up)
+            if (2.0 * r * (kTwoPi - 2.0 * std::asin(std::fmin(xs * (1.0 + 1e-9), 1.0))) >=
+                S.best.length)
+                continue;
             const double ca = std::sqrt(std::fmax(1.0 - xs * xs, 0.0));
             for (double sigma : {1.0, -1.0})
                 for (double side : {1.0, -1.0}) {
@@ -414,9 +418,9 @@ inline GdipPath gdip_shortest(const DiskEnd& p, const DiskEnd& q, double r) {
         if (d.length < S.best.length)
             S.best = {d.length, 0.0, 0.0, d.h0, P.cx, P.cy, d.h1, Family::centre};
     }
+    detail::corners_both(P, r, S);  // the most frequent winners first: they prune the rest
     if (free0 && free1) detail::free_free(P, r, S);
     if (free1) detail::corner_free(P, r, S);
-    detail::corners_both(P, r, S);
     if (free0) {  // the start free: the free-end families of the reversed problem
         HeadingInterval i0 = q.heading, i1 = p.heading;
         i0.centre += kPi, i1.centre += kPi;
