@@ -47,7 +47,7 @@ HEADING_CELLS = 4
 REFINE_GAP = 0.008
 """The refinement stops once the bound is this close (relative) to ``upper``."""
 
-MAX_ROUNDS = 60
+MAX_ROUNDS = 1000
 """Rounds of refinement at most."""
 
 SPLIT = 6

@@ -1,0 +1,105 @@
+"""The first-touch lower bound for disk targets (dubtour.bound_disks) against references.
+
+Every value must be at or below every tour: below the solver's length and below the dense
+boundary-sampling reference of test_within (both tours, so at or above the optimum), and at
+or below the exact optimum where it is known (straight lines through disks). It must also be
+tight: within the refinement's gap of a known optimum, and above the old widened bound.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_within import random_instance, reference
+
+from dubtour import Target, solve_mission
+from dubtour.bound import fixed_order_bound
+from dubtour.bound_disks import REFINE_GAP, applies, disk_bound, disk_order_bound
+
+TWO_PI = 2.0 * np.pi
+
+
+def test_below_the_solver_and_the_dense_reference_on_random_instances():
+    rng = np.random.default_rng(23)
+    for case in range(10):
+        start, goal, targets = random_instance(rng, 1 + case % 4)
+        if case % 3 == 2:  # a window and a fixed heading among the disks
+            t = targets[0]
+            targets[0] = Target(t.x, t.y, within=t.within, window=(1.0, 2.5))
+        if case % 5 == 4:
+            targets.append(Target(3.0, -1.0, heading=np.pi / 3))
+        res = solve_mission(start, goal, targets, 1.0, bound=False)
+        ref = reference(start, goal, targets, 1.0)
+        upper = min(res.length, ref)
+        # given a looser tour (the bound stops below the tour it is given, which would hide
+        # a bound above the optimum)
+        lb = disk_order_bound(start, goal, targets, 1.0, 1.3 * upper, rounds=12,
+                              time_limit=60.0)
+        assert lb is not None and lb <= upper + 1e-12, (case, lb, upper)
+
+
+@pytest.mark.parametrize("case", ["chord", "start_inside", "overlap", "goal_inside", "big"])
+def test_at_most_and_close_to_a_known_optimum(case):
+    """Tours whose optimum is the straight line from start to goal (every disk meets it):
+    the bound is at most that length and within the refinement gap of it. These need the
+    copies: the start, the goal or the previous cell already in the next disk."""
+    start, goal = (0.0, 0.0, 0.0), (10.0, 0.0, 0.0)
+    targets = {
+        "chord": [Target(3, 0.8, within=1.0), Target(6, -0.9, within=1.0),
+                  Target(8, 0.4, within=0.5)],
+        "start_inside": [Target(0.3, 0.2, within=1.0), Target(5, 0.3, within=0.5)],
+        "overlap": [Target(4, 0.5, within=1.0), Target(4.5, 0.8, within=1.0),
+                    Target(4.2, 1.2, within=1.5)],
+        "goal_inside": [Target(5, -0.2, within=0.5), Target(9.8, 0.5, within=1.0)],
+        "big": [Target(5, 1.5, within=2.0)],
+    }[case]
+    lb = disk_order_bound(start, goal, targets, 1.0, upper=12.0, rounds=30, time_limit=60.0)
+    assert lb <= 10.0
+    # within 4 % after 30 rounds (the refinement goes on to REFINE_GAP given time), well
+    # above the widened interval bound
+    assert lb >= 9.6
+    assert lb > fixed_order_bound(start, goal, targets, 1.0) + 0.1
+
+
+def test_the_start_inside_the_first_disk_needs_its_copy():
+    """Start inside disk 1, heading away from disk 2: the first touch of disk 1 never comes
+    (the tour is in it from the start); the optimum is the tour to disk 2 alone."""
+    start, goal = (0.0, 0.0, np.pi), (8.0, 0.0, 0.0)
+    ts = [Target(0.5, 0.0, within=1.0), Target(4.0, 2.0, within=0.5)]
+    alone = solve_mission(start, goal, ts[1:], 1.0)
+    lb = disk_order_bound(start, goal, ts, 1.0, upper=1.2 * alone.length, rounds=40,
+                          time_limit=60.0)
+    assert lb <= alone.length + 1e-12
+    assert lb >= alone.length * 0.99
+    lb = disk_order_bound(start, goal, ts, 1.0, upper=alone.length)
+    assert alone.length * (1.0 - REFINE_GAP) - 1e-9 <= lb <= alone.length
+
+
+def test_tighter_than_the_widened_interval_bound():
+    rng = np.random.default_rng(0)
+    xy = np.column_stack([rng.uniform(0, 16, 5), rng.uniform(0, 10, 5)])
+    for delta in (0.25, 1.0):
+        ts = [Target(float(x), float(y), within=delta) for x, y in xy]
+        res = solve_mission((0, 0, 0), None, ts, 1.0)
+        old = fixed_order_bound((0, 0, 0), (0, 0, 0), ts, 1.0)
+        assert res.lower_bound <= res.length
+        assert res.lower_bound > old
+        assert res.gap <= 0.01, (delta, res.gap)
+
+
+def test_solve_mission_reports_the_larger_bound_and_skips_it_on_request():
+    ts = [Target(4, 1, within=0.5), Target(8, -1, within=0.5)]
+    res = solve_mission((0, 0, 0), (12, 0, 0), ts, 1.0)
+    assert res.lower_bound == disk_bound((0, 0, 0), (12, 0, 0), ts, 1.0, res.length)
+    assert res.lower_bound <= res.length and res.gap < 0.01
+    assert solve_mission((0, 0, 0), (12, 0, 0), ts, 1.0, bound=False).lower_bound is None
+
+
+def test_where_it_does_not_apply():
+    seg = [Target(4, 1, within=0.5), Target(8, -1, approach=0.5)]
+    assert not applies((0, 0, 0), seg)
+    assert disk_order_bound((0, 0, 0), (12, 0, 0), seg, 1.0, upper=20.0) is None
+    # the widened interval bound is still reported there, and for closed tours
+    assert disk_bound((0, 0, 0), (12, 0, 0), seg, 1.0, 20.0) == fixed_order_bound(
+        (0, 0, 0), (12, 0, 0), seg, 1.0)
+    assert not applies(None, [Target(4, 1, within=0.5)])
