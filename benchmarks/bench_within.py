@@ -1,7 +1,10 @@
 """Disk targets (issue 13): time, length, certified gap, and what a 10x longer run reaches.
 
 Targets uniform in a 16 x 10 box (one instance per size, seed + n), radius 1, start = goal =
-(0, 0, 0), the same within = delta for all. Each instance is solved with the defaults, then
+(0, 0, 0), the same within = delta for all. The solve is timed without its bound ("time s",
+"CPU s"), the bound on its own ("bound s": for ``--order given`` the first-touch GDIP bound of
+dubtour.bound_disks, "old gap" the widened interval bound it replaces; for a free order the
+interval bound over all orders, to 10 targets). Each instance is solved with the defaults, then
 with the *longer run*: the fixed-order disk programme (dubtour.within) at 48 boundary points x
 64 headings per disk instead of 24 x 32, so each link prices 16x the pairs. That run costs
 about 10x the default's CPU time (its time is printed next to it); the order search and the
@@ -26,6 +29,9 @@ from pathlib import Path
 import numpy as np
 
 from dubtour import Target, solve_mission, within
+from dubtour.bound import fixed_order_bound
+from dubtour.bound_disks import disk_bound
+from dubtour.order import free_order_bound
 
 #: The longer run's programme samples per disk (the defaults are within.POSITIONS, HEADINGS).
 LONG_POSITIONS, LONG_HEADINGS = 48, 64
@@ -47,10 +53,24 @@ def instance(n: int, seed: int) -> np.ndarray:
     return np.column_stack([rng.uniform(0, 16, n), rng.uniform(0, 10, n)])
 
 
-def timed(targets, order):
+def timed(targets, order, bound=True):
     t0, c0 = time.perf_counter(), time.process_time()
-    res = solve_mission((0, 0, 0), None, targets, 1.0, order=order)
+    res = solve_mission((0, 0, 0), None, targets, 1.0, order=order, bound=bound)
     return res, time.perf_counter() - t0, time.process_time() - c0
+
+
+def bounded(res, targets, order):
+    """The lower bound solve_mission reports for this result, timed on its own: for the
+    given order the first-touch GDIP bound (or the widened interval bound where larger), for
+    a free order the widened interval bound over all orders (None beyond Held-Karp)."""
+    t0 = time.perf_counter()
+    if order == "optimize":
+        lb = free_order_bound((0, 0, 0), (0, 0, 0), targets, 1.0)
+        old = lb
+    else:
+        lb = disk_bound((0, 0, 0), (0, 0, 0), targets, 1.0, res.length)
+        old = fixed_order_bound((0, 0, 0), (0, 0, 0), targets, 1.0)
+    return lb, old, time.perf_counter() - t0
 
 
 def load() -> str:
@@ -76,22 +96,26 @@ def main() -> None:
     sizes = [int(v) for v in args.sizes.split(",")]
     long_sizes = sizes if args.long is None else [int(v) for v in args.long.split(",") if v]
     print(f"commit {commit()}, {os.cpu_count()} cores, load average {load()} (1, 5, 15 min)")
-    print("| n | δ | order | time s | CPU s | length | lower bound | gap | 10× length | "
-          "10× CPU s | default above 10× |")
-    print("|---|---|-------|--------|-------|--------|-------------|-----|------------|"
-          "-----------|-------------------|")
+    print("| n | δ | order | time s | CPU s | length | bound s | lower bound | gap | old gap | "
+          "10× length | 10× CPU s | default above 10× |")
+    print("|---|---|-------|--------|-------|--------|---------|-------------|-----|---------|"
+          "------------|-----------|-------------------|")
     for n in sizes:
         xy = instance(n, args.seed)
         for delta in (float(v) for v in args.deltas.split(",")):
             ts = [Target(float(x), float(y), within=delta) for x, y in xy]
-            res, wall, cpu = timed(ts, args.order)
-            lb = "–" if res.lower_bound is None else f"{res.lower_bound:.4f}"
-            gap = "–" if res.gap is None else f"{100 * res.gap:.1f} %"
+            res, wall, cpu = timed(ts, args.order, bound=False)
+            bound, old, bound_s = bounded(res, ts, args.order)
+
+            def pct(b, length=res.length):
+                return "–" if b is None else f"{100 * (length - b) / length:.2f} %"
+
+            lb = "–" if bound is None else f"{bound:.4f}"
             row = (f"| {n} | {delta:g} | {args.order} | {wall:.2f} | {cpu:.2f} | "
-                   f"{res.length:.4f} | {lb} | {gap} |")
+                   f"{res.length:.4f} | {bound_s:.2f} | {lb} | {pct(bound)} | {pct(old)} |")
             if n in long_sizes:
                 with longer_run():
-                    ref, _, ref_cpu = timed(ts, args.order)
+                    ref, _, ref_cpu = timed(ts, args.order, bound=False)
                 above = (res.length - ref.length) / ref.length
                 row += f" {ref.length:.4f} | {ref_cpu:.1f} | {100 * above:+.3f} % |"
             else:
