@@ -90,16 +90,26 @@ class _Cells:
     centre angle and half-width (NaN otherwise)."""
 
     cols: dict[str, list[float]] = field(default_factory=lambda: {
-        k: [] for k in ("x", "y", "rho", "hc", "hw", "target", "phi", "half", "parent")})
+        k: [] for k in ("x", "y", "rho", "hc", "hw", "target", "phi", "half", "parent",
+                        "local")})
+    count: dict[int, int] = field(default_factory=dict)  # cells made per target
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)  # the columns as arrays
 
     def add(self, **values) -> int:
         values.setdefault("parent", -1)
+        t = int(values["target"])
+        values["local"] = self.count.get(t, 0)
+        self.count[t] = values["local"] + 1
         for k, col in self.cols.items():
             col.append(float(values.get(k, np.nan)))
         return len(self.cols["x"]) - 1
 
     def __getitem__(self, k: str) -> np.ndarray:
-        return np.asarray(self.cols[k])
+        col = self.cols[k]
+        arr = self.arrays.get(k)
+        if arr is None or len(arr) != len(col):
+            arr = self.arrays[k] = np.asarray(col)
+        return arr
 
     def get(self, i: int, k: str) -> float:
         return self.cols[k][i]
@@ -224,72 +234,93 @@ def _layers(cells: _Cells, spec: _Spec, own: list[np.ndarray], start: int, goal:
 
 @dataclass
 class _Prices:
-    """Link floors between cells, by pair of ids (a sorted table of keys a * K + b): first the
-    cheap floors of :func:`dubtour.bound._link_bound`, then, for the pairs that a tour below
-    the target could use, the GDIP (``exact``). Both are at or below every path between the
-    cells, so a programme over any mix of them is a bound."""
+    """Link floors between cells: first the cheap floors of :func:`dubtour.bound._link_bound`
+    (raised to the parents' links), then, for the pairs that a tour below the target could
+    use, the GDIP (``exact``). Both are at or below every path between the cells, so a
+    programme over any mix of them is a bound. Kept per pair of targets, as a matrix over the
+    cells' indices within their targets (NaN: not priced yet)."""
 
     cells: _Cells
     radius: float
-    keys: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    vals: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    exact: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    blocks: dict[tuple[int, int], list[np.ndarray]] = field(default_factory=dict)
     gdip_pairs: int = 0
 
-    K = 1 << 31
+    def _groups(self, a: np.ndarray, b: np.ndarray):
+        """(block, rows, columns, positions) of the pairs (a[i], b[i]), per pair of targets,
+        each block grown to hold them."""
+        c = self.cells
+        ta, tb = c["target"][a].astype(int), c["target"][b].astype(int)
+        ia, ib = c["local"][a].astype(int), c["local"][b].astype(int)
+        pair = ta * 65536 + tb
+        for key in np.unique(pair):
+            at = np.flatnonzero(pair == key)
+            block = self._block((int(ta[at[0]]), int(tb[at[0]])), ia[at].max() + 1,
+                                ib[at].max() + 1)
+            yield block, ia[at], ib[at], at
 
-    def _find(self, key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        at = np.minimum(np.searchsorted(self.keys, key), max(len(self.keys) - 1, 0))
-        found = (self.keys[at] == key) if len(self.keys) else np.zeros(len(key), dtype=bool)
-        return at, found
+    def _block(self, key: tuple[int, int], rows: int, cols: int) -> list[np.ndarray]:
+        block = self.blocks.get(key)
+        if block is None or block[0].shape[0] < rows or block[0].shape[1] < cols:
+            old = block
+            shape = (max(rows, 2 * (old[0].shape[0] if old else 0)),
+                     max(cols, 2 * (old[0].shape[1] if old else 0)))
+            block = [np.full(shape, np.nan), np.zeros(shape, dtype=bool)]
+            if old:
+                r, k = old[0].shape
+                block[0][:r, :k], block[1][:r, :k] = old
+            self.blocks[key] = block
+        return block
 
     def lookup(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Floors and exact flags of pairs (a[i], b[i]), pricing the new ones cheaply."""
-        key = a.astype(np.int64) * self.K + b.astype(np.int64)
-        at, found = self._find(key)
-        if not np.all(found):
-            new = np.unique(key[~found])
-            floors = self._floors(new)
-            order = np.argsort(np.concatenate([self.keys, new]), kind="stable")
-            self.keys = np.concatenate([self.keys, new])[order]
-            self.vals = np.concatenate([self.vals, floors])[order]
-            self.exact = np.concatenate([self.exact, np.zeros(len(new), dtype=bool)])[order]
-            at, found = self._find(key)
-        return self.vals[at], self.exact[at]
+        vals, exact = np.empty(len(a)), np.empty(len(a), dtype=bool)
+        for block, r, k, at in self._groups(a, b):
+            v = block[0][r, k]
+            new = np.isnan(v)
+            if np.any(new):
+                v[new] = self._floors(a[at[new]], b[at[new]])
+                block[0][r[new], k[new]] = v[new]
+            vals[at], exact[at] = v, block[1][r, k]
+        return vals, exact
+
+    def known(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """The values of pairs priced already (NaN for the others)."""
+        out = np.full(len(a), np.nan)
+        for block, r, k, at in self._groups(a, b):
+            out[at] = block[0][r, k]
+        return out
 
     def make_exact(self, a: np.ndarray, b: np.ndarray) -> None:
-        key = np.unique(a.astype(np.int64) * self.K + b.astype(np.int64))
-        at, _ = self._find(key)
-        at = at[~self.exact[at]]
-        if len(at):
-            self.vals[at] = np.maximum(self.vals[at], self._gdip(self.keys[at]))
-            self.exact[at] = True
-            self.gdip_pairs += len(at)
+        for block, r, k, at in self._groups(a, b):
+            todo = ~block[1][r, k]
+            if not np.any(todo):
+                continue
+            rr, kk = r[todo], k[todo]
+            value = self._gdip(a[at[todo]], b[at[todo]])
+            block[0][rr, kk] = np.fmax(block[0][rr, kk], value)
+            block[1][rr, kk] = True
+            self.gdip_pairs += int(todo.sum())
 
-    def _ends(self, key: np.ndarray):
+    def _ends(self, i: np.ndarray, j: np.ndarray):
         c = self.cells
-        i, j = key // self.K, key % self.K
         return [np.column_stack([c["x"][k], c["y"][k], c["hc"][k]]) for k in (i, j)] + [
             c["rho"][i], c["rho"][j], np.minimum(c["hw"][i], np.pi),
             np.minimum(c["hw"][j], np.pi)]
 
-    def _floors(self, key: np.ndarray) -> np.ndarray:
-        """The cheap floors, raised to the pairs of the cells' parents where those are
+    def _floors(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """The cheap floors, raised to the links of the cells' parents where those are
         known: a cell is inside its parent, so a link from it is at least the parent's."""
-        q0, q1, d0, d1, w0, w1 = self._ends(key)
+        q0, q1, d0, d1, w0, w1 = self._ends(i, j)
         out = _link_bound(self.radius, q0[:, :2], q0[:, 2], w0, d0, q1[:, :2], q1[:, 2], w1, d1)
         out = np.maximum(out * (1.0 - 1e-12) - 1e-12, 0.0)
-        if len(self.keys):
-            parent = self.cells["parent"].astype(np.int64)
-            i, j = key // self.K, key % self.K
-            pi, pj = np.where(parent[i] >= 0, parent[i], i), np.where(parent[j] >= 0, parent[j], j)
-            for up in (pi * self.K + j, i * self.K + pj, pi * self.K + pj):
-                at, found = self._find(up)
-                out = np.where(found, np.maximum(out, self.vals[at]), out)
+        parent = self.cells["parent"].astype(int)
+        pi, pj = np.where(parent[i] >= 0, parent[i], i), np.where(parent[j] >= 0, parent[j], j)
+        for u, v in ((pi, j), (i, pj), (pi, pj)):
+            out = np.fmax(out, self.known(u, v))
         return out
 
-    def _gdip(self, key: np.ndarray) -> np.ndarray:
-        q0, q1, d0, d1, w0, w1 = self._ends(key)
+    def _gdip(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        q0, q1, d0, d1, w0, w1 = self._ends(i, j)
         g = gdip_shortest(q0, q1, self.radius, d0, d1, w0, w1)
         far = max(float(np.abs(q0[:, :2]).max()), float(np.abs(q1[:, :2]).max()))
         r = self.radius
@@ -407,8 +438,8 @@ def disk_order_bound(start, goal, targets: Sequence, radius: float, upper: float
         value, through = _solve(_programme(layers, prices), prices, upper * (1.0 - gap))
         best = max(best, value)
         if _DEBUG:
-            print(f"round {r}: {value:.6f} cells {sum(len(o) for o in own)} pairs "
-                  f"{len(prices.keys)} GDIP {prices.gdip_pairs} t {time.monotonic() - t0:.2f}")
+            print(f"round {r}: {value:.6f} cells {sum(len(o) for o in own)} "
+                  f"GDIP {prices.gdip_pairs} t {time.monotonic() - t0:.2f}")
         if (r == rounds or best >= upper * (1.0 - gap) or not np.isfinite(value)
                 or time.monotonic() - t0 > time_limit):
             break
