@@ -30,8 +30,10 @@ The method, in the order it runs:
 4. **Rounds**: a programme over the samples plus the refined passes (and their copies) can
    only find a better basin, which is refined in turn, while it helps.
 
-Nothing here is certified optimal; the lower bound that :func:`dubtour.solve_mission` reports
-with disks is the interval relaxation of :mod:`dubtour.order` with every position widened by
+Nothing here is certified optimal. The lower bound that :func:`dubtour.solve_mission` reports
+with disks in a fixed order is the first-touch bound of :mod:`dubtour.bound_disks` (cells
+priced by the generalised Dubins interval problem); in a free order, for teams and closed
+tours it is the interval relaxation of :mod:`dubtour.order` with every position widened by
 its disk (see docs/neighbourhoods.md).
 """
 
