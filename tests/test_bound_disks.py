@@ -14,7 +14,7 @@ from test_within import random_instance, reference
 
 from dubtour import Target, solve_mission
 from dubtour.bound import fixed_order_bound
-from dubtour.bound_disks import REFINE_GAP, applies, disk_bound, disk_order_bound
+from dubtour.bound_disks import REFINE_GAP, _seven, applies, disk_bound, disk_order_bound
 
 TWO_PI = 2.0 * np.pi
 
@@ -103,3 +103,22 @@ def test_where_it_does_not_apply():
     assert disk_bound((0, 0, 0), (12, 0, 0), seg, 1.0, 20.0) == fixed_order_bound(
         (0, 0, 0), (12, 0, 0), seg, 1.0)
     assert not applies(None, [Target(4, 1, within=0.5)])
+
+
+def test_seven_half_disks_cover_a_disk():
+    rng = np.random.default_rng(1)
+    p = rng.uniform(-1, 1, (100_000, 2))
+    p = p[np.hypot(*p.T) <= 1.0]
+    a = np.linspace(0.0, TWO_PI, 20_001)
+    p = 3.0 * np.vstack([p, np.column_stack([np.cos(a), np.sin(a)])]) + [2.0, -1.0]
+    gaps = [np.hypot(p[:, 0] - x, p[:, 1] - y) - r for x, y, r in _seven(2.0, -1.0, 3.0)]
+    assert np.all(np.min(gaps, axis=0) <= 0.0)
+
+
+def test_a_windowed_disk_is_refined_in_position_too():
+    """A window containing the straight line's heading: the optimum is the line (10); the
+    disk's whole-disk cells must be split in position for the bound to come near it."""
+    ts = [Target(5, 0.7, within=1.0, window=(-0.5, 0.5))]
+    lb = disk_order_bound((0, 0, 0), (10, 0, 0), ts, 1.0, upper=12.0, rounds=40,
+                          time_limit=60.0)
+    assert 9.6 <= lb <= 10.0

@@ -175,17 +175,31 @@ def _own_cells(cells: _Cells, spec: _Spec, t: int) -> list[int]:
                       hw=0.5 * span / k, target=t) for m in range(k)]
 
 
+def _seven(x: float, y: float, rho: float) -> list[tuple[float, float, float]]:
+    """Seven disks of half the radius that cover the disk (x, y, rho): one at its centre and
+    six at sqrt(3)/2 rho round it (the least radius for seven, Kershner / Bezdek); the
+    radius is raised a little for rounding."""
+    half = 0.5 * rho * (1.0 + 1e-9) + 1e-15 * (1.0 + abs(x) + abs(y))
+    ring = [(x + 0.5 * np.sqrt(3.0) * rho * np.cos(k * np.pi / 3),
+             y + 0.5 * np.sqrt(3.0) * rho * np.sin(k * np.pi / 3), half) for k in range(6)]
+    return [(x, y, half), *ring]
+
+
 def _split(cells: _Cells, spec: _Spec, i: int, radius: float) -> list[int]:
-    """A cell's children, which cover it: an arc in halves x its interval in halves (what is
-    still wide enough), a disk or point cell's interval in halves. [] if nothing splits."""
+    """A cell's children, which cover it: an arc in halves or its interval in halves, a disk
+    cell's disk in seven or its interval in halves, whichever is wider in length (the disk's
+    radius against r times the interval's half-width). [] if nothing splits."""
     hc, hw = cells.get(i, "hc"), cells.get(i, "hw")
     t = int(cells.get(i, "target"))
     heads = [(hc - hw / 2, hw / 2), (hc + hw / 2, hw / 2)] if hw > 1e-7 else [(hc, hw)]
     phi, half = cells.get(i, "phi"), cells.get(i, "half")
     if np.isnan(phi):
+        x, y, rho = (cells.get(i, k) for k in ("x", "y", "rho"))
+        if rho > 1e-7 and (len(heads) == 1 or rho >= radius * hw):
+            return [cells.add(x=cx, y=cy, rho=r, hc=hc, hw=hw, target=t, parent=i)
+                    for cx, cy, r in _seven(x, y, rho)]
         if len(heads) == 1:
             return []
-        x, y, rho = (cells.get(i, k) for k in ("x", "y", "rho"))
         return [cells.add(x=x, y=y, rho=rho, hc=c, hw=w, target=t, parent=i) for c, w in heads]
     arcs = [(phi - half / 2, half / 2), (phi + half / 2, half / 2)] if half > 1e-7 else [
         (phi, half)]
