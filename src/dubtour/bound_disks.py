@@ -20,10 +20,14 @@ target holds its cells and *copies* of the previous layer's cells that can lie i
 GDIP between them less a rounding margin, at or below every path between states in them. So
 the layered programme's value is at or below every tour's length.
 
-Refinement. The cells each layer's best path uses are split (the arc in two halves, the heading
-interval in two) and the programme solved again; cells whose least tour is above a tour known
-(``upper``) are dropped (no tour at or below ``upper`` uses them). Every round's value is a
-bound; the largest is kept (at most ``upper``).
+Refinement. The cells of each layer's cheapest tours below the *target* (``upper``, a tour
+known, less ``gap``) are split: an arc in two halves or its interval in two, a whole disk in
+seven disks of half its radius or its interval in two, whichever is wider in length. The
+programme is solved again. Cells whose least tour is above the target are dropped: no tour
+below the target uses them, so every round's value is a bound as long as it is reported as at
+most the target. The largest is kept. Links are priced lazily: a child's links start at its
+parent's (a subset's GDIP is no smaller) or the cheap floors of :mod:`dubtour.bound`, and only
+the links a tour below the target could use are priced by the GDIP.
 """
 
 from __future__ import annotations
