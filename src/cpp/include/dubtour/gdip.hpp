@@ -144,6 +144,11 @@ struct Search {
     GdipPath best;  // x1, y1: the end point v in P's frame (x0 = y0 = 0)
     bool reversed = false;
 
+    // A path from (O, a) to (v, b) of this length, built by a family (not reversed).
+    void add_path(double vx, double vy, double a, double b, double length, Family f) {
+        if (length < best.length) best = {length, 0.0, 0.0, a, vx, vy, b, f};
+    }
+
     // v in the current problem's frame; fix0 / fix1: that end's heading fixed at a / b.
     void add(double vx, double vy, bool fix0, double a, bool fix1, double b, Family f) {
         if (reversed) {
@@ -316,7 +321,8 @@ inline void corner_corner(const Reduced& P, double a, double b, double r, Search
         // one arc from a to b ending inside the disk
         const Point v{f.x - s0 * r * nb.x, f.y - s0 * r * nb.y};
         const double ix = v.x - P.cx, iy = v.y - P.cy;
-        if (ix * ix + iy * iy <= P.R * P.R) S.add(v.x, v.y, true, a, true, b, Family::arc_inside);
+        if (ix * ix + iy * iy <= P.R * P.R)
+            S.add_path(v.x, v.y, a, b, r * mod2pi(s0 * (b - a)), Family::arc_inside);
         for (double s1 : {1.0, -1.0}) {
             // c': where the end circle's centre is when v = c; it moves on a circle of R
             const Point cp{P.cx + s1 * r * nb.x, P.cy + s1 * r * nb.y};
@@ -324,6 +330,10 @@ inline void corner_corner(const Reduced& P, double a, double b, double r, Search
             if (W == 0.0) continue;
             const double phi = std::atan2(wy, wx);
             // C S C: the straight along +-u(beta) tangent to both circles: n(beta) . w = kappa
+            // (same side: by the kernel, since the same points are C C C's; the other side:
+            // priced as that C S C itself, arcs a -> psi -> b on the two circles and the
+            // straight between their tangent points, a path that is flown and, at the
+            // family's optimum, the optimum)
             if (s0 == s1) {
                 for (double beta : {phi, phi + kPi}) {
                     const Point u = unit(beta);
@@ -339,16 +349,25 @@ inline void corner_corner(const Reduced& P, double a, double b, double r, Search
                     for (double beta : {phi - del, phi - kPi + del}) {
                         const Point u = unit(beta);
                         const double ex = cp.x + P.R * u.x - f.x, ey = cp.y + P.R * u.y - f.y;
-                        if (sigma * (u.x * ex + u.y * ey) < -1e-9 * (W + P.R)) continue;
-                        S.add(P.cx + P.R * u.x, P.cy + P.R * u.y, true, a, true, b, Family::csc);
+                        const double straight = sigma * (u.x * ex + u.y * ey);
+                        if (straight < -1e-9 * (W + P.R)) continue;
+                        const double psi = sigma > 0.0 ? beta : beta + kPi;
+                        S.add_path(P.cx + P.R * u.x, P.cy + P.R * u.y, a, b,
+                                   std::fmax(straight, 0.0) +
+                                       r * (mod2pi(s0 * (psi - a)) + mod2pi(s1 * (b - psi))),
+                                   Family::csc);
                     }
                 }
-                // C C: the end circle tangent to the start circle
+                // C C: the end circle tangent to the start circle, priced as that path (the
+                // arcs a -> hj on f and hj -> b on e, hj the heading where they touch)
                 Point e[2];
                 const int k = circle_meet(f, 2.0 * r, cp, P.R, e);
-                for (int i = 0; i < k; ++i)
-                    S.add(P.cx + e[i].x - cp.x, P.cy + e[i].y - cp.y, true, a, true, b,
-                          Family::arc_arc);
+                for (int i = 0; i < k; ++i) {
+                    const double hj = std::atan2(e[i].y - f.y, e[i].x - f.x) + s0 * kHalfPi;
+                    S.add_path(P.cx + e[i].x - cp.x, P.cy + e[i].y - cp.y, a, b,
+                               r * (mod2pi(s0 * (hj - a)) + mod2pi(s1 * (b - hj))),
+                               Family::arc_arc);
+                }
             }
         }
     }
