@@ -57,8 +57,6 @@ MAX_ROUNDS = 1000
 SPLIT = 6
 """Cells split per layer and round: those of its least tours below the bound wanted."""
 
-_DEBUG = False
-
 
 def time_budget(n: int) -> float:
     """Seconds the refinement may take for ``n`` targets by default (it stops after the round
@@ -455,9 +453,6 @@ def disk_order_bound(start, goal, targets: Sequence, radius: float, upper: float
         layers = _layers(cells, spec, own, s, g)
         value, through = _solve(_programme(layers, prices), prices, upper * (1.0 - gap))
         best = max(best, value)
-        if _DEBUG:
-            print(f"round {r}: {value:.6f} cells {sum(len(o) for o in own)} "
-                  f"GDIP {prices.gdip_pairs} t {time.monotonic() - t0:.2f}")
         if (r == rounds or best >= upper * (1.0 - gap) or not np.isfinite(value)
                 or time.monotonic() - t0 > time_limit):
             break
