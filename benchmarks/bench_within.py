@@ -2,9 +2,10 @@
 
 Targets uniform in a 16 x 10 box (one instance per size, seed + n), radius 1, start = goal =
 (0, 0, 0), the same within = delta for all. The solve is timed without its bound ("time s",
-"CPU s"), the bound on its own ("bound s": for ``--order given`` the first-touch GDIP bound of
-dubtour.bound_disks, "old gap" the widened interval bound it replaces; for a free order the
-interval bound over all orders, to 10 targets). Each instance is solved with the defaults, then
+"CPU s"), the bound on its own ("bound s": the first-touch GDIP bound of
+dubtour.bound_disks, for ``--order given`` and, over every order, for a free order up to 6
+targets; "old gap" the widened interval bound, over all orders up to 10 targets in a free
+order). Each instance is solved with the defaults, then
 with the *longer run*: the fixed-order disk programme (dubtour.within) at 48 boundary points x
 64 headings per disk instead of 24 x 32, so each link prices 16x the pairs. That run costs
 about 10x the default's CPU time (its time is printed next to it); the order search and the
@@ -30,7 +31,7 @@ import numpy as np
 
 from dubtour import Target, solve_mission, within
 from dubtour.bound import fixed_order_bound
-from dubtour.bound_disks import disk_bound
+from dubtour.bound_disks import disk_bound, free_disk_bound
 from dubtour.order import free_order_bound
 
 #: The longer run's programme samples per disk (the defaults are within.POSITIONS, HEADINGS).
@@ -60,13 +61,14 @@ def timed(targets, order, bound=True):
 
 
 def bounded(res, targets, order):
-    """The lower bound solve_mission reports for this result, timed on its own: for the
-    given order the first-touch GDIP bound (or the widened interval bound where larger), for
-    a free order the widened interval bound over all orders (None beyond Held-Karp)."""
+    """The lower bound solve_mission reports for this result, timed on its own: the
+    first-touch GDIP bound (for a free order over every order, up to 6 targets), or the
+    widened interval bound where that is larger; and the widened bound alone."""
     t0 = time.perf_counter()
     if order == "optimize":
-        lb = free_order_bound((0, 0, 0), (0, 0, 0), targets, 1.0)
-        old = lb
+        old = free_order_bound((0, 0, 0), (0, 0, 0), targets, 1.0)
+        new = free_disk_bound((0, 0, 0), (0, 0, 0), targets, 1.0, res.length)
+        lb = old if new is None or (old is not None and old > new) else new
     else:
         lb = disk_bound((0, 0, 0), (0, 0, 0), targets, 1.0, res.length)
         old = fixed_order_bound((0, 0, 0), (0, 0, 0), targets, 1.0)

@@ -8,13 +8,23 @@ tight: within the refinement's gap of a known optimum, and above the old widened
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from test_within import random_instance, reference
 
 from dubtour import Target, solve_mission
 from dubtour.bound import fixed_order_bound
-from dubtour.bound_disks import REFINE_GAP, _seven, applies, disk_bound, disk_order_bound
+from dubtour.bound_disks import (
+    REFINE_GAP,
+    _seven,
+    applies,
+    disk_bound,
+    disk_order_bound,
+    free_disk_bound,
+)
+from dubtour.order import free_order_bound
 
 TWO_PI = 2.0 * np.pi
 
@@ -122,3 +132,31 @@ def test_a_windowed_disk_is_refined_in_position_too():
     lb = disk_order_bound((0, 0, 0), (10, 0, 0), ts, 1.0, upper=12.0, rounds=40,
                           time_limit=60.0)
     assert 9.6 <= lb <= 10.0
+
+
+def test_free_order_below_every_order_of_the_reference():
+    """Over every order: at or below the best, over every order, of the dense reference and
+    the solver's tour (given a looser tour, so that the cap cannot hide a bound too high)."""
+    rng = np.random.default_rng(29)
+    for n in (2, 3, 4):
+        start, goal, targets = random_instance(rng, n)
+        res = solve_mission(start, goal, targets, 1.0, order="optimize", bound=False)
+        best = min(reference(start, goal, [targets[i] for i in perm], 1.0, 16, 16)
+                   for perm in itertools.permutations(range(n)))
+        upper = min(res.length, best)
+        lb = free_disk_bound(start, goal, targets, 1.0, 1.3 * upper, time_limit=1.5)
+        assert lb is not None and lb <= upper + 1e-12, (n, lb, upper)
+
+
+def test_free_order_tighter_than_the_interval_bound():
+    rng = np.random.default_rng(3)
+    xy = np.column_stack([rng.uniform(0, 16, 5), rng.uniform(0, 10, 5)])
+    ts = [Target(float(x), float(y), within=0.5) for x, y in xy]
+    res = solve_mission((0, 0, 0), None, ts, 1.0, order="optimize")
+    old = free_order_bound((0, 0, 0), (0, 0, 0), ts, 1.0)
+    assert res.lower_bound <= res.length
+    assert res.length - res.lower_bound < 0.5 * (res.length - old)
+    assert free_disk_bound(None, None, ts, 1.0, res.length) is None  # closed: not built
+    assert free_disk_bound((0, 0, 0), None, ts, 1.0, res.length) == pytest.approx(
+        res.lower_bound, rel=0.01)  # goal None: back to the start
+    assert free_disk_bound((0, 0, 0), (0, 0, 0), ts * 2, 1.0, res.length) is None  # 10 > 6

@@ -32,6 +32,7 @@ the links a tour below the target could use are priced by the GDIP.
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -425,7 +426,8 @@ def disk_order_bound(start, goal, targets: Sequence, radius: float, upper: float
                      gap: float = REFINE_GAP, rounds: int = MAX_ROUNDS,
                      time_limit: float | None = None) -> float | None:
     """A certified lower bound on every tour from ``start`` to ``goal`` (states) through
-    ``targets`` in this order (disks, windows and points mixed; no segments), by the
+    ``targets`` in this order (disks, windows and points mixed; no segments; ``goal=None``:
+    back to the start), by the
     first-touch programme over GDIP cells (module docstring), refined until it is within
     ``gap`` of ``upper`` (the length of a tour known), ``rounds`` rounds or ``time_limit``
     seconds (None: :func:`time_budget`). None where it does not apply (:func:`applies`).
@@ -443,7 +445,7 @@ def disk_order_bound(start, goal, targets: Sequence, radius: float, upper: float
         time_limit = time_budget(len(targets))
     spec = _spec(targets)
     cells = _Cells()
-    q0, q1 = (np.asarray(q, dtype=float) for q in (start, goal))
+    q0, q1 = (np.asarray(q, dtype=float) for q in (start, start if goal is None else goal))
     s = cells.add(x=q0[0], y=q0[1], rho=0.0, hc=q0[2], hw=0.0, target=-1)
     g = cells.add(x=q1[0], y=q1[1], rho=0.0, hc=q1[2], hw=0.0, target=-2)
     own = [np.array(_own_cells(cells, spec, t), dtype=int) for t in range(len(targets))]
@@ -517,3 +519,82 @@ def disk_bound(start, goal, targets: Sequence, radius: float, upper: float) -> f
         else None
     found = [v for v in (old, new) if v is not None]
     return max(found) if found else None
+
+
+FREE_TARGETS = 6
+"""Targets up to which :func:`free_disk_bound` enumerates every order (6! = 720)."""
+
+
+@dataclass
+class _OrderState:
+    """One order's programme in :func:`free_disk_bound`: its targets' data in that order, its
+    cells per position, and the best value its rounds reached."""
+
+    order: tuple[int, ...]
+    spec: _Spec
+    own: list[np.ndarray]
+    best: float = -np.inf
+    layers: list[_Layer] | None = None
+    through: list[np.ndarray] | None = None
+    done: bool = False
+
+
+def free_disk_bound(start, goal, targets: Sequence, radius: float, upper: float, *,
+                    gap: float = REFINE_GAP, time_limit: float | None = None) -> float | None:
+    """A certified lower bound on every tour from ``start`` to ``goal`` through ``targets``
+    in *any* order: the least over every order of its first-touch bound
+    (:func:`disk_order_bound`), for at most :data:`FREE_TARGETS` targets (None beyond, or
+    where :func:`applies` says no). ``upper`` is the length of a tour in some order.
+
+    Every order starts from the same cells, and the links between cells (one pair of targets
+    each, whatever the order) are priced once for all of them. The order with the least
+    bound is refined, one round at a time, until every order's bound reaches the target
+    (``upper`` less ``gap``), or ``time_limit`` seconds (None: twice :func:`time_budget`).
+
+    >>> from dubtour import Target
+    >>> ts = [Target(8, -1, within=0.5), Target(4, 1, within=0.5)]  # the best order is 1, 0
+    >>> lb = free_disk_bound((0, 0, 0), (12, 0, 0), ts, 1.0, upper=12.25)
+    >>> 11.9 < lb <= 12.25
+    True
+    """
+    n = len(targets)
+    if not applies(start, targets) or n > FREE_TARGETS or n == 0:
+        return None
+    t0 = time.monotonic()
+    if time_limit is None:
+        time_limit = 2.0 * time_budget(n)
+    target = upper * (1.0 - gap)
+    spec = _spec(targets)
+    cells = _Cells()
+    q0, q1 = (np.asarray(q, dtype=float) for q in (start, start if goal is None else goal))
+    s = cells.add(x=q0[0], y=q0[1], rho=0.0, hc=q0[2], hw=0.0, target=-1)
+    g = cells.add(x=q1[0], y=q1[1], rho=0.0, hc=q1[2], hw=0.0, target=-2)
+    first = [np.array(_own_cells(cells, spec, t), dtype=int) for t in range(n)]
+    prices = _Prices(cells, float(radius))
+
+    def solve(st: _OrderState) -> None:
+        st.layers = _layers(cells, st.spec, st.own, s, g)
+        value, st.through = _solve(_programme(st.layers, prices), prices, target)
+        st.best = max(st.best, value)
+
+    states = []
+    for order in itertools.permutations(range(n)):
+        idx = np.array(order)
+        st = _OrderState(order, _Spec(spec.xy[idx], spec.delta[idx], spec.lo[idx],
+                                      spec.span[idx]), [first[t] for t in order])
+        solve(st)
+        states.append(st)
+    while time.monotonic() - t0 <= time_limit:
+        st = min(states, key=lambda x: x.best)
+        if st.best >= target or st.done or not np.isfinite(st.best):
+            break
+        own = _refined(cells, spec, st.layers, st.own, st.through, upper, float(radius), gap)
+        if own is None:
+            st.done = True
+            continue
+        st.own = own
+        solve(st)
+    value = min(min(x.best for x in states), target)
+    if not np.isfinite(value):
+        return None
+    return float(value - 16e-12 * max(1.0, abs(value)))

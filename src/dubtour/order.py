@@ -53,6 +53,7 @@ from .bound import (  # noqa: F401 (the bound's parts, used here and by the test
     _link_bound,
     fixed_order_bound,
 )
+from .bound_disks import free_disk_bound
 from .dubins import shortest_length
 from .errors import InvalidParameterError
 from .motion import TWO_PI
@@ -722,9 +723,20 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
         return result
     say("order: lower bound")
     if order == "optimize":
-        return with_bound(result, free_order_bound(start, goal, targets, radius))
+        return with_bound(result, _free_bound(start, goal, targets, radius, result.length))
     return with_bound(result, fixed_order_bound(start, goal, [targets[i] for i in seq],
                                                 radius))
+
+
+def _free_bound(start, goal, targets: Sequence, radius: float, length: float) -> float | None:
+    """The bound over every order: the interval relaxation (:func:`free_order_bound`) and,
+    with disk targets, the first-touch bound over every order
+    (:func:`dubtour.bound_disks.free_disk_bound`, few targets), the larger."""
+    found = [free_order_bound(start, goal, targets, radius)]
+    if any(float(t.within) > 0 for t in targets):
+        found.append(free_disk_bound(start, goal, targets, radius, length))
+    found = [v for v in found if v is not None]
+    return max(found) if found else None
 
 
 def _chain(start, goal, flown, radius, words, alpha, chain_options, places=None):
