@@ -1,5 +1,6 @@
-"""A tight certified lower bound for a fixed order of disk targets (issue 13), by the
-generalised Dubins interval problem (:mod:`dubtour.gdip`) over cells.
+"""A tight certified lower bound for disk targets (issue 13), by the generalised Dubins
+interval problem (:mod:`dubtour.gdip`) over cells: for a fixed order
+(:func:`disk_order_bound`) and over every order of a few targets (:func:`free_disk_bound`).
 
 Why it holds (the first-touch relaxation). Take any tour through the targets in this order,
 passing target i at state T_i. Let P_1 be the first state of the tour in disk 1, and P_{i+1}
