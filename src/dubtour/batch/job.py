@@ -24,7 +24,7 @@ DEFAULT_CHUNK_SIZE = 8192
 """Rows a chunk, unless the input is small (auto_chunk_size). A chunk costs a few hundred bytes
 a row wherever it is held; each is written and synced as a part of its own, which costs ~3 ms,
 so smaller chunks spend a share of the run on that (256: 13,500 tours/s against 17,500 for
-10^5 problems; 2,048 took 7 % more CPU than 8,192 on 2 x 10^5 rows, docs/benchmarks-batch.md)."""
+10^5 problems; 2,048: 31,640 against 34,386 for 8,192 on 10^6; docs/benchmarks-batch.md)."""
 MIN_AUTO_CHUNK = 2048
 
 
