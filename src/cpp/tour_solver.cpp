@@ -285,78 +285,100 @@ class Search {
         const std::size_t n_grid = static_cast<std::size_t>(grid_) + 1;
         const std::size_t n = n_grid + static_cast<std::size_t>(extra.n);
         const std::size_t m = (n + simd::kTableLanes - 1) / simd::kTableLanes * simd::kTableLanes;
-        std::vector<double>& col = ws_.columns;
-        col.resize(14 * m + 2 * m * kWords * 5);
-        std::vector<std::uint32_t>& sig = ws_.signatures;
-        sig.resize(2 * m);
-        double* h = col.data();
-        double *c = h + m, *s = h + 2 * m, *ax = h + 3 * m, *ay = h + 4 * m, *bx = h + 5 * m,
-               *by = h + 6 * m;
-        double *sx = h + 7 * m, *sy = h + 8 * m, *sh = h + 9 * m, *sc = h + 10 * m,
-               *ss = h + 11 * m, *gx = h + 12 * m, *gy = h + 13 * m;
+        LaneColumns col = lane_columns(m);
         for (std::size_t i = 0; i < m; ++i) {
             const std::size_t j = i < n ? i : n - 1;  // the padding repeats the last heading
             if (j < n_grid) {
-                h[i] = kTwoPi * static_cast<int>(j) / grid_;
-                c[i] = cs[j][0];
-                s[i] = cs[j][1];
+                col.h[i] = kTwoPi * static_cast<int>(j) / grid_;
+                col.c[i] = cs[j][0];
+                col.s[i] = cs[j][1];
             } else {  // as put(x) does
-                h[i] = extra.x[j - n_grid];
-                c[i] = std::cos(h[i]);
-                s[i] = std::sin(h[i]);
+                col.h[i] = extra.x[j - n_grid];
+                col.c[i] = std::cos(col.h[i]);
+                col.s[i] = std::sin(col.h[i]);
             }
-            const Ends e = pr_.ends(c[i], s[i]);
-            ax[i] = e.ax, ay[i] = e.ay, bx[i] = e.bx, by[i] = e.by;
+            const Ends e = pr_.ends(col.c[i], col.s[i]);
+            col.ax[i] = e.ax, col.ay[i] = e.ay, col.bx[i] = e.bx, col.by[i] = e.by;
         }
-        // the fixed ends' columns: every lane the same
-        std::fill(sx, sx + m, pr_.start.x);
-        std::fill(sy, sy + m, pr_.start.y);
-        std::fill(sh, sh + m, pr_.start.h);
-        std::fill(sc, sc + m, pr_.start.c);
-        std::fill(ss, ss + m, pr_.start.s);
-        std::fill(gx, gx + m, pr_.goal.x);
-        std::fill(gy, gy + m, pr_.goal.y);
-        double* tab0 = h + 14 * m;
-        double* marg0 = tab0 + m * kWords * 3;
-        double* tab1 = marg0 + m * kWords;
-        double* marg1 = tab1 + m * kWords * 3;
-        double* len0 = marg1 + m * kWords;
-        double* len1 = len0 + m * kWords;
-        const simd::LaneKnots knots0{len0, sig.data()}, knots1{len1, sig.data() + m};
-        std::vector<unsigned char>& doubt = ws_.approx;
-        doubt.assign(2 * m, 0);
-        // leg 0: start -> (A, alpha); leg 1: (B, alpha) -> goal (its heading's cos and sin
-        // in the start's columns, which are free again)
-        lanes_({sx, sy, sh, sc, ss, ax, ay, h, c, s}, pr_.r, pr_.allowed.bits, arc_margin_, tab0,
-               marg0, doubt.data(), m, &knots0);
-        std::fill(sx, sx + m, pr_.goal.h);
-        std::fill(sy, sy + m, pr_.goal.c);
-        std::fill(sh, sh + m, pr_.goal.s);
-        lanes_({bx, by, h, c, s, gx, gy, sx, sy, sh}, pr_.r, pr_.allowed.bits, arc_margin_, tab1,
-               marg1, doubt.data() + m, m, &knots1);
-        for (std::size_t i = 0; i < n; ++i) {
-            Knot& k = slot(nk_++);
-            for (int leg = 0; leg < 2; ++leg) {
-                const double* t = (leg == 0 ? tab0 : tab1) + i * kWords * 3;
-                const double* g = (leg == 0 ? marg0 : marg1) + i * kWords;
-                const double* l = (leg == 0 ? len0 : len1) + i * kWords;
-                for (int w = 0; w < kWords; ++w) {
-                    k.tab[leg].seg[w] = {t[3 * w], t[3 * w + 1], t[3 * w + 2]};
-                    k.tab[leg].margin[w] = g[w];
-                    k.len[leg][w] = l[w];
-                }
-            }
-            k.u = {c[i], s[i]};
-            ++count_;
-            // finish()'s work, with the lengths and signature from the lanes kernel
-            k.alpha = h[i];
-            k.sig = sig[i] | std::uint64_t{sig[m + i]} << kSigLeg;
-            rank_words(k);
-            doubt[i] = doubt[i] | doubt[m + i];
-        }
-        doubt.resize(n);
+        run_lanes(col, m);
+        for (std::size_t i = 0; i < n; ++i) take_lane_knot(col, i, m);
+        ws_.approx.resize(n);
         n_lanes_ = static_cast<int>(n);
         settle_lanes();
+    }
+
+    // The lanes kernel's columns in the workspace: m headings (h, c, s) and the constraint's
+    // ends there (a, b), the fixed ends' columns (f: seven, every lane the same), and per leg
+    // the tables, margins and word lengths it fills in (and the signatures, in the workspace's
+    // own store, and the flags, in `approx`).
+    struct LaneColumns {
+        double *h, *c, *s, *ax, *ay, *bx, *by;
+        double* f[7];
+        double *tab[2], *marg[2], *len[2];
+        std::uint32_t* sig;
+    };
+
+    LaneColumns lane_columns(std::size_t m) {
+        std::vector<double>& store = ws_.columns;
+        store.resize(14 * m + 2 * m * kWords * 5);
+        ws_.signatures.resize(2 * m);
+        ws_.approx.assign(2 * m, 0);
+        double* p = store.data();
+        auto take = [&](std::size_t size) {
+            double* out = p;
+            p += size;
+            return out;
+        };
+        LaneColumns col{};
+        for (double** v : {&col.h, &col.c, &col.s, &col.ax, &col.ay, &col.bx, &col.by}) *v = take(m);
+        for (double*& v : col.f) v = take(m);
+        for (int leg = 0; leg < 2; ++leg) {
+            col.tab[leg] = take(m * kWords * 3);
+            col.marg[leg] = take(m * kWords);
+        }
+        for (double*& v : col.len) v = take(m * kWords);
+        col.sig = ws_.signatures.data();
+        return col;
+    }
+
+    // Both legs by the lanes kernel: leg 0 start -> (A, alpha), leg 1 (B, alpha) -> goal.
+    void run_lanes(LaneColumns& col, std::size_t m) {
+        double** f = col.f;
+        const double start[7] = {pr_.start.x, pr_.start.y, pr_.start.h, pr_.start.c,
+                                 pr_.start.s, pr_.goal.x,  pr_.goal.y};
+        for (int k = 0; k < 7; ++k) std::fill(f[k], f[k] + m, start[k]);
+        const simd::LaneKnots knots0{col.len[0], col.sig}, knots1{col.len[1], col.sig + m};
+        unsigned char* doubt = ws_.approx.data();
+        lanes_({f[0], f[1], f[2], f[3], f[4], col.ax, col.ay, col.h, col.c, col.s}, pr_.r,
+               pr_.allowed.bits, arc_margin_, col.tab[0], col.marg[0], doubt, m, &knots0);
+        // the goal's heading, cos and sin in the start's columns, which are free again
+        std::fill(f[0], f[0] + m, pr_.goal.h);
+        std::fill(f[1], f[1] + m, pr_.goal.c);
+        std::fill(f[2], f[2] + m, pr_.goal.s);
+        lanes_({col.bx, col.by, col.h, col.c, col.s, f[5], f[6], f[0], f[1], f[2]}, pr_.r,
+               pr_.allowed.bits, arc_margin_, col.tab[1], col.marg[1], doubt + m, m, &knots1);
+    }
+
+    // Lane i as the next knot: finish()'s work, with the lengths and signature from the lanes
+    // kernel; its flag is either leg's.
+    void take_lane_knot(const LaneColumns& col, std::size_t i, std::size_t m) {
+        Knot& k = slot(nk_++);
+        for (int leg = 0; leg < 2; ++leg) {
+            const double* t = col.tab[leg] + i * kWords * 3;
+            const double* g = col.marg[leg] + i * kWords;
+            const double* l = col.len[leg] + i * kWords;
+            for (int w = 0; w < kWords; ++w) {
+                k.tab[leg].seg[w] = {t[3 * w], t[3 * w + 1], t[3 * w + 2]};
+                k.tab[leg].margin[w] = g[w];
+                k.len[leg][w] = l[w];
+            }
+        }
+        k.u = {col.c[i], col.s[i]};
+        ++count_;
+        k.alpha = col.h[i];
+        k.sig = col.sig[i] | std::uint64_t{col.sig[m + i]} << kSigLeg;
+        rank_words(k);
+        ws_.approx[i] = ws_.approx[i] | ws_.approx[m + i];
     }
 
     // ---- the grid's approximate knots ----
