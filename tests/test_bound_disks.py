@@ -160,3 +160,21 @@ def test_free_order_tighter_than_the_interval_bound():
     assert free_disk_bound((0, 0, 0), None, ts, 1.0, res.length) == pytest.approx(
         res.lower_bound, rel=0.01)  # goal None: back to the start
     assert free_disk_bound((0, 0, 0), (0, 0, 0), ts * 2, 1.0, res.length) is None  # 10 > 6
+
+
+def test_a_layer_emptied_by_refinement_has_no_way_through():
+    """Refinement drops the cells every tour through which is above the target, and with them
+    the copies they gave the next layer: a layer can be left empty. Its programme then has no
+    tour (inf), not an error (found by a fuzz of solve_mission: two disks of 3 radii round a
+    start that two smaller targets sit beside, in free order)."""
+    from dubtour.bound_disks import _costs
+
+    F, G = _costs([np.zeros((1, 2)), np.zeros((2, 0)), np.zeros((0, 1))])
+    assert F[-1][0] == np.inf and G[0][0] == np.inf
+    ts = [Target(3.562607479697033, -0.7308562398449379),
+          Target(0.13078537353205366, -0.6522520991071259, within=0.5),
+          Target(-1.998958187636184, 3.662005892248101, within=3.0),
+          Target(-1.6652062709794073, 2.474605133120898, within=3.0)]
+    res = solve_mission((0.0, 0.0, 4.970055169568659), (3.0, 1.0, 0.5), ts, 1.0,
+                        order="optimize")
+    assert res.lower_bound is not None and res.lower_bound <= res.length

@@ -397,13 +397,15 @@ def _solve(prog: _Programme, prices: _Prices, target: float) -> tuple[float, lis
 
 
 def _costs(legs: list[np.ndarray]) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """Least costs from the start to each node (F) and from each node to the goal (G)."""
+    """Least costs from the start to each node (F) and from each node to the goal (G). A layer
+    can be empty (refinement drops the cells every tour through which is above the target,
+    and with them the copies they gave): then no node has a way through (inf)."""
     F = [np.zeros(1)]
     for m in legs:
-        F.append(np.min(F[-1][:, None] + m, axis=0))
+        F.append(np.min(F[-1][:, None] + m, axis=0, initial=np.inf))
     G = [np.zeros(1)]
     for m in reversed(legs):
-        G.append(np.min(m + G[-1][None, :], axis=1))
+        G.append(np.min(m + G[-1][None, :], axis=1, initial=np.inf))
     G.reverse()
     return F, G
 
