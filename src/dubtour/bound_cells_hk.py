@@ -1,0 +1,241 @@
+"""The first-touch bound over every order of up to :data:`HK_TARGETS` disk targets, by a
+Held-Karp recursion over cells (issue 13): :func:`held_karp_disk_bound`.
+
+Why it holds. Take any tour from the start through the targets, in any order t_1, ..., t_n,
+passing t_i at state T_i. As for a fixed order (:mod:`dubtour.bound_disks`), let P_1 be the
+first state in disk t_1 and P_{i+1} the first state at or after P_i in disk t_{i+1} (for a
+windowed or fixed-heading target, its pass). Either P_{i+1} = P_i, which is then a state in
+disk t_{i+1} (with a heading it allows), or the tour enters disk t_{i+1} at P_{i+1}, a state
+of one of t_{i+1}'s cells. So each P_i lies in a cell c_i of *some* target already visited
+(or the start cell): the cell of the latest P that was not a repeat. The recursion's state
+is (S, c): S the targets visited, c that cell. Visiting j from (S, c) either keeps c at no
+cost, where c can lie in disk j (:func:`dubtour.bound_disks._can_lie_in`, the fixed order's
+copy condition), or pays the link from c to a cell c' of j (the GDIP less its margin, at or
+below every path between the cells' states) and moves to (S + j, c'). The tour's pieces
+between the distinct P's are paths between states of consecutive cells, and the last piece a
+path from P_n to the goal. So the tour's first-touch sequence is a path of this recursion of
+no greater cost, and the recursion's least value is at or below every tour in every order.
+For a fixed set of cells it equals the least, over the orders, of the fixed-order programme
+(each order's layered programme is exactly the recursion's paths in that order).
+
+Refinement is the fixed order's: a cell's least tour is min over S of F(S, c) + G(S, c) (from
+the start and to the goal); the :data:`dubtour.bound_disks.SPLIT` cheapest cells per target
+below the target (``upper`` less ``gap``) are split, those above it dropped (no tour below the
+target uses them, so the value is reported as at most the target). Links are priced by the
+cheap floors first, and by the GDIP only where F(S, c) + link + G(S + j, c') could be below
+the target.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .bound_disks import (
+    REFINE_GAP,
+    SPLIT,
+    _can_lie_in,
+    _Cells,
+    _own_cells,
+    _Prices,
+    _spec,
+    _Spec,
+    _split,
+    applies,
+    time_budget,
+)
+
+HK_TARGETS = 10
+"""Targets up to which :func:`held_karp_disk_bound` runs (2^n subsets of states)."""
+
+_CHUNK = 2_000_000
+"""Entries of a min-plus product's broadcast held at once."""
+
+
+def _minplus(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """min over k of x[i, k] + y[k, j], in chunks of rows."""
+    out = np.empty((x.shape[0], y.shape[1]))
+    step = max(1, _CHUNK // max(1, y.size))
+    for a in range(0, x.shape[0], step):
+        out[a:a + step] = np.min(x[a:a + step, :, None] + y[None, :, :], axis=1)
+    return out
+
+
+@dataclass
+class _Net:
+    """One round's cells as nodes: 0 the start, then each target's live cells, last the
+    goal; link floors ``L`` (inf where no link), which are GDIP-priced (``exact``), each
+    target's node columns and which nodes can lie in its disk (``copy``)."""
+
+    ids: np.ndarray
+    cols: list[np.ndarray]
+    L: np.ndarray
+    exact: np.ndarray
+    copy: np.ndarray
+
+
+def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
+         prices: _Prices) -> _Net:
+    ids = np.concatenate([[s], *live, [g]]).astype(int)
+    owner = np.concatenate([[-1], *[np.full(len(c), t) for t, c in enumerate(live)], [-2]])
+    ends = np.arange(1, len(ids))
+    starts = np.arange(len(ids) - 1)
+    A, B = np.meshgrid(starts, ends, indexing="ij")
+    keep = (owner[A] != owner[B]).ravel()
+    a, b = A.ravel()[keep], B.ravel()[keep]
+    L = np.full((len(ids), len(ids)), np.inf)
+    exact = np.ones(L.shape, dtype=bool)
+    L[a, b], exact[a, b] = prices.lookup(ids[a], ids[b])
+    cols = [np.flatnonzero(owner == t) for t in range(len(live))]
+    copy = np.zeros((len(ids), len(live)), dtype=bool)
+    for t in range(len(live)):
+        if spec.delta[t] > 0:  # a point target's pass is its point: no copies, as in _layers
+            rows = np.flatnonzero((owner != t) & (owner != -2))
+            copy[rows, t] = _can_lie_in(cells, spec, ids[rows], t)
+    return _Net(ids, cols, L, exact, copy)
+
+
+def _batches(n: int) -> list[np.ndarray]:
+    """The subsets of n targets (bit masks), by their number of targets."""
+    masks = np.arange(1 << n)
+    pop = np.array([bin(m).count("1") for m in masks])
+    return [masks[pop == k] for k in range(n + 1)]
+
+
+def _forward(net: _Net, n: int, batches: list[np.ndarray]) -> np.ndarray:
+    """F[S, c]: the least cost from the start to the state (S, c)."""
+    F = np.full((1 << n, len(net.ids)), np.inf)
+    F[0, 0] = 0.0
+    for k in range(n):
+        for j in range(n):
+            m = batches[k][(batches[k] >> j) & 1 == 0]
+            if not len(m):
+                continue
+            T, A = m | (1 << j), F[m]
+            rows = np.flatnonzero(np.isfinite(A).any(axis=0))
+            cj = net.cols[j]
+            F[T[:, None], cj] = np.minimum(F[T[:, None], cj],
+                                           _minplus(A[:, rows], net.L[np.ix_(rows, cj)]))
+            cp = np.flatnonzero(net.copy[:, j])
+            F[T[:, None], cp] = np.minimum(F[T[:, None], cp], A[:, cp])
+    return F
+
+
+def _backward(net: _Net, n: int, batches: list[np.ndarray], F: np.ndarray, target: float
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """G[S, c]: the least cost from the state (S, c) to the goal (at reachable states), and
+    which unpriced links a path below ``target`` could use."""
+    G = np.full(F.shape, np.inf)
+    full, goal = (1 << n) - 1, len(net.ids) - 1
+    G[full] = net.L[:, goal]
+    need = np.zeros(net.L.shape, dtype=bool)
+    need[:, goal] = ~net.exact[:, goal] & (F[full] + net.L[:, goal] < target)
+    for k in range(n - 1, -1, -1):
+        for j in range(n):
+            m = batches[k][(batches[k] >> j) & 1 == 0]
+            if not len(m):
+                continue
+            T, A = m | (1 << j), F[m]
+            rows = np.flatnonzero(np.isfinite(A).any(axis=0))
+            cj = net.cols[j]
+            Lb, B = net.L[np.ix_(rows, cj)], G[T][:, cj]
+            G[m[:, None], rows] = np.minimum(G[m[:, None], rows], _minplus(B, Lb.T))
+            cp = np.flatnonzero(net.copy[:, j])
+            G[m[:, None], cp] = np.minimum(G[m[:, None], cp], G[T[:, None], cp])
+            # the least tour through each link of this block, over the subsets
+            through = _minplus(A[:, rows].T, B) + Lb
+            blk = ~net.exact[np.ix_(rows, cj)] & (through < target)
+            need[np.ix_(rows, cj)] |= blk
+    return G, need
+
+
+@dataclass
+class _Round:
+    """One round's value and each node's least tour through it."""
+
+    value: float
+    through: np.ndarray
+
+
+def _solve(net: _Net, n: int, batches, prices: _Prices, target: float) -> _Round:
+    """The recursion's value once every link a tour below ``target`` could use is priced by
+    the GDIP (the floors are below it, so the others cannot bring it under)."""
+    while True:
+        F = _forward(net, n, batches)
+        G, need = _backward(net, n, batches, F, target)
+        a, b = np.nonzero(need)
+        if not len(a):
+            return _Round(float(G[0, 0]), np.min(F + G, axis=0))
+        prices.make_exact(net.ids[a], net.ids[b])
+        net.L[a, b], net.exact[a, b] = prices.lookup(net.ids[a], net.ids[b])
+
+
+def _refine(cells: _Cells, spec: _Spec, net: _Net, live: list[np.ndarray],
+            through: np.ndarray, target: float, radius: float) -> list[np.ndarray] | None:
+    """Each target's cells after a round: those whose least tour is above ``target``
+    dropped, the :data:`SPLIT` cheapest below it replaced by their children. None if none
+    splits."""
+    out, split = [], False
+    for t, cols in enumerate(net.cols):
+        cost = through[cols]
+        keep = set(net.ids[cols][cost <= target].tolist())
+        for k in np.argsort(cost)[:SPLIT]:
+            if cost[k] > target:
+                break
+            children = _split(cells, spec, int(net.ids[cols][k]), radius)
+            if children:
+                keep.discard(int(net.ids[cols][k]))
+                keep.update(children)
+                split = True
+        out.append(np.array(sorted(keep), dtype=int))
+    return out if split else None
+
+
+def held_karp_disk_bound(start, goal, targets: Sequence, radius: float, upper: float, *,
+                         gap: float = REFINE_GAP, rounds: int = 1000,
+                         time_limit: float | None = None) -> float | None:
+    """A certified lower bound on every tour from ``start`` to ``goal`` (``None``: back to
+    the start) through ``targets`` in *any* order, by the Held-Karp recursion over
+    first-touch cells (module docstring), refined until within ``gap`` of ``upper`` (the
+    length of a tour in some order), ``rounds`` rounds or ``time_limit`` seconds (None:
+    twice :func:`dubtour.bound_disks.time_budget`). None where
+    :func:`dubtour.bound_disks.applies` says no, or beyond :data:`HK_TARGETS` targets.
+
+    >>> from dubtour import Target
+    >>> ts = [Target(8, -1, within=0.5), Target(4, 1, within=0.5)]  # the best order is 1, 0
+    >>> lb = held_karp_disk_bound((0, 0, 0), (12, 0, 0), ts, 1.0, upper=12.25)
+    >>> 11.9 < lb <= 12.25
+    True
+    """
+    n = len(targets)
+    if not applies(start, targets) or n > HK_TARGETS or n == 0:
+        return None
+    t0 = time.monotonic()
+    if time_limit is None:
+        time_limit = 2.0 * time_budget(n)
+    target = upper * (1.0 - gap)
+    spec = _spec(targets)
+    cells = _Cells()
+    q0, q1 = (np.asarray(q, dtype=float) for q in (start, start if goal is None else goal))
+    s = cells.add(x=q0[0], y=q0[1], rho=0.0, hc=q0[2], hw=0.0, target=-1)
+    g = cells.add(x=q1[0], y=q1[1], rho=0.0, hc=q1[2], hw=0.0, target=-2)
+    live = [np.array(_own_cells(cells, spec, t), dtype=int) for t in range(n)]
+    prices, batches = _Prices(cells, float(radius)), _batches(n)
+    best = -np.inf
+    for r in range(rounds + 1):
+        net = _net(cells, spec, live, s, g, prices)
+        res = _solve(net, n, batches, prices, target)
+        best = max(best, res.value)
+        if (r == rounds or best >= target or not np.isfinite(res.value)
+                or time.monotonic() - t0 > time_limit):
+            break
+        live = _refine(cells, spec, net, live, res.through, target, float(radius))
+        if live is None:
+            break
+    value = min(best, target)
+    if not np.isfinite(value):
+        return None
+    return float(value - 16e-12 * max(1.0, abs(value)))
