@@ -31,7 +31,8 @@ import numpy as np
 
 from dubtour import Target, solve_mission, within
 from dubtour.bound import fixed_order_bound
-from dubtour.bound_disks import disk_bound, free_disk_bound
+from dubtour.bound_cells_hk import free_order_disk_bound
+from dubtour.bound_disks import disk_bound
 from dubtour.order import free_order_bound
 
 #: The longer run's programme samples per disk (the defaults are within.POSITIONS, HEADINGS).
@@ -62,12 +63,13 @@ def timed(targets, order, bound=True):
 
 def bounded(res, targets, order):
     """The lower bound solve_mission reports for this result, timed on its own: the
-    first-touch GDIP bound (for a free order over every order, up to 6 targets), or the
+    first-touch GDIP bound (for a free order over every order: enumerated up to 6 targets,
+    Held-Karp over cells up to 10), or the
     widened interval bound where that is larger; and the widened bound alone."""
     t0 = time.perf_counter()
     if order == "optimize":
         old = free_order_bound((0, 0, 0), (0, 0, 0), targets, 1.0)
-        new = free_disk_bound((0, 0, 0), (0, 0, 0), targets, 1.0, res.length)
+        new = free_order_disk_bound((0, 0, 0), (0, 0, 0), targets, 1.0, res.length)
         lb = old if new is None or (old is not None and old > new) else new
     else:
         lb = disk_bound((0, 0, 0), (0, 0, 0), targets, 1.0, res.length)

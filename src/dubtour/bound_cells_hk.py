@@ -35,21 +35,30 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bound_disks import (
+    FREE_TARGETS,
     REFINE_GAP,
     SPLIT,
     _can_lie_in,
     _Cells,
     _own_cells,
     _Prices,
-    _spec,
     _Spec,
+    _spec,
     _split,
     applies,
+    free_disk_bound,
     time_budget,
 )
 
 HK_TARGETS = 10
 """Targets up to which :func:`held_karp_disk_bound` runs (2^n subsets of states)."""
+
+HK_SPLIT = 2 * SPLIT
+"""Cells split per target and round (more than a fixed order's: a round costs more)."""
+
+HK_SLACK = 0.25
+"""Links are GDIP-priced where a tour through them could be below the value plus this
+fraction of its distance to the target (fewer GDIP calls, more passes of the recursion)."""
 
 _CHUNK = 2_000_000
 """Entries of a min-plus product's broadcast held at once."""
@@ -141,15 +150,29 @@ def _backward(net: _Net, n: int, batches: list[np.ndarray], F: np.ndarray, targe
             T, A = m | (1 << j), F[m]
             rows = np.flatnonzero(np.isfinite(A).any(axis=0))
             cj = net.cols[j]
-            Lb, B = net.L[np.ix_(rows, cj)], G[T][:, cj]
-            G[m[:, None], rows] = np.minimum(G[m[:, None], rows], _minplus(B, Lb.T))
+            B = G[T][:, cj]
+            G[m[:, None], rows] = np.minimum(G[m[:, None], rows],
+                                             _minplus(B, net.L[np.ix_(rows, cj)].T))
             cp = np.flatnonzero(net.copy[:, j])
             G[m[:, None], cp] = np.minimum(G[m[:, None], cp], G[T[:, None], cp])
-            # the least tour through each link of this block, over the subsets
-            through = _minplus(A[:, rows].T, B) + Lb
-            blk = ~net.exact[np.ix_(rows, cj)] & (through < target)
-            need[np.ix_(rows, cj)] |= blk
+            _mark(need, net, rows, cj, A, B, target)
     return G, need
+
+
+def _mark(need: np.ndarray, net: _Net, rows: np.ndarray, cj: np.ndarray, A: np.ndarray,
+          B: np.ndarray, target: float) -> None:
+    """Mark the unpriced links (rows -> cj) whose least tour, min over the subsets S of
+    F(S, row) + link + G(S + j, col), is below ``target``. Only rows and columns that pass
+    the cheaper test with each side's least over S are tried."""
+    Lb = net.L[np.ix_(rows, cj)]
+    open_ = ~net.exact[np.ix_(rows, cj)]
+    fa, gb = A[:, rows].min(axis=0), B.min(axis=0)
+    maybe = open_ & (fa[:, None] + Lb + gb[None, :] < target)
+    if not maybe.any():
+        return
+    r, c = np.flatnonzero(maybe.any(axis=1)), np.flatnonzero(maybe.any(axis=0))
+    through = _minplus(A[:, rows[r]].T, B[:, c]) + Lb[np.ix_(r, c)]
+    need[np.ix_(rows[r], cj[c])] |= maybe[np.ix_(r, c)] & (through < target)
 
 
 @dataclass
@@ -163,9 +186,11 @@ class _Round:
 def _solve(net: _Net, n: int, batches, prices: _Prices, target: float) -> _Round:
     """The recursion's value once every link a tour below ``target`` could use is priced by
     the GDIP (the floors are below it, so the others cannot bring it under)."""
+    goal = len(net.ids) - 1
     while True:
         F = _forward(net, n, batches)
-        G, need = _backward(net, n, batches, F, target)
+        value = float(np.min(F[-1] + net.L[:, goal]))
+        G, need = _backward(net, n, batches, F, min(target, value + HK_SLACK * (target - value)))
         a, b = np.nonzero(need)
         if not len(a):
             return _Round(float(G[0, 0]), np.min(F + G, axis=0))
@@ -176,13 +201,13 @@ def _solve(net: _Net, n: int, batches, prices: _Prices, target: float) -> _Round
 def _refine(cells: _Cells, spec: _Spec, net: _Net, live: list[np.ndarray],
             through: np.ndarray, target: float, radius: float) -> list[np.ndarray] | None:
     """Each target's cells after a round: those whose least tour is above ``target``
-    dropped, the :data:`SPLIT` cheapest below it replaced by their children. None if none
+    dropped, the ``HK_SPLIT`` cheapest below it replaced by their children. None if none
     splits."""
     out, split = [], False
-    for t, cols in enumerate(net.cols):
+    for cols in net.cols:
         cost = through[cols]
         keep = set(net.ids[cols][cost <= target].tolist())
-        for k in np.argsort(cost)[:SPLIT]:
+        for k in np.argsort(cost)[:HK_SPLIT]:
             if cost[k] > target:
                 break
             children = _split(cells, spec, int(net.ids[cols][k]), radius)
@@ -239,3 +264,22 @@ def held_karp_disk_bound(start, goal, targets: Sequence, radius: float, upper: f
     if not np.isfinite(value):
         return None
     return float(value - 16e-12 * max(1.0, abs(value)))
+
+
+def free_order_disk_bound(start, goal, targets: Sequence, radius: float, upper: float
+                          ) -> float | None:
+    """The first-touch bound over every order that :func:`dubtour.solve_mission` reports:
+    by enumerating the orders (:func:`dubtour.bound_disks.free_disk_bound`) up to
+    :data:`dubtour.bound_disks.FREE_TARGETS` targets, where it is as tight or tighter in
+    its budget, and by :func:`held_karp_disk_bound` beyond, up to :data:`HK_TARGETS`.
+    None where neither applies.
+
+    >>> from dubtour import Target
+    >>> ts = [Target(8, -1, within=0.5), Target(4, 1, within=0.5)]
+    >>> lb = free_order_disk_bound((0, 0, 0), (12, 0, 0), ts, 1.0, upper=12.25)
+    >>> 11.9 < lb <= 12.25
+    True
+    """
+    if len(targets) <= FREE_TARGETS:
+        return free_disk_bound(start, goal, targets, radius, upper)
+    return held_karp_disk_bound(start, goal, targets, radius, upper)

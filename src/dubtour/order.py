@@ -53,7 +53,7 @@ from .bound import (  # noqa: F401 (the bound's parts, used here and by the test
     _link_bound,
     fixed_order_bound,
 )
-from .bound_disks import free_disk_bound
+from .bound_cells_hk import free_order_disk_bound
 from .dubins import shortest_length
 from .errors import InvalidParameterError
 from .motion import TWO_PI
@@ -731,10 +731,11 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
 def _free_bound(start, goal, targets: Sequence, radius: float, length: float) -> float | None:
     """The bound over every order: the interval relaxation (:func:`free_order_bound`) and,
     with disk targets, the first-touch bound over every order
-    (:func:`dubtour.bound_disks.free_disk_bound`, few targets), the larger."""
+    (:func:`dubtour.bound_cells_hk.free_order_disk_bound`: every order enumerated up to 6
+    targets, Held-Karp over cells up to 10), the larger."""
     found = [free_order_bound(start, goal, targets, radius)]
     if any(float(t.within) > 0 for t in targets):
-        found.append(free_disk_bound(start, goal, targets, radius, length))
+        found.append(free_order_disk_bound(start, goal, targets, radius, length))
     found = [v for v in found if v is not None]
     return max(found) if found else None
 
