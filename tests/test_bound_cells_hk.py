@@ -1,0 +1,108 @@
+"""The Held-Karp first-touch bound over every order (dubtour.bound_cells_hk) against
+references: the solver's free-order tours (flown, so at or above the optimum), the least over
+every order of the fixed-order programme at the same cells (computed by
+dubtour.bound_disks, one order at a time), a straight-line optimum, and the widened bound.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from test_within import random_instance
+
+from dubtour import Target, solve_mission
+from dubtour.bound_cells_hk import HK_TARGETS, free_order_disk_bound, held_karp_disk_bound
+from dubtour.bound_disks import disk_order_bound
+from dubtour.order import free_order_bound
+
+
+def _instances():
+    """Random 5-8 disk missions, with overlapping disks, the start inside a disk and a
+    windowed disk among them."""
+    rng = np.random.default_rng(41)
+    out = []
+    for case, n in enumerate((5, 6, 7, 8)):
+        start, goal, targets = random_instance(rng, n)
+        if case == 1:  # the start inside the first disk
+            targets[0] = Target(0.3, -0.2, within=1.0)
+        if case in (1, 2):  # a disk overlapping another
+            t = targets[1]
+            targets[2] = Target(t.x + 0.4, t.y - 0.3, within=max(0.6, t.within))
+        if case in (0, 3):  # a windowed disk
+            t = targets[0]
+            targets[0] = Target(t.x, t.y, within=t.within, window=(1.0, 2.5))
+        out.append((start, goal, targets))
+    return out
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_below_the_solvers_free_order_tour(case):
+    """At or below a flown tour in the best order found, given a looser tour (the bound
+    stops below the tour it is given, which would hide a bound above the optimum)."""
+    start, goal, targets = _instances()[case]
+    res = solve_mission(start, goal, targets, 1.0, order="optimize", bound=False)
+    lb = held_karp_disk_bound(start, goal, targets, 1.0, 1.3 * res.length, time_limit=2.0)
+    assert lb is not None and lb <= res.length + 1e-12, (case, lb, res.length)
+
+
+def _instance_for_orders(kind: str):
+    rng = np.random.default_rng(5)
+    start, goal, targets = random_instance(rng, 4)
+    if kind == "overlap":
+        targets[1] = Target(targets[0].x + 0.5, targets[0].y, within=1.0)
+        targets[2] = Target(0.2, 0.3, within=0.8)  # round the start
+    if kind == "window":
+        t = targets[2]
+        targets[2] = Target(t.x, t.y, within=t.within, window=(-0.5, 1.0))
+    return start, goal, targets
+
+
+@pytest.mark.parametrize("kind", ["plain", "overlap", "window"])
+def test_equals_the_least_fixed_order_programme_at_the_same_cells(kind):
+    """Without refinement (the first cells), the recursion is the union of every order's
+    layered programme (each order's paths, copies included, are the recursion's paths in
+    that order), so its value is the least over the orders of disk_order_bound at its
+    first cells: equal, up to rounding."""
+    start, goal, targets = _instance_for_orders(kind)
+    upper = 200.0  # far above: neither value is capped
+    hk = held_karp_disk_bound(start, goal, targets, 1.0, upper, rounds=0)
+    each = min(disk_order_bound(start, goal, [targets[i] for i in p], 1.0, upper, rounds=0)
+               for p in itertools.permutations(range(len(targets))))
+    assert hk == pytest.approx(each, rel=1e-9, abs=1e-9)
+
+
+def test_the_copies_keep_it_below_a_straight_line():
+    """Overlapping disks round a straight line from the start (which is inside one): the
+    optimum over every order is the line, 10. Without the copy transition the recursion
+    must pay to enter disks it is already in, and goes above it (checked once by clearing
+    the copy matrix of every round: 10.73 at the first cells, 11.90 = the cap after 8
+    rounds, so this test fails)."""
+    start, goal = (0.0, 0.0, 0.0), (10.0, 0.0, 0.0)
+    ts = [Target(4.5, 0.8, within=1.0), Target(0.3, 0.2, within=1.0),
+          Target(4.0, 0.5, within=1.0), Target(4.2, 1.2, within=1.5),
+          Target(8.0, -0.4, within=0.5)]
+    lb = held_karp_disk_bound(start, goal, ts, 1.0, upper=12.0, rounds=8, time_limit=60.0)
+    assert 8.5 <= lb <= 10.0  # and rising: 7.24 at the first cells
+
+
+def test_tighter_than_the_widened_bound_at_eight_targets():
+    rng = np.random.default_rng(8)
+    xy = np.column_stack([rng.uniform(0, 16, 8), rng.uniform(0, 10, 8)])
+    ts = [Target(float(x), float(y), within=0.5) for x, y in xy]
+    res = solve_mission((0, 0, 0), None, ts, 1.0, order="optimize")
+    old = free_order_bound((0, 0, 0), (0, 0, 0), ts, 1.0)
+    hk = held_karp_disk_bound((0, 0, 0), None, ts, 1.0, res.length, rounds=2)
+    assert old < hk <= res.length
+    assert res.length - hk < 0.7 * (res.length - old)
+    # what solve_mission reports: the larger of the two, refined for its budget
+    assert hk - 1e-9 <= res.lower_bound <= res.length
+
+
+def test_where_it_applies():
+    ts = [Target(2.0 * k, 1.0, within=0.5) for k in range(HK_TARGETS + 1)]
+    assert held_karp_disk_bound((0, 0, 0), None, ts, 1.0, 50.0) is None  # 11 > 10
+    assert held_karp_disk_bound(None, None, ts[:3], 1.0, 50.0) is None  # closed: not built
+    assert held_karp_disk_bound((0, 0, 0), None, [], 1.0, 50.0) is None
+    assert free_order_disk_bound((0, 0, 0), None, ts, 1.0, 50.0) is None
