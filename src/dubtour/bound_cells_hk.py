@@ -66,7 +66,9 @@ _CHUNK = 2_000_000
 
 def _minplus(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """min over k of x[i, k] + y[k, j], in chunks of rows."""
-    out = np.empty((x.shape[0], y.shape[1]))
+    out = np.full((x.shape[0], y.shape[1]), np.inf)
+    if x.shape[1] == 0 or out.size == 0:
+        return out
     step = max(1, _CHUNK // max(1, y.size))
     for a in range(0, x.shape[0], step):
         out[a:a + step] = np.min(x[a:a + step, :, None] + y[None, :, :], axis=1)
