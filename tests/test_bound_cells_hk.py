@@ -64,13 +64,14 @@ def test_equals_the_least_fixed_order_programme_at_the_same_cells(kind):
     """Without refinement (the first cells), the recursion is the union of every order's
     layered programme (each order's paths, copies included, are the recursion's paths in
     that order), so its value is the least over the orders of disk_order_bound at its
-    first cells: equal, up to rounding."""
+    first cells: equal, up to rounding (the GDIP's margin grows with the largest coordinate
+    of the batch of links priced together, so the two may differ by about 1e-8)."""
     start, goal, targets = _instance_for_orders(kind)
     upper = 200.0  # far above: neither value is capped
     hk = held_karp_disk_bound(start, goal, targets, 1.0, upper, rounds=0)
     each = min(disk_order_bound(start, goal, [targets[i] for i in p], 1.0, upper, rounds=0)
                for p in itertools.permutations(range(len(targets))))
-    assert hk == pytest.approx(each, rel=1e-9, abs=1e-9)
+    assert hk == pytest.approx(each, rel=1e-7, abs=1e-7)
 
 
 def test_the_copies_keep_it_below_a_straight_line():

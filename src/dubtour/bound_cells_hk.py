@@ -87,6 +87,10 @@ class _Net:
     exact: np.ndarray
     copy: np.ndarray
 
+    def rows(self, t: int) -> np.ndarray:
+        """Target t's nodes (-1: the start's)."""
+        return self.cols[t] if t >= 0 else np.zeros(1, dtype=int)
+
 
 def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
          prices: _Prices) -> _Net:
@@ -109,72 +113,88 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
     return _Net(ids, cols, L, exact, copy)
 
 
-def _batches(n: int) -> list[np.ndarray]:
-    """The subsets of n targets (bit masks), by their number of targets."""
+@dataclass
+class _Step:
+    """Visiting target ``j`` from the subsets of one size without it (``m``); ``by``: for
+    the start cell (-1) and each target t, the subsets whose states can be at t's cells."""
+
+    j: int
+    m: np.ndarray
+    by: list[tuple[int, np.ndarray]]
+
+
+def _steps(n: int) -> list[list[_Step]]:
+    """The recursion's steps, by the size of the subset they leave (bit masks)."""
     masks = np.arange(1 << n)
     pop = np.array([bin(m).count("1") for m in masks])
-    return [masks[pop == k] for k in range(n + 1)]
+    out = []
+    for k in range(n):
+        row = []
+        for j in range(n):
+            m = masks[(pop == k) & ((masks >> j) & 1 == 0)]
+            by = [(-1, m)] + [(t, m[(m >> t) & 1 == 1]) for t in range(n) if t != j]
+            row.append(_Step(j, m, [(t, sub) for t, sub in by if len(sub)]))
+        out.append(row)
+    return out
 
 
-def _forward(net: _Net, n: int, batches: list[np.ndarray]) -> np.ndarray:
-    """F[S, c]: the least cost from the start to the state (S, c)."""
+def _forward(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
+    """F[S, c]: the least cost from the start to the state (S, c) (inf where c is not the
+    start's or a cell of S's)."""
     F = np.full((1 << n, len(net.ids)), np.inf)
     F[0, 0] = 0.0
-    for k in range(n):
-        for j in range(n):
-            m = batches[k][(batches[k] >> j) & 1 == 0]
-            if not len(m):
-                continue
-            T, A = m | (1 << j), F[m]
-            rows = np.flatnonzero(np.isfinite(A).any(axis=0))
-            cj = net.cols[j]
-            F[T[:, None], cj] = np.minimum(F[T[:, None], cj],
-                                           _minplus(A[:, rows], net.L[np.ix_(rows, cj)]))
-            cp = np.flatnonzero(net.copy[:, j])
-            F[T[:, None], cp] = np.minimum(F[T[:, None], cp], A[:, cp])
+    for row in steps:
+        for st in row:
+            cj, bit = net.cols[st.j], 1 << st.j
+            for t, m in st.by:
+                rows = net.rows(t)
+                T = (m | bit)[:, None]
+                F[T, cj] = np.minimum(F[T, cj], _minplus(F[m[:, None], rows],
+                                                         net.L[np.ix_(rows, cj)]))
+            cp, T = np.flatnonzero(net.copy[:, st.j]), (st.m | bit)[:, None]
+            F[T, cp] = np.minimum(F[T, cp], F[st.m[:, None], cp])
     return F
 
 
-def _backward(net: _Net, n: int, batches: list[np.ndarray], F: np.ndarray, target: float
-              ) -> tuple[np.ndarray, np.ndarray]:
-    """G[S, c]: the least cost from the state (S, c) to the goal (at reachable states), and
-    which unpriced links a path below ``target`` could use."""
-    G = np.full(F.shape, np.inf)
-    full, goal = (1 << n) - 1, len(net.ids) - 1
-    G[full] = net.L[:, goal]
-    need = np.zeros(net.L.shape, dtype=bool)
-    need[:, goal] = ~net.exact[:, goal] & (F[full] + net.L[:, goal] < target)
-    for k in range(n - 1, -1, -1):
-        for j in range(n):
-            m = batches[k][(batches[k] >> j) & 1 == 0]
-            if not len(m):
-                continue
-            T, A = m | (1 << j), F[m]
-            rows = np.flatnonzero(np.isfinite(A).any(axis=0))
-            cj = net.cols[j]
-            B = G[T][:, cj]
-            G[m[:, None], rows] = np.minimum(G[m[:, None], rows],
-                                             _minplus(B, net.L[np.ix_(rows, cj)].T))
-            cp = np.flatnonzero(net.copy[:, j])
-            G[m[:, None], cp] = np.minimum(G[m[:, None], cp], G[T[:, None], cp])
-            _mark(need, net, rows, cj, A, B, target)
-    return G, need
+def _backward(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
+    """G[S, c]: the least cost from the state (S, c) to the goal (where c is the start's or
+    a cell of S's)."""
+    G = np.full((1 << n, len(net.ids)), np.inf)
+    G[-1] = net.L[:, -1]
+    for row in reversed(steps):
+        for st in row:
+            cj, bit = net.cols[st.j], 1 << st.j
+            for t, m in st.by:
+                rows = net.rows(t)
+                G[m[:, None], rows] = np.minimum(G[m[:, None], rows], _minplus(
+                    G[(m | bit)[:, None], cj], net.L[np.ix_(rows, cj)].T))
+            cp, m = np.flatnonzero(net.copy[:, st.j]), st.m[:, None]
+            G[m, cp] = np.minimum(G[m, cp], G[m | bit, cp])
+    return G
 
 
-def _mark(need: np.ndarray, net: _Net, rows: np.ndarray, cj: np.ndarray, A: np.ndarray,
-          B: np.ndarray, target: float) -> None:
-    """Mark the unpriced links (rows -> cj) whose least tour, min over the subsets S of
-    F(S, row) + link + G(S + j, col), is below ``target``. Only rows and columns that pass
-    the cheaper test with each side's least over S are tried."""
-    Lb = net.L[np.ix_(rows, cj)]
-    open_ = ~net.exact[np.ix_(rows, cj)]
-    fa, gb = A[:, rows].min(axis=0), B.min(axis=0)
-    maybe = open_ & (fa[:, None] + Lb + gb[None, :] < target)
-    if not maybe.any():
-        return
-    r, c = np.flatnonzero(maybe.any(axis=1)), np.flatnonzero(maybe.any(axis=0))
-    through = _minplus(A[:, rows[r]].T, B[:, c]) + Lb[np.ix_(r, c)]
-    need[np.ix_(rows[r], cj[c])] |= maybe[np.ix_(r, c)] & (through < target)
+def _needed(net: _Net, steps: list[list[_Step]], F: np.ndarray, G: np.ndarray,
+            level: float) -> np.ndarray:
+    """The unpriced links whose least tour, min over the subsets S of F(S, a) + link +
+    G(S + j, b), is below ``level``. Only the links that pass the cheaper test with each
+    side's least over S are tried."""
+    maybe = ~net.exact & (F.min(axis=0)[:, None] + net.L + G.min(axis=0)[None, :] < level)
+    need = np.zeros(maybe.shape, dtype=bool)
+    need[:, -1] = ~net.exact[:, -1] & (F[-1] + net.L[:, -1] < level)  # no state at the goal
+    for row in steps:
+        for st in row:
+            cj, bit = net.cols[st.j], 1 << st.j
+            for t, m in st.by:
+                rows = net.rows(t)
+                sub = maybe[np.ix_(rows, cj)]
+                if not sub.any():
+                    continue
+                r, c = np.flatnonzero(sub.any(axis=1)), np.flatnonzero(sub.any(axis=0))
+                a, b = rows[r], cj[c]
+                through = _minplus(F[m[:, None], a].T, G[(m | bit)[:, None], b]) + \
+                    net.L[np.ix_(a, b)]
+                need[np.ix_(a, b)] |= sub[np.ix_(r, c)] & (through < level)
+    return need
 
 
 @dataclass
@@ -185,15 +205,16 @@ class _Round:
     through: np.ndarray
 
 
-def _solve(net: _Net, n: int, batches, prices: _Prices, target: float) -> _Round:
+def _solve(net: _Net, n: int, steps: list[list[_Step]], prices: _Prices, target: float) -> _Round:
     """The recursion's value once every link a tour below ``target`` could use is priced by
     the GDIP (the floors are below it, so the others cannot bring it under)."""
     goal = len(net.ids) - 1
     while True:
-        F = _forward(net, n, batches)
+        F = _forward(net, n, steps)
         value = float(np.min(F[-1] + net.L[:, goal]))
-        G, need = _backward(net, n, batches, F, min(target, value + HK_SLACK * (target - value)))
-        a, b = np.nonzero(need)
+        G = _backward(net, n, steps)
+        a, b = np.nonzero(_needed(net, steps, F, G,
+                                  min(target, value + HK_SLACK * (target - value))))
         if not len(a):
             return _Round(float(G[0, 0]), np.min(F + G, axis=0))
         prices.make_exact(net.ids[a], net.ids[b])
@@ -250,11 +271,11 @@ def held_karp_disk_bound(start, goal, targets: Sequence, radius: float, upper: f
     s = cells.add(x=q0[0], y=q0[1], rho=0.0, hc=q0[2], hw=0.0, target=-1)
     g = cells.add(x=q1[0], y=q1[1], rho=0.0, hc=q1[2], hw=0.0, target=-2)
     live = [np.array(_own_cells(cells, spec, t), dtype=int) for t in range(n)]
-    prices, batches = _Prices(cells, float(radius)), _batches(n)
+    prices, steps = _Prices(cells, float(radius)), _steps(n)
     best = -np.inf
     for r in range(rounds + 1):
         net = _net(cells, spec, live, s, g, prices)
-        res = _solve(net, n, batches, prices, target)
+        res = _solve(net, n, steps, prices, target)
         best = max(best, res.value)
         if (r == rounds or best >= target or not np.isfinite(res.value)
                 or time.monotonic() - t0 > time_limit):
