@@ -181,19 +181,23 @@ def _needed(net: _Net, steps: list[list[_Step]], F: np.ndarray, G: np.ndarray,
     maybe = ~net.exact & (F.min(axis=0)[:, None] + net.L + G.min(axis=0)[None, :] < level)
     need = np.zeros(maybe.shape, dtype=bool)
     need[:, -1] = ~net.exact[:, -1] & (F[-1] + net.L[:, -1] < level)  # no state at the goal
+    blocks = {}  # (t, j): the rows and columns of t -> j with candidates, and which
+    for t in range(-1, len(net.cols)):
+        for j, cj in enumerate(net.cols):
+            rows = net.rows(t)
+            sub = maybe[np.ix_(rows, cj)]
+            if t != j and sub.any():
+                r, c = np.flatnonzero(sub.any(axis=1)), np.flatnonzero(sub.any(axis=0))
+                blocks[t, j] = rows[r], cj[c], sub[np.ix_(r, c)]
     for row in steps:
         for st in row:
-            cj, bit = net.cols[st.j], 1 << st.j
             for t, m in st.by:
-                rows = net.rows(t)
-                sub = maybe[np.ix_(rows, cj)]
-                if not sub.any():
+                if (t, st.j) not in blocks:
                     continue
-                r, c = np.flatnonzero(sub.any(axis=1)), np.flatnonzero(sub.any(axis=0))
-                a, b = rows[r], cj[c]
-                through = _minplus(F[m[:, None], a].T, G[(m | bit)[:, None], b]) + \
+                a, b, sub = blocks[t, st.j]
+                through = _minplus(F[m[:, None], a].T, G[(m | 1 << st.j)[:, None], b]) + \
                     net.L[np.ix_(a, b)]
-                need[np.ix_(a, b)] |= sub[np.ix_(r, c)] & (through < level)
+                need[np.ix_(a, b)] |= sub & (through < level)
     return need
 
 
