@@ -253,7 +253,8 @@ def held_karp_disk_bound(start, goal, targets: Sequence, radius: float, upper: f
     the start) through ``targets`` in *any* order, by the Held-Karp recursion over
     first-touch cells (module docstring), refined until within ``gap`` of ``upper`` (the
     length of a tour in some order), ``rounds`` rounds or ``time_limit`` seconds (None:
-    twice :func:`dubtour.bound_disks.time_budget`). None where
+    twice :func:`dubtour.bound_disks.time_budget`; no round is begun that would end past it
+    if it took as long as the last). None where
     :func:`dubtour.bound_disks.applies` says no, or beyond :data:`HK_TARGETS` targets.
 
     >>> from dubtour import Target
@@ -278,11 +279,14 @@ def held_karp_disk_bound(start, goal, targets: Sequence, radius: float, upper: f
     prices, steps = _Prices(cells, float(radius)), _steps(n)
     best = -np.inf
     for r in range(rounds + 1):
+        t1 = time.monotonic()
         net = _net(cells, spec, live, s, g, prices)
         res = _solve(net, n, steps, prices, target)
         best = max(best, res.value)
+        now = time.monotonic()
+        # a round costs more than the last one (more cells): stop if it would overrun
         if (r == rounds or best >= target or not np.isfinite(res.value)
-                or time.monotonic() - t0 > time_limit):
+                or now + (now - t1) - t0 > time_limit):
             break
         live = _refine(cells, spec, net, live, res.through, target, float(radius))
         if live is None:
