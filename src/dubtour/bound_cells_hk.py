@@ -19,11 +19,13 @@ For a fixed set of cells it equals the least, over the orders, of the fixed-orde
 (each order's layered programme is exactly the recursion's paths in that order).
 
 Refinement is the fixed order's: a cell's least tour is min over S of F(S, c) + G(S, c) (from
-the start and to the goal); the :data:`dubtour.bound_disks.SPLIT` cheapest cells per target
-below the target (``upper`` less ``gap``) are split, those above it dropped (no tour below the
-target uses them, so the value is reported as at most the target). Links are priced by the
-cheap floors first, and by the GDIP only where F(S, c) + link + G(S + j, c') could be below
-the target.
+the start and to the goal); the :data:`HK_SPLIT` cheapest cells per target below the target
+(``upper`` less ``gap``) are split, those above it dropped (no tour below the target uses
+them, so the value is reported as at most the target). Links are priced by the cheap floors
+first (at or below the GDIP), and by the GDIP only where min over S of F(S, c) + link +
+G(S + j, c') is below the value plus :data:`HK_SLACK` of its distance to the target; the
+passes are repeated until no such link is left, so the round's value is the recursion's at
+the GDIP prices wherever that is below the target.
 """
 
 from __future__ import annotations
