@@ -1,0 +1,318 @@
+"""The first-touch bound over every order of up to :data:`HK_TARGETS` disk targets, by a
+Held-Karp recursion over cells (issue 13): :func:`held_karp_disk_bound`.
+
+Why it holds. Take any tour from the start through the targets, in any order t_1, ..., t_n,
+passing t_i at state T_i. As for a fixed order (:mod:`dubtour.bound_disks`), let P_1 be the
+first state in disk t_1 and P_{i+1} the first state at or after P_i in disk t_{i+1} (for a
+windowed or fixed-heading target, its pass). Either P_{i+1} = P_i, which is then a state in
+disk t_{i+1} (with a heading it allows), or the tour enters disk t_{i+1} at P_{i+1}, a state
+of one of t_{i+1}'s cells. So each P_i lies in a cell c_i of *some* target already visited
+(or the start cell): the cell of the latest P that was not a repeat. The recursion's state
+is (S, c): S the targets visited, c that cell. Visiting j from (S, c) either keeps c at no
+cost, where c can lie in disk j (:func:`dubtour.bound_disks._can_lie_in`, the fixed order's
+copy condition), or pays the link from c to a cell c' of j (the GDIP less its margin, at or
+below every path between the cells' states) and moves to (S + j, c'). The tour's pieces
+between the distinct P's are paths between states of consecutive cells, and the last piece a
+path from P_n to the goal. So the tour's first-touch sequence is a path of this recursion of
+no greater cost, and the recursion's least value is at or below every tour in every order.
+For a fixed set of cells it equals the least, over the orders, of the fixed-order programme
+(each order's layered programme is exactly the recursion's paths in that order).
+
+Refinement is the fixed order's: a cell's least tour is min over S of F(S, c) + G(S, c) (from
+the start and to the goal); the :data:`HK_SPLIT` cheapest cells per target below the target
+(``upper`` less ``gap``) are split, those above it dropped (no tour below the target uses
+them, so the value is reported as at most the target). Links are priced by the cheap floors
+first (at or below the GDIP), and by the GDIP only where min over S of F(S, c) + link +
+G(S + j, c') is below the value plus :data:`HK_SLACK` of its distance to the target; the
+passes are repeated until no such link is left, so the round's value is the recursion's at
+the GDIP prices wherever that is below the target.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .bound_disks import (
+    FREE_TARGETS,
+    REFINE_GAP,
+    SPLIT,
+    _can_lie_in,
+    _Cells,
+    _own_cells,
+    _Prices,
+    _Spec,
+    _spec,
+    _split,
+    applies,
+    free_disk_bound,
+    time_budget,
+)
+
+HK_TARGETS = 10
+"""Targets up to which :func:`held_karp_disk_bound` runs (2^n subsets of states)."""
+
+HK_SPLIT = 2 * SPLIT
+"""Cells split per target and round (more than a fixed order's: a round costs more)."""
+
+HK_SLACK = 0.25
+"""Links are GDIP-priced where a tour through them could be below the value plus this
+fraction of its distance to the target (fewer GDIP calls, more passes of the recursion)."""
+
+_CHUNK = 2_000_000
+"""Entries of a min-plus product's broadcast held at once."""
+
+
+def _minplus(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """min over k of x[i, k] + y[k, j], in chunks of rows."""
+    out = np.full((x.shape[0], y.shape[1]), np.inf)
+    if x.shape[1] == 0 or out.size == 0:
+        return out
+    step = max(1, _CHUNK // max(1, y.size))
+    for a in range(0, x.shape[0], step):
+        out[a:a + step] = np.min(x[a:a + step, :, None] + y[None, :, :], axis=1)
+    return out
+
+
+@dataclass
+class _Net:
+    """One round's cells as nodes: 0 the start, then each target's live cells, last the
+    goal; link floors ``L`` (inf where no link), which are GDIP-priced (``exact``), each
+    target's node columns and which nodes can lie in its disk (``copy``)."""
+
+    ids: np.ndarray
+    cols: list[np.ndarray]
+    L: np.ndarray
+    exact: np.ndarray
+    copy: np.ndarray
+
+    def rows(self, t: int) -> np.ndarray:
+        """Target t's nodes (-1: the start's)."""
+        return self.cols[t] if t >= 0 else np.zeros(1, dtype=int)
+
+
+def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
+         prices: _Prices) -> _Net:
+    ids = np.concatenate([[s], *live, [g]]).astype(int)
+    owner = np.concatenate([[-1], *[np.full(len(c), t) for t, c in enumerate(live)], [-2]])
+    ends = np.arange(1, len(ids))
+    starts = np.arange(len(ids) - 1)
+    A, B = np.meshgrid(starts, ends, indexing="ij")
+    keep = (owner[A] != owner[B]).ravel()
+    a, b = A.ravel()[keep], B.ravel()[keep]
+    L = np.full((len(ids), len(ids)), np.inf)
+    exact = np.ones(L.shape, dtype=bool)
+    L[a, b], exact[a, b] = prices.lookup(ids[a], ids[b])
+    cols = [np.flatnonzero(owner == t) for t in range(len(live))]
+    copy = np.zeros((len(ids), len(live)), dtype=bool)
+    for t in range(len(live)):
+        if spec.delta[t] > 0:  # a point target's pass is its point: no copies, as in _layers
+            rows = np.flatnonzero((owner != t) & (owner != -2))
+            copy[rows, t] = _can_lie_in(cells, spec, ids[rows], t)
+    return _Net(ids, cols, L, exact, copy)
+
+
+@dataclass
+class _Step:
+    """Visiting target ``j`` from the subsets of one size without it (``m``); ``by``: for
+    the start cell (-1) and each target t, the subsets whose states can be at t's cells."""
+
+    j: int
+    m: np.ndarray
+    by: list[tuple[int, np.ndarray]]
+
+
+def _steps(n: int) -> list[list[_Step]]:
+    """The recursion's steps, by the size of the subset they leave (bit masks)."""
+    masks = np.arange(1 << n)
+    pop = np.array([bin(m).count("1") for m in masks])
+    out = []
+    for k in range(n):
+        row = []
+        for j in range(n):
+            m = masks[(pop == k) & ((masks >> j) & 1 == 0)]
+            by = [(-1, m)] + [(t, m[(m >> t) & 1 == 1]) for t in range(n) if t != j]
+            row.append(_Step(j, m, [(t, sub) for t, sub in by if len(sub)]))
+        out.append(row)
+    return out
+
+
+def _forward(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
+    """F[S, c]: the least cost from the start to the state (S, c) (inf where c is not the
+    start's or a cell of S's)."""
+    F = np.full((1 << n, len(net.ids)), np.inf)
+    F[0, 0] = 0.0
+    for row in steps:
+        for st in row:
+            cj, bit = net.cols[st.j], 1 << st.j
+            for t, m in st.by:
+                rows = net.rows(t)
+                T = (m | bit)[:, None]
+                F[T, cj] = np.minimum(F[T, cj], _minplus(F[m[:, None], rows],
+                                                         net.L[np.ix_(rows, cj)]))
+            cp, T = np.flatnonzero(net.copy[:, st.j]), (st.m | bit)[:, None]
+            F[T, cp] = np.minimum(F[T, cp], F[st.m[:, None], cp])
+    return F
+
+
+def _backward(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
+    """G[S, c]: the least cost from the state (S, c) to the goal (where c is the start's or
+    a cell of S's)."""
+    G = np.full((1 << n, len(net.ids)), np.inf)
+    G[-1] = net.L[:, -1]
+    for row in reversed(steps):
+        for st in row:
+            cj, bit = net.cols[st.j], 1 << st.j
+            for t, m in st.by:
+                rows = net.rows(t)
+                G[m[:, None], rows] = np.minimum(G[m[:, None], rows], _minplus(
+                    G[(m | bit)[:, None], cj], net.L[np.ix_(rows, cj)].T))
+            cp, m = np.flatnonzero(net.copy[:, st.j]), st.m[:, None]
+            G[m, cp] = np.minimum(G[m, cp], G[m | bit, cp])
+    return G
+
+
+def _needed(net: _Net, steps: list[list[_Step]], F: np.ndarray, G: np.ndarray,
+            level: float) -> np.ndarray:
+    """The unpriced links whose least tour, min over the subsets S of F(S, a) + link +
+    G(S + j, b), is below ``level``. Only the links that pass the cheaper test with each
+    side's least over S are tried."""
+    maybe = ~net.exact & (F.min(axis=0)[:, None] + net.L + G.min(axis=0)[None, :] < level)
+    need = np.zeros(maybe.shape, dtype=bool)
+    need[:, -1] = ~net.exact[:, -1] & (F[-1] + net.L[:, -1] < level)  # no state at the goal
+    blocks = {}  # (t, j): the rows and columns of t -> j with candidates, and which
+    for t in range(-1, len(net.cols)):
+        for j, cj in enumerate(net.cols):
+            rows = net.rows(t)
+            sub = maybe[np.ix_(rows, cj)]
+            if t != j and sub.any():
+                r, c = np.flatnonzero(sub.any(axis=1)), np.flatnonzero(sub.any(axis=0))
+                blocks[t, j] = rows[r], cj[c], sub[np.ix_(r, c)]
+    for row in steps:
+        for st in row:
+            for t, m in st.by:
+                if (t, st.j) not in blocks:
+                    continue
+                a, b, sub = blocks[t, st.j]
+                through = _minplus(F[m[:, None], a].T, G[(m | 1 << st.j)[:, None], b]) + \
+                    net.L[np.ix_(a, b)]
+                need[np.ix_(a, b)] |= sub & (through < level)
+    return need
+
+
+@dataclass
+class _Round:
+    """One round's value and each node's least tour through it."""
+
+    value: float
+    through: np.ndarray
+
+
+def _solve(net: _Net, n: int, steps: list[list[_Step]], prices: _Prices, target: float) -> _Round:
+    """The recursion's value once every link a tour below ``target`` could use is priced by
+    the GDIP (the floors are below it, so the others cannot bring it under)."""
+    goal = len(net.ids) - 1
+    while True:
+        F = _forward(net, n, steps)
+        value = float(np.min(F[-1] + net.L[:, goal]))
+        G = _backward(net, n, steps)
+        a, b = np.nonzero(_needed(net, steps, F, G,
+                                  min(target, value + HK_SLACK * (target - value))))
+        if not len(a):
+            return _Round(float(G[0, 0]), np.min(F + G, axis=0))
+        prices.make_exact(net.ids[a], net.ids[b])
+        net.L[a, b], net.exact[a, b] = prices.lookup(net.ids[a], net.ids[b])
+
+
+def _refine(cells: _Cells, spec: _Spec, net: _Net, live: list[np.ndarray],
+            through: np.ndarray, target: float, radius: float) -> list[np.ndarray] | None:
+    """Each target's cells after a round: those whose least tour is above ``target``
+    dropped, the ``HK_SPLIT`` cheapest below it replaced by their children. None if none
+    splits."""
+    out, split = [], False
+    for cols in net.cols:
+        cost = through[cols]
+        keep = set(net.ids[cols][cost <= target].tolist())
+        for k in np.argsort(cost)[:HK_SPLIT]:
+            if cost[k] > target:
+                break
+            children = _split(cells, spec, int(net.ids[cols][k]), radius)
+            if children:
+                keep.discard(int(net.ids[cols][k]))
+                keep.update(children)
+                split = True
+        out.append(np.array(sorted(keep), dtype=int))
+    return out if split else None
+
+
+def held_karp_disk_bound(start, goal, targets: Sequence, radius: float, upper: float, *,
+                         gap: float = REFINE_GAP, rounds: int = 1000,
+                         time_limit: float | None = None) -> float | None:
+    """A certified lower bound on every tour from ``start`` to ``goal`` (``None``: back to
+    the start) through ``targets`` in *any* order, by the Held-Karp recursion over
+    first-touch cells (module docstring), refined until within ``gap`` of ``upper`` (the
+    length of a tour in some order), ``rounds`` rounds or ``time_limit`` seconds (None:
+    twice :func:`dubtour.bound_disks.time_budget`; no round is begun that would end past it
+    if it took as long as the last). None where
+    :func:`dubtour.bound_disks.applies` says no, or beyond :data:`HK_TARGETS` targets.
+
+    >>> from dubtour import Target
+    >>> ts = [Target(8, -1, within=0.5), Target(4, 1, within=0.5)]  # the best order is 1, 0
+    >>> lb = held_karp_disk_bound((0, 0, 0), (12, 0, 0), ts, 1.0, upper=12.25)
+    >>> 11.9 < lb <= 12.25
+    True
+    """
+    n = len(targets)
+    if not applies(start, targets) or n > HK_TARGETS or n == 0:
+        return None
+    t0 = time.monotonic()
+    if time_limit is None:
+        time_limit = 2.0 * time_budget(n)
+    target = upper * (1.0 - gap)
+    spec = _spec(targets)
+    cells = _Cells()
+    q0, q1 = (np.asarray(q, dtype=float) for q in (start, start if goal is None else goal))
+    s = cells.add(x=q0[0], y=q0[1], rho=0.0, hc=q0[2], hw=0.0, target=-1)
+    g = cells.add(x=q1[0], y=q1[1], rho=0.0, hc=q1[2], hw=0.0, target=-2)
+    live = [np.array(_own_cells(cells, spec, t), dtype=int) for t in range(n)]
+    prices, steps = _Prices(cells, float(radius)), _steps(n)
+    best = -np.inf
+    for r in range(rounds + 1):
+        t1 = time.monotonic()
+        net = _net(cells, spec, live, s, g, prices)
+        res = _solve(net, n, steps, prices, target)
+        best = max(best, res.value)
+        now = time.monotonic()
+        # a round costs more than the last one (more cells): stop if it would overrun
+        if (r == rounds or best >= target or not np.isfinite(res.value)
+                or now + (now - t1) - t0 > time_limit):
+            break
+        live = _refine(cells, spec, net, live, res.through, target, float(radius))
+        if live is None:
+            break
+    value = min(best, target)
+    if not np.isfinite(value):
+        return None
+    return float(value - 16e-12 * max(1.0, abs(value)))
+
+
+def free_order_disk_bound(start, goal, targets: Sequence, radius: float, upper: float
+                          ) -> float | None:
+    """The first-touch bound over every order that :func:`dubtour.solve_mission` reports:
+    by enumerating the orders (:func:`dubtour.bound_disks.free_disk_bound`) up to
+    :data:`dubtour.bound_disks.FREE_TARGETS` targets, where it is as tight or tighter in
+    its budget, and by :func:`held_karp_disk_bound` beyond, up to :data:`HK_TARGETS`.
+    None where neither applies.
+
+    >>> from dubtour import Target
+    >>> ts = [Target(8, -1, within=0.5), Target(4, 1, within=0.5)]
+    >>> lb = free_order_disk_bound((0, 0, 0), (12, 0, 0), ts, 1.0, upper=12.25)
+    >>> 11.9 < lb <= 12.25
+    True
+    """
+    if len(targets) <= FREE_TARGETS:
+        return free_disk_bound(start, goal, targets, radius, upper)
+    return held_karp_disk_bound(start, goal, targets, radius, upper)
