@@ -42,10 +42,9 @@ from .bound_disks import (
     SPLIT,
     _can_lie_in,
     _Cells,
-    _own_cells,
+    _first_cells,
     _Prices,
     _Spec,
-    _spec,
     _split,
     applies,
     free_disk_bound,
@@ -272,12 +271,7 @@ def held_karp_disk_bound(start, goal, targets: Sequence, radius: float, upper: f
     if time_limit is None:
         time_limit = 2.0 * time_budget(n)
     target = upper * (1.0 - gap)
-    spec = _spec(targets)
-    cells = _Cells()
-    q0, q1 = (np.asarray(q, dtype=float) for q in (start, start if goal is None else goal))
-    s = cells.add(x=q0[0], y=q0[1], rho=0.0, hc=q0[2], hw=0.0, target=-1)
-    g = cells.add(x=q1[0], y=q1[1], rho=0.0, hc=q1[2], hw=0.0, target=-2)
-    live = [np.array(_own_cells(cells, spec, t), dtype=int) for t in range(n)]
+    spec, cells, s, g, live = _first_cells(start, goal, targets)
     prices, steps = _Prices(cells, float(radius)), _steps(n)
     best = -np.inf
     for r in range(rounds + 1):

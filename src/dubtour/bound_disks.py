@@ -425,6 +425,20 @@ def _own_of(layers: list[_Layer], j: int, k: int) -> tuple[int, int]:
     return j, int(layers[j].ids[k])
 
 
+def _first_cells(start, goal, targets: Sequence
+                 ) -> tuple[_Spec, _Cells, int, int, list[np.ndarray]]:
+    """What every first-touch programme starts from: the targets' spec, the cells, the ids of
+    the start's and the goal's cells (radius 0, their one heading; the goal is the start for a
+    tour back to it) and each target's own first cells."""
+    spec = _spec(targets)
+    cells = _Cells()
+    q0, q1 = (np.asarray(q, dtype=float) for q in (start, start if goal is None else goal))
+    s = cells.add(x=q0[0], y=q0[1], rho=0.0, hc=q0[2], hw=0.0, target=-1)
+    g = cells.add(x=q1[0], y=q1[1], rho=0.0, hc=q1[2], hw=0.0, target=-2)
+    own = [np.array(_own_cells(cells, spec, t), dtype=int) for t in range(len(targets))]
+    return spec, cells, s, g, own
+
+
 def disk_order_bound(start, goal, targets: Sequence, radius: float, upper: float, *,
                      gap: float = REFINE_GAP, rounds: int = MAX_ROUNDS,
                      time_limit: float | None = None) -> float | None:
@@ -446,12 +460,7 @@ def disk_order_bound(start, goal, targets: Sequence, radius: float, upper: float
     t0 = time.monotonic()
     if time_limit is None:
         time_limit = time_budget(len(targets))
-    spec = _spec(targets)
-    cells = _Cells()
-    q0, q1 = (np.asarray(q, dtype=float) for q in (start, start if goal is None else goal))
-    s = cells.add(x=q0[0], y=q0[1], rho=0.0, hc=q0[2], hw=0.0, target=-1)
-    g = cells.add(x=q1[0], y=q1[1], rho=0.0, hc=q1[2], hw=0.0, target=-2)
-    own = [np.array(_own_cells(cells, spec, t), dtype=int) for t in range(len(targets))]
+    spec, cells, s, g, own = _first_cells(start, goal, targets)
     prices = _Prices(cells, float(radius))
     best = -np.inf
     for r in range(rounds + 1):
@@ -567,12 +576,7 @@ def free_disk_bound(start, goal, targets: Sequence, radius: float, upper: float,
     if time_limit is None:
         time_limit = 2.0 * time_budget(n)
     target = upper * (1.0 - gap)
-    spec = _spec(targets)
-    cells = _Cells()
-    q0, q1 = (np.asarray(q, dtype=float) for q in (start, start if goal is None else goal))
-    s = cells.add(x=q0[0], y=q0[1], rho=0.0, hc=q0[2], hw=0.0, target=-1)
-    g = cells.add(x=q1[0], y=q1[1], rho=0.0, hc=q1[2], hw=0.0, target=-2)
-    first = [np.array(_own_cells(cells, spec, t), dtype=int) for t in range(n)]
+    spec, cells, s, g, first = _first_cells(start, goal, targets)
     prices = _Prices(cells, float(radius))
 
     def solve(st: _OrderState) -> None:
