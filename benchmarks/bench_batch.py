@@ -18,6 +18,11 @@ job is also run by that dubtour, right after this one's on the same input, and t
 two rates is printed: the comparison that survives the shared machine's drift.
 
     python benchmarks/bench_batch.py --sizes 1000000 --peer /path/to/main/src
+
+``--peer-python PY`` runs the peer's job with another interpreter: the tree from before the
+native core (0e46932, Numba) needs its own virtual environment.
+
+    python benchmarks/bench_batch.py --peer OLD/src --peer-python OLD/bin/python
 """
 
 from __future__ import annotations
@@ -104,13 +109,15 @@ class TreeMemory:
         return self.peak / 2**20
 
 
-def run_batch(inp: str, out: str, args, limit: float | None, src: str | None = None) -> dict:
-    cmd = [sys.executable, "-m", "dubtour.cli", "batch", inp, "--out", out]
+def run_batch(inp: str, out: str, args, limit: float | None, src: str | None = None,
+              python: str | None = None) -> dict:
+    cmd = [python or sys.executable, "-m", "dubtour.cli", "batch", inp, "--out", out]
     if args.chunk_size:
         cmd += ["--chunk-size", str(args.chunk_size)]
     if args.workers:
         cmd += ["--workers", str(args.workers)]
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    before, cpu0 = usage.ru_maxrss, usage.ru_utime + usage.ru_stime
     t0 = time.perf_counter()
     env = dict(os.environ, PYTHONPATH=src) if src else None
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -125,7 +132,8 @@ def run_batch(inp: str, out: str, args, limit: float | None, src: str | None = N
         killed = True
     seconds = time.perf_counter() - t0
     peak = mem.close()
-    maxrss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    maxrss, cpu = usage.ru_maxrss, usage.ru_utime + usage.ru_stime - cpu0
     stdout, stderr = proc.communicate()
     if killed:
         with open(out + ".parts/_manifest.json") as f:
@@ -135,7 +143,8 @@ def run_batch(inp: str, out: str, args, limit: float | None, src: str | None = N
             raise SystemExit(f"batch failed ({proc.returncode}):\n{stderr}")
         rows = pq.ParquetFile(out).metadata.num_rows
     return {"command": " ".join(cmd[1:]), "rows": rows, "seconds": seconds,
-            "rate": rows / seconds, "complete": not killed, "peak_tree_mb": peak,
+            "rate": rows / seconds, "cpu_seconds": cpu, "cpu_us_per_row": cpu / rows * 1e6,
+            "complete": not killed, "peak_tree_mb": peak,
             "max_single_rss_mb": (maxrss if maxrss > before else before) / 1024,
             "stdout": stdout.strip()}
 
@@ -208,6 +217,8 @@ def main() -> None:
     ap.add_argument("--profile", action="store_true", help="cProfile one chunk.")
     ap.add_argument("--json", help="Also write the results here.")
     ap.add_argument("--peer", help="src directory of another dubtour checkout: its job runs too")
+    ap.add_argument("--peer-python", help="the interpreter for --peer's job (default: this one), "
+                    "e.g. the venv of a tree with other dependencies")
     args = ap.parse_args()
 
     report = {"machine": machine(), "sizes": []}
@@ -241,16 +252,18 @@ def main() -> None:
             last_rate = r["rate"]
             done = "complete" if r["complete"] else f"killed after {r['seconds']:.0f} s"
             print(f"N={n:,}: {r['rows']:,} rows in {r['seconds']:.1f} s ({done}), "
-                  f"{r['rate']:,.0f} tours/s, est. {r['estimated_seconds'] / 60:.1f} min for "
-                  f"all; peak tree RSS {r['peak_tree_mb']:.0f} MB, largest process "
+                  f"{r['rate']:,.0f} tours/s ({r['cpu_us_per_row']:.1f} us of CPU a row), "
+                  f"est. {r['estimated_seconds'] / 60:.1f} min for all; "
+                  f"peak tree RSS {r['peak_tree_mb']:.0f} MB, largest process "
                   f"{r['max_single_rss_mb']:.0f} MB", flush=True)
             if args.peer:
                 clear(out)
-                other = run_batch(inp, out, args, limit, args.peer)
+                other = run_batch(inp, out, args, limit, args.peer, args.peer_python)
                 r["peer"] = other
                 print(f"    peer {args.peer}: {other['rows']:,} rows in {other['seconds']:.1f} s, "
-                      f"{other['rate']:,.0f} tours/s; this / peer = "
-                      f"{r['rate'] / other['rate']:.3f}", flush=True)
+                      f"{other['rate']:,.0f} tours/s ({other['cpu_us_per_row']:.1f} us of CPU a "
+                      f"row); this / peer = {r['rate'] / other['rate']:.3f} (wall), "
+                      f"{other['cpu_us_per_row'] / r['cpu_us_per_row']:.3f} (CPU)", flush=True)
             clear(inp)
             clear(out)
     finally:
