@@ -278,9 +278,10 @@ class Search {
 
     // The grid's knots and then the extra ones (in the slots put() would give them), with both
     // legs' tables from the lanes kernel (simd/tables.hpp: arcs within arc_margin_of of
-    // pair_words'), the rest as put() does. The knots the lanes kernel flags, and those whose
-    // values decide something at once, get pair_words' tables (settle_lanes); the others stay
-    // approximate until a decision needs them (make_exact).
+    // pair_words'), written into the knots in place, the rest as put() does. The knots the
+    // lanes kernel flags, and those whose values decide something at once, get pair_words'
+    // tables (settle_lanes); the others stay approximate until a decision needs them
+    // (make_exact).
     void knots_in_lanes(const std::vector<std::array<double, 2>>& cs, const ExtraKnots& extra) {
         const std::size_t n_grid = static_cast<std::size_t>(grid_) + 1;
         const std::size_t n = n_grid + static_cast<std::size_t>(extra.n);
@@ -309,36 +310,42 @@ class Search {
 
     // The lanes kernel's columns in the workspace: m headings (h, c, s) and the constraint's
     // ends there (a, b), the fixed ends' columns (f: seven, every lane the same), and per leg
-    // the tables, margins and word lengths it fills in (and the signatures, in the workspace's
-    // own store, and the flags, in `approx`).
+    // the signatures (in the workspace's own store; the flags go into `approx`). The knot
+    // slots 0 .. m - 1 are made to exist: the kernel writes their tables and lengths.
     struct LaneColumns {
         double *h, *c, *s, *ax, *ay, *bx, *by;
         double* f[7];
-        double *tab[2], *marg[2], *len[2];
         std::uint32_t* sig;
     };
 
     LaneColumns lane_columns(std::size_t m) {
         std::vector<double>& store = ws_.columns;
-        store.resize(14 * m + 2 * m * kWords * 5);
+        store.resize(14 * m);
         ws_.signatures.resize(2 * m);
         ws_.approx.assign(2 * m, 0);
+        if (ws_.knots.size() < m) ws_.knots.resize(m);
         double* p = store.data();
-        auto take = [&](std::size_t size) {
-            double* out = p;
-            p += size;
-            return out;
-        };
         LaneColumns col{};
-        for (double** v : {&col.h, &col.c, &col.s, &col.ax, &col.ay, &col.bx, &col.by}) *v = take(m);
-        for (double*& v : col.f) v = take(m);
-        for (int leg = 0; leg < 2; ++leg) {
-            col.tab[leg] = take(m * kWords * 3);
-            col.marg[leg] = take(m * kWords);
+        for (double** v : {&col.h, &col.c, &col.s, &col.ax, &col.ay, &col.bx, &col.by}) {
+            *v = p;
+            p += m;
         }
-        for (double*& v : col.len) v = take(m * kWords);
+        for (double*& v : col.f) {
+            v = p;
+            p += m;
+        }
         col.sig = ws_.signatures.data();
         return col;
+    }
+
+    // Where the lanes kernel puts leg `leg` of lane i: into knot slot i's tables and lengths
+    // (one Knot a lane apart), its signature into sig[i] and its flag into flags[i].
+    simd::LaneTables into_knots(int leg, std::uint32_t* sig, unsigned char* flags) {
+        static_assert(sizeof(Knot) % sizeof(double) == 0, "knots a whole number of doubles");
+        constexpr std::size_t stride = sizeof(Knot) / sizeof(double);
+        Knot& k0 = ws_.knots[0];
+        return {&k0.tab[leg].seg[0].t, k0.tab[leg].margin.data(), flags, k0.len[leg].data(),
+                sig, stride, stride, stride};
     }
 
     // Both legs by the lanes kernel: leg 0 start -> (A, alpha), leg 1 (B, alpha) -> goal.
@@ -347,32 +354,21 @@ class Search {
         const double start[7] = {pr_.start.x, pr_.start.y, pr_.start.h, pr_.start.c,
                                  pr_.start.s, pr_.goal.x,  pr_.goal.y};
         for (int k = 0; k < 7; ++k) std::fill(f[k], f[k] + m, start[k]);
-        const simd::LaneKnots knots0{col.len[0], col.sig}, knots1{col.len[1], col.sig + m};
         unsigned char* doubt = ws_.approx.data();
         lanes_({f[0], f[1], f[2], f[3], f[4], col.ax, col.ay, col.h, col.c, col.s}, pr_.r,
-               pr_.allowed.bits, arc_margin_, col.tab[0], col.marg[0], doubt, m, &knots0);
+               pr_.allowed.bits, arc_margin_, into_knots(0, col.sig, doubt), m);
         // the goal's heading, cos and sin in the start's columns, which are free again
         std::fill(f[0], f[0] + m, pr_.goal.h);
         std::fill(f[1], f[1] + m, pr_.goal.c);
         std::fill(f[2], f[2] + m, pr_.goal.s);
         lanes_({col.bx, col.by, col.h, col.c, col.s, f[5], f[6], f[0], f[1], f[2]}, pr_.r,
-               pr_.allowed.bits, arc_margin_, col.tab[1], col.marg[1], doubt + m, m, &knots1);
+               pr_.allowed.bits, arc_margin_, into_knots(1, col.sig + m, doubt + m), m);
     }
 
-    // Lane i as the next knot: finish()'s work, with the lengths and signature from the lanes
-    // kernel; its flag is either leg's.
+    // Lane i as the next knot: finish()'s work on the tables and lengths the lanes kernel put
+    // in its slot, with the signature from the kernel too; its flag is either leg's.
     void take_lane_knot(const LaneColumns& col, std::size_t i, std::size_t m) {
-        Knot& k = slot(nk_++);
-        for (int leg = 0; leg < 2; ++leg) {
-            const double* t = col.tab[leg] + i * kWords * 3;
-            const double* g = col.marg[leg] + i * kWords;
-            const double* l = col.len[leg] + i * kWords;
-            for (int w = 0; w < kWords; ++w) {
-                k.tab[leg].seg[w] = {t[3 * w], t[3 * w + 1], t[3 * w + 2]};
-                k.tab[leg].margin[w] = g[w];
-                k.len[leg][w] = l[w];
-            }
-        }
+        Knot& k = knot(nk_++);
         k.u = {col.c[i], col.s[i]};
         ++count_;
         k.alpha = col.h[i];

@@ -161,7 +161,7 @@ using Signatures = nb::ndarray<std::uint32_t, nb::ndim<1>, nb::c_contig, nb::dev
 
 // The touring solver's lanes kernel (simd/tables.hpp) on pairs of states, for the tests of its
 // error flags: tables into tab (n, 6, 3), margins into marg (n, 6), flags into doubt (n,), each
-// word's length into len (n, 6) and the signature bits into sig (n,) (simd::LaneKnots), at
+// word's length into len (n, 6) and the signature bits into sig (n,) (simd::LaneTables), at
 // level avx2 or avx512 (which the CPU must run) with the bound arc_margin (what the solver
 // gives: tour_lanes_arc_margin); n must be a multiple of simd::kTableLanes (8).
 void lanes_tables(const CArray& q0, const CArray& q1, double r, const CFlags1& allowed,
@@ -195,9 +195,8 @@ void lanes_tables(const CArray& q0, const CArray& q1, double r, const CFlags1& a
     const simd::PairWordsLanes fn =
         lv == simd::Level::avx512 ? simd::pair_words_avx512 : simd::pair_words_avx2;
     std::vector<unsigned char> flags(n);
-    const simd::LaneKnots knots{len.data(), sig.data()};
-    fn(in, r, word_set(allowed.data()).bits, arc_margin, tab.data(), marg.data(), flags.data(), n,
-       &knots);
+    const simd::LaneTables out{tab.data(), marg.data(), flags.data(), len.data(), sig.data()};
+    fn(in, r, word_set(allowed.data()).bits, arc_margin, out, n);
     for (std::size_t i = 0; i < n; ++i) doubt.data()[i] = flags[i] != 0;
 #else
     (void)q0, (void)q1, (void)r, (void)allowed, (void)arc_margin, (void)level, (void)tab,

@@ -6,9 +6,8 @@
 namespace dubtour::simd {
 
 void pair_words_avx512(const PairColumns& in, double r, unsigned bits, double arc_margin,
-                     double* tab, double* marg, unsigned char* doubt, std::size_t n,
-                       const LaneKnots* knots) {
-    isa_tables_avx512::pair_words_impl(in, r, bits, arc_margin, tab, marg, doubt, n, knots);
+                       const LaneTables& out, std::size_t n) {
+    isa_tables_avx512::pair_words_impl(in, r, bits, arc_margin, out, n);
 }
 
 }  // namespace dubtour::simd

@@ -33,28 +33,32 @@ constexpr int kSignatureAt[6] = {0, 3, 6, 9, 12, 16};
 constexpr int kSignatureWidth[6] = {3, 3, 3, 3, 4, 4};
 constexpr int kSignatureLeg = 20;
 
-// What the solver's knots take from each pair besides its tables, worked out on the registers:
-// every word's length r (t + p + q) into len (n, 6) (inf where absent, as the solver sums it:
-// the same bits), and the leg's signature into sig (n). Null: not wanted.
-struct LaneKnots {
-    double* len;
-    std::uint32_t* sig;
+// Where the lanes kernel puts pair i's results: its six words' segments (t, p, q) at
+// tab + i * tab_stride, its six margins at marg + i * marg_stride, its flag at doubt[i]. What the
+// solver's knots take besides, worked out on the registers (null: not wanted): every word's
+// length r (t + p + q) at len + i * len_stride (inf where absent, as the solver sums it: the
+// same bits), and the leg's signature at sig[i]. The strides let the solver's knots, one
+// struct a heading, be written in place; the dense layout is (n, 6, 3), (n, 6), (n, 6).
+struct LaneTables {
+    double* tab;
+    double* marg;
+    unsigned char* doubt;
+    double* len = nullptr;
+    std::uint32_t* sig = nullptr;
+    std::size_t tab_stride = 18, marg_stride = 6, len_stride = 6;
 };
 
 // n must be a multiple of this (the AVX-512 version's lanes; the AVX2 one's divide it).
 constexpr std::size_t kTableLanes = 8;
 
-// pair_words(start_i, goal_i, r, WordSet{bits}) of pairs [0, n): the segments into tab
-// (n, 6, 3) (each arc within arc_margin of pair_words'), the margins into marg (n, 6) (the same
-// bits) and into doubt[i] 1 where pair i must be evaluated by pair_words instead (see above),
-// else 0. Only where the CPU has AVX2 (AVX-512 F, DQ, VL for the second).
-// knots, if not null, gets the lengths and signatures too.
+// pair_words(start_i, goal_i, r, WordSet{bits}) of pairs [0, n) into out: each arc within
+// arc_margin of pair_words', the margins the same bits, and doubt[i] 1 where pair i must be
+// evaluated by pair_words instead (see above), else 0. Only where the CPU has AVX2 (AVX-512 F,
+// DQ, VL for the second).
 void pair_words_avx2(const PairColumns& in, double r, unsigned bits, double arc_margin,
-                     double* tab, double* marg, unsigned char* doubt, std::size_t n,
-                     const LaneKnots* knots);
+                     const LaneTables& out, std::size_t n);
 void pair_words_avx512(const PairColumns& in, double r, unsigned bits, double arc_margin,
-                       double* tab, double* marg, unsigned char* doubt, std::size_t n,
-                       const LaneKnots* knots);
+                       const LaneTables& out, std::size_t n);
 using PairWordsLanes = decltype(&pair_words_avx2);
 
 // The arc_margin the touring solver gives the lanes kernel for pairs with headings h0 and h1

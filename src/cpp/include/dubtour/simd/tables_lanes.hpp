@@ -57,9 +57,9 @@ M doubtful(const Seg& s, int w, V m) {
     return out;
 }
 
-void store(double* tab, int w, const Seg& s, std::size_t lane0) {
+void store(const simd::LaneTables& out, int w, const Seg& s, std::size_t lane0) {
     for (int k = 0; k < kLanes; ++k) {
-        double* row = tab + (lane0 + k) * kWords * 3 + 3 * w;
+        double* row = out.tab + (lane0 + k) * out.tab_stride + 3 * w;
         row[0] = s.t[k];
         row[1] = s.p[k];
         row[2] = s.q[k];
@@ -68,13 +68,13 @@ void store(double* tab, int w, const Seg& s, std::size_t lane0) {
 
 // Each word's length r (t + p + q) (inf where absent) and the leg's signature bits, as the
 // solver works them out from the tables (simd::LaneKnots).
-void summarise(const Seg* out, double r, const simd::LaneKnots& knots, std::size_t i0) {
+void summarise(const Seg* out, double r, const simd::LaneTables& to, std::size_t i0) {
     M sig = {};
     for (int w = 0; w < kWords; ++w) {
         const Seg& g = out[w];
         const V v = (g.t + g.p + g.q) * r;
         const V len = sel(v == v, v, splat(kInf));
-        for (int k = 0; k < kLanes; ++k) knots.len[(i0 + k) * kWords + w] = len[k];
+        for (int k = 0; k < kLanes; ++k) to.len[(i0 + k) * to.len_stride + w] = len[k];
         M b = ((g.t == g.t) & 1) | ((g.t > kPi) & 1) << 1;
         if (w < RLR)
             b |= ((g.q > kPi) & 1) << 2;
@@ -82,11 +82,11 @@ void summarise(const Seg* out, double r, const simd::LaneKnots& knots, std::size
             b |= ((g.p > kPi) & 1) << 2 | ((g.q > kPi) & 1) << 3;
         sig |= b << simd::kSignatureAt[w];
     }
-    for (int k = 0; k < kLanes; ++k) knots.sig[i0 + k] = static_cast<std::uint32_t>(sig[k]);
+    for (int k = 0; k < kLanes; ++k) to.sig[i0 + k] = static_cast<std::uint32_t>(sig[k]);
 }
 
-void lanes(const simd::PairColumns& in, double r, unsigned bits, double arc_margin, double* tab,
-           double* marg, unsigned char* doubt, std::size_t i0, const simd::LaneKnots* knots) {
+void lanes(const simd::PairColumns& in, double r, unsigned bits, double arc_margin,
+           const simd::LaneTables& to, std::size_t i0) {
     const V x0 = load(in.x0 + i0), y0 = load(in.y0 + i0), h0 = load(in.h0 + i0);
     const V c0 = load(in.c0 + i0), s0 = load(in.s0 + i0);
     const V x1 = load(in.x1 + i0), y1 = load(in.y1 + i0), h1 = load(in.h1 + i0);
@@ -116,7 +116,7 @@ void lanes(const simd::PairColumns& in, double r, unsigned bits, double arc_marg
     // margins_of()
     const V m_rlr = 1.0 - vabs(cos_rlr), m_lrl = 1.0 - vabs(cos_lrl);
     for (int k = 0; k < kLanes; ++k) {
-        double* m = marg + (i0 + k) * kWords;
+        double* m = to.marg + (i0 + k) * to.marg_stride;
         m[LSL] = kInf;
         m[RSR] = kInf;
         m[LSR] = p2_lsr[k];
@@ -170,20 +170,18 @@ void lanes(const simd::PairColumns& in, double r, unsigned bits, double arc_marg
     if (has(RSL)) out[RSL] = mixed_word(p2_rsl, -1.0);
     const V m = splat(arc_margin);
     for (int w = 0; w < kWords; ++w) {
-        store(tab, w, out[w], i0);
+        store(to, w, out[w], i0);
         bad |= doubtful(out[w], w, m);
     }
-    for (int k = 0; k < kLanes; ++k) doubt[i0 + k] = bad[k] != 0;
-    if (knots) summarise(out, r, *knots, i0);
+    for (int k = 0; k < kLanes; ++k) to.doubt[i0 + k] = bad[k] != 0;
+    if (to.len) summarise(out, r, to, i0);
 }
 
 static_assert(simd::kTableLanes % kLanes == 0, "lanes");
 
 inline void pair_words_impl(const simd::PairColumns& in, double r, unsigned bits,
-                            double arc_margin, double* tab, double* marg, unsigned char* doubt,
-                            std::size_t n, const simd::LaneKnots* knots) {
-    for (std::size_t i = 0; i < n; i += kLanes)
-        lanes(in, r, bits, arc_margin, tab, marg, doubt, i, knots);
+                            double arc_margin, const simd::LaneTables& out, std::size_t n) {
+    for (std::size_t i = 0; i < n; i += kLanes) lanes(in, r, bits, arc_margin, out, i);
 }
 
 }  // namespace
