@@ -338,14 +338,17 @@ class Search {
         return col;
     }
 
-    // Where the lanes kernel puts leg `leg` of lane i: into knot slot i's tables and lengths
-    // (one Knot a lane apart), its signature into sig[i] and its flag into flags[i].
+    // Where the lanes kernel puts leg `leg` of lane i: into knot slot i's tables, lengths,
+    // best word and runner-up (one Knot a lane apart), its signature into sig[i] and its flag
+    // into flags[i].
     simd::LaneTables into_knots(int leg, std::uint32_t* sig, unsigned char* flags) {
         static_assert(sizeof(Knot) % sizeof(double) == 0, "knots a whole number of doubles");
         constexpr std::size_t stride = sizeof(Knot) / sizeof(double);
+        constexpr std::size_t int_stride = sizeof(Knot) / sizeof(int);
         Knot& k0 = ws_.knots[0];
         return {&k0.tab[leg].seg[0].t, k0.tab[leg].margin.data(), flags, k0.len[leg].data(),
-                sig, stride, stride, stride};
+                sig, stride, stride, stride, &k0.best[leg], &k0.runner_up[leg], int_stride,
+                stride};
     }
 
     // Both legs by the lanes kernel: leg 0 start -> (A, alpha), leg 1 (B, alpha) -> goal.
@@ -365,15 +368,15 @@ class Search {
                pr_.allowed.bits, arc_margin_, into_knots(1, col.sig + m, doubt + m), m);
     }
 
-    // Lane i as the next knot: finish()'s work on the tables and lengths the lanes kernel put
-    // in its slot, with the signature from the kernel too; its flag is either leg's.
+    // Lane i as the next knot: finish()'s work, on the tables, lengths and ranks the lanes
+    // kernel put in its slot, with the signature from the kernel too; its flag is either leg's.
     void take_lane_knot(const LaneColumns& col, std::size_t i, std::size_t m) {
         Knot& k = knot(nk_++);
         k.u = {col.c[i], col.s[i]};
         ++count_;
         k.alpha = col.h[i];
         k.sig = col.sig[i] | std::uint64_t{col.sig[m + i]} << kSigLeg;
-        rank_words(k);
+        k.total = k.len[0][k.best[0]] + k.len[1][k.best[1]] + (pr_.la + pr_.lb);  // rank_words'
         ws_.approx[i] = ws_.approx[i] | ws_.approx[m + i];
     }
 

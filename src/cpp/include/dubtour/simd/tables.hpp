@@ -37,8 +37,11 @@ constexpr int kSignatureLeg = 20;
 // tab + i * tab_stride, its six margins at marg + i * marg_stride, its flag at doubt[i]. What the
 // solver's knots take besides, worked out on the registers (null: not wanted): every word's
 // length r (t + p + q) at len + i * len_stride (inf where absent, as the solver sums it: the
-// same bits), and the leg's signature at sig[i]. The strides let the solver's knots, one
-// struct a heading, be written in place; the dense layout is (n, 6, 3), (n, 6), (n, 6).
+// same bits), and the leg's signature at sig[i]; and, with len, where rank is not null, the
+// leg's shortest word (the first of equals) at rank + i * rank_stride and the next shortest
+// length at runner_up + i * runner_up_stride, as the solver ranks them. The strides let the
+// solver's knots, one struct a heading, be written in place; the dense layout is (n, 6, 3),
+// (n, 6), (n, 6), (n,), (n,).
 struct LaneTables {
     double* tab;
     double* marg;
@@ -46,6 +49,9 @@ struct LaneTables {
     double* len = nullptr;
     std::uint32_t* sig = nullptr;
     std::size_t tab_stride = 18, marg_stride = 6, len_stride = 6;
+    int* rank = nullptr;
+    double* runner_up = nullptr;
+    std::size_t rank_stride = 1, runner_up_stride = 1;
 };
 
 // n must be a multiple of this (the AVX-512 version's lanes; the AVX2 one's divide it).

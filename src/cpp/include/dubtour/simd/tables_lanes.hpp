@@ -66,15 +66,22 @@ void store(const simd::LaneTables& out, int w, const Seg& s, std::size_t lane0) 
     }
 }
 
-// Each word's length r (t + p + q) (inf where absent) and the leg's signature bits, as the
-// solver works them out from the tables (simd::LaneKnots).
+// Each word's length r (t + p + q) (inf where absent) and the leg's signature bits, and if
+// wanted its shortest word and the next shortest length, as the solver works them out from
+// the tables (tour_solver.cpp, finish and rank_words; simd::LaneTables).
 void summarise(const Seg* out, double r, const simd::LaneTables& to, std::size_t i0) {
     M sig = {};
+    V lo = splat(kInf), next = splat(kInf), at = splat(0.0);
     for (int w = 0; w < kWords; ++w) {
         const Seg& g = out[w];
         const V v = (g.t + g.p + g.q) * r;
         const V len = sel(v == v, v, splat(kInf));
         for (int k = 0; k < kLanes; ++k) to.len[(i0 + k) * to.len_stride + w] = len[k];
+        // rank_words' selects: std::min(next, len) is len < next ? len : next
+        const M below = len < lo;
+        next = sel(below, lo, vmin(len, next));
+        at = sel(below, splat(w), at);
+        lo = sel(below, len, lo);
         M b = ((g.t == g.t) & 1) | ((g.t > kPi) & 1) << 1;
         if (w < RLR)
             b |= ((g.q > kPi) & 1) << 2;
@@ -83,6 +90,11 @@ void summarise(const Seg* out, double r, const simd::LaneTables& to, std::size_t
         sig |= b << simd::kSignatureAt[w];
     }
     for (int k = 0; k < kLanes; ++k) to.sig[i0 + k] = static_cast<std::uint32_t>(sig[k]);
+    if (!to.rank) return;
+    for (int k = 0; k < kLanes; ++k) {
+        to.rank[(i0 + k) * to.rank_stride] = static_cast<int>(at[k]);
+        to.runner_up[(i0 + k) * to.runner_up_stride] = next[k];
+    }
 }
 
 void lanes(const simd::PairColumns& in, double r, unsigned bits, double arc_margin,
