@@ -108,6 +108,7 @@ class Search {
           lanes_(keep || !(arc_margin_of(pr) > 0) ? nullptr : lanes), ws_(ws) {}
 
     TourSolution run() {
+        ws_.approx.clear();
         ws_.order.clear();
         ws_.events.clear();
         ws_.roots.clear();
@@ -129,7 +130,6 @@ class Search {
     const double arc_margin_ = arc_margin_of(pr_);         // an arc's error in the lanes kernel
     const double len_margin_ = 4.0 * pr_.r * arc_margin_;  // a word length's
     const double slope_margin_ = slope_margin_of(pr_, arc_margin_);  // a CSC pair slope's
-    int n_lanes_ = 0;          // knots 0 .. n_lanes_ - 1 are the lanes kernel's, maybe approximate
     int nk_ = 0;               // knots stored
     std::int64_t count_ = 0;   // headings evaluated
     double best_ = kInf;       // the best knot in the window so far
@@ -143,6 +143,7 @@ class Search {
     // The same, given c = cos(x) and s = sin(x).
     Knot& put(int i, double x, double c, double s) {
         Knot& k = slot(i);
+        if (static_cast<std::size_t>(i) < ws_.approx.size()) ws_.approx[i] = 0;
         k.tab = evaluate_both(pr_, pr_.allowed, x, c, s);
         k.u = {c, s};
         ++count_;
@@ -276,6 +277,18 @@ class Search {
             if (pr_.inside(knot(k).alpha)) best_ = std::min(best_, knot(k).total);
     }
 
+    // The lanes kernel's columns in the workspace: m headings (h, c, s) and the constraint's
+    // ends there (a, b), the fixed ends' columns (f: seven, every lane the same), and per leg
+    // the signatures and flags (in the workspace's own stores). The knot slots nk_ .. nk_ + m
+    // - 1 are made to exist: the kernel writes their tables and lengths (the padding's are
+    // scratch, which put() overwrites).
+    struct LaneColumns {
+        double *h, *c, *s, *ax, *ay, *bx, *by;
+        double* f[7];
+        std::uint32_t* sig;
+        unsigned char* doubt;
+    };
+
     // The grid's knots and then the extra ones (in the slots put() would give them), with both
     // legs' tables from the lanes kernel (simd/tables.hpp: arcs within arc_margin_of of
     // pair_words'), written into the knots in place, the rest as put() does. The knots the
@@ -285,45 +298,64 @@ class Search {
     void knots_in_lanes(const std::vector<std::array<double, 2>>& cs, const ExtraKnots& extra) {
         const std::size_t n_grid = static_cast<std::size_t>(grid_) + 1;
         const std::size_t n = n_grid + static_cast<std::size_t>(extra.n);
-        const std::size_t m = (n + simd::kTableLanes - 1) / simd::kTableLanes * simd::kTableLanes;
+        const std::size_t m = lanes_for(n);
         LaneColumns col = lane_columns(m);
         for (std::size_t i = 0; i < m; ++i) {
-            const std::size_t j = i < n ? i : n - 1;  // the padding repeats the last heading
-            if (j < n_grid) {
-                col.h[i] = kTwoPi * static_cast<int>(j) / grid_;
-                col.c[i] = cs[j][0];
-                col.s[i] = cs[j][1];
+            if (i >= n) {  // the padding repeats the last heading
+                col.h[i] = col.h[n - 1], col.c[i] = col.c[n - 1], col.s[i] = col.s[n - 1];
+            } else if (i < n_grid) {
+                col.h[i] = kTwoPi * static_cast<int>(i) / grid_;
+                col.c[i] = cs[i][0];
+                col.s[i] = cs[i][1];
             } else {  // as put(x) does
-                col.h[i] = extra.x[j - n_grid];
+                col.h[i] = extra.x[i - n_grid];
                 col.c[i] = std::cos(col.h[i]);
                 col.s[i] = std::sin(col.h[i]);
             }
+        }
+        knots_from_lanes(col, n, m);
+    }
+
+    // New knots at headings xs (in the slots add() would give them), as knots_in_lanes does.
+    void add_in_lanes(const std::vector<double>& xs) {
+        const std::size_t n = xs.size(), m = lanes_for(n);
+        LaneColumns col = lane_columns(m);
+        for (std::size_t i = 0; i < m; ++i) {
+            if (i >= n) {  // the padding repeats the last heading
+                col.h[i] = col.h[n - 1], col.c[i] = col.c[n - 1], col.s[i] = col.s[n - 1];
+                continue;
+            }
+            col.h[i] = xs[i];
+            col.c[i] = std::cos(col.h[i]);
+            col.s[i] = std::sin(col.h[i]);
+        }
+        knots_from_lanes(col, n, m);
+    }
+
+    static std::size_t lanes_for(std::size_t n) {
+        return (n + simd::kTableLanes - 1) / simd::kTableLanes * simd::kTableLanes;
+    }
+
+    // Lanes [0, n) of col (headings filled in) as the next n knots, then settled.
+    void knots_from_lanes(LaneColumns& col, std::size_t n, std::size_t m) {
+        for (std::size_t i = 0; i < m; ++i) {
             const Ends e = pr_.ends(col.c[i], col.s[i]);
             col.ax[i] = e.ax, col.ay[i] = e.ay, col.bx[i] = e.bx, col.by[i] = e.by;
         }
         run_lanes(col, m);
+        const int first = nk_;
         for (std::size_t i = 0; i < n; ++i) take_lane_knot(col, i, m);
-        ws_.approx.resize(n);
-        n_lanes_ = static_cast<int>(n);
-        settle_lanes();
+        settle_lanes(first, nk_);
     }
-
-    // The lanes kernel's columns in the workspace: m headings (h, c, s) and the constraint's
-    // ends there (a, b), the fixed ends' columns (f: seven, every lane the same), and per leg
-    // the signatures (in the workspace's own store; the flags go into `approx`). The knot
-    // slots 0 .. m - 1 are made to exist: the kernel writes their tables and lengths.
-    struct LaneColumns {
-        double *h, *c, *s, *ax, *ay, *bx, *by;
-        double* f[7];
-        std::uint32_t* sig;
-    };
 
     LaneColumns lane_columns(std::size_t m) {
         std::vector<double>& store = ws_.columns;
         store.resize(14 * m);
         ws_.signatures.resize(2 * m);
-        ws_.approx.assign(2 * m, 0);
-        if (ws_.knots.size() < m) ws_.knots.resize(m);
+        ws_.doubt.resize(2 * m);
+        const std::size_t slots = static_cast<std::size_t>(nk_) + m;
+        if (ws_.knots.size() < slots) ws_.knots.resize(slots);
+        if (ws_.approx.size() < slots) ws_.approx.resize(slots, 0);
         double* p = store.data();
         LaneColumns col{};
         for (double** v : {&col.h, &col.c, &col.s, &col.ax, &col.ay, &col.bx, &col.by}) {
@@ -335,17 +367,18 @@ class Search {
             p += m;
         }
         col.sig = ws_.signatures.data();
+        col.doubt = ws_.doubt.data();
         return col;
     }
 
-    // Where the lanes kernel puts leg `leg` of lane i: into knot slot i's tables, lengths,
-    // best word and runner-up (one Knot a lane apart), its signature into sig[i] and its flag
-    // into flags[i].
+    // Where the lanes kernel puts leg `leg` of lane i: into knot slot nk_ + i's tables,
+    // lengths, best word and runner-up (one Knot a lane apart), its signature into sig[i] and
+    // its flag into flags[i].
     simd::LaneTables into_knots(int leg, std::uint32_t* sig, unsigned char* flags) {
         static_assert(sizeof(Knot) % sizeof(double) == 0, "knots a whole number of doubles");
         constexpr std::size_t stride = sizeof(Knot) / sizeof(double);
         constexpr std::size_t int_stride = sizeof(Knot) / sizeof(int);
-        Knot& k0 = ws_.knots[0];
+        Knot& k0 = ws_.knots[nk_];
         return {&k0.tab[leg].seg[0].t, k0.tab[leg].margin.data(), flags, k0.len[leg].data(),
                 sig, stride, stride, stride, &k0.best[leg], &k0.runner_up[leg], int_stride,
                 stride};
@@ -357,7 +390,7 @@ class Search {
         const double start[7] = {pr_.start.x, pr_.start.y, pr_.start.h, pr_.start.c,
                                  pr_.start.s, pr_.goal.x,  pr_.goal.y};
         for (int k = 0; k < 7; ++k) std::fill(f[k], f[k] + m, start[k]);
-        unsigned char* doubt = ws_.approx.data();
+        unsigned char* doubt = col.doubt;
         lanes_({f[0], f[1], f[2], f[3], f[4], col.ax, col.ay, col.h, col.c, col.s}, pr_.r,
                pr_.allowed.bits, arc_margin_, into_knots(0, col.sig, doubt), m);
         // the goal's heading, cos and sin in the start's columns, which are free again
@@ -371,13 +404,13 @@ class Search {
     // Lane i as the next knot: finish()'s work, on the tables, lengths and ranks the lanes
     // kernel put in its slot, with the signature from the kernel too; its flag is either leg's.
     void take_lane_knot(const LaneColumns& col, std::size_t i, std::size_t m) {
+        ws_.approx[nk_] = col.doubt[i] | col.doubt[m + i];
         Knot& k = knot(nk_++);
         k.u = {col.c[i], col.s[i]};
         ++count_;
         k.alpha = col.h[i];
         k.sig = col.sig[i] | std::uint64_t{col.sig[m + i]} << kSigLeg;
         k.total = k.len[0][k.best[0]] + k.len[1][k.best[1]] + (pr_.la + pr_.lb);  // rank_words'
-        ws_.approx[i] = ws_.approx[i] | ws_.approx[m + i];
     }
 
     // ---- the grid's approximate knots ----
@@ -396,7 +429,9 @@ class Search {
         return simd::lanes_arc_margin(pr.start.h, pr.goal.h);
     }
 
-    bool is_approx(int i) const { return i < n_lanes_ && ws_.approx[i]; }
+    bool is_approx(int i) const {
+        return static_cast<std::size_t>(i) < ws_.approx.size() && ws_.approx[i];
+    }
 
     // Knot i with pair_words' tables (at the cosine and sine it was evaluated at).
     void make_exact(int i) {
@@ -421,20 +456,21 @@ class Search {
         return true;
     }
 
-    // The decisions taken on the grid at once: the knots the lanes kernel flags, those whose
-    // best word is a near tie, and those in the window that could be the shortest (best_ and
-    // best_of_all then see pair_words' values: every knot left approximate is longer than the
-    // shortest grid knot by more than the error, in either tables) get pair_words' tables.
-    void settle_lanes() {
-        double low = kInf;
-        for (int i = 0; i < n_lanes_; ++i) {
+    // The decisions taken on the lanes kernel's new knots [first, end) at once: the knots it
+    // flags, those whose best word is a near tie, and those in the window that could be the
+    // shortest get pair_words' tables. best_ and best_of_all then see pair_words' values: every
+    // knot left approximate is longer than the shortest knot in the window (the new ones and
+    // best_) by more than the error, in either tables.
+    void settle_lanes(int first, int end) {
+        double low = best_;
+        for (int i = first; i < end; ++i) {
             const bool now = ws_.approx[i] || !best_is_sure(knot(i));  // flagged, or a near tie
             ws_.approx[i] = 1;
             if (now) make_exact(i);
             if (pr_.inside(knot(i).alpha)) low = std::min(low, knot(i).total);
         }
         if (!(low < kInf)) return;
-        for (int i = 0; i < n_lanes_; ++i)
+        for (int i = first; i < end; ++i)
             if (pr_.inside(knot(i).alpha) && !differs_by_more(knot(i).total, low)) make_exact(i);
     }
 
@@ -589,14 +625,21 @@ class Search {
         ws_.events.push_back(ev);
     }
 
-    // Knots just inside every existence event.
+    // Knots just inside every existence event (by the lanes kernel where the grid's are).
     void nudge_knots() {
         const int start = nk_;
+        std::vector<double>& xs = ws_.nudged;
+        xs.clear();
         for (std::size_t e = 0; e < ws_.events.size(); ++e) {
             const Event ev = ws_.events[e];
             if (ev.kind != kExist) continue;
             for (double x : {ev.lo - kNudge, ev.hi + kNudge})
-                if (0.0 < x && x < kTwoPi) add(x);
+                if (0.0 < x && x < kTwoPi) xs.push_back(x);
+        }
+        if (lanes_ && !xs.empty()) {
+            add_in_lanes(xs);
+        } else {
+            for (double x : xs) add(x);
         }
         insert_knots(start);
     }

@@ -236,10 +236,12 @@ class Workspace {
     // per leg, by rank (one more than the knots): events opening minus closing at a knot, and
     // the running count of the (interval, event) pairs before it
     std::array<std::vector<std::array<int, kWords>>, 2> cover, cum;
-    std::vector<double> columns;  // the grid's headings and pairs for the lanes kernel
+    std::vector<double> columns;  // headings and pairs for the lanes kernel
     std::vector<std::uint32_t> signatures;  // and its signatures (per leg)
-    // per grid knot: 1 while its tables are still the lanes kernel's (within the solver's
-    // error margin of pair_words'), 0 once they are pair_words' own
+    std::vector<unsigned char> doubt;       // and its flags (per leg)
+    std::vector<double> nudged;             // the headings just inside appearances
+    // per knot slot (none past its end): 1 while its tables are still the lanes kernel's
+    // (within the solver's error margin of pair_words'), 0 once they are pair_words' own
     std::vector<unsigned char> approx;
 };
 
