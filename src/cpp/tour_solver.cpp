@@ -422,7 +422,8 @@ class Search {
     // a decision that compares lengths is the same as with pair_words' tables wherever the
     // values compared are further apart than the error could move them (differs_by_more: two
     // tours' errors, 3 len_margin_, and their rounding); every other decision on a knot's
-    // values is taken only after make_exact. The answers are then pair_words' bit for bit.
+    // values is taken only after make_exact, or make_word_exact of the words it reads. The
+    // answers are then pair_words' bit for bit.
 
     // An arc's largest error in the lanes kernel at this problem's headings (0: not used).
     static double arc_margin_of(const TourProblem& pr) {
@@ -440,6 +441,18 @@ class Search {
         k.tab = evaluate_both(pr_, pr_.allowed, k.alpha, k.u[0], k.u[1]);
         finish(k, k.alpha);  // not counted again: the heading was evaluated once
         ws_.approx[i] = 0;
+    }
+
+    // Word w of leg `leg` of knot i with pair_words' values (the same bits as make_exact gives
+    // it: a word's table does not depend on the others), the rest of the knot left as it is:
+    // still approximate as a whole, so decisions on its other values keep their margins.
+    void make_word_exact(int i, int leg, int w) {
+        if (!is_approx(i)) return;
+        Knot& k = knot(i);
+        const WordTable t = evaluate_leg(pr_, WordSet::only(w), k.alpha, k.u[0], k.u[1], leg);
+        k.tab[leg].seg[w] = t.seg[w];
+        const double v = t.seg[w].sum() * pr_.r;
+        k.len[leg][w] = v == v ? v : kInf;
     }
 
     // Is a above b by more than the tables' error could make up (a may be infinite)?
@@ -827,8 +840,11 @@ class Search {
         if (approx_at(k) || approx_at(kl) || approx_at(kr)) {
             v = length_tests(k, kl, kr, w1, w2, bound, pair_rate, true, left, right);
             if (v == kUnsure)
-                for (int rank : {k, kl, kr})
-                    if (approx_at(rank)) make_exact(ws_.order[rank]);
+                for (int rank : {k, kl, kr}) {  // the pair's two words suffice
+                    if (rank < 0 || rank >= m) continue;
+                    make_word_exact(ws_.order[rank], 0, w1);
+                    make_word_exact(ws_.order[rank], 1, w2);
+                }
         }
         if (v == kUnsure) v = length_tests(k, kl, kr, w1, w2, bound, pair_rate, false, left, right);
         if (v == kDrop) return;
@@ -839,7 +855,8 @@ class Search {
             return;
         // the slopes where they decide (the same decisions as taking all three at once)
         auto slope = [&](int rank) {
-            make_exact(ws_.order[rank]);
+            make_word_exact(ws_.order[rank], 0, w1);
+            make_word_exact(ws_.order[rank], 1, w2);
             return pair_slope(rank, w1, w2);
         };
         const double dm = slope(k);
