@@ -35,6 +35,17 @@ EXAMPLES = 5
 _JOIN = ".join.tmp"
 
 
+def dictionary_columns(schema: pa.Schema) -> list[str]:
+    """The columns Parquet stores by dictionary: the strings (word names, kinds of optimum,
+    errors: a few values each). pyarrow's default tries a dictionary for every column and gives
+    it up on the doubles only after hashing a page of them; that was most of a part's write.
+
+    >>> dictionary_columns(pa.schema([("length", pa.float64()), ("error", pa.string())]))
+    ['error']
+    """
+    return [f.name for f in schema if pa.types.is_string(f.type)]
+
+
 def sha256_file(path: str) -> str:
     """The sha256 of a file, read in blocks (never whole)."""
     h = hashlib.sha256()
@@ -205,7 +216,7 @@ class PartStore:
         table = table.cast(self.schema)
         sink = pa.BufferOutputStream()
         if self.kind == "parquet":
-            pq.write_table(table, sink)
+            pq.write_table(table, sink, use_dictionary=dictionary_columns(self.schema))
         else:
             pcsv.write_csv(table, sink)
         data = sink.getvalue().to_pybytes()
@@ -237,7 +248,8 @@ class PartStore:
         tmp = os.path.join(self.parts, _JOIN)
         if self.kind == "parquet":
             group, rows = [], 0
-            with pq.ParquetWriter(tmp, self.schema) as w:
+            with pq.ParquetWriter(tmp, self.schema,
+                                  use_dictionary=dictionary_columns(self.schema)) as w:
                 for i in range(parts):
                     t = pq.read_table(self.part(i), schema=self.schema)
                     group.append(t)
