@@ -299,3 +299,23 @@ def test_progress_after_resume_counts_the_errors_of_the_summary(tmp_path, monkey
                         resume=True, progress=False, stream=stream)
     assert summary.errors == 2
     assert stream.getvalue().strip().splitlines()[-1].endswith("2 errors")
+
+
+def test_the_join_written_with_the_parts_is_the_join_of_the_files(tmp_path, monkeypatch):
+    # a new run joins its parts as it writes them; a resumed run joins the files at the end:
+    # the same rows in the same row groups (whole parts, at least GROUP_ROWS rows a group)
+    monkeypatch.setattr(parts, "GROUP_ROWS", 6)
+    write_parquet(tmp_path / "in.parquet", problems(22, seed=31, words=["all", "csc"]))
+    streamed = reference(tmp_path, tmp_path / "in.parquet", ".parquet")
+    out = tmp_path / "out.parquet"
+    stop_before_the_join(monkeypatch, tmp_path / "in.parquet", out)
+    result = cli(tmp_path / "in.parquet", "--out", out, "-j", 1, "--chunk-size", 4, "--resume")
+    assert result.exit_code in (0, 1), result.output
+
+    def groups(path):
+        meta = pq.ParquetFile(path).metadata
+        return [meta.row_group(i).num_rows for i in range(meta.num_row_groups)]
+
+    assert groups(streamed) == groups(out) == [8, 8, 6]
+    assert pq.read_table(streamed).equals(pq.read_table(out))
+    assert pq.read_table(streamed).num_rows == 22

@@ -33,6 +33,8 @@ FORMAT = 2
 EXAMPLES = 5
 """Errors quoted in the summary, the first ones in row order."""
 _JOIN = ".join.tmp"
+GROUP_ROWS = 65536
+"""The joined Parquet output's row groups: whole parts, at least this many rows a group."""
 
 
 def dictionary_columns(schema: pa.Schema) -> list[str]:
@@ -70,6 +72,33 @@ def _fsync(path: str) -> None:
         os.close(fd)
 
 
+class _Join:
+    """Parts joined into one Parquet file in input order, whole parts to a row group of at
+    least GROUP_ROWS rows. ``next``: the part it takes next."""
+
+    def __init__(self, path: str, schema: pa.Schema):
+        self.writer = pq.ParquetWriter(path, schema, use_dictionary=dictionary_columns(schema))
+        self.group: list[pa.Table] = []
+        self.rows = 0
+        self.next = 0
+
+    def add(self, table: pa.Table) -> None:
+        self.group.append(table)
+        self.rows += table.num_rows
+        self.next += 1
+        if self.rows >= GROUP_ROWS:
+            self._flush()
+
+    def _flush(self) -> None:
+        self.writer.write_table(pa.concat_tables(self.group), row_group_size=max(self.rows, 1))
+        self.group, self.rows = [], 0
+
+    def close(self) -> None:
+        if self.group:
+            self._flush()
+        self.writer.close()
+
+
 class PartStore:
     def __init__(self, output: str, kind: str, schema: pa.Schema):
         self.output = output
@@ -81,6 +110,9 @@ class PartStore:
         self.created = False
         """This run made the folder (and may remove it if it wrote nothing into it)."""
         self._lock: int | None = None
+        self._join: _Join | None = None
+        """A new Parquet run joins its parts as it writes them (the join is then ready when
+        the last part is; a resumed run joins them at the end, from the files)."""
 
     def part(self, index: int) -> str:
         return os.path.join(self.parts, f"part-{index:08d}.{self.ext}")
@@ -131,6 +163,7 @@ class PartStore:
 
     def discard_if_empty(self) -> None:
         """Remove the folder this run made if no part got into it (a job refused early)."""
+        self._drop_join()
         if self.created and not self.manifest.get("part_records"):
             shutil.rmtree(self.parts, ignore_errors=True)
             self.created = False
@@ -151,6 +184,8 @@ class PartStore:
                          "columns": self.schema.names, "grid": grid, "part_records": [],
                          "finished": False}
         self.save()
+        if self.kind == "parquet":
+            self._join = _Join(os.path.join(self.parts, _JOIN), self.schema)
 
     def save(self) -> None:
         """Replace the manifest atomically, its totals worked out from the part records."""
@@ -224,6 +259,11 @@ class PartStore:
         tmp = os.path.join(self.parts, "." + os.path.basename(final) + ".tmp")
         _write_synced(tmp, data)
         os.replace(tmp, final)
+        if self._join is not None:
+            if index == self._join.next:
+                self._join.add(table)
+            else:  # a part again, out of order: join from the files at the end instead
+                self._drop_join()
         records = self.manifest["part_records"]
         before = sum(len(r["examples"]) for r in records[:index])
         room = max(EXAMPLES - before, 0)  # the first few errors only: the manifest stays small
@@ -236,6 +276,11 @@ class PartStore:
             records[index] = record
         self.save()
 
+    def _drop_join(self) -> None:
+        if self._join is not None:
+            self._join.close()
+            self._join = None
+
     def header(self) -> bytes:
         sink = pa.BufferOutputStream()
         pcsv.write_csv(self.schema.empty_table(), sink)
@@ -247,18 +292,15 @@ class PartStore:
         parts = self.manifest["parts"]
         tmp = os.path.join(self.parts, _JOIN)
         if self.kind == "parquet":
-            group, rows = [], 0
-            with pq.ParquetWriter(tmp, self.schema,
-                                  use_dictionary=dictionary_columns(self.schema)) as w:
+            join = self._join
+            self._join = None
+            if join is None or join.next != parts:
+                if join is not None:
+                    join.close()
+                join = _Join(tmp, self.schema)
                 for i in range(parts):
-                    t = pq.read_table(self.part(i), schema=self.schema)
-                    group.append(t)
-                    rows += t.num_rows
-                    if rows >= 65536:
-                        w.write_table(pa.concat_tables(group), row_group_size=rows)
-                        group, rows = [], 0
-                if group:
-                    w.write_table(pa.concat_tables(group), row_group_size=max(rows, 1))
+                    join.add(pq.read_table(self.part(i), schema=self.schema))
+            join.close()
         else:
             header = self.header()
             with open(tmp, "wb") as out:
