@@ -192,30 +192,18 @@ def prepare(raw: pa.Table, layout: Layout, schema: pa.Schema, index: int,
             f"approach + depart: the constraint segment length must be >= 0, got "
             f"{float(la[i])!r} + {float(lb[i])!r} = {float(la[i] + lb[i])!r}")
 
-    # Words: one parse per distinct selection in the chunk.
+    # Words: one parse per distinct selection in the chunk (without a words column, "all"
+    # on every row, parsed once).
     if layout.words is None:
         texts = ["all"] * n
+        table: list[str] = [",".join(parse_words("all"))]
+        word_index = np.zeros(n, dtype=np.int64)
     else:
         col = raw.column(layout.words)
         if not (pa.types.is_string(col.type) or pa.types.is_large_string(col.type)):
             col = pc.cast(col, pa.string())
         texts = [("all" if t is None or not t.strip() else t.strip()) for t in col.to_pylist()]
-    table: list[str] = []  # canonical selections, as "LSL,RSR" (a tuple would read as N rows)
-    where: dict[str, int | str] = {}
-    word_index = np.zeros(n, dtype=np.int64)
-    for i, t in enumerate(texts):
-        k = where.get(t)
-        if k is None:
-            try:
-                table.append(",".join(parse_words(t)))
-                k = len(table) - 1
-            except DubtourError as exc:
-                k = f"{layout.words}: {str(exc).removeprefix('words: ')}"
-            where[t] = k
-        if isinstance(k, str):
-            problems[i].append(k)
-        else:
-            word_index[i] = k
+        table, word_index = _word_selections(texts, layout.words, problems)
     for i, note in notes.items():
         problems[i] = [note]  # the line could not be read: nothing else to say about it
 
@@ -239,6 +227,29 @@ def prepare(raw: pa.Table, layout: Layout, schema: pa.Schema, index: int,
                    schema=pa.schema([schema.field(c) for c in layout.names]))
     return Chunk(index, first_row, out, errors, solve, texts, payload, degrees_like)
 
+
+
+def _word_selections(texts: list[str], column: str, problems) -> tuple[list[str], np.ndarray]:
+    """The canonical selections (as "LSL,RSR": a tuple would read as N rows) of a chunk's words
+    column, and each row's index into them; a row whose selection does not parse gets its
+    error in ``problems``."""
+    table: list[str] = []
+    where: dict[str, int | str] = {}
+    word_index = np.zeros(len(texts), dtype=np.int64)
+    for i, t in enumerate(texts):
+        k = where.get(t)
+        if k is None:
+            try:
+                table.append(",".join(parse_words(t)))
+                k = len(table) - 1
+            except DubtourError as exc:
+                k = f"{column}: {str(exc).removeprefix('words: ')}"
+            where[t] = k
+        if isinstance(k, str):
+            problems[i].append(k)
+        else:
+            word_index[i] = k
+    return table, word_index
 
 
 def finish(chunk: Chunk, result: dict) -> tuple[pa.Table, list[tuple[int, str]]]:
