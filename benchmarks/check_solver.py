@@ -8,11 +8,13 @@
 degenerate ones (positions on a unit lattice, headings multiples of 45 degrees, goal = start,
 target on the start or the goal, zero segment) and scales (tiny and large boxes, headings
 beyond 100 rad). Each group: the pruned search (solve_many, one thread) gives the heading,
-length, kind and evaluation count; the best word of each leg at that heading; and, on its first
-300 problems, the full search that keeps its analysis (solve_one) gives heading, length, kind,
-evaluations and the numbers of knots and events. ``compare`` counts the problems whose length
-differs by more than 1e-12 relative, or whose words, kind or analysis differ ("mismatches"),
-and, apart, those that are not the same bits or not the same evaluation count.
+length, kind and evaluation count; the heading and length reported once the breakpoints are
+moved off their knife edge (clear_headings), and its evaluations; the best word of each leg at
+that heading; and, on its first 300 problems, the full search that keeps its analysis
+(solve_one) gives heading, length, kind, evaluations and the numbers of knots and events.
+``compare`` counts the problems whose length differs by more than 1e-12 relative, or whose
+words, kind or analysis differ ("mismatches"), and, apart, those that are not the same bits or
+not the same evaluation count.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import sys
 import numpy as np
 
 from dubtour import _core
-from dubtour.tour_exact import TourSet, solve_exact
+from dubtour.tour_exact import TourSet, clear_headings, solve_exact
 
 GROUPS = ("plain", "word subsets", "windows", "approach/depart", "degenerate", "scales")
 
@@ -86,8 +88,11 @@ def answers(ts: TourSet) -> dict[str, np.ndarray]:
     for i in range(keep.shape[0]):
         a, t, e, n, kal, _, ev = _core.tour_solve_one(ts.problems(), i, 128, True)
         keep[i] = a, t, e, n, len(kal), len(ev)
-    return {"alpha": alpha, "total": total, "at_event": at_event,
-            "evals": ts.evaluations.copy(), "w1": w1, "w2": w2, "keep": keep}
+    evals = ts.evaluations.copy()
+    heading, length = clear_headings(ts, alpha, total, at_event, 1)
+    return {"alpha": alpha, "total": total, "at_event": at_event, "evals": evals, "w1": w1,
+            "w2": w2, "keep": keep, "heading": heading, "length": length,
+            "clear_evals": ts.evaluations - evals}
 
 
 def compare(ref, new) -> int:
@@ -110,6 +115,12 @@ def compare(ref, new) -> int:
         bad[: a["keep"].shape[0]] |= ~same_keep.all(1)
         moved = both & ((a["total"] != b["total"]) | (a["alpha"] != b["alpha"]))
         counted = a["evals"] != b["evals"]
+        if f"{k}_heading" in ref:  # the reported heading: breakpoints moved off the knife edge
+            same = (ref[f"{k}_heading"] == b["heading"]) | (np.isnan(ref[f"{k}_heading"])
+                                                            & np.isnan(b["heading"]))
+            same &= ref[f"{k}_length"] == b["length"]  # (inf where no tour, in both)
+            moved |= ~same
+            counted |= ref[f"{k}_clear_evals"] != b["clear_evals"]
         print(f"{name:16s} {a['total'].size:6d} problems: {bad.sum()} mismatches, "
               f"{moved.sum()} not the same bits, {counted.sum()} other evaluation counts, "
               f"max rel. length difference {rel.max(initial=0.0):.1e}")
