@@ -105,28 +105,23 @@ inline int corners_of(const HeadingInterval& i, double out[2]) {
     return 2;
 }
 
-// The reduced problem P (point, interval) -> (disk, interval), in the start's frame.
-struct Reduced {
-    double cx, cy, R;
-    HeadingInterval i0, i1;
-};
-
-// A floor of every path from (O, heading in i0) to (v, heading in i1), cheap beside the DIP
-// (the floors of dubtour.bound._link_bound, proved there): the distance d; the turn between
-// the intervals; and with a (b) the least angle between the start (end) interval and the chord
-// direction, d + r (a - sin a) once d > r sin a (likewise b), d + r (a - sin a) + r (b - sin b)
-// once d > r min(sin a + b, sin b + a).
-inline double floor_to(double vx, double vy, const HeadingInterval& i0,
+// A floor of every path from (O, heading in i0) to a point at least d away, in a direction
+// within spread of phi, heading in i1 (the floors of dubtour.bound._link_bound, proved there):
+// the distance d; the turn between the intervals; and with a (b) the least angle between the
+// start (end) interval and the chord's direction, d + r (a - sin a) once d > r sin a (likewise
+// b), d + r (a - sin a) + r (b - sin b) once d > r min(sin a + b, sin b + a). Every step holds
+// for any d, a, b at or below the path's own.
+inline double floor_of(double d, double phi, double spread, const HeadingInterval& i0,
                        const HeadingInterval& i1, double r) {
-    const double d = std::sqrt(vx * vx + vy * vy);
     double out = d;
     const double rot = std::fabs(interval::wrap_pi(i1.centre - i0.centre)) - std::fmin(i0.half, kPi)
                        - std::fmin(i1.half, kPi);
     out = std::fmax(out, r * rot);
-    if (d == 0.0) return out;
-    const double phi = std::atan2(vy, vx);
-    const double a = std::fmax(std::fabs(interval::wrap_pi(phi - i0.centre)) - i0.half, 0.0);
-    const double b = std::fmax(std::fabs(interval::wrap_pi(phi - i1.centre)) - i1.half, 0.0);
+    if (d == 0.0) return out * (1.0 - 1e-12);
+    const double a =
+        std::fmax(std::fabs(interval::wrap_pi(phi - i0.centre)) - i0.half - spread, 0.0);
+    const double b =
+        std::fmax(std::fabs(interval::wrap_pi(phi - i1.centre)) - i1.half - spread, 0.0);
     const double sa = std::sin(a), sb = std::sin(b);
     const double ea = r * (a - sa), eb = r * (b - sb);
     if (d > r * sa) out = std::fmax(out, d + ea);
@@ -135,6 +130,38 @@ inline double floor_to(double vx, double vy, const HeadingInterval& i0,
     // shaved by a relative 1e-12 so that rounding never lifts it above a path
     return out * (1.0 - 1e-12);
 }
+
+// The floor of every path from (O, heading in i0) to (v, heading in i1), cheap beside the DIP.
+inline double floor_to(double vx, double vy, const HeadingInterval& i0,
+                       const HeadingInterval& i1, double r) {
+    const double d = std::sqrt(vx * vx + vy * vy);
+    return floor_of(d, d == 0.0 ? 0.0 : std::atan2(vy, vx), 0.0, i0, i1, r);
+}
+
+// Where the disk D of P is seen from O: every point v of it (and every candidate point, which
+// is on its circle to rounding: the radius is raised for that) is at least d away, in a
+// direction within spread of phi. A family of candidates whose floor from here is no shorter
+// than the best path known is skipped whole.
+struct DiskView {
+    double d = 0.0, phi = 0.0, spread = kPi;
+    double floor(const HeadingInterval& i0, const HeadingInterval& i1, double r) const {
+        return floor_of(d, phi, spread, i0, i1, r);
+    }
+};
+
+inline DiskView view_of(double cx, double cy, double R) {
+    const double dc = std::sqrt(cx * cx + cy * cy), Rs = R * (1.0 + 1e-9) + 1e-15 * dc;
+    if (!(dc > Rs)) return {};
+    return {dc - Rs, std::atan2(cy, cx), std::asin(Rs / dc) * (1.0 + 1e-12) + 1e-15};
+}
+
+// The reduced problem P (point, interval) -> (disk, interval), in the start's frame, and
+// where its disk is seen from O.
+struct Reduced {
+    double cx, cy, R;
+    HeadingInterval i0, i1;
+    DiskView view;
+};
 
 // The least DIP over the candidate points of P. A candidate is priced in the frame of `orig`;
 // one found on the reversed problem is mapped back (v -> -v, the fixed headings swapped).
@@ -297,19 +324,27 @@ inline void ccc_free(const Reduced& P, double a, double s, double r, Search& S) 
 
 // Every family with the start heading at a boundary and the end heading free.
 inline void corner_free(const Reduced& P, double r, Search& S) {
-    double c0[2];
+    double c0[2], floor0[2];
     const int n0 = corners_of(P.i0, c0);
+    // a corner from which no path to the disk can beat the best known has no candidate to add
+    for (int i = 0; i < n0; ++i) floor0[i] = P.view.floor({c0[i], 0.0}, P.i1, r);
     for (int i = 0; i < n0; ++i)
         for (double s : {1.0, -1.0}) {
+            if (!(floor0[i] < S.best.length)) continue;
             arc_straight(P, c0[i], s, r, S);
             arc_crossing(P, c0[i], s, r, S);
         }
-    if (S.best.length > kPi * r)
+    // C C: |v| <= r a1 + 2 r (the first arc, then the second's chord) and the second arc is
+    // at least pi r, so the path is at least |v| + (pi - 2) r; C C C likewise (two arcs of at
+    // least pi r each, two chords of 2 r) at least |v| + (2 pi - 4) r
+    if (S.best.length > std::fmax(kPi * r, (P.view.d + (kPi - 2.0) * r) * (1.0 - 1e-12)))
         for (int i = 0; i < n0; ++i)
-            for (double s : {1.0, -1.0}) arc_arc_free(P, c0[i], s, r, S);
-    if (S.best.length > kTwoPi * r)
+            for (double s : {1.0, -1.0})
+                if (floor0[i] < S.best.length) arc_arc_free(P, c0[i], s, r, S);
+    if (S.best.length > std::fmax(kTwoPi * r, (P.view.d + (kTwoPi - 4.0) * r) * (1.0 - 1e-12)))
         for (int i = 0; i < n0; ++i)
-            for (double s : {1.0, -1.0}) ccc_free(P, c0[i], s, r, S);
+            for (double s : {1.0, -1.0})
+                if (floor0[i] < S.best.length) ccc_free(P, c0[i], s, r, S);
 }
 
 // ---- the families with both headings at boundaries ----
@@ -330,14 +365,25 @@ inline void corner_corner(const Reduced& P, double a, double b, double r, Search
             if (W == 0.0) continue;
             const double phi = std::atan2(wy, wx);
             // C S C: the straight along +-u(beta) tangent to both circles: n(beta) . w = kappa
-            // (same side: by the kernel, since the same points are C C C's; the other side:
-            // priced as that C S C itself, arcs a -> psi -> b on the two circles and the
+            // (priced as that C S C itself, arcs a -> psi -> b on the two circles and the
             // straight between their tangent points, a path that is flown and, at the
-            // family's optimum, the optimum)
+            // family's optimum, the optimum; same side, where the circles are within 4 r, by
+            // the kernel, since the same points are C C C's)
             if (s0 == s1) {
-                for (double beta : {phi, phi + kPi}) {
-                    const Point u = unit(beta);
-                    S.add(P.cx + P.R * u.x, P.cy + P.R * u.y, true, a, true, b, Family::csc);
+                // beta = phi or phi + pi: the end circle's centre e = c' + R u(beta), and
+                // e - f = (W + t R) u(phi), along which the straight runs
+                for (double t : {1.0, -1.0}) {
+                    const double ux = t * wx / W, uy = t * wy / W;
+                    const double vx = P.cx + P.R * ux, vy = P.cy + P.R * uy, sep = W + t * P.R;
+                    if (std::fabs(sep) > 4.0 * r) {
+                        const double psi = sep > 0.0 ? phi : phi + kPi;
+                        S.add_path(vx, vy, a, b,
+                                   std::fabs(sep) +
+                                       r * (mod2pi(s0 * (psi - a)) + mod2pi(s0 * (b - psi))),
+                                   Family::csc);
+                    } else {
+                        S.add(vx, vy, true, a, true, b, Family::csc);
+                    }
                 }
             } else {
                 for (double kappa : {2.0 * r, -2.0 * r}) {
@@ -377,7 +423,9 @@ inline void corners_both(const Reduced& P, double r, Search& S) {
     double c0[2], c1[2];
     const int n0 = corners_of(P.i0, c0), n1 = corners_of(P.i1, c1);
     for (int i = 0; i < n0; ++i)
-        for (int j = 0; j < n1; ++j) corner_corner(P, c0[i], c1[j], r, S);
+        for (int j = 0; j < n1; ++j)
+            if (P.view.floor({c0[i], 0.0}, {c1[j], 0.0}, r) < S.best.length)
+                corner_corner(P, c0[i], c1[j], r, S);
 }
 
 // ---- both headings free ----
@@ -426,7 +474,8 @@ inline GdipPath gdip_shortest(const DiskEnd& p, const DiskEnd& q, double r) {
             {p.x, p.y, p.heading}, {q.x, q.y, q.heading}, r);
         return {d.length, p.x, p.y, d.h0, q.x, q.y, d.h1, Family::point};
     }
-    const detail::Reduced P{q.x - p.x, q.y - p.y, R, p.heading, q.heading};
+    const detail::Reduced P{q.x - p.x, q.y - p.y, R, p.heading, q.heading,
+                            detail::view_of(q.x - p.x, q.y - p.y, R)};
     detail::Search S{P, r, GdipPath{}, false};
     const bool free0 = p.heading.half > 0.0, free1 = q.heading.half > 0.0;
     if (P.cx * P.cx + P.cy * P.cy <= R * R)
@@ -443,7 +492,9 @@ inline GdipPath gdip_shortest(const DiskEnd& p, const DiskEnd& q, double r) {
     if (free0) {  // the start free: the free-end families of the reversed problem
         HeadingInterval i0 = q.heading, i1 = p.heading;
         i0.centre += kPi, i1.centre += kPi;
-        const detail::Reduced Q{-P.cx, -P.cy, R, i0, i1};
+        detail::DiskView back = P.view;  // the disk round -c
+        back.phi += kPi;
+        const detail::Reduced Q{-P.cx, -P.cy, R, i0, i1, back};
         S.reversed = true;
         detail::corner_free(Q, r, S);
     }
