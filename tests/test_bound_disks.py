@@ -24,6 +24,7 @@ from dubtour.bound_disks import (
     disk_order_bound,
     free_disk_bound,
 )
+from dubtour.dubins import shortest_length
 from dubtour.order import free_order_bound
 
 TWO_PI = 2.0 * np.pi
@@ -178,3 +179,54 @@ def test_a_layer_emptied_by_refinement_has_no_way_through():
     res = solve_mission((0.0, 0.0, 4.970055169568659), (3.0, 1.0, 0.5), ts, 1.0,
                         order="optimize")
     assert res.lower_bound is not None and res.lower_bound <= res.length
+
+
+def _arc_states(cells, ids, k=4):
+    """k x k states of each boundary cell: points of its arc x headings of its interval."""
+    u = np.linspace(-1.0, 1.0, k)
+    phi = cells["phi"][ids][:, None, None] + cells["half"][ids][:, None, None] * u[:, None]
+    h = cells["hc"][ids][:, None, None] + cells["hw"][ids][:, None, None] * u[None, :]
+    t = cells["target"][ids].astype(int)
+    return t, phi, h
+
+
+def test_a_link_taken_from_its_parents_path_is_the_childs_gdip():
+    """Children whose parents' GDIP path lies in them take its value without a GDIP call
+    (_Prices._reuse). Every link must be at or below every path between states of its cells
+    (points of their arcs x headings of their intervals, priced by the kernel), and as high
+    as a fresh GDIP of the pair (the path is in the child, so its GDIP is no longer)."""
+    from dubtour.bound_disks import _first_cells, _Prices, _split
+    from dubtour.gdip import gdip_shortest
+
+    ts = [Target(4, 1, within=1.0), Target(7, -1, within=0.7), Target(9, 2, within=1.0)]
+    spec, cells, _, _, own = _first_cells((0, 0, 0), (12, 0, 0), ts)
+    prices = _Prices(cells, 1.0)
+    c = cells
+    for generation in range(5):
+        pairs = [np.meshgrid(own[t], own[t + 1], indexing="ij") for t in range(len(ts) - 1)]
+        a = np.concatenate([p[0].ravel() for p in pairs])
+        b = np.concatenate([p[1].ravel() for p in pairs])
+        prices.lookup(a, b)
+        prices.make_exact(a, b)
+        value, exact = prices.lookup(a, b)
+        assert exact.all()
+        fresh = gdip_shortest(np.column_stack([c["x"][a], c["y"][a], c["hc"][a]]),
+                              np.column_stack([c["x"][b], c["y"][b], c["hc"][b]]), 1.0,
+                              c["rho"][a], c["rho"][b], np.minimum(c["hw"][a], np.pi),
+                              np.minimum(c["hw"][b], np.pi)).length
+        assert np.all(value >= fresh - 1e-5), np.max(fresh - value)
+        ends = []
+        for ids in (a, b):
+            t, phi, h = _arc_states(c, ids)
+            ends.append(np.stack(np.broadcast_arrays(
+                spec.xy[t, 0][:, None, None] + spec.delta[t][:, None, None] * np.cos(phi),
+                spec.xy[t, 1][:, None, None] + spec.delta[t][:, None, None] * np.sin(phi),
+                h), axis=-1).reshape(len(ids), -1, 3))
+        dense = shortest_length(ends[0][:, :, None, :], ends[1][:, None, :, :], 1.0)
+        assert np.all(value <= dense.min(axis=(1, 2)) + 1e-9)
+        rng = np.random.default_rng(generation)  # split a random third of each target's
+        own = [np.array([j for i in ids for j in (
+            _split(cells, spec, int(i), 1.0) if rng.random() < 0.3 else [int(i)])], dtype=int)
+               for ids in own]
+    assert prices.reused_pairs > 0.1 * prices.gdip_pairs, (prices.reused_pairs,
+                                                           prices.gdip_pairs)

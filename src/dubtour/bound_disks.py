@@ -59,6 +59,13 @@ MAX_ROUNDS = 1000
 SPLIT = 6
 """Cells split per layer and round: those of its least tours below the bound wanted."""
 
+SPLIT_RATIO = 0.35
+"""A boundary cell is split in its arc where its disk's radius is at least this times r x
+its interval's half-width, else in its interval. A cell's spread in position lets a tour
+gain about twice its radius wherever it passes; its spread in heading gains r x the
+half-width only where the tour turns there. (On the n = 20, delta = 1 instance of
+benchmarks/bench_within.py, 0.35 reaches the target with 0.6 x the GDIP links of 1.)"""
+
 
 def time_budget(n: int) -> float:
     """Seconds the refinement may take for ``n`` targets by default (it stops after the round
@@ -190,9 +197,10 @@ def _seven(x: float, y: float, rho: float) -> list[tuple[float, float, float]]:
 
 
 def _split(cells: _Cells, spec: _Spec, i: int, radius: float) -> list[int]:
-    """A cell's children, which cover it: an arc in halves or its interval in halves, a disk
-    cell's disk in seven or its interval in halves, whichever is wider in length (the disk's
-    radius against r times the interval's half-width). [] if nothing splits."""
+    """A cell's children, which cover it: an arc in halves or its interval in halves (the
+    arc where its disk's radius is at least :data:`SPLIT_RATIO` x r x the interval's
+    half-width), a disk cell's disk in seven or its interval in halves, whichever is wider in
+    length (the disk's radius against r times the half-width). [] if nothing splits."""
     hc, hw = cells.get(i, "hc"), cells.get(i, "hw")
     t = int(cells.get(i, "target"))
     heads = [(hc - hw / 2, hw / 2), (hc + hw / 2, hw / 2)] if hw > 1e-7 else [(hc, hw)]
@@ -209,9 +217,9 @@ def _split(cells: _Cells, spec: _Spec, i: int, radius: float) -> list[int]:
         (phi, half)]
     if len(arcs) == 1 and len(heads) == 1:
         return []
-    # the wider of the two, in length: the arc's disk radius against the turn's arc r hw
+    # the arc's disk radius against the turn's arc r hw, weighted (SPLIT_RATIO)
     if len(arcs) == 2 and len(heads) == 2:
-        if cells.get(i, "rho") >= radius * hw:
+        if cells.get(i, "rho") >= SPLIT_RATIO * radius * hw:
             heads = [(hc, hw)]
         else:
             arcs = [(phi, half)]
@@ -256,12 +264,20 @@ class _Prices:
     (raised to the parents' links), then, for the pairs that a tour below the target could
     use, the GDIP (``exact``). Both are at or below every path between the cells, so a
     programme over any mix of them is a bound. Kept per pair of targets, as a matrix over the
-    cells' indices within their targets (NaN: not priced yet)."""
+    cells' indices within their targets (NaN: not priced yet), with the path each GDIP value
+    was found on (an index into ``ends``; -1: none).
+
+    A child's link is its parent's GDIP value, found without the GDIP, where the parent's path
+    starts and ends in the child's cells (:meth:`_reuse`): the child's GDIP is at least its
+    parent's (its states are the parent's) and at most that path's length."""
 
     cells: _Cells
     radius: float
     blocks: dict[tuple[int, int], list[np.ndarray]] = field(default_factory=dict)
     gdip_pairs: int = 0
+    reused_pairs: int = 0
+    ends: np.ndarray = field(default_factory=lambda: np.empty((0, 6)))  # x0 y0 h0 x1 y1 h1
+    n_ends: int = 0
 
     def _groups(self, a: np.ndarray, b: np.ndarray):
         """(block, rows, columns, positions) of the pairs (a[i], b[i]), per pair of targets,
@@ -277,15 +293,18 @@ class _Prices:
             yield block, ia[at], ib[at], at
 
     def _block(self, key: tuple[int, int], rows: int, cols: int) -> list[np.ndarray]:
+        """The block of a pair of targets: floors, exact flags and path indices."""
         block = self.blocks.get(key)
         if block is None or block[0].shape[0] < rows or block[0].shape[1] < cols:
             old = block
             shape = (max(rows, 2 * (old[0].shape[0] if old else 0)),
                      max(cols, 2 * (old[0].shape[1] if old else 0)))
-            block = [np.full(shape, np.nan), np.zeros(shape, dtype=bool)]
+            block = [np.full(shape, np.nan), np.zeros(shape, dtype=bool),
+                     np.full(shape, -1, dtype=np.int32)]
             if old:
                 r, k = old[0].shape
-                block[0][:r, :k], block[1][:r, :k] = old
+                for new, was in zip(block, old, strict=True):
+                    new[:r, :k] = was
             self.blocks[key] = block
         return block
 
@@ -309,15 +328,58 @@ class _Prices:
         return out
 
     def make_exact(self, a: np.ndarray, b: np.ndarray) -> None:
+        """Price the pairs (a[i], b[i]) by the GDIP (or a parent's path, :meth:`_reuse`)."""
         for block, r, k, at in self._groups(a, b):
             todo = ~block[1][r, k]
             if not np.any(todo):
                 continue
-            rr, kk = r[todo], k[todo]
-            value = self._gdip(a[at[todo]], b[at[todo]])
+            rr, kk, aa, bb = r[todo], k[todo], a[at[todo]], b[at[todo]]
+            new = ~self._reuse(block, rr, kk, aa, bb)
+            rr, kk = rr[new], kk[new]
+            value, ends = self._gdip(aa[new], bb[new])
             block[0][rr, kk] = np.fmax(block[0][rr, kk], value)
-            block[1][rr, kk] = True
-            self.gdip_pairs += int(todo.sum())
+            block[2][rr, kk] = self._store(ends)
+            block[1][r[todo], k[todo]] = True
+            self.gdip_pairs += len(rr)
+
+    def _store(self, ends: np.ndarray) -> np.ndarray:
+        """Keep paths' end states; their indices into ``ends``."""
+        m = self.n_ends + len(ends)
+        if m > len(self.ends):
+            grown = np.empty((max(m, 2 * len(self.ends)), 6))
+            grown[:self.n_ends] = self.ends[:self.n_ends]
+            self.ends = grown
+        self.ends[self.n_ends:m] = ends
+        self.n_ends = m
+        return np.arange(m - len(ends), m, dtype=np.int32)
+
+    def _reuse(self, block: list[np.ndarray], r: np.ndarray, k: np.ndarray, a: np.ndarray,
+               b: np.ndarray) -> np.ndarray:
+        """Price the pairs whose parents' pair (either or both ends the parent) was priced on
+        a path that starts in a's cell and ends in b's: the child's GDIP is that path's
+        length, at least the parent's value (taken). Which were priced so."""
+        c = self.cells
+        parent = c["parent"][np.concatenate([a, b])].astype(int)
+        pa, pb = parent[:len(a)], parent[len(a):]
+        la = np.where(pa >= 0, c["local"][np.maximum(pa, 0)], -1).astype(int)
+        lb = np.where(pb >= 0, c["local"][np.maximum(pb, 0)], -1).astype(int)
+        done = np.zeros(len(a), dtype=bool)
+        for u, v in ((la, k), (r, lb), (la, lb)):
+            try_ = ~done & (u >= 0) & (v >= 0)
+            if not np.any(try_):
+                continue
+            idx = np.full(len(a), -1, dtype=np.int32)
+            idx[try_] = block[2][u[try_], v[try_]]
+            hit = idx >= 0
+            ends = self.ends[idx[hit]]
+            ok = _holds(c, a[hit], ends[:, :3]) & _holds(c, b[hit], ends[:, 3:])
+            hit[hit] = ok
+            block[0][r[hit], k[hit]] = np.fmax(block[0][r[hit], k[hit]],
+                                               block[0][u[hit], v[hit]])
+            block[2][r[hit], k[hit]] = idx[hit]
+            done |= hit
+        self.reused_pairs += int(done.sum())
+        return done
 
     def _ends(self, i: np.ndarray, j: np.ndarray):
         c = self.cells
@@ -337,14 +399,29 @@ class _Prices:
             out = np.fmax(out, self.known(u, v))
         return out
 
-    def _gdip(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    def _gdip(self, i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The GDIP values of the pairs less a rounding margin, and the end states (x0, y0,
+        h0, x1, y1, h1) of the paths that attain them."""
+        if len(i) == 0:
+            return np.zeros(0), np.zeros((0, 6))
         q0, q1, d0, d1, w0, w1 = self._ends(i, j)
         g = gdip_shortest(q0, q1, self.radius, d0, d1, w0, w1)
         far = max(float(np.abs(q0[:, :2]).max()), float(np.abs(q1[:, :2]).max()))
         r = self.radius
         length = np.asarray(g.length)
         margin = 1e-7 * np.sqrt(r * (r + far)) + 16e-12 * (length + far)
-        return np.maximum(length - margin, 0.0)
+        return np.maximum(length - margin, 0.0), np.hstack([g.start, g.goal])
+
+
+def _holds(cells: _Cells, ids: np.ndarray, states: np.ndarray) -> np.ndarray:
+    """Whether each state (x, y, heading) is in its cell's disk and interval (to rounding:
+    a state a rounding outside only makes a link a little lower than it could be)."""
+    rho = cells["rho"][ids]
+    near = np.hypot(states[:, 0] - cells["x"][ids], states[:, 1] - cells["y"][ids]) <= \
+        rho * (1.0 + 1e-9) + 1e-12
+    hw = cells["hw"][ids]
+    return near & ((hw >= np.pi) | (np.abs(_wrap(states[:, 2] - cells["hc"][ids])) <=
+                                    hw + 1e-12))
 
 
 @dataclass
