@@ -328,19 +328,30 @@ class _Prices:
         return out
 
     def make_exact(self, a: np.ndarray, b: np.ndarray) -> None:
-        """Price the pairs (a[i], b[i]) by the GDIP (or a parent's path, :meth:`_reuse`)."""
+        """Price the pairs (a[i], b[i]) by the GDIP (or a parent's path, :meth:`_reuse`), the
+        GDIP in one batch."""
+        todo = []
         for block, r, k, at in self._groups(a, b):
-            todo = ~block[1][r, k]
-            if not np.any(todo):
+            new = ~block[1][r, k]
+            if not np.any(new):
                 continue
-            rr, kk, aa, bb = r[todo], k[todo], a[at[todo]], b[at[todo]]
-            new = ~self._reuse(block, rr, kk, aa, bb)
-            rr, kk = rr[new], kk[new]
-            value, ends = self._gdip(aa[new], bb[new])
-            block[0][rr, kk] = np.fmax(block[0][rr, kk], value)
-            block[2][rr, kk] = self._store(ends)
-            block[1][r[todo], k[todo]] = True
-            self.gdip_pairs += len(rr)
+            r, k, at = r[new], k[new], at[new]
+            block[1][r, k] = True
+            new = ~self._reuse(block, r, k, a[at], b[at])
+            if np.any(new):
+                todo.append((block, r[new], k[new], at[new]))
+        if not todo:
+            return
+        at = np.concatenate([t[3] for t in todo])
+        value, ends = self._gdip(a[at], b[at])
+        index = self._store(ends)
+        lo = 0
+        for block, r, k, _ in todo:
+            hi = lo + len(r)
+            block[0][r, k] = np.fmax(block[0][r, k], value[lo:hi])
+            block[2][r, k] = index[lo:hi]
+            lo = hi
+        self.gdip_pairs += len(at)
 
     def _store(self, ends: np.ndarray) -> np.ndarray:
         """Keep paths' end states; their indices into ``ends``."""

@@ -171,9 +171,14 @@ struct Search {
     GdipPath best;  // x1, y1: the end point v in P's frame (x0 = y0 = 0)
     bool reversed = false;
 
-    // A path from (O, a) to (v, b) of this length, built by a family (not reversed).
+    // A path from (O, a) to (v, b) of this length, built by a family, in the current
+    // problem's frame (mapped back if reversed, as in add).
     void add_path(double vx, double vy, double a, double b, double length, Family f) {
-        if (length < best.length) best = {length, 0.0, 0.0, a, vx, vy, b, f};
+        if (!(length < best.length)) return;
+        if (reversed)
+            best = {length, 0.0, 0.0, b + kPi, -vx, -vy, a + kPi, f};
+        else
+            best = {length, 0.0, 0.0, a, vx, vy, b, f};
     }
 
     // v in the current problem's frame; fix0 / fix1: that end's heading fixed at a / b.
@@ -252,8 +257,12 @@ inline void arc_straight(const Reduced& P, double a, double s, double r, Search&
     if (d < r) return;
     const double L = std::sqrt(std::fmax((d - r) * (d + r), 0.0));
     const double psi = std::atan2(wy, wx) - s * std::atan2(L, r) + s * kHalfPi;
+    // priced as that path, the arc a -> psi and the straight, where its end heading psi is
+    // free (inside I1) and the straight reaches G before c
+    if (!(L >= P.R) || !P.i1.contains(psi)) return;
     const Point e = unit(psi);
-    S.add(P.cx - P.R * e.x, P.cy - P.R * e.y, true, a, false, 0.0, Family::arc_straight);
+    S.add_path(P.cx - P.R * e.x, P.cy - P.R * e.y, a, psi, r * mod2pi(s * (psi - a)) + (L - P.R),
+               Family::arc_straight);
 }
 
 // C C, the last arc from l back to l with l through c: with w = c - f (f the start circle's
