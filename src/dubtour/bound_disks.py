@@ -276,7 +276,8 @@ class _Prices:
     blocks: dict[tuple[int, int], list[np.ndarray]] = field(default_factory=dict)
     gdip_pairs: int = 0
     reused_pairs: int = 0
-    ends: np.ndarray = field(default_factory=lambda: np.empty((0, 6)))  # x0 y0 h0 x1 y1 h1
+    # x0 y0 h0 x1 y1 h1 of each path, in single precision (only for :meth:`_reuse`'s test)
+    ends: np.ndarray = field(default_factory=lambda: np.empty((0, 6), dtype=np.float32))
     n_ends: int = 0
 
     def _groups(self, a: np.ndarray, b: np.ndarray):
@@ -286,8 +287,9 @@ class _Prices:
         ta, tb = c["target"][a].astype(int), c["target"][b].astype(int)
         ia, ib = c["local"][a].astype(int), c["local"][b].astype(int)
         pair = ta * 65536 + tb
-        for key in np.unique(pair):
-            at = np.flatnonzero(pair == key)
+        order = np.argsort(pair, kind="stable")
+        cuts = np.flatnonzero(np.diff(pair[order])) + 1
+        for at in np.split(order, cuts) if len(order) else []:
             block = self._block((int(ta[at[0]]), int(tb[at[0]])), ia[at].max() + 1,
                                 ib[at].max() + 1)
             yield block, ia[at], ib[at], at
@@ -357,7 +359,7 @@ class _Prices:
         """Keep paths' end states; their indices into ``ends``."""
         m = self.n_ends + len(ends)
         if m > len(self.ends):
-            grown = np.empty((max(m, 2 * len(self.ends)), 6))
+            grown = np.empty((max(m, 2 * len(self.ends), 1 << 14), 6), dtype=np.float32)
             grown[:self.n_ends] = self.ends[:self.n_ends]
             self.ends = grown
         self.ends[self.n_ends:m] = ends
@@ -425,14 +427,15 @@ class _Prices:
 
 
 def _holds(cells: _Cells, ids: np.ndarray, states: np.ndarray) -> np.ndarray:
-    """Whether each state (x, y, heading) is in its cell's disk and interval (to rounding:
-    a state a rounding outside only makes a link a little lower than it could be)."""
-    rho = cells["rho"][ids]
-    near = np.hypot(states[:, 0] - cells["x"][ids], states[:, 1] - cells["y"][ids]) <= \
-        rho * (1.0 + 1e-9) + 1e-12
+    """Whether each state (x, y, heading; single precision) is in its cell's disk and
+    interval, to 1e-6 (a state a little outside only makes a link a little lower than it
+    could be: its value is still the parent's, at or below the child's GDIP)."""
+    x, y = cells["x"][ids], cells["y"][ids]
+    near = np.hypot(states[:, 0] - x, states[:, 1] - y) <= \
+        cells["rho"][ids] * (1.0 + 1e-9) + 1e-6 * (1.0 + np.abs(x) + np.abs(y))
     hw = cells["hw"][ids]
     return near & ((hw >= np.pi) | (np.abs(_wrap(states[:, 2] - cells["hc"][ids])) <=
-                                    hw + 1e-12))
+                                    hw + 1e-6))
 
 
 @dataclass

@@ -39,7 +39,13 @@
 //     below the GDIP either. A family that starts at a boundary heading a is priced with the
 //     start heading fixed at a (still a flyable path, and exact at that family's optimum).
 //  Families that cannot beat the best length known are skipped: C C with a free end is at
-//  least pi r long, C C C with a free end 2 pi r.
+//  least max(pi r, |c| - R + (pi - 2) r) long, C C C with a free end max(2 pi r,
+//  |c| - R + (2 pi - 4) r); a corner (or pair of corners) whose floor over the whole disk is
+//  no shorter than the best is skipped whole; a candidate whose floor is no shorter is not
+//  priced. The C S C (same side, circles over 4 r apart) and the C S with a free end are
+//  priced as those paths in closed form, not by the DIP at their end points: at the family's
+//  optimum that is the optimum, and elsewhere it is a path that is flown, so the least over
+//  the candidates is unchanged (checked on 10^5 random pairs against the DIP-priced version).
 //
 // Rounding: the points are on G to rounding and the DIP rounds down (interval.hpp); the caller
 // subtracts a margin.
@@ -76,7 +82,7 @@ enum class Family : int {
     arc_arc_free = 8,  // C C, the last arc from l to l
     ccc_free = 9,      // C C C, the last two arcs equal
     centred = 10,      // concentric disks: lines through the centre
-    centre = 11,       // the disk's centre (a seed that rarely wins)
+    centre = 11,       // the disk's centre (once a seed; no longer tried)
 };
 
 // A solution: its length, the start and end states, and the family of its end point.
@@ -489,12 +495,6 @@ inline GdipPath gdip_shortest(const DiskEnd& p, const DiskEnd& q, double r) {
     const bool free0 = p.heading.half > 0.0, free1 = q.heading.half > 0.0;
     if (P.cx * P.cx + P.cy * P.cy <= R * R)
         S.add(0.0, 0.0, false, 0.0, false, 0.0, Family::empty);
-    {  // a seed for the floors' pruning: the DIP to the disk's centre, a path that is there
-        const interval::IntervalPath d =
-            interval::interval_shortest({0.0, 0.0, p.heading}, {P.cx, P.cy, q.heading}, r);
-        if (d.length < S.best.length)
-            S.best = {d.length, 0.0, 0.0, d.h0, P.cx, P.cy, d.h1, Family::centre};
-    }
     detail::corners_both(P, r, S);  // the most frequent winners first: they prune the rest
     if (free0 && free1) detail::free_free(P, r, S);
     if (free1) detail::corner_free(P, r, S);
