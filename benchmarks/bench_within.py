@@ -3,11 +3,12 @@
 Targets uniform in a 16 x 10 box (one instance per size, seed + n), radius 1, start = goal =
 (0, 0, 0), the same within = delta for all. The solve is timed without its bound ("time s",
 "CPU s"), the bound on its own ("bound s": the first-touch GDIP bound of
-dubtour.bound_disks, for ``--order given`` and, over every order, for a free order up to 6
-targets; "old gap" the widened interval bound, over all orders up to 10 targets in a free
-order). Each instance is solved with the defaults, then
-with the *longer run*: the fixed-order disk programme (dubtour.within) at 48 boundary points x
-64 headings per disk instead of 24 x 32, so each link prices 16x the pairs. That run costs
+dubtour.bound_disks for ``--order given``, and over every order, Held-Karp over cells
+(dubtour.bound_cells_hk), for a free order up to 10 targets; "old gap" the widened interval
+bound, over all orders up to 10 targets in a free order). Each instance is solved with the
+defaults, then with the *longer run*: the fixed-order disk programme (dubtour.within) at 48
+boundary points x 64 headings per disk instead of 24 x 32, so each link prices 16x the pairs.
+That run costs
 about 10x the default's CPU time (its time is printed next to it); the order search and the
 rest are as in the default run.
 
@@ -63,8 +64,8 @@ def timed(targets, order, bound=True):
 
 def bounded(res, targets, order):
     """The lower bound solve_mission reports for this result, timed on its own: the
-    first-touch GDIP bound (for a free order over every order: enumerated up to 6 targets,
-    Held-Karp over cells up to 10), or the
+    first-touch GDIP bound (for a free order over every order: Held-Karp over cells up to
+    10 targets), or the
     widened interval bound where that is larger; and the widened bound alone."""
     t0 = time.perf_counter()
     if order == "optimize":

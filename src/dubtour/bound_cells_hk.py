@@ -37,7 +37,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bound_disks import (
-    FREE_TARGETS,
     REFINE_GAP,
     SPLIT,
     _can_lie_in,
@@ -47,7 +46,6 @@ from .bound_disks import (
     _Spec,
     _split,
     applies,
-    free_disk_bound,
     time_budget,
 )
 
@@ -296,10 +294,10 @@ def held_karp_disk_bound(start, goal, targets: Sequence, radius: float, upper: f
 def free_order_disk_bound(start, goal, targets: Sequence, radius: float, upper: float
                           ) -> float | None:
     """The first-touch bound over every order that :func:`dubtour.solve_mission` reports:
-    by enumerating the orders (:func:`dubtour.bound_disks.free_disk_bound`) up to
-    :data:`dubtour.bound_disks.FREE_TARGETS` targets, where it is as tight or tighter in
-    its budget, and by :func:`held_karp_disk_bound` beyond, up to :data:`HK_TARGETS`.
-    None where neither applies.
+    :func:`held_karp_disk_bound`, up to :data:`HK_TARGETS` targets. (It is at least as tight
+    as enumerating the orders, :func:`dubtour.bound_disks.free_disk_bound`, in the same
+    budget on benchmarks/bench_within.py's instances of 4 to 6 targets, and tighter at
+    delta = 1: 0.80 % against 1.5 % at 6.) None where it does not apply.
 
     >>> from dubtour import Target
     >>> ts = [Target(8, -1, within=0.5), Target(4, 1, within=0.5)]
@@ -307,6 +305,4 @@ def free_order_disk_bound(start, goal, targets: Sequence, radius: float, upper: 
     >>> 11.9 < lb <= 12.25
     True
     """
-    if len(targets) <= FREE_TARGETS:
-        return free_disk_bound(start, goal, targets, radius, upper)
     return held_karp_disk_bound(start, goal, targets, radius, upper)

@@ -264,8 +264,10 @@ class _Prices:
     (raised to the parents' links), then, for the pairs that a tour below the target could
     use, the GDIP (``exact``). Both are at or below every path between the cells, so a
     programme over any mix of them is a bound. Kept per pair of targets, as a matrix over the
-    cells' indices within their targets (NaN: not priced yet), with the path each GDIP value
-    was found on (an index into ``ends``; -1: none).
+    cells' indices within their targets, with a state (0: not priced yet, 1: a cheap floor,
+    2: the GDIP) and the path each GDIP value was found on (1 + an index into ``ends``; 0:
+    none). The blocks start at zero (memory the system hands out untouched: a block's rows
+    and columns are all the cells ever made, most of whose pairs are never priced).
 
     A child's link is its parent's GDIP value, found without the GDIP, where the parent's path
     starts and ends in the child's cells (:meth:`_reuse`): the child's GDIP is at least its
@@ -295,14 +297,17 @@ class _Prices:
             yield block, ia[at], ib[at], at
 
     def _block(self, key: tuple[int, int], rows: int, cols: int) -> list[np.ndarray]:
-        """The block of a pair of targets: floors, exact flags and path indices."""
+        """The block of a pair of targets: floors, states and path indices."""
         block = self.blocks.get(key)
         if block is None or block[0].shape[0] < rows or block[0].shape[1] < cols:
             old = block
-            shape = (max(rows, 2 * (old[0].shape[0] if old else 0)),
-                     max(cols, 2 * (old[0].shape[1] if old else 0)))
-            block = [np.full(shape, np.nan), np.zeros(shape, dtype=bool),
-                     np.full(shape, -1, dtype=np.int32)]
+            have = old[0].shape if old else (0, 0)
+            # each side doubled only where it is too small (both at once grew blocks to
+            # hundreds of MB in a free order, and their first touch dominated its time)
+            shape = tuple(h if n <= h else max(n, 2 * h) for n, h in zip((rows, cols), have,
+                                                                          strict=True))
+            block = [np.zeros(shape), np.zeros(shape, dtype=np.uint8),
+                     np.zeros(shape, dtype=np.int32)]
             if old:
                 r, k = old[0].shape
                 for new, was in zip(block, old, strict=True):
@@ -314,19 +319,20 @@ class _Prices:
         """Floors and exact flags of pairs (a[i], b[i]), pricing the new ones cheaply."""
         vals, exact = np.empty(len(a)), np.empty(len(a), dtype=bool)
         for block, r, k, at in self._groups(a, b):
-            v = block[0][r, k]
-            new = np.isnan(v)
+            v, state = block[0][r, k], block[1][r, k]
+            new = state == 0
             if np.any(new):
                 v[new] = self._floors(a[at[new]], b[at[new]])
                 block[0][r[new], k[new]] = v[new]
-            vals[at], exact[at] = v, block[1][r, k]
+                block[1][r[new], k[new]] = 1
+            vals[at], exact[at] = v, state == 2
         return vals, exact
 
     def known(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """The values of pairs priced already (NaN for the others)."""
         out = np.full(len(a), np.nan)
         for block, r, k, at in self._groups(a, b):
-            out[at] = block[0][r, k]
+            out[at] = np.where(block[1][r, k] > 0, block[0][r, k], np.nan)
         return out
 
     def make_exact(self, a: np.ndarray, b: np.ndarray) -> None:
@@ -334,11 +340,12 @@ class _Prices:
         GDIP in one batch."""
         todo = []
         for block, r, k, at in self._groups(a, b):
-            new = ~block[1][r, k]
+            new = block[1][r, k] != 2
             if not np.any(new):
                 continue
             r, k, at = r[new], k[new], at[new]
-            block[1][r, k] = True
+            block[0][r, k] = np.where(block[1][r, k] > 0, block[0][r, k], 0.0)
+            block[1][r, k] = 2
             new = ~self._reuse(block, r, k, a[at], b[at])
             if np.any(new):
                 todo.append((block, r[new], k[new], at[new]))
@@ -351,7 +358,7 @@ class _Prices:
         for block, r, k, _ in todo:
             hi = lo + len(r)
             block[0][r, k] = np.fmax(block[0][r, k], value[lo:hi])
-            block[2][r, k] = index[lo:hi]
+            block[2][r, k] = index[lo:hi] + 1
             lo = hi
         self.gdip_pairs += len(at)
 
@@ -382,14 +389,14 @@ class _Prices:
             if not np.any(try_):
                 continue
             idx = np.full(len(a), -1, dtype=np.int32)
-            idx[try_] = block[2][u[try_], v[try_]]
+            idx[try_] = block[2][u[try_], v[try_]] - 1
             hit = idx >= 0
             ends = self.ends[idx[hit]]
             ok = _holds(c, a[hit], ends[:, :3]) & _holds(c, b[hit], ends[:, 3:])
             hit[hit] = ok
             block[0][r[hit], k[hit]] = np.fmax(block[0][r[hit], k[hit]],
                                                block[0][u[hit], v[hit]])
-            block[2][r[hit], k[hit]] = idx[hit]
+            block[2][r[hit], k[hit]] = idx[hit] + 1
             done |= hit
         self.reused_pairs += int(done.sum())
         return done

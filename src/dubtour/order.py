@@ -731,8 +731,8 @@ def solve_ordered(start, goal, targets: Sequence, radius: float, *, order: str, 
 def _free_bound(start, goal, targets: Sequence, radius: float, length: float) -> float | None:
     """The bound over every order: the interval relaxation (:func:`free_order_bound`) and,
     with disk targets, the first-touch bound over every order
-    (:func:`dubtour.bound_cells_hk.free_order_disk_bound`: every order enumerated up to 6
-    targets, Held-Karp over cells up to 10), the larger."""
+    (:func:`dubtour.bound_cells_hk.free_order_disk_bound`: Held-Karp over cells up to 10
+    targets), the larger."""
     found = [free_order_bound(start, goal, targets, radius)]
     if any(float(t.within) > 0 for t in targets):
         found.append(free_order_disk_bound(start, goal, targets, radius, length))
