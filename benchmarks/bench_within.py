@@ -8,8 +8,8 @@ dubtour.bound_disks for ``--order given``, and over every order, Held-Karp over 
 bound, over all orders up to 10 targets in a free order). Each instance is solved with the
 defaults, then with the *longer run*: the fixed-order disk programme (dubtour.within) at 48
 boundary points x 64 headings per disk instead of 24 x 32, so each link prices 16x the pairs.
-That run costs about 10x the default's CPU time (its time is printed next to it); the order search and the
-rest are as in the default run.
+That run costs about 10x the default's CPU time (its time is printed next to it); the order
+search and the rest are as in the default run.
 
     PYTHONPATH=src python benchmarks/bench_within.py --sizes 6,10,20,30 --deltas 0.25,0.5,1
 

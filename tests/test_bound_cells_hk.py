@@ -107,3 +107,21 @@ def test_where_it_applies():
     assert held_karp_disk_bound(None, None, ts[:3], 1.0, 50.0) is None  # closed: not built
     assert held_karp_disk_bound((0, 0, 0), None, [], 1.0, 50.0) is None
     assert free_order_disk_bound((0, 0, 0), None, ts, 1.0, 50.0) is None
+
+
+def test_the_compiled_min_plus_product_against_broadcasting():
+    """_minplus (the compiled loop, which skips rows of inf) against NumPy's broadcast, on
+    matrices with inf entries, whole inf rows, empty sides and non-contiguous views."""
+    from dubtour.bound_cells_hk import _minplus
+
+    rng = np.random.default_rng(5)
+    for m, k, n in ((7, 5, 9), (1, 1, 1), (30, 12, 4), (0, 3, 2), (3, 0, 2), (4, 3, 0)):
+        x = rng.uniform(0, 10, (m, k))
+        y = rng.uniform(0, 10, (k, n))
+        x[rng.random((m, k)) < 0.3] = np.inf
+        y[rng.random((k, n)) < 0.3] = np.inf
+        if m > 2:
+            x[1] = np.inf
+        want = np.min(x[:, :, None] + y[None, :, :], axis=1, initial=np.inf)
+        assert np.array_equal(_minplus(x, y), want)
+        assert np.array_equal(_minplus(np.asfortranarray(x), y[:, ::-1])[:, ::-1], want)

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _core
 from .bound_disks import (
     REFINE_GAP,
     SPLIT,
@@ -59,18 +60,12 @@ HK_SLACK = 0.25
 """Links are GDIP-priced where a tour through them could be below the value plus this
 fraction of its distance to the target (fewer GDIP calls, more passes of the recursion)."""
 
-_CHUNK = 2_000_000
-"""Entries of a min-plus product's broadcast held at once."""
-
-
 def _minplus(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """min over k of x[i, k] + y[k, j], in chunks of rows."""
-    out = np.full((x.shape[0], y.shape[1]), np.inf)
-    if x.shape[1] == 0 or out.size == 0:
-        return out
-    step = max(1, _CHUNK // max(1, y.size))
-    for a in range(0, x.shape[0], step):
-        out[a:a + step] = np.min(x[a:a + step, :, None] + y[None, :, :], axis=1)
+    """min over k of x[i, k] + y[k, j] (the compiled core's loop: a row of x that is inf
+    adds nothing, and no (i, k, j) temporary is made)."""
+    out = np.empty((x.shape[0], y.shape[1]))
+    _core.min_plus(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(y, dtype=float),
+                   out)
     return out
 
 
