@@ -87,7 +87,9 @@ class _Net:
 
 
 def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
-         prices: _Prices) -> _Net:
+         prices: _Prices, prev: _Net | None = None) -> _Net:
+    """The round's net over the live cells; the links of pairs in ``prev`` (the last round's
+    net, whose links are the prices' at its end) are taken from it, the others looked up."""
     ids = np.concatenate([[s], *live, [g]]).astype(int)
     owner = np.concatenate([[-1], *[np.full(len(c), t) for t, c in enumerate(live)], [-2]])
     ends = np.arange(1, len(ids))
@@ -97,6 +99,14 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
     a, b = A.ravel()[keep], B.ravel()[keep]
     L = np.full((len(ids), len(ids)), np.inf)
     exact = np.ones(L.shape, dtype=bool)
+    if prev is not None:
+        pos = np.full(len(cells.cols["x"]), -1)
+        pos[prev.ids] = np.arange(len(prev.ids))
+        pa, pb = pos[ids[a]], pos[ids[b]]
+        old = (pa >= 0) & (pb >= 0)
+        L[a[old], b[old]] = prev.L[pa[old], pb[old]]
+        exact[a[old], b[old]] = prev.exact[pa[old], pb[old]]
+        a, b = a[~old], b[~old]
     L[a, b], exact[a, b] = prices.lookup(ids[a], ids[b])
     cols = [np.flatnonzero(owner == t) for t in range(len(live))]
     copy = np.zeros((len(ids), len(live)), dtype=bool)
@@ -266,10 +276,10 @@ def held_karp_disk_bound(start, goal, targets: Sequence, radius: float, upper: f
     target = upper * (1.0 - gap)
     spec, cells, s, g, live = _first_cells(start, goal, targets)
     prices, steps = _Prices(cells, float(radius)), _steps(n)
-    best = -np.inf
+    best, net = -np.inf, None
     for r in range(rounds + 1):
         t1 = time.monotonic()
-        net = _net(cells, spec, live, s, g, prices)
+        net = _net(cells, spec, live, s, g, prices, net)
         res = _solve(net, n, steps, prices, target)
         best = max(best, res.value)
         now = time.monotonic()
