@@ -204,3 +204,33 @@ def test_scalar_and_errors():
         gdip_shortest([0, 0, 0], [5, 0, 0], 1.0, 0.0, 0.0, 4.0)
     with pytest.raises(InvalidParameterError, match="do not broadcast"):
         gdip_shortest(np.zeros((3, 3)), np.ones((2, 3)), 1.0)
+
+
+def test_below_the_dip_between_sampled_points_where_c_c_with_a_free_end_wins():
+    """Disks 1.5 to 3.5 r apart, narrow start intervals: where a C C ending with a free
+    heading is the optimum (a turn-around too short for C S C), and the families with a free
+    end are skipped by floors (gdip.hpp). The GDIP must be at or below the DIP
+    (interval_shortest, exact in the headings) between sampled points of the two disks."""
+    rng = np.random.default_rng(11)
+    n = 8000
+    p0 = rng.uniform(-4, 4, (n, 2))
+    ang = rng.uniform(0, TWO_PI, n)
+    d0 = rng.choice([0.0, 0.05, 0.5], n) * rng.random(n)
+    d1 = rng.choice([0.05, 0.5, 1.5], n) * rng.random(n)
+    p1 = p0 + (rng.uniform(1.5, 3.5, n) + d0 + d1)[:, None] * np.column_stack(
+        [np.cos(ang), np.sin(ang)])
+    w0 = rng.choice([0.0, 0.1], n) * rng.random(n)
+    w1 = rng.choice([0.0, 0.1, 1.0], n) * rng.random(n)
+    q0 = np.column_stack([p0, rng.uniform(0, TWO_PI, n)])
+    q1 = np.column_stack([p1, rng.uniform(0, TWO_PI, n)])
+    g = gdip_shortest(q0, q1, 1.0, d0, d1, w0, w1).length
+    u0, u1 = disk_samples(8)[[0, *range(5, 13)]], disk_samples(24)[[0, *range(13, 37)]]
+    i, j = (x.ravel() for x in np.meshgrid(np.arange(len(u0)), np.arange(len(u1)),
+                                           indexing="ij"))
+    m = len(i)
+    a = np.concatenate([p0[:, None, :] + d0[:, None, None] * u0[i],
+                        np.broadcast_to(q0[:, None, 2:], (n, m, 1))], axis=2).reshape(-1, 3)
+    b = np.concatenate([p1[:, None, :] + d1[:, None, None] * u1[j],
+                        np.broadcast_to(q1[:, None, 2:], (n, m, 1))], axis=2).reshape(-1, 3)
+    dip = interval_shortest(a, b, 1.0, np.repeat(w0, m), np.repeat(w1, m)).length
+    assert np.all(g <= dip.reshape(n, m).min(axis=1) + 1e-9)
