@@ -193,15 +193,18 @@ def _needed(net: _Net, steps: list[list[_Step]], F: np.ndarray, G: np.ndarray,
             if t != j and sub.any():
                 r, c = np.flatnonzero(sub.any(axis=1)), np.flatnonzero(sub.any(axis=0))
                 blocks[t, j] = rows[r], cj[c], sub[np.ix_(r, c)]
+    subsets: dict[tuple[int, int], list[np.ndarray]] = {}  # (t, j): every S of every size
     for row in steps:
         for st in row:
             for t, m in st.by:
-                if (t, st.j) not in blocks:
-                    continue
-                a, b, sub = blocks[t, st.j]
-                through = _minplus(F[m[:, None], a].T, G[(m | 1 << st.j)[:, None], b]) + \
-                    net.L[np.ix_(a, b)]
-                need[np.ix_(a, b)] |= sub & (through < level)
+                if (t, st.j) in blocks:
+                    subsets.setdefault((t, st.j), []).append(m)
+    for (t, j), ms in subsets.items():
+        a, b, sub = blocks[t, j]
+        m = np.concatenate(ms)
+        through = _minplus(F[m[:, None], a].T, G[(m | 1 << j)[:, None], b]) + \
+            net.L[np.ix_(a, b)]
+        need[np.ix_(a, b)] |= sub & (through < level)
     return need
 
 
