@@ -36,8 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _core
 from .bound_disks import (
-    FREE_TARGETS,
     REFINE_GAP,
     SPLIT,
     _can_lie_in,
@@ -47,7 +47,6 @@ from .bound_disks import (
     _Spec,
     _split,
     applies,
-    free_disk_bound,
     time_budget,
 )
 
@@ -61,18 +60,12 @@ HK_SLACK = 0.25
 """Links are GDIP-priced where a tour through them could be below the value plus this
 fraction of its distance to the target (fewer GDIP calls, more passes of the recursion)."""
 
-_CHUNK = 2_000_000
-"""Entries of a min-plus product's broadcast held at once."""
-
-
 def _minplus(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """min over k of x[i, k] + y[k, j], in chunks of rows."""
-    out = np.full((x.shape[0], y.shape[1]), np.inf)
-    if x.shape[1] == 0 or out.size == 0:
-        return out
-    step = max(1, _CHUNK // max(1, y.size))
-    for a in range(0, x.shape[0], step):
-        out[a:a + step] = np.min(x[a:a + step, :, None] + y[None, :, :], axis=1)
+    """min over k of x[i, k] + y[k, j] (the compiled core's loop: a row of x that is inf
+    adds nothing, and no (i, k, j) temporary is made)."""
+    out = np.empty((x.shape[0], y.shape[1]))
+    _core.min_plus(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(y, dtype=float),
+                   out)
     return out
 
 
@@ -94,7 +87,9 @@ class _Net:
 
 
 def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
-         prices: _Prices) -> _Net:
+         prices: _Prices, prev: _Net | None = None) -> _Net:
+    """The round's net over the live cells; the links of pairs in ``prev`` (the last round's
+    net, whose links are the prices' at its end) are taken from it, the others looked up."""
     ids = np.concatenate([[s], *live, [g]]).astype(int)
     owner = np.concatenate([[-1], *[np.full(len(c), t) for t, c in enumerate(live)], [-2]])
     ends = np.arange(1, len(ids))
@@ -104,6 +99,14 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
     a, b = A.ravel()[keep], B.ravel()[keep]
     L = np.full((len(ids), len(ids)), np.inf)
     exact = np.ones(L.shape, dtype=bool)
+    if prev is not None:
+        pos = np.full(len(cells.cols["x"]), -1)
+        pos[prev.ids] = np.arange(len(prev.ids))
+        pa, pb = pos[ids[a]], pos[ids[b]]
+        old = (pa >= 0) & (pb >= 0)
+        L[a[old], b[old]] = prev.L[pa[old], pb[old]]
+        exact[a[old], b[old]] = prev.exact[pa[old], pb[old]]
+        a, b = a[~old], b[~old]
     L[a, b], exact[a, b] = prices.lookup(ids[a], ids[b])
     cols = [np.flatnonzero(owner == t) for t in range(len(live))]
     copy = np.zeros((len(ids), len(live)), dtype=bool)
@@ -190,15 +193,18 @@ def _needed(net: _Net, steps: list[list[_Step]], F: np.ndarray, G: np.ndarray,
             if t != j and sub.any():
                 r, c = np.flatnonzero(sub.any(axis=1)), np.flatnonzero(sub.any(axis=0))
                 blocks[t, j] = rows[r], cj[c], sub[np.ix_(r, c)]
+    subsets: dict[tuple[int, int], list[np.ndarray]] = {}  # (t, j): every S of every size
     for row in steps:
         for st in row:
             for t, m in st.by:
-                if (t, st.j) not in blocks:
-                    continue
-                a, b, sub = blocks[t, st.j]
-                through = _minplus(F[m[:, None], a].T, G[(m | 1 << st.j)[:, None], b]) + \
-                    net.L[np.ix_(a, b)]
-                need[np.ix_(a, b)] |= sub & (through < level)
+                if (t, st.j) in blocks:
+                    subsets.setdefault((t, st.j), []).append(m)
+    for (t, j), ms in subsets.items():
+        a, b, sub = blocks[t, j]
+        m = np.concatenate(ms)
+        through = _minplus(F[m[:, None], a].T, G[(m | 1 << j)[:, None], b]) + \
+            net.L[np.ix_(a, b)]
+        need[np.ix_(a, b)] |= sub & (through < level)
     return need
 
 
@@ -273,10 +279,10 @@ def held_karp_disk_bound(start, goal, targets: Sequence, radius: float, upper: f
     target = upper * (1.0 - gap)
     spec, cells, s, g, live = _first_cells(start, goal, targets)
     prices, steps = _Prices(cells, float(radius)), _steps(n)
-    best = -np.inf
+    best, net = -np.inf, None
     for r in range(rounds + 1):
         t1 = time.monotonic()
-        net = _net(cells, spec, live, s, g, prices)
+        net = _net(cells, spec, live, s, g, prices, net)
         res = _solve(net, n, steps, prices, target)
         best = max(best, res.value)
         now = time.monotonic()
@@ -296,10 +302,10 @@ def held_karp_disk_bound(start, goal, targets: Sequence, radius: float, upper: f
 def free_order_disk_bound(start, goal, targets: Sequence, radius: float, upper: float
                           ) -> float | None:
     """The first-touch bound over every order that :func:`dubtour.solve_mission` reports:
-    by enumerating the orders (:func:`dubtour.bound_disks.free_disk_bound`) up to
-    :data:`dubtour.bound_disks.FREE_TARGETS` targets, where it is as tight or tighter in
-    its budget, and by :func:`held_karp_disk_bound` beyond, up to :data:`HK_TARGETS`.
-    None where neither applies.
+    :func:`held_karp_disk_bound`, up to :data:`HK_TARGETS` targets. (It is at least as tight
+    as enumerating the orders, :func:`dubtour.bound_disks.free_disk_bound`, in the same
+    budget on benchmarks/bench_within.py's instances of 4 to 6 targets, and tighter at
+    delta = 1: 0.80 % against 1.5 % at 6.) None where it does not apply.
 
     >>> from dubtour import Target
     >>> ts = [Target(8, -1, within=0.5), Target(4, 1, within=0.5)]
@@ -307,6 +313,4 @@ def free_order_disk_bound(start, goal, targets: Sequence, radius: float, upper: 
     >>> 11.9 < lb <= 12.25
     True
     """
-    if len(targets) <= FREE_TARGETS:
-        return free_disk_bound(start, goal, targets, radius, upper)
     return held_karp_disk_bound(start, goal, targets, radius, upper)

@@ -59,6 +59,13 @@ MAX_ROUNDS = 1000
 SPLIT = 6
 """Cells split per layer and round: those of its least tours below the bound wanted."""
 
+SPLIT_RATIO = 0.35
+"""A boundary cell is split in its arc where its disk's radius is at least this times r x
+its interval's half-width, else in its interval. A cell's spread in position lets a tour
+gain about twice its radius wherever it passes; its spread in heading gains r x the
+half-width only where the tour turns there. (On the n = 20, delta = 1 instance of
+benchmarks/bench_within.py, 0.35 reaches the target with 0.6 x the GDIP links of 1.)"""
+
 
 def time_budget(n: int) -> float:
     """Seconds the refinement may take for ``n`` targets by default (it stops after the round
@@ -190,9 +197,10 @@ def _seven(x: float, y: float, rho: float) -> list[tuple[float, float, float]]:
 
 
 def _split(cells: _Cells, spec: _Spec, i: int, radius: float) -> list[int]:
-    """A cell's children, which cover it: an arc in halves or its interval in halves, a disk
-    cell's disk in seven or its interval in halves, whichever is wider in length (the disk's
-    radius against r times the interval's half-width). [] if nothing splits."""
+    """A cell's children, which cover it: an arc in halves or its interval in halves (the
+    arc where its disk's radius is at least :data:`SPLIT_RATIO` x r x the interval's
+    half-width), a disk cell's disk in seven or its interval in halves, whichever is wider in
+    length (the disk's radius against r times the half-width). [] if nothing splits."""
     hc, hw = cells.get(i, "hc"), cells.get(i, "hw")
     t = int(cells.get(i, "target"))
     heads = [(hc - hw / 2, hw / 2), (hc + hw / 2, hw / 2)] if hw > 1e-7 else [(hc, hw)]
@@ -209,9 +217,9 @@ def _split(cells: _Cells, spec: _Spec, i: int, radius: float) -> list[int]:
         (phi, half)]
     if len(arcs) == 1 and len(heads) == 1:
         return []
-    # the wider of the two, in length: the arc's disk radius against the turn's arc r hw
+    # the arc's disk radius against the turn's arc r hw, weighted (SPLIT_RATIO)
     if len(arcs) == 2 and len(heads) == 2:
-        if cells.get(i, "rho") >= radius * hw:
+        if cells.get(i, "rho") >= SPLIT_RATIO * radius * hw:
             heads = [(hc, hw)]
         else:
             arcs = [(phi, half)]
@@ -256,12 +264,23 @@ class _Prices:
     (raised to the parents' links), then, for the pairs that a tour below the target could
     use, the GDIP (``exact``). Both are at or below every path between the cells, so a
     programme over any mix of them is a bound. Kept per pair of targets, as a matrix over the
-    cells' indices within their targets (NaN: not priced yet)."""
+    cells' indices within their targets, with a state (0: not priced yet, 1: a cheap floor,
+    2: the GDIP) and the path each GDIP value was found on (1 + an index into ``ends``; 0:
+    none). The blocks start at zero (memory the system hands out untouched: a block's rows
+    and columns are all the cells ever made, most of whose pairs are never priced).
+
+    A child's link is its parent's GDIP value, found without the GDIP, where the parent's path
+    starts and ends in the child's cells (:meth:`_reuse`): the child's GDIP is at least its
+    parent's (its states are the parent's) and at most that path's length."""
 
     cells: _Cells
     radius: float
     blocks: dict[tuple[int, int], list[np.ndarray]] = field(default_factory=dict)
     gdip_pairs: int = 0
+    reused_pairs: int = 0
+    # x0 y0 h0 x1 y1 h1 of each path, in single precision (only for :meth:`_reuse`'s test)
+    ends: np.ndarray = field(default_factory=lambda: np.empty((0, 6), dtype=np.float32))
+    n_ends: int = 0
 
     def _groups(self, a: np.ndarray, b: np.ndarray):
         """(block, rows, columns, positions) of the pairs (a[i], b[i]), per pair of targets,
@@ -270,22 +289,29 @@ class _Prices:
         ta, tb = c["target"][a].astype(int), c["target"][b].astype(int)
         ia, ib = c["local"][a].astype(int), c["local"][b].astype(int)
         pair = ta * 65536 + tb
-        for key in np.unique(pair):
-            at = np.flatnonzero(pair == key)
+        order = np.argsort(pair, kind="stable")
+        cuts = np.flatnonzero(np.diff(pair[order])) + 1
+        for at in np.split(order, cuts) if len(order) else []:
             block = self._block((int(ta[at[0]]), int(tb[at[0]])), ia[at].max() + 1,
                                 ib[at].max() + 1)
             yield block, ia[at], ib[at], at
 
     def _block(self, key: tuple[int, int], rows: int, cols: int) -> list[np.ndarray]:
+        """The block of a pair of targets: floors, states and path indices."""
         block = self.blocks.get(key)
         if block is None or block[0].shape[0] < rows or block[0].shape[1] < cols:
             old = block
-            shape = (max(rows, 2 * (old[0].shape[0] if old else 0)),
-                     max(cols, 2 * (old[0].shape[1] if old else 0)))
-            block = [np.full(shape, np.nan), np.zeros(shape, dtype=bool)]
+            have = old[0].shape if old else (0, 0)
+            # each side doubled only where it is too small (both at once grew blocks to
+            # hundreds of MB in a free order, and their first touch dominated its time)
+            shape = tuple(h if n <= h else max(n, 2 * h) for n, h in zip((rows, cols), have,
+                                                                          strict=True))
+            block = [np.zeros(shape), np.zeros(shape, dtype=np.uint8),
+                     np.zeros(shape, dtype=np.int32)]
             if old:
                 r, k = old[0].shape
-                block[0][:r, :k], block[1][:r, :k] = old
+                for new, was in zip(block, old, strict=True):
+                    new[:r, :k] = was
             self.blocks[key] = block
         return block
 
@@ -293,31 +319,87 @@ class _Prices:
         """Floors and exact flags of pairs (a[i], b[i]), pricing the new ones cheaply."""
         vals, exact = np.empty(len(a)), np.empty(len(a), dtype=bool)
         for block, r, k, at in self._groups(a, b):
-            v = block[0][r, k]
-            new = np.isnan(v)
+            v, state = block[0][r, k], block[1][r, k]
+            new = state == 0
             if np.any(new):
                 v[new] = self._floors(a[at[new]], b[at[new]])
                 block[0][r[new], k[new]] = v[new]
-            vals[at], exact[at] = v, block[1][r, k]
+                block[1][r[new], k[new]] = 1
+            vals[at], exact[at] = v, state == 2
         return vals, exact
 
     def known(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """The values of pairs priced already (NaN for the others)."""
         out = np.full(len(a), np.nan)
         for block, r, k, at in self._groups(a, b):
-            out[at] = block[0][r, k]
+            out[at] = np.where(block[1][r, k] > 0, block[0][r, k], np.nan)
         return out
 
     def make_exact(self, a: np.ndarray, b: np.ndarray) -> None:
+        """Price the pairs (a[i], b[i]) by the GDIP (or a parent's path, :meth:`_reuse`), the
+        GDIP in one batch."""
+        todo = []
         for block, r, k, at in self._groups(a, b):
-            todo = ~block[1][r, k]
-            if not np.any(todo):
+            new = block[1][r, k] != 2
+            if not np.any(new):
                 continue
-            rr, kk = r[todo], k[todo]
-            value = self._gdip(a[at[todo]], b[at[todo]])
-            block[0][rr, kk] = np.fmax(block[0][rr, kk], value)
-            block[1][rr, kk] = True
-            self.gdip_pairs += int(todo.sum())
+            r, k, at = r[new], k[new], at[new]
+            block[0][r, k] = np.where(block[1][r, k] > 0, block[0][r, k], 0.0)
+            block[1][r, k] = 2
+            new = ~self._reuse(block, r, k, a[at], b[at])
+            if np.any(new):
+                todo.append((block, r[new], k[new], at[new]))
+        if not todo:
+            return
+        at = np.concatenate([t[3] for t in todo])
+        value, ends = self._gdip(a[at], b[at])
+        index = self._store(ends)
+        lo = 0
+        for block, r, k, _ in todo:
+            hi = lo + len(r)
+            block[0][r, k] = np.fmax(block[0][r, k], value[lo:hi])
+            block[2][r, k] = index[lo:hi] + 1
+            lo = hi
+        self.gdip_pairs += len(at)
+
+    def _store(self, ends: np.ndarray) -> np.ndarray:
+        """Keep paths' end states; their indices into ``ends``."""
+        m = self.n_ends + len(ends)
+        if m > len(self.ends):
+            grown = np.empty((max(m, 2 * len(self.ends), 1 << 14), 6), dtype=np.float32)
+            grown[:self.n_ends] = self.ends[:self.n_ends]
+            self.ends = grown
+        self.ends[self.n_ends:m] = ends
+        self.n_ends = m
+        return np.arange(m - len(ends), m, dtype=np.int32)
+
+    def _reuse(self, block: list[np.ndarray], r: np.ndarray, k: np.ndarray, a: np.ndarray,
+               b: np.ndarray) -> np.ndarray:
+        """Price the pairs whose parents' pair (either or both ends the parent) was priced on
+        a path that starts in a's cell and ends in b's: the child's GDIP is that path's
+        length, at least the parent's value (taken). Which were priced so."""
+        c = self.cells
+        parent = c["parent"][np.concatenate([a, b])].astype(int)
+        pa, pb = parent[:len(a)], parent[len(a):]
+        la = np.where(pa >= 0, c["local"][np.maximum(pa, 0)], -1).astype(int)
+        lb = np.where(pb >= 0, c["local"][np.maximum(pb, 0)], -1).astype(int)
+        done = np.zeros(len(a), dtype=bool)
+        for u, v in ((la, k), (r, lb), (la, lb)):
+            try_ = ~done & (u >= 0) & (v >= 0)
+            if not np.any(try_):
+                continue
+            idx = np.full(len(a), -1, dtype=np.int32)
+            idx[try_] = block[2][u[try_], v[try_]] - 1
+            hit = idx >= 0
+            ends = self.ends[idx[hit]]
+            ok = _holds(c, a[hit], ends[:, :3]) & _holds(c, b[hit], ends[:, 3:])
+            hit[hit] = ok
+            block[0][r[hit], k[hit]] = np.fmax(block[0][r[hit], k[hit]],
+                                               block[0][u[hit], v[hit]])
+            block[2][r[hit], k[hit]] = idx[hit] + 1
+            done |= hit
+        self.reused_pairs += int(done.sum())
+        return done
 
     def _ends(self, i: np.ndarray, j: np.ndarray):
         c = self.cells
@@ -337,14 +419,30 @@ class _Prices:
             out = np.fmax(out, self.known(u, v))
         return out
 
-    def _gdip(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    def _gdip(self, i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The GDIP values of the pairs less a rounding margin, and the end states (x0, y0,
+        h0, x1, y1, h1) of the paths that attain them."""
+        if len(i) == 0:
+            return np.zeros(0), np.zeros((0, 6))
         q0, q1, d0, d1, w0, w1 = self._ends(i, j)
         g = gdip_shortest(q0, q1, self.radius, d0, d1, w0, w1)
         far = max(float(np.abs(q0[:, :2]).max()), float(np.abs(q1[:, :2]).max()))
         r = self.radius
         length = np.asarray(g.length)
         margin = 1e-7 * np.sqrt(r * (r + far)) + 16e-12 * (length + far)
-        return np.maximum(length - margin, 0.0)
+        return np.maximum(length - margin, 0.0), np.hstack([g.start, g.goal])
+
+
+def _holds(cells: _Cells, ids: np.ndarray, states: np.ndarray) -> np.ndarray:
+    """Whether each state (x, y, heading; single precision) is in its cell's disk and
+    interval, to 1e-6 (a state a little outside only makes a link a little lower than it
+    could be: its value is still the parent's, at or below the child's GDIP)."""
+    x, y = cells["x"][ids], cells["y"][ids]
+    near = np.hypot(states[:, 0] - x, states[:, 1] - y) <= \
+        cells["rho"][ids] * (1.0 + 1e-9) + 1e-6 * (1.0 + np.abs(x) + np.abs(y))
+    hw = cells["hw"][ids]
+    return near & ((hw >= np.pi) | (np.abs(_wrap(states[:, 2] - cells["hc"][ids])) <=
+                                    hw + 1e-6))
 
 
 @dataclass
