@@ -49,6 +49,7 @@ set(DUBTOUR_SOURCES
   src/cpp/python/held_karp_bindings.cpp
   src/cpp/python/gdip_bindings.cpp
   src/cpp/python/min_plus_bindings.cpp
+  src/cpp/python/cell_recursion_bindings.cpp
   src/cpp/tour_solver.cpp
   src/cpp/simd/kernel_batch.cpp
   src/cpp/simd/kernel_batch_baseline.cpp

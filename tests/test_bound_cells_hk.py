@@ -125,3 +125,91 @@ def test_the_compiled_min_plus_product_against_broadcasting():
         want = np.min(x[:, :, None] + y[None, :, :], axis=1, initial=np.inf)
         assert np.array_equal(_minplus(x, y), want)
         assert np.array_equal(_minplus(np.asfortranarray(x), y[:, ::-1])[:, ::-1], want)
+
+
+def _random_net(rng, n: int):
+    """A random net in _net's layout: a random number of cells per target (some none, as
+    after the refinement drops a target's cells), links with inf entries, zeros and ties,
+    random copies and GDIP flags."""
+    from dubtour.bound_cells_hk import _Net
+
+    sizes = rng.integers(0, 6, n)
+    sizes[rng.integers(n)] = max(1, sizes[0])
+    owner = np.concatenate([[-1], *[np.full(k, t) for t, k in enumerate(sizes)], [-2]])
+    N = len(owner)
+    L = np.round(rng.uniform(0, 5, (N, N)), 1)  # rounded: ties between paths
+    L[rng.random((N, N)) < 0.2] = np.inf
+    L[rng.random((N, N)) < 0.05] = 0.0
+    L[owner[:, None] == owner[None, :]] = np.inf
+    L[:, 0] = np.inf
+    L[-1] = np.inf
+    copy = rng.random((N, n)) < 0.3
+    copy[owner[:, None] == np.arange(n)[None, :]] = False
+    copy[-1] = False
+    cols = [np.flatnonzero(owner == t) for t in range(n)]
+    off = np.cumsum([1] + [int(k) for k in sizes]).astype(np.int64)
+    return _Net(np.arange(N), cols, L, rng.random((N, N)) < 0.5, copy, off)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 5, 7])
+def test_the_compiled_recursion_equals_the_numpy_one(n):
+    """The compiled forward and backward passes and the links to price (_forward,
+    _backward, _needed) against the NumPy passes they replaced (kept as the oracle), to the
+    bit, on random nets: whole targets without cells, inf links, zero links and ties."""
+    from dubtour.bound_cells_hk import (
+        _backward,
+        _backward_np,
+        _forward,
+        _forward_np,
+        _needed,
+        _needed_np,
+        _steps,
+    )
+
+    rng = np.random.default_rng(100 + n)
+    steps = _steps(n)
+    for _ in range(6):
+        net = _random_net(rng, n)
+        F, G = _forward(net, n), _backward(net, n)
+        assert np.array_equal(F, _forward_np(net, n, steps))
+        assert np.array_equal(G, _backward_np(net, n, steps))
+        value = float(np.min(F[-1] + net.L[:, -1]))
+        if not np.isfinite(value):
+            continue
+        for level in (value, value + 0.5, value + 2.0):
+            assert np.array_equal(_needed(net, F, G, level), _needed_np(net, steps, F, G, level))
+
+
+def test_the_compiled_recursion_on_a_refined_net():
+    """The same equality on a real net after a few rounds of refinement (cells of every
+    target, copies from overlapping disks, links partly GDIP-priced)."""
+    from dubtour.bound_cells_hk import (
+        _backward,
+        _backward_np,
+        _forward,
+        _forward_np,
+        _needed,
+        _needed_np,
+        _net,
+        _refine,
+        _solve,
+        _steps,
+    )
+    from dubtour.bound_disks import _first_cells, _Prices
+
+    start, goal, targets = _instances()[1]
+    n = len(targets)
+    spec, cells, s, g, live = _first_cells(start, goal, targets)
+    prices, steps, net = _Prices(cells, 1.0), _steps(n), None
+    for _ in range(3):
+        net = _net(cells, spec, live, s, g, prices, net)
+        res = _solve(net, n, prices, 1e9)
+        live = _refine(cells, spec, net, live, res.through, 1e9, 1.0)
+    net = _net(cells, spec, live, s, g, prices, net)
+    assert net.copy.any()
+    F, G = _forward(net, n), _backward(net, n)
+    assert np.array_equal(F, _forward_np(net, n, steps))
+    assert np.array_equal(G, _backward_np(net, n, steps))
+    value = float(G[0, 0])
+    for level in (value, value * 1.01, value * 1.1):
+        assert np.array_equal(_needed(net, F, G, level), _needed_np(net, steps, F, G, level))

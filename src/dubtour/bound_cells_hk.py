@@ -73,13 +73,15 @@ def _minplus(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 class _Net:
     """One round's cells as nodes: 0 the start, then each target's live cells, last the
     goal; link floors ``L`` (inf where no link), which are GDIP-priced (``exact``), each
-    target's node columns and which nodes can lie in its disk (``copy``)."""
+    target's node columns (``cols``; target t's are the run ``off[t]`` to ``off[t + 1]``)
+    and which nodes can lie in its disk (``copy``)."""
 
     ids: np.ndarray
     cols: list[np.ndarray]
     L: np.ndarray
     exact: np.ndarray
     copy: np.ndarray
+    off: np.ndarray
 
     def rows(self, t: int) -> np.ndarray:
         """Target t's nodes (-1: the start's)."""
@@ -114,7 +116,8 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
         if spec.delta[t] > 0:  # a point target's pass is its point: no copies, as in _layers
             rows = np.flatnonzero((owner != t) & (owner != -2))
             copy[rows, t] = _can_lie_in(cells, spec, ids[rows], t)
-    return _Net(ids, cols, L, exact, copy)
+    off = np.cumsum([1] + [len(c) for c in live]).astype(np.int64)
+    return _Net(ids, cols, L, exact, copy, off)
 
 
 @dataclass
@@ -142,9 +145,8 @@ def _steps(n: int) -> list[list[_Step]]:
     return out
 
 
-def _forward(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
-    """F[S, c]: the least cost from the start to the state (S, c) (inf where c is not the
-    start's or a cell of S's)."""
+def _forward_np(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
+    """The NumPy pass the compiled :func:`_forward` replaced, kept as its test oracle."""
     F = np.full((1 << n, len(net.ids)), np.inf)
     F[0, 0] = 0.0
     for row in steps:
@@ -160,9 +162,8 @@ def _forward(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
     return F
 
 
-def _backward(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
-    """G[S, c]: the least cost from the state (S, c) to the goal (where c is the start's or
-    a cell of S's)."""
+def _backward_np(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
+    """The NumPy pass the compiled :func:`_backward` replaced, kept as its test oracle."""
     G = np.full((1 << n, len(net.ids)), np.inf)
     G[-1] = net.L[:, -1]
     for row in reversed(steps):
@@ -177,11 +178,9 @@ def _backward(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
     return G
 
 
-def _needed(net: _Net, steps: list[list[_Step]], F: np.ndarray, G: np.ndarray,
-            level: float) -> np.ndarray:
-    """The unpriced links whose least tour, min over the subsets S of F(S, a) + link +
-    G(S + j, b), is below ``level``. Only the links that pass the cheaper test with each
-    side's least over S are tried."""
+def _needed_np(net: _Net, steps: list[list[_Step]], F: np.ndarray, G: np.ndarray,
+               level: float) -> np.ndarray:
+    """The NumPy version of :func:`_needed`, kept as its test oracle."""
     maybe = ~net.exact & (F.min(axis=0)[:, None] + net.L + G.min(axis=0)[None, :] < level)
     need = np.zeros(maybe.shape, dtype=bool)
     need[:, -1] = ~net.exact[:, -1] & (F[-1] + net.L[:, -1] < level)  # no state at the goal
@@ -208,6 +207,34 @@ def _needed(net: _Net, steps: list[list[_Step]], F: np.ndarray, G: np.ndarray,
     return need
 
 
+def _forward(net: _Net, n: int) -> np.ndarray:
+    """F[S, c]: the least cost from the start to the state (S, c) (inf where c is not the
+    start's or a cell of S's), in one compiled pass over the subsets."""
+    F = np.empty((1 << n, len(net.ids)))
+    _core.hk_cells_forward(net.L, net.off, net.copy, F)
+    return F
+
+
+def _backward(net: _Net, n: int) -> np.ndarray:
+    """G[S, c]: the least cost from the state (S, c) to the goal (where c is the start's or
+    a cell of S's), in one compiled pass over the subsets."""
+    G = np.empty((1 << n, len(net.ids)))
+    _core.hk_cells_backward(np.ascontiguousarray(net.L.T), net.off, net.copy, G)
+    return G
+
+
+def _needed(net: _Net, F: np.ndarray, G: np.ndarray, level: float) -> np.ndarray:
+    """The unpriced links whose least tour, min over the subsets S of F(S, a) + link +
+    G(S + j, b), is below ``level``. Only the links that pass the cheaper test with each
+    side's least over S are tried (the compiled core's min over S)."""
+    maybe = ~net.exact & (F.min(axis=0)[:, None] + net.L + G.min(axis=0)[None, :] < level)
+    through = np.empty(net.L.shape)
+    _core.hk_cells_through(F, G, net.off, maybe, through)
+    need = maybe & (through + net.L < level)
+    need[:, -1] = ~net.exact[:, -1] & (F[-1] + net.L[:, -1] < level)  # no state at the goal
+    return need
+
+
 @dataclass
 class _Round:
     """One round's value and each node's least tour through it."""
@@ -216,16 +243,15 @@ class _Round:
     through: np.ndarray
 
 
-def _solve(net: _Net, n: int, steps: list[list[_Step]], prices: _Prices, target: float) -> _Round:
+def _solve(net: _Net, n: int, prices: _Prices, target: float) -> _Round:
     """The recursion's value once every link a tour below ``target`` could use is priced by
     the GDIP (the floors are below it, so the others cannot bring it under)."""
     goal = len(net.ids) - 1
     while True:
-        F = _forward(net, n, steps)
+        F = _forward(net, n)
         value = float(np.min(F[-1] + net.L[:, goal]))
-        G = _backward(net, n, steps)
-        a, b = np.nonzero(_needed(net, steps, F, G,
-                                  min(target, value + HK_SLACK * (target - value))))
+        G = _backward(net, n)
+        a, b = np.nonzero(_needed(net, F, G, min(target, value + HK_SLACK * (target - value))))
         if not len(a):
             return _Round(float(G[0, 0]), np.min(F + G, axis=0))
         prices.make_exact(net.ids[a], net.ids[b])
@@ -278,12 +304,12 @@ def held_karp_disk_bound(start, goal, targets: Sequence, radius: float, upper: f
         time_limit = 2.0 * time_budget(n)
     target = upper * (1.0 - gap)
     spec, cells, s, g, live = _first_cells(start, goal, targets)
-    prices, steps = _Prices(cells, float(radius)), _steps(n)
+    prices = _Prices(cells, float(radius))
     best, net = -np.inf, None
     for r in range(rounds + 1):
         t1 = time.monotonic()
         net = _net(cells, spec, live, s, g, prices, net)
-        res = _solve(net, n, steps, prices, target)
+        res = _solve(net, n, prices, target)
         best = max(best, res.value)
         now = time.monotonic()
         # a round costs more than the last one (more cells): stop if it would overrun

@@ -11,6 +11,7 @@ void bind_interval(nb::module_& m);
 void bind_held_karp(nb::module_& m);
 void bind_gdip(nb::module_& m);
 void bind_min_plus(nb::module_& m);
+void bind_cell_recursion(nb::module_& m);
 
 NB_MODULE(_core, m) {
     m.doc() = "dubtour's compiled core: the six-word Dubins kernel and the touring solvers.";
@@ -21,4 +22,5 @@ NB_MODULE(_core, m) {
     bind_held_karp(m);
     bind_gdip(m);
     bind_min_plus(m);
+    bind_cell_recursion(m);
 }
