@@ -56,9 +56,12 @@ HK_TARGETS = 10
 HK_SPLIT = 2 * SPLIT
 """Cells split per target and round (more than a fixed order's: a round costs more)."""
 
-HK_SLACK = 0.25
+HK_SLACK = 1.0
 """Links are GDIP-priced where a tour through them could be below the value plus this
-fraction of its distance to the target (fewer GDIP calls, more passes of the recursion)."""
+fraction of its distance to the target (less: fewer GDIP calls, more passes of the
+recursion). At 1, every link a tour below the target could use is priced at once, and the
+passes after it need not look again (at n = 10, delta = 1 on benchmarks/bench_within.py's
+instance, 10 rounds in the budget at 1 against 8 at 0.25)."""
 
 def _minplus(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """min over k of x[i, k] + y[k, j] (the compiled core's loop: a row of x that is inf
@@ -94,21 +97,22 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
     net, whose links are the prices' at its end) are taken from it, the others looked up."""
     ids = np.concatenate([[s], *live, [g]]).astype(int)
     owner = np.concatenate([[-1], *[np.full(len(c), t) for t, c in enumerate(live)], [-2]])
-    ends = np.arange(1, len(ids))
-    starts = np.arange(len(ids) - 1)
-    A, B = np.meshgrid(starts, ends, indexing="ij")
-    keep = (owner[A] != owner[B]).ravel()
-    a, b = A.ravel()[keep], B.ravel()[keep]
     L = np.full((len(ids), len(ids)), np.inf)
     exact = np.ones(L.shape, dtype=bool)
+    fresh = np.ones(len(ids), dtype=bool)  # nodes not in the last round's net
     if prev is not None:
         pos = np.full(len(cells.cols["x"]), -1)
         pos[prev.ids] = np.arange(len(prev.ids))
-        pa, pb = pos[ids[a]], pos[ids[b]]
-        old = (pa >= 0) & (pb >= 0)
-        L[a[old], b[old]] = prev.L[pa[old], pb[old]]
-        exact[a[old], b[old]] = prev.exact[pa[old], pb[old]]
-        a, b = a[~old], b[~old]
+        at = pos[ids]
+        fresh = at < 0
+        old, was = np.flatnonzero(~fresh), at[~fresh]
+        L[np.ix_(old, old)] = prev.L[np.ix_(was, was)]
+        exact[np.ix_(old, old)] = prev.exact[np.ix_(was, was)]
+    # the pairs to look up: a fresh node at either end, not the goal first nor the start
+    # last, and of two targets
+    pair = (fresh[:, None] | fresh[None, :]) & (owner[:, None] != owner[None, :])
+    pair[-1], pair[:, 0] = False, False
+    a, b = np.nonzero(pair)
     L[a, b], exact[a, b] = prices.lookup(ids[a], ids[b])
     cols = [np.flatnonzero(owner == t) for t in range(len(live))]
     copy = np.zeros((len(ids), len(live)), dtype=bool)
@@ -246,14 +250,19 @@ class _Round:
 def _solve(net: _Net, n: int, prices: _Prices, target: float) -> _Round:
     """The recursion's value once every link a tour below ``target`` could use is priced by
     the GDIP (the floors are below it, so the others cannot bring it under)."""
-    goal = len(net.ids) - 1
+    goal, settled = len(net.ids) - 1, False
     while True:
         F = _forward(net, n)
         value = float(np.min(F[-1] + net.L[:, goal]))
         G = _backward(net, n)
-        a, b = np.nonzero(_needed(net, F, G, min(target, value + HK_SLACK * (target - value))))
+        level = min(target, value + HK_SLACK * (target - value))
+        # once the links below the target were priced, none is left: pricing only raises
+        # links, so every other link's least tour stays at or above the target
+        a, b = (np.zeros(0, dtype=int),) * 2 if settled else np.nonzero(
+            _needed(net, F, G, level))
         if not len(a):
             return _Round(float(G[0, 0]), np.min(F + G, axis=0))
+        settled = level >= target
         prices.make_exact(net.ids[a], net.ids[b])
         net.L[a, b], net.exact[a, b] = prices.lookup(net.ids[a], net.ids[b])
 

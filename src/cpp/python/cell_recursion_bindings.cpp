@@ -12,10 +12,12 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "arrays.hpp"
@@ -80,12 +82,81 @@ inline void relax(double* out, const double* row, double a, std::size_t len) {
     }
 }
 
-// The nodes of the states of S: the start, then each target of S's cells, as ranges.
-template <class Visit>
-void for_ranges(const Layout& net, std::size_t S, Visit&& visit) {
-    visit(std::size_t{0}, std::size_t{1});
+// The vector width the kernels are compiled for, chosen at load time (the module's baseline
+// is generic x86-64; these loops gain from AVX2 where the CPU has it).
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+#define DUBTOUR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define DUBTOUR_CLONES
+#endif
+
+// The nodes of the states of S, as runs: the start, then each target of S's cells.
+struct Runs {
+    std::size_t lo[33], hi[33];
+    std::size_t count = 0;
+};
+
+Runs runs(const Layout& net, std::size_t S) {
+    Runs out;
+    out.lo[0] = 0;
+    out.hi[0] = 1;
+    out.count = 1;
     for (std::size_t t = 0; t < net.targets; ++t)
-        if ((S >> t) & 1) visit(net.begin(t), net.end(t));
+        if ((S >> t) & 1 && net.end(t) > net.begin(t)) {
+            out.lo[out.count] = net.begin(t);
+            out.hi[out.count++] = net.end(t);
+        }
+    return out;
+}
+
+// The subsets of each size.
+std::vector<std::vector<std::size_t>> by_size(std::size_t n) {
+    std::vector<std::vector<std::size_t>> out(n + 1);
+    for (std::size_t S = 0; S < (std::size_t{1} << n); ++S)
+        out[static_cast<std::size_t>(__builtin_popcountll(S))].push_back(S);
+    return out;
+}
+
+// fn(i) for i < count, split over the cores when there is enough work (each i writes its own
+// rows, so the result does not depend on the split).
+template <class Fn>
+void parallel(std::size_t count, std::size_t work, Fn&& fn) {
+    const std::size_t cores = std::min<std::size_t>(std::thread::hardware_concurrency(), 4);
+    if (cores < 2 || count < 2 || work < 200000) {
+        for (std::size_t i = 0; i < count; ++i) fn(i);
+        return;
+    }
+    const std::size_t parts = std::min(cores, count);
+    std::vector<std::thread> pool;
+    for (std::size_t p = 1; p < parts; ++p)
+        pool.emplace_back([&, p] {
+            for (std::size_t i = p * count / parts; i < (p + 1) * count / parts; ++i) fn(i);
+        });
+    for (std::size_t i = 0; i < count / parts; ++i) fn(i);
+    for (auto& th : pool) th.join();
+}
+
+// Visiting j from S: F[S + j] from F[S] (links into j's cells from the block Lj of L's
+// columns of j, its rows contiguous; and the copies).
+DUBTOUR_CLONES void forward_step(const Layout& net, const double* Lj, const bool* cp,
+                                 double* f, std::size_t S, std::size_t j) {
+    const std::size_t N = net.nodes, n = net.targets;
+    const double* from = f + S * N;
+    double* to = f + (S | std::size_t{1} << j) * N;
+    const std::size_t b = net.begin(j), len = net.end(j) - b;
+    const Runs rs = runs(net, S);
+    for (std::size_t q = 0; q < rs.count; ++q)
+        for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r) {
+            const double a = from[r];
+            if (!(a < kInf)) continue;  // a state not reached adds nothing
+            const double* row = Lj + r * len;
+            double* out = to + b;
+            for (std::size_t k = 0; k < len; ++k) {
+                const double v = a + row[k];
+                out[k] = v < out[k] ? v : out[k];
+            }
+            if (cp[r * n + j] && a < to[r]) to[r] = a;  // r lies in disk j
+        }
 }
 
 // F[S, c]: the least cost from the start to (S, c), inf where c is not a node of S's.
@@ -99,24 +170,50 @@ void forward(const Matrix& L, const CIndex& off, const CopyFlags& copy, OutMatri
     const bool* cp = copy.data();
     double* f = F.data();
     nb::gil_scoped_release release;
+    // L's columns of each target as one block, its rows contiguous: the block of j is read
+    // for every subset j is visited from
+    std::vector<double> blocks(N * N);
+    for (std::size_t j = 0; j < n; ++j) {
+        const std::size_t b = net.begin(j), len = net.end(j) - b;
+        for (std::size_t r = 0; r < N; ++r)
+            for (std::size_t k = 0; k < len; ++k) blocks[N * b + r * len + k] = l[r * N + b + k];
+    }
     for (std::size_t i = 0; i < subsets * N; ++i) f[i] = kInf;
     f[0] = 0.0;
-    for (std::size_t S = 0; S < subsets; ++S) {  // every subset of S comes before it
-        const double* from = f + S * N;
+    const auto sizes = by_size(n);
+    std::vector<std::size_t> from;
+    for (std::size_t k = 0; k < n; ++k)  // the subsets of size k are final before any is used
         for (std::size_t j = 0; j < n; ++j) {
-            if ((S >> j) & 1) continue;
-            double* to = f + (S | std::size_t{1} << j) * N;
-            const std::size_t b = net.begin(j), len = net.end(j) - b;
-            for_ranges(net, S, [&](std::size_t lo, std::size_t hi) {
-                for (std::size_t r = lo; r < hi; ++r) {
-                    const double a = from[r];
-                    if (!(a < kInf)) continue;  // a state not reached adds nothing
-                    relax(to + b, l + r * N + b, a, len);
-                    if (cp[r * n + j] && a < to[r]) to[r] = a;  // c lies in disk j
-                }
+            from.clear();
+            for (const std::size_t S : sizes[k])
+                if (!((S >> j) & 1)) from.push_back(S);
+            const std::size_t len = net.end(j) - net.begin(j);
+            parallel(from.size(), from.size() * N * len / 2, [&](std::size_t i) {
+                forward_step(net, blocks.data() + N * net.begin(j), cp, f, from[i], j);
             });
         }
+}
+
+// Visiting j from S, backwards: G[S] from G[S + j] (LT's rows of j's cells; the copies).
+DUBTOUR_CLONES void backward_step(const Layout& net, const double* lt, const bool* cp,
+                                  double* g, std::size_t S, std::size_t j) {
+    const std::size_t N = net.nodes, n = net.targets;
+    double* to = g + S * N;
+    const double* from = g + (S | std::size_t{1} << j) * N;
+    const Runs rs = runs(net, S);
+    for (std::size_t c = net.begin(j); c < net.end(j); ++c) {
+        const double a = from[c];
+        if (!(a < kInf)) continue;
+        const double* row = lt + c * N;
+        for (std::size_t q = 0; q < rs.count; ++q)
+            for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r) {
+                const double v = a + row[r];
+                to[r] = v < to[r] ? v : to[r];
+            }
     }
+    for (std::size_t q = 0; q < rs.count; ++q)
+        for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r)
+            if (cp[r * n + j] && from[r] < to[r]) to[r] = from[r];
 }
 
 // G[S, c]: the least cost from (S, c) to the goal (inf where c is not a node of S's).
@@ -134,24 +231,18 @@ void backward(const Matrix& LT, const CIndex& off, const CopyFlags& copy, OutMat
     for (std::size_t i = 0; i < (subsets - 1) * N; ++i) g[i] = kInf;
     double* all = g + (subsets - 1) * N;
     for (std::size_t c = 0; c < N; ++c) all[c] = lt[(N - 1) * N + c];  // L[c, goal]
-    for (std::size_t S = subsets - 1; S-- > 0;) {  // every superset of S comes before it
-        double* to = g + S * N;
+    const auto sizes = by_size(n);
+    std::vector<std::size_t> to;
+    for (std::size_t k = n; k-- > 0;)  // the supersets of size k + 1 are final before use
         for (std::size_t j = 0; j < n; ++j) {
-            if ((S >> j) & 1) continue;
-            const double* from = g + (S | std::size_t{1} << j) * N;
-            for (std::size_t c = net.begin(j); c < net.end(j); ++c) {
-                const double a = from[c];
-                if (!(a < kInf)) continue;
-                for_ranges(net, S, [&](std::size_t lo, std::size_t hi) {
-                    relax(to + lo, lt + c * N + lo, a, hi - lo);
-                });
-            }
-            for_ranges(net, S, [&](std::size_t lo, std::size_t hi) {
-                for (std::size_t r = lo; r < hi; ++r)
-                    if (cp[r * n + j] && from[r] < to[r]) to[r] = from[r];
+            to.clear();
+            for (const std::size_t S : sizes[k])
+                if (!((S >> j) & 1)) to.push_back(S);
+            const std::size_t len = net.end(j) - net.begin(j);
+            parallel(to.size(), to.size() * N * len / 2, [&](std::size_t i) {
+                backward_step(net, lt, cp, g, to[i], j);
             });
         }
-    }
 }
 
 // through[a, b] = min over the subsets S without b's target j, with a a node of S's, of
