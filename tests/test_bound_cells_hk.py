@@ -213,3 +213,24 @@ def test_the_compiled_recursion_on_a_refined_net():
     value = float(G[0, 0])
     for level in (value, value * 1.01, value * 1.1):
         assert np.array_equal(_needed(net, F, G, level), _needed_np(net, steps, F, G, level))
+
+
+@pytest.mark.parametrize("case", [0, 1, 3])
+def test_the_parents_floors_leave_the_rounds_values_unchanged(case, monkeypatch):
+    """A new cell's links start at its parent's (HK_PARENT_FLOORS) instead of the cheap
+    floors. Every link a tour below the target could use is GDIP-priced either way, so the
+    value after each number of rounds is the same (up to the GDIP's margin, which depends
+    on the batch): a floor taken from the wrong pair of parents would show here."""
+    import dubtour.bound_cells_hk as hk
+
+    start, goal, targets = _instances()[case]
+    upper = 1.3 * solve_mission(start, goal, targets, 1.0, order="optimize",
+                                bound=False).length
+    for rounds in (2, 5):
+        got = hk.held_karp_disk_bound(start, goal, targets, 1.0, upper, rounds=rounds,
+                                      time_limit=100.0)
+        monkeypatch.setattr(hk, "HK_PARENT_FLOORS", False)
+        want = hk.held_karp_disk_bound(start, goal, targets, 1.0, upper, rounds=rounds,
+                                       time_limit=100.0)
+        monkeypatch.setattr(hk, "HK_PARENT_FLOORS", True)
+        assert got == pytest.approx(want, rel=0, abs=1e-6), (rounds, got, want)

@@ -63,6 +63,16 @@ recursion). At 1, every link a tour below the target could use is priced at once
 passes after it need not look again (at n = 10, delta = 1 on benchmarks/bench_within.py's
 instance, 10 rounds in the budget at 1 against 8 at 0.25)."""
 
+HK_PARENT_FLOORS = True
+"""A new cell's links start at its parent's in the last round's net (taken as they are,
+GDIP or floor), not at the cheap floors looked up pair by pair. Every link a tour below the
+target could use is GDIP-priced either way (:data:`HK_SLACK` 1), so the rounds' values are
+the same up to rounding (a GDIP below the parent's floor is raised to it: both hold).
+Looking up fewer pairs makes a round cheaper, though more links are GDIP-priced: at n = 8,
+delta = 1 on benchmarks/bench_within.py's instance, 15 rounds in 3.6 s against 4.3-4.6 s,
+load 2."""
+
+
 def _minplus(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """min over k of x[i, k] + y[k, j] (the compiled core's loop: a row of x that is inf
     adds nothing, and no (i, k, j) temporary is made)."""
@@ -100,6 +110,8 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
     L = np.full((len(ids), len(ids)), np.inf)
     exact = np.ones(L.shape, dtype=bool)
     fresh = np.ones(len(ids), dtype=bool)  # nodes not in the last round's net
+    pair = owner[:, None] != owner[None, :]  # the links: of two targets, not from the goal
+    pair[-1], pair[:, 0] = False, False  # nor into the start
     if prev is not None:
         pos = np.full(len(cells.cols["x"]), -1)
         pos[prev.ids] = np.arange(len(prev.ids))
@@ -108,11 +120,20 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
         old, was = np.flatnonzero(~fresh), at[~fresh]
         L[np.ix_(old, old)] = prev.L[np.ix_(was, was)]
         exact[np.ix_(old, old)] = prev.exact[np.ix_(was, was)]
-    # the pairs to look up: a fresh node at either end, not the goal first nor the start
-    # last, and of two targets
-    pair = (fresh[:, None] | fresh[None, :]) & (owner[:, None] != owner[None, :])
-    pair[-1], pair[:, 0] = False, False
-    a, b = np.nonzero(pair)
+        if HK_PARENT_FLOORS:
+            # a new cell's links start at its parent's (a cell of the last net): the child's
+            # states are the parent's, so every path from them is at least the parent's link
+            src = np.where(fresh, pos[cells["parent"][ids].astype(int)], at)
+            child = (fresh[:, None] | fresh[None, :]) & pair & (src[:, None] >= 0) & \
+                (src[None, :] >= 0)
+            a, b = np.nonzero(child)
+            L[a, b], exact[a, b] = prev.L[src[a], src[b]], False
+            fresh_pair = (fresh[:, None] | fresh[None, :]) & pair & ~child
+        else:
+            fresh_pair = (fresh[:, None] | fresh[None, :]) & pair
+    else:
+        fresh_pair = pair
+    a, b = np.nonzero(fresh_pair)
     L[a, b], exact[a, b] = prices.lookup(ids[a], ids[b])
     cols = [np.flatnonzero(owner == t) for t in range(len(live))]
     copy = np.zeros((len(ids), len(live)), dtype=bool)
@@ -264,7 +285,10 @@ def _solve(net: _Net, n: int, prices: _Prices, target: float) -> _Round:
             return _Round(float(G[0, 0]), np.min(F + G, axis=0))
         settled = level >= target
         prices.make_exact(net.ids[a], net.ids[b])
-        net.L[a, b], net.exact[a, b] = prices.lookup(net.ids[a], net.ids[b])
+        value, net.exact[a, b] = prices.lookup(net.ids[a], net.ids[b])
+        # a link from a parent's floor (HK_PARENT_FLOORS) can be above the child's GDIP
+        # (the child's disk reaches outside the parent's): both hold, so the larger is kept
+        net.L[a, b] = np.maximum(net.L[a, b], value)
 
 
 def _refine(cells: _Cells, spec: _Spec, net: _Net, live: list[np.ndarray],
