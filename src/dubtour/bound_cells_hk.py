@@ -53,7 +53,7 @@ from .bound_disks import (
 HK_TARGETS = 10
 """Targets up to which :func:`held_karp_disk_bound` runs (2^n subsets of states)."""
 
-HK_SPLIT = 2 * SPLIT
+HK_SPLIT = 4 * SPLIT
 """Cells split per target and round (more than a fixed order's: a round costs more)."""
 
 HK_SLACK = 1.0

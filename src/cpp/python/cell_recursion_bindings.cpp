@@ -74,14 +74,6 @@ void need_copy(const CopyFlags& copy, const Layout& net) {
     need(copy.shape(0) == net.nodes && copy.shape(1) == net.targets, "copy: expected (N, n)");
 }
 
-// out[k] = min(out[k], a + row[k]) over k < len.
-inline void relax(double* out, const double* row, double a, std::size_t len) {
-    for (std::size_t k = 0; k < len; ++k) {
-        const double v = a + row[k];
-        out[k] = v < out[k] ? v : out[k];
-    }
-}
-
 // The vector width the kernels are compiled for, chosen at load time (the module's baseline
 // is generic x86-64; these loops gain from AVX2 where the CPU has it).
 #if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
@@ -136,27 +128,45 @@ void parallel(std::size_t count, std::size_t work, Fn&& fn) {
     for (auto& th : pool) th.join();
 }
 
-// Visiting j from S: F[S + j] from F[S] (links into j's cells from the block Lj of L's
-// columns of j, its rows contiguous; and the copies).
-DUBTOUR_CLONES void forward_step(const Layout& net, const double* Lj, const bool* cp,
-                                 double* f, std::size_t S, std::size_t j) {
-    const std::size_t N = net.nodes, n = net.targets;
-    const double* from = f + S * N;
-    double* to = f + (S | std::size_t{1} << j) * N;
-    const std::size_t b = net.begin(j), len = net.end(j) - b;
-    const Runs rs = runs(net, S);
-    for (std::size_t q = 0; q < rs.count; ++q)
-        for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r) {
-            const double a = from[r];
+// The subsets S of size k without j and (t < n) with t, or (t == n, the start) all of them.
+void subsets_of(const std::vector<std::size_t>& size_k, std::size_t j, std::size_t t,
+                std::size_t n, std::vector<std::size_t>& out) {
+    out.clear();
+    for (const std::size_t S : size_k)
+        if (!((S >> j) & 1) && (t == n || (S >> t) & 1)) out.push_back(S);
+}
+
+// The links from t's rows [lo, hi) into j's cells (block Lj, rows contiguous), for the
+// subsets ss[p0, p1): X[S + j, b + k] = min over r of X[S, r] + Lj[r, k]. Each row of Lj is
+// read once for all the subsets.
+DUBTOUR_CLONES void links_forward(const double* Lj, std::size_t len, std::size_t b,
+                                  std::size_t lo, std::size_t hi, double* f, std::size_t N,
+                                  const std::size_t* ss, std::size_t count, std::size_t bit) {
+    for (std::size_t r = lo; r < hi; ++r) {
+        const double* row = Lj + r * len;
+        for (std::size_t i = 0; i < count; ++i) {
+            const std::size_t S = ss[i];
+            const double a = f[S * N + r];
             if (!(a < kInf)) continue;  // a state not reached adds nothing
-            const double* row = Lj + r * len;
-            double* out = to + b;
+            double* out = f + (S | bit) * N + b;
             for (std::size_t k = 0; k < len; ++k) {
                 const double v = a + row[k];
                 out[k] = v < out[k] ? v : out[k];
             }
-            if (cp[r * n + j] && a < to[r]) to[r] = a;  // r lies in disk j
         }
+    }
+}
+
+// The copies of visiting j from S: F[S + j, r] from F[S, r] where r lies in disk j.
+void copies_forward(const Layout& net, const bool* cp, double* f, std::size_t S,
+                    std::size_t j) {
+    const std::size_t N = net.nodes, n = net.targets;
+    const double* from = f + S * N;
+    double* to = f + (S | std::size_t{1} << j) * N;
+    const Runs rs = runs(net, S);
+    for (std::size_t q = 0; q < rs.count; ++q)
+        for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r)
+            if (cp[r * n + j] && from[r] < to[r]) to[r] = from[r];
 }
 
 // F[S, c]: the least cost from the start to (S, c), inf where c is not a node of S's.
@@ -170,8 +180,7 @@ void forward(const Matrix& L, const CIndex& off, const CopyFlags& copy, OutMatri
     const bool* cp = copy.data();
     double* f = F.data();
     nb::gil_scoped_release release;
-    // L's columns of each target as one block, its rows contiguous: the block of j is read
-    // for every subset j is visited from
+    // L's columns of each target as one block, its rows contiguous
     std::vector<double> blocks(N * N);
     for (std::size_t j = 0; j < n; ++j) {
         const std::size_t b = net.begin(j), len = net.end(j) - b;
@@ -181,36 +190,54 @@ void forward(const Matrix& L, const CIndex& off, const CopyFlags& copy, OutMatri
     for (std::size_t i = 0; i < subsets * N; ++i) f[i] = kInf;
     f[0] = 0.0;
     const auto sizes = by_size(n);
-    std::vector<std::size_t> from;
+    std::vector<std::size_t> ss;
     for (std::size_t k = 0; k < n; ++k)  // the subsets of size k are final before any is used
         for (std::size_t j = 0; j < n; ++j) {
-            from.clear();
-            for (const std::size_t S : sizes[k])
-                if (!((S >> j) & 1)) from.push_back(S);
-            const std::size_t len = net.end(j) - net.begin(j);
-            parallel(from.size(), from.size() * N * len / 2, [&](std::size_t i) {
-                forward_step(net, blocks.data() + N * net.begin(j), cp, f, from[i], j);
-            });
+            const std::size_t b = net.begin(j), len = net.end(j) - b, bit = std::size_t{1} << j;
+            for (std::size_t t = 0; t <= n; ++t) {  // t == n: the start
+                if (t == j) continue;
+                const std::size_t lo = t == n ? 0 : net.begin(t), hi = t == n ? 1 : net.end(t);
+                subsets_of(sizes[k], j, t, n, ss);
+                if (ss.empty() || lo == hi) continue;
+                const std::size_t parts = std::min<std::size_t>(ss.size(), 8);
+                parallel(parts, ss.size() * (hi - lo) * len, [&](std::size_t p) {
+                    const std::size_t p0 = p * ss.size() / parts, p1 = (p + 1) * ss.size() / parts;
+                    links_forward(blocks.data() + N * b, len, b, lo, hi, f, N, ss.data() + p0,
+                                  p1 - p0, bit);
+                });
+            }
+            subsets_of(sizes[k], j, n, n, ss);
+            for (const std::size_t S : ss) copies_forward(net, cp, f, S, j);
         }
 }
 
-// Visiting j from S, backwards: G[S] from G[S + j] (LT's rows of j's cells; the copies).
-DUBTOUR_CLONES void backward_step(const Layout& net, const double* lt, const bool* cp,
-                                  double* g, std::size_t S, std::size_t j) {
+// The links from t's rows [lo, hi) into j's cells, backwards, for the subsets ss: G[S, r]
+// = min over j's cells c of LT[c, r] + G[S + j, c] (LT: L transposed).
+DUBTOUR_CLONES void links_backward(const double* lt, std::size_t b, std::size_t e,
+                                   std::size_t lo, std::size_t hi, double* g, std::size_t N,
+                                   const std::size_t* ss, std::size_t count, std::size_t bit) {
+    for (std::size_t c = b; c < e; ++c) {
+        const double* row = lt + c * N + lo;
+        for (std::size_t i = 0; i < count; ++i) {
+            const std::size_t S = ss[i];
+            const double a = g[(S | bit) * N + c];
+            if (!(a < kInf)) continue;
+            double* out = g + S * N + lo;
+            for (std::size_t k = 0; k < hi - lo; ++k) {
+                const double v = a + row[k];
+                out[k] = v < out[k] ? v : out[k];
+            }
+        }
+    }
+}
+
+// The copies of visiting j from S, backwards: G[S, r] from G[S + j, r].
+void copies_backward(const Layout& net, const bool* cp, double* g, std::size_t S,
+                     std::size_t j) {
     const std::size_t N = net.nodes, n = net.targets;
     double* to = g + S * N;
     const double* from = g + (S | std::size_t{1} << j) * N;
     const Runs rs = runs(net, S);
-    for (std::size_t c = net.begin(j); c < net.end(j); ++c) {
-        const double a = from[c];
-        if (!(a < kInf)) continue;
-        const double* row = lt + c * N;
-        for (std::size_t q = 0; q < rs.count; ++q)
-            for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r) {
-                const double v = a + row[r];
-                to[r] = v < to[r] ? v : to[r];
-            }
-    }
     for (std::size_t q = 0; q < rs.count; ++q)
         for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r)
             if (cp[r * n + j] && from[r] < to[r]) to[r] = from[r];
@@ -232,17 +259,46 @@ void backward(const Matrix& LT, const CIndex& off, const CopyFlags& copy, OutMat
     double* all = g + (subsets - 1) * N;
     for (std::size_t c = 0; c < N; ++c) all[c] = lt[(N - 1) * N + c];  // L[c, goal]
     const auto sizes = by_size(n);
-    std::vector<std::size_t> to;
+    std::vector<std::size_t> ss;
     for (std::size_t k = n; k-- > 0;)  // the supersets of size k + 1 are final before use
         for (std::size_t j = 0; j < n; ++j) {
-            to.clear();
-            for (const std::size_t S : sizes[k])
-                if (!((S >> j) & 1)) to.push_back(S);
-            const std::size_t len = net.end(j) - net.begin(j);
-            parallel(to.size(), to.size() * N * len / 2, [&](std::size_t i) {
-                backward_step(net, lt, cp, g, to[i], j);
-            });
+            const std::size_t b = net.begin(j), e = net.end(j), bit = std::size_t{1} << j;
+            for (std::size_t t = 0; t <= n; ++t) {  // t == n: the start
+                if (t == j) continue;
+                const std::size_t lo = t == n ? 0 : net.begin(t), hi = t == n ? 1 : net.end(t);
+                subsets_of(sizes[k], j, t, n, ss);
+                if (ss.empty() || lo == hi || b == e) continue;
+                const std::size_t parts = std::min<std::size_t>(ss.size(), 8);
+                parallel(parts, ss.size() * (hi - lo) * (e - b), [&](std::size_t p) {
+                    const std::size_t p0 = p * ss.size() / parts, p1 = (p + 1) * ss.size() / parts;
+                    links_backward(lt, b, e, lo, hi, g, N, ss.data() + p0, p1 - p0, bit);
+                });
+            }
+            subsets_of(sizes[k], j, n, n, ss);
+            for (const std::size_t S : ss) copies_backward(net, cp, g, S, j);
         }
+}
+
+// The rows rows[lo, hi) of one block of links from t (or the start) into j: out[r, b + k] =
+// min over the subsets S (ss) of F[S, r] + G[S + j, b + k].
+DUBTOUR_CLONES void through_rows(const double* f, const double* g, std::size_t N,
+                                 const std::vector<std::size_t>& ss, std::size_t j,
+                                 std::size_t b, std::size_t len,
+                                 const std::vector<std::size_t>& rows, std::size_t lo,
+                                 std::size_t hi, double* o) {
+    for (const std::size_t S : ss) {
+        const double* gs = g + (S | std::size_t{1} << j) * N + b;
+        for (std::size_t i = lo; i < hi; ++i) {
+            const std::size_t r = rows[i];
+            const double a = f[S * N + r];
+            if (!(a < kInf)) continue;
+            double* out = o + r * N + b;
+            for (std::size_t k = 0; k < len; ++k) {
+                const double v = a + gs[k];
+                out[k] = v < out[k] ? v : out[k];
+            }
+        }
+    }
 }
 
 // through[a, b] = min over the subsets S without b's target j, with a a node of S's, of
@@ -262,7 +318,7 @@ void through(const Matrix& F, const Matrix& G, const CIndex& off, const CopyFlag
     double* o = out.data();
     nb::gil_scoped_release release;
     for (std::size_t i = 0; i < N * N; ++i) o[i] = kInf;
-    std::vector<std::size_t> rows;
+    std::vector<std::size_t> rows, ss;
     for (std::size_t j = 0; j < n; ++j) {
         const std::size_t b = net.begin(j), len = net.end(j) - b;
         for (std::size_t t = 0; t <= n; ++t) {  // t == n: the start
@@ -276,14 +332,15 @@ void through(const Matrix& F, const Matrix& G, const CIndex& off, const CopyFlag
                         break;
                     }
             if (rows.empty()) continue;
-            for (std::size_t S = 0; S < subsets; ++S) {
-                if ((S >> j) & 1 || (t < n && !((S >> t) & 1))) continue;
-                const double* gs = g + (S | std::size_t{1} << j) * N + b;
-                for (const std::size_t r : rows) {
-                    const double a = f[S * N + r];
-                    if (a < kInf) relax(o + r * N + b, gs, a, len);
-                }
-            }
+            ss.clear();
+            for (std::size_t S = 0; S < subsets; ++S)
+                if (!((S >> j) & 1) && (t == n || (S >> t) & 1)) ss.push_back(S);
+            // each part of the rows writes its own rows of out
+            const std::size_t parts = std::min<std::size_t>(rows.size(), 8);
+            parallel(parts, ss.size() * rows.size() * len, [&](std::size_t p) {
+                through_rows(f, g, N, ss, j, b, len, rows, p * rows.size() / parts,
+                             (p + 1) * rows.size() / parts, o);
+            });
         }
     }
 }
