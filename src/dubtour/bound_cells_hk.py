@@ -21,11 +21,14 @@ For a fixed set of cells it equals the least, over the orders, of the fixed-orde
 Refinement is the fixed order's: a cell's least tour is min over S of F(S, c) + G(S, c) (from
 the start and to the goal); the :data:`HK_SPLIT` cheapest cells per target below the target
 (``upper`` less ``gap``) are split, those above it dropped (no tour below the target uses
-them, so the value is reported as at most the target). Links are priced by the cheap floors
-first (at or below the GDIP), and by the GDIP only where min over S of F(S, c) + link +
-G(S + j, c') is below the value plus :data:`HK_SLACK` of its distance to the target; the
-passes are repeated until no such link is left, so the round's value is the recursion's at
-the GDIP prices wherever that is below the target.
+them, so the value is reported as at most the target). The first round's links are the cheap
+floors, a new cell's links its parent's in the last round (:data:`HK_PARENT_FLOORS`; at or
+below the GDIP of the parent's states, which hold the child's), and every link whose least
+tour, min over S of F(S, c) + link + G(S + j, c'), is below the target is then priced by the
+GDIP (:data:`HK_SLACK`), so the round's value is the recursion's at the GDIP prices
+wherever that is below the target. The passes over the subsets are compiled
+(``_core.hk_cells_forward``, ``hk_cells_backward``, ``hk_cells_through``); the NumPy passes
+they replaced are kept as their test oracle.
 """
 
 from __future__ import annotations
@@ -54,7 +57,9 @@ HK_TARGETS = 10
 """Targets up to which :func:`held_karp_disk_bound` runs (2^n subsets of states)."""
 
 HK_SPLIT = 4 * SPLIT
-"""Cells split per target and round (more than a fixed order's: a round costs more)."""
+"""Cells split per target and round: four times a fixed order's, as a round costs more (at
+8 and 10 targets, delta = 1, on benchmarks/bench_within.py's instances, 24 reaches further in
+the budget than 12 or 45)."""
 
 HK_SLACK = 1.0
 """Links are GDIP-priced where a tour through them could be below the value plus this
