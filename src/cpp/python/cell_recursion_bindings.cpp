@@ -17,10 +17,10 @@
 #include <cstdint>
 #include <limits>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "arrays.hpp"
+#include "dubtour/parallel.hpp"
 
 namespace nb = nanobind;
 using namespace dubtour::bindings;
@@ -109,23 +109,14 @@ std::vector<std::vector<std::size_t>> by_size(std::size_t n) {
     return out;
 }
 
-// fn(i) for i < count, split over the cores when there is enough work (each i writes its own
-// rows, so the result does not depend on the split).
+// fn(i) for i < count, split over the cores (parallel.hpp) when there is enough work (each i
+// writes its own rows, so the result does not depend on the split).
 template <class Fn>
 void parallel(std::size_t count, std::size_t work, Fn&& fn) {
-    const std::size_t cores = std::min<std::size_t>(std::thread::hardware_concurrency(), 4);
-    if (cores < 2 || count < 2 || work < 200000) {
-        for (std::size_t i = 0; i < count; ++i) fn(i);
-        return;
-    }
-    const std::size_t parts = std::min(cores, count);
-    std::vector<std::thread> pool;
-    for (std::size_t p = 1; p < parts; ++p)
-        pool.emplace_back([&, p] {
-            for (std::size_t i = p * count / parts; i < (p + 1) * count / parts; ++i) fn(i);
-        });
-    for (std::size_t i = 0; i < count / parts; ++i) fn(i);
-    for (auto& th : pool) th.join();
+    const unsigned workers = work < 200000 ? 1u : 0u;  // 0: every core
+    dubtour::parallel_for(count, workers, 1, [&](std::size_t lo, std::size_t hi) {
+        for (std::size_t i = lo; i < hi; ++i) fn(i);
+    });
 }
 
 // The subsets S of size k without j and (t < n) with t, or (t == n, the start) all of them.
