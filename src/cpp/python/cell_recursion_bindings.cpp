@@ -148,12 +148,12 @@ DUBTOUR_CLONES void links_forward(const double* Lj, std::size_t len, std::size_t
     }
 }
 
-// The copies of visiting j from S: F[S + j, r] from F[S, r] where r lies in disk j.
-void copies_forward(const Layout& net, const bool* cp, double* f, std::size_t S,
-                    std::size_t j) {
-    const std::size_t N = net.nodes, n = net.targets;
-    const double* from = f + S * N;
-    double* to = f + (S | std::size_t{1} << j) * N;
+// The copies of visiting j from S: a state (S, r) whose cell r lies in disk j keeps r at no
+// cost, so to[r] = min(to[r], from[r]) over S's nodes r with copy[r, j] (forward: from F[S],
+// to F[S + j]; backward: from G[S + j], to G[S]).
+void copy_states(const Layout& net, const bool* cp, const double* from, double* to,
+                 std::size_t S, std::size_t j) {
+    const std::size_t n = net.targets;
     const Runs rs = runs(net, S);
     for (std::size_t q = 0; q < rs.count; ++q)
         for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r)
@@ -198,7 +198,8 @@ void forward(const Matrix& L, const CIndex& off, const CopyFlags& copy, OutMatri
                 });
             }
             subsets_of(sizes[k], j, n, n, ss);
-            for (const std::size_t S : ss) copies_forward(net, cp, f, S, j);
+            for (const std::size_t S : ss)
+                copy_states(net, cp, f + S * N, f + (S | std::size_t{1} << j) * N, S, j);
         }
 }
 
@@ -220,18 +221,6 @@ DUBTOUR_CLONES void links_backward(const double* lt, std::size_t b, std::size_t 
             }
         }
     }
-}
-
-// The copies of visiting j from S, backwards: G[S, r] from G[S + j, r].
-void copies_backward(const Layout& net, const bool* cp, double* g, std::size_t S,
-                     std::size_t j) {
-    const std::size_t N = net.nodes, n = net.targets;
-    double* to = g + S * N;
-    const double* from = g + (S | std::size_t{1} << j) * N;
-    const Runs rs = runs(net, S);
-    for (std::size_t q = 0; q < rs.count; ++q)
-        for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r)
-            if (cp[r * n + j] && from[r] < to[r]) to[r] = from[r];
 }
 
 // G[S, c]: the least cost from (S, c) to the goal (inf where c is not a node of S's).
@@ -266,7 +255,8 @@ void backward(const Matrix& LT, const CIndex& off, const CopyFlags& copy, OutMat
                 });
             }
             subsets_of(sizes[k], j, n, n, ss);
-            for (const std::size_t S : ss) copies_backward(net, cp, g, S, j);
+            for (const std::size_t S : ss)
+                copy_states(net, cp, g + (S | std::size_t{1} << j) * N, g + S * N, S, j);
         }
 }
 
