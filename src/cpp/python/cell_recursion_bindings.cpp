@@ -74,6 +74,17 @@ void need_copy(const CopyFlags& copy, const Layout& net) {
     need(copy.shape(0) == net.nodes && copy.shape(1) == net.targets, "copy: expected (N, n)");
 }
 
+// The net of a pass's inputs, checked: L (or its transpose) (N, N), copy (N, n) and the
+// states X (2^n, N) it writes.
+Layout checked_net(const Matrix& L, const CIndex& off, const CopyFlags& copy,
+                   const OutMatrix& X, const char* name) {
+    const Layout net = layout(off, L.shape(0));
+    need_square(L, net);
+    need_copy(copy, net);
+    need_states(X, net, name);
+    return net;
+}
+
 // The vector width the kernels are compiled for, chosen at load time (the module's baseline
 // is generic x86-64; these loops gain from AVX2 where the CPU has it).
 #if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
@@ -162,10 +173,7 @@ void copy_states(const Layout& net, const bool* cp, const double* from, double* 
 
 // F[S, c]: the least cost from the start to (S, c), inf where c is not a node of S's.
 void forward(const Matrix& L, const CIndex& off, const CopyFlags& copy, OutMatrix& F) {
-    const Layout net = layout(off, L.shape(0));
-    need_square(L, net);
-    need_copy(copy, net);
-    need_states(F, net, "F");
+    const Layout net = checked_net(L, off, copy, F, "F");
     const std::size_t N = net.nodes, n = net.targets, subsets = std::size_t{1} << n;
     const double* l = L.data();
     const bool* cp = copy.data();
@@ -226,10 +234,7 @@ DUBTOUR_CLONES void links_backward(const double* lt, std::size_t b, std::size_t 
 // G[S, c]: the least cost from (S, c) to the goal (inf where c is not a node of S's).
 // LT is L transposed (contiguous), so a cell of j's row of links in is a contiguous run.
 void backward(const Matrix& LT, const CIndex& off, const CopyFlags& copy, OutMatrix& G) {
-    const Layout net = layout(off, LT.shape(0));
-    need_square(LT, net);
-    need_copy(copy, net);
-    need_states(G, net, "G");
+    const Layout net = checked_net(LT, off, copy, G, "G");
     const std::size_t N = net.nodes, n = net.targets, subsets = std::size_t{1} << n;
     const double* lt = LT.data();
     const bool* cp = copy.data();
