@@ -44,6 +44,9 @@ constexpr int kSigLeg = simd::kSignatureLeg;
 
 constexpr double kEps = 2.220446049250313e-16;  // 2^-52
 
+// Where leg 1's words start in the bits of Workspace::covered.
+constexpr int kCoverLeg = 8;
+
 // What the event search compares between neighbouring knots: where two knots' signatures agree
 // on a word, it has no event between them (an arc can only wrap between knots where it is past
 // half a turn at one and not at the other; a word can only appear where it exists at one).
@@ -524,13 +527,25 @@ class Search {
     }
 
     // search_cell's work. With an approximate end a decision is taken only where the tables'
-    // error cannot change it (a wrap is a jump of nearly a full turn, a pruned event's floor is
-    // above the bound by more than the error); otherwise the cell is left, before any event of
-    // it is refined, and false returned.
+    // error cannot change it (a wrap is a jump of nearly a full turn, an event's floor is above
+    // or below the bound by more than the error); where it could, the cell is left and false
+    // returned if none of its events is refined yet, else its ends are made exact and the
+    // cell goes on with pair_words' tables. An event refined between approximate ends needs
+    // only exact values of its own function there: an appearance's margins are pair_words'
+    // already, a wrap's arc is made exact (make_word_exact).
     bool cell_events(int i0, int i1, int known, std::uint64_t differ) {
-        const bool approx = is_approx(i0) || is_approx(i1);
-        const double pad = approx ? 4.0 * arc_margin_ : 0.0;  // floors' arc tests
+        bool approx = is_approx(i0) || is_approx(i1);
+        bool refined = false;  // an event of this cell is refined
         std::optional<floors::LazyCellFloors> cf;  // the cell's floors, from its first event
+        // pair_words' tables at both ends from here on; false: leave the cell (nothing done)
+        auto go_exact = [&]() {
+            if (!refined) return false;
+            make_exact(i0);
+            make_exact(i1);
+            approx = false;
+            cf.reset();
+            return true;
+        };
         for (int leg = 0; leg < 2; ++leg) {
             for (int w = 0; w < kWords; ++w) {
                 const std::uint64_t bits =
@@ -543,10 +558,13 @@ class Search {
                         if (seg > 0) break;
                         kind = kExist;
                     } else if (e0 && kCurvature[w][seg] != 0.0) {
-                        const double jump = std::fabs(segment(knot(i1).tab[leg], w, seg) -
-                                                      segment(knot(i0).tab[leg], w, seg));
-                        if (approx && std::fabs(jump - kPi) <= 2.0 * arc_margin_) return false;
-                        if (!(jump > kPi)) continue;
+                        auto jump = [&] {
+                            return std::fabs(segment(knot(i1).tab[leg], w, seg) -
+                                             segment(knot(i0).tab[leg], w, seg));
+                        };
+                        if (approx && std::fabs(jump() - kPi) <= 2.0 * arc_margin_ && !go_exact())
+                            return false;
+                        if (!(jump() > kPi)) continue;
                         kind = kWrap;
                     } else {
                         continue;
@@ -559,32 +577,50 @@ class Search {
                         seen_hi = seen_hi || ws_.events[e].hi == hi;
                     }
                     if (seen_lo && seen_hi) continue;
-                    const double flo = event_value(kind, w, seg, knot(i0).tab[leg]);
-                    const double fhi = event_value(kind, w, seg, knot(i1).tab[leg]);
+                    double flo = event_value(kind, w, seg, knot(i0).tab[leg]);
+                    double fhi = event_value(kind, w, seg, knot(i1).tab[leg]);
                     // a wrap bracket whose arc merely crossed pi has no sign change here
                     if (!(std::isfinite(flo) && std::isfinite(fhi)) ||
                         ((flo > 0) == (fhi > 0) && (flo < 0) == (fhi < 0)))
                         continue;
-                    if (!keep_) {  // the breakpoint report (keep) needs every event refined
-                        if (!cf)
-                            cf.emplace(pr_, knot(i0).tab, knot(i1).tab, lo, hi, knot(i0).u,
-                                       knot(i1).u, pad);
-                        const double slack = kFloorSlack * (1.0 + std::fabs(best_));
-                        const double floor = cf->tours_with(leg, w);
-                        // approximate floors: each word's within 1.25 len_margin_ (three
-                        // arcs and the middle arc's term: floors.hpp), a tour's (two) within 2.5
-                        if (approx ? differs_by_more(floor, best_ + slack)
-                                   : floor > best_ + slack) {
+                    // the breakpoint report (keep) needs every event refined
+                    if (!keep_) {
+                        const int v = prune_verdict(cf, i0, i1, leg, w, approx);
+                        if (v < 0 && !go_exact()) return false;
+                        if (v == 1 || (v < 0 && prune_verdict(cf, i0, i1, leg, w, false) == 1)) {
                             ws_.events.push_back({kind + kPruned, leg, w, seg, lo, hi});
                             continue;
                         }
                     }
-                    if (approx) return false;
+                    if (approx && kind == kWrap) {  // the arcs' own bits at both ends
+                        make_word_exact(i0, leg, w);
+                        make_word_exact(i1, leg, w);
+                        flo = event_value(kind, w, seg, knot(i0).tab[leg]);
+                        fhi = event_value(kind, w, seg, knot(i1).tab[leg]);
+                    }
                     refine_event(Event{kind, leg, w, seg, lo, hi}, flo, fhi);
+                    refined = true;
                 }
             }
         }
         return true;
+    }
+
+    // Can the tours with word w on leg `leg` between knots i0 and i1 be left (their floor above
+    // the best knot, with a slack)? 1 yes, 0 no, -1 (approximate tables only) where their error
+    // could change the answer. cf: the cell's floors, made on first use.
+    int prune_verdict(std::optional<floors::LazyCellFloors>& cf, int i0, int i1, int leg, int w,
+                      bool approx) {
+        if (!cf)
+            cf.emplace(pr_, knot(i0).tab, knot(i1).tab, knot(i0).alpha, knot(i1).alpha,
+                       knot(i0).u, knot(i1).u, approx ? 4.0 * arc_margin_ : 0.0);  // arc tests
+        const double slack = kFloorSlack * (1.0 + std::fabs(best_));
+        const double floor = cf->tours_with(leg, w);
+        if (!approx) return floor > best_ + slack;
+        // approximate floors: each word's within 1.25 len_margin_ (three arcs and the middle
+        // arc's term: floors.hpp), a tour's (two) within 2.5
+        if (differs_by_more(floor, best_ + slack)) return 1;
+        return differs_by_more(best_ + slack, floor) ? 0 : -1;
     }
 
     // Refine the event bracketed by ev.lo, ev.hi (f = flo, fhi there), put a knot on either side
@@ -659,42 +695,31 @@ class Search {
 
     // ---- 3. stationary points (from here on knots are addressed by rank) ----
 
-    // Per leg and word, cum[leg][k][w] counts the (interval, event) pairs before knot k where
-    // the interval between two knots lies within an event's sides: a pair of words is smooth
-    // between knots k0 < k1 where neither word's count changes. The sides of the refined
-    // events go into `sides`, sorted.
-    void count_cover(int m) {
-        for (int leg = 0; leg < 2; ++leg) {
-            ws_.cover[leg].assign(m + 1, {});
-            ws_.cum[leg].resize(m + 1);  // every entry is written below
-        }
+    // covered[k] has bit w (leg 0) or bit kCoverLeg + w (leg 1) where the interval between the
+    // knots of ranks k and k + 1 lies within the sides of an event of that word: a pair of
+    // words is smooth between two knots where no interval between them has its bits. The sides
+    // of the refined events go into `sides`, sorted.
+    void mark_cover(int m) {
+        std::vector<std::uint16_t>& covered = ws_.covered;
+        covered.assign(m, 0);
         ws_.sides.clear();
         for (const Event& ev : ws_.events) {
-            ws_.cover[ev.leg][lower_bound_of(ws_.ka, m, ev.lo)][ev.word] += 1;
-            ws_.cover[ev.leg][lower_bound_of(ws_.ka, m, ev.hi)][ev.word] -= 1;
+            const auto bit = static_cast<std::uint16_t>(1u << (ev.leg * kCoverLeg + ev.word));
+            const int end = lower_bound_of(ws_.ka, m, ev.hi);
+            for (int k = lower_bound_of(ws_.ka, m, ev.lo); k < end; ++k) covered[k] |= bit;
             if (ev.kind < kPruned) {  // the ends of a pruned event's cell are ordinary knots
                 for (double x : {ev.lo, ev.hi})
                     ws_.sides.insert(std::upper_bound(ws_.sides.begin(), ws_.sides.end(), x), x);
-            }
-        }
-        for (int leg = 0; leg < 2; ++leg) {
-            // the running sums in registers, all words at once (reading back the entry just
-            // stored would wait on the store at every step)
-            std::array<int, kWords> run{}, sum{};
-            ws_.cum[leg][0] = sum;
-            for (int k = 0; k < m; ++k) {
-                for (int w = 0; w < kWords; ++w) {
-                    run[w] += ws_.cover[leg][k][w];
-                    sum[w] += run[w];
-                }
-                ws_.cum[leg][k + 1] = sum;
             }
         }
     }
 
     // Is the word pair (w1, w2) free of events between the knots of ranks a and b?
     bool smooth(int a, int b, int w1, int w2) const {
-        return ws_.cum[0][a][w1] == ws_.cum[0][b][w1] && ws_.cum[1][a][w2] == ws_.cum[1][b][w2];
+        const unsigned bits = 1u << w1 | 1u << (kCoverLeg + w2);
+        for (int k = std::min(a, b), end = std::max(a, b); k < end; ++k)
+            if (ws_.covered[k] & bits) return false;
+        return true;
     }
 
     double pair_slope(int rank, int w1, int w2) {
@@ -717,7 +742,7 @@ class Search {
         double best = kInf;  // the best knot in the window: the optimum is at most this long
         for (int k = 0; k < m; ++k)
             if (pr_.inside(ka[k])) best = std::min(best, knot(ws_.order[k]).total);
-        count_cover(m);
+        mark_cover(m);
         const double bound = best + 1e-9 * (1.0 + std::fabs(best));
         const double pair_rate = floors::csc_rate(pr_, 0) + floors::csc_rate(pr_, 1);
         int n_left = 0, kr = 0;
@@ -925,26 +950,20 @@ class Search {
     }
 };
 
-// The search compiled twice: for the x86-64 baseline, and for AVX2 where the CPU has it. Each
-// entry is flattened (every call in it inlined, down to the kernel's pair_words), so that each
-// copy of the code is its own and none is shared with the rest of the module; the AVX2 copy
-// uses no FMA (-ffp-contract=off holds, and FMA is not enabled), so both round alike: the same
-// answers, bit for bit. The AVX2 copy also works out the grid's knots by the lanes kernel
-// (simd/tables.hpp; its AVX-512 build where the level is avx512), whose approximate tables the
-// search uses only where they decide as pair_words' would: the same answers again.
-// (Targets other than x86-64 build the baseline copy only: DUBTOUR_X86 is 0, CMakeLists.txt.)
-__attribute__((flatten)) TourSolution solve_baseline(const TourProblem& pr, int grid, bool keep,
-                                                     Workspace& ws) {
-    return Search(pr, grid, keep, ws, nullptr).run();
-}
-
+// The grid's knots by the lanes kernel where the CPU has AVX2 (simd/tables.hpp; its AVX-512
+// build where the level is avx512), whose approximate tables the search uses only where they
+// decide as pair_words' would: the same answers as the baseline's pair_words grid, bit for bit.
+// The rest of the search is one copy, built for the x86-64 baseline. (It was once compiled
+// again for AVX2 and flattened, every call inlined down to pair_words: 3 % slower than this.)
+// (Targets other than x86-64 have the baseline only: DUBTOUR_X86 is 0, CMakeLists.txt.)
+simd::PairWordsLanes grid_lanes() {
 #if DUBTOUR_X86
-__attribute__((flatten, target("avx2"))) TourSolution solve_avx2(const TourProblem& pr, int grid,
-                                                                 bool keep, Workspace& ws,
-                                                                 simd::PairWordsLanes lanes) {
-    return Search(pr, grid, keep, ws, lanes).run();
-}
+    static const simd::Level level = simd::active_level();
+    if (level >= simd::Level::avx512) return simd::pair_words_avx512;
+    if (level >= simd::Level::avx2) return simd::pair_words_avx2;
 #endif
+    return nullptr;
+}
 
 }  // namespace
 
@@ -957,17 +976,11 @@ double simd::lanes_arc_margin(double h0, double h1) {
     return 1e-12 + 2e-13 * heading;
 }
 
-// The copy for this CPU, chosen once, as the batch kernel's level (DUBTOUR_SIMD=baseline or
-// scalar selects the baseline copy).
+// The lanes kernel for this CPU, chosen once, as the batch kernel's level (DUBTOUR_SIMD=baseline
+// or scalar: none).
 TourSolution solve(const TourProblem& pr, int grid, bool keep, Workspace& ws) {
-#if DUBTOUR_X86
-    static const simd::Level level = simd::active_level();
-    if (level >= simd::Level::avx2)
-        return solve_avx2(pr, grid, keep, ws,
-                          level >= simd::Level::avx512 ? simd::pair_words_avx512
-                                                       : simd::pair_words_avx2);
-#endif
-    return solve_baseline(pr, grid, keep, ws);
+    static const simd::PairWordsLanes lanes = grid_lanes();
+    return Search(pr, grid, keep, ws, lanes).run();
 }
 
 }  // namespace dubtour

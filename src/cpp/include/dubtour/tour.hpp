@@ -233,9 +233,8 @@ class Workspace {
     std::vector<double> roots;
     std::vector<double> ka;      // the knots' headings by rank
     std::vector<double> sides;   // the sides of the refined events, sorted
-    // per leg, by rank (one more than the knots): events opening minus closing at a knot, and
-    // the running count of the (interval, event) pairs before it
-    std::array<std::vector<std::array<int, kWords>>, 2> cover, cum;
+    // by rank: the words (both legs' bits) with an event over the interval to the next knot
+    std::vector<std::uint16_t> covered;
     std::vector<double> columns;  // headings and pairs for the lanes kernel
     std::vector<std::uint32_t> signatures;  // and its signatures (per leg)
     std::vector<unsigned char> doubt;       // and its flags (per leg)
