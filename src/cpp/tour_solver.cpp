@@ -82,9 +82,18 @@ bool event_side(int kind, int w, int seg, const WordTable& t) {
     return arc > kPi;
 }
 
-// The first index of sorted a[:n] whose item is not below x.
+// The first index of sorted a[:n] whose item is not below x (std::lower_bound's), halving
+// without branches: the searches land anywhere, so a branch would be mispredicted every other
+// step.
 int lower_bound_of(const std::vector<double>& a, int n, double x) {
-    return static_cast<int>(std::lower_bound(a.begin(), a.begin() + n, x) - a.begin());
+    if (n <= 0) return 0;
+    const double* first = a.data();
+    for (int len = n; len > 1;) {  // the answer is in [first, first + len]
+        const int half = len / 2;
+        first = first[half - 1] < x ? first + half : first;
+        len -= half;
+    }
+    return static_cast<int>(first - a.data()) + (*first < x);
 }
 
 // cos and sin of the grid's headings 2 pi i / grid, i = 0..grid: the same for every problem,
