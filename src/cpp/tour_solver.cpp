@@ -597,7 +597,7 @@ class Search {
                         const int v = prune_verdict(cf, i0, i1, leg, w, approx);
                         if (v < 0 && !go_exact()) return false;
                         if (v == 1 || (v < 0 && prune_verdict(cf, i0, i1, leg, w, false) == 1)) {
-                            ws_.events.push_back({kind + kPruned, leg, w, seg, lo, hi});
+                            ws_.events.push_back({kind + kPruned, leg, w, seg, lo, hi, i0, i1});
                             continue;
                         }
                     }
@@ -677,8 +677,8 @@ class Search {
                 width *= 10.0;
             }
             if (pr_.inside(x)) best_ = std::min(best_, knot(nk_).total);
-            ++nk_;  // the last side tried is the knot kept
             (which == 0 ? ev.lo : ev.hi) = x;
+            (which == 0 ? ev.lo_slot : ev.hi_slot) = nk_++;  // the last side tried is kept
         }
         ws_.events.push_back(ev);
     }
@@ -711,11 +711,20 @@ class Search {
     void mark_cover(int m) {
         std::vector<std::uint16_t>& covered = ws_.covered;
         covered.assign(m, 0);
+        std::vector<int>& rank_of = ws_.rank_of;
+        rank_of.assign(nk_, -1);
+        for (int k = 0; k < m; ++k) rank_of[ws_.order[k]] = k;
+        // the rank of an event's side: its slot's, or (a heading that was there already, or
+        // a slot not known) the rank of its heading
+        auto rank = [&](int slot, double x) {
+            const int r = slot >= 0 ? rank_of[slot] : -1;
+            return r >= 0 ? r : lower_bound_of(ws_.ka, m, x);
+        };
         ws_.sides.clear();
         for (const Event& ev : ws_.events) {
             const auto bit = static_cast<std::uint16_t>(1u << (ev.leg * kCoverLeg + ev.word));
-            const int end = lower_bound_of(ws_.ka, m, ev.hi);
-            for (int k = lower_bound_of(ws_.ka, m, ev.lo); k < end; ++k) covered[k] |= bit;
+            const int end = rank(ev.hi_slot, ev.hi);
+            for (int k = rank(ev.lo_slot, ev.lo); k < end; ++k) covered[k] |= bit;
             if (ev.kind < kPruned) {  // the ends of a pruned event's cell are ordinary knots
                 for (double x : {ev.lo, ev.hi})
                     ws_.sides.insert(std::upper_bound(ws_.sides.begin(), ws_.sides.end(), x), x);

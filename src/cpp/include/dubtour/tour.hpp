@@ -162,6 +162,7 @@ struct Knot {
 struct Event {
     int kind, leg, word, seg;
     double lo, hi;
+    int lo_slot = -1, hi_slot = -1;  // the knots' slots in Workspace::knots (-1: unknown)
 };
 
 struct TourSolution {
@@ -235,6 +236,7 @@ class Workspace {
     std::vector<double> sides;   // the sides of the refined events, sorted
     // by rank: the words (both legs' bits) with an event over the interval to the next knot
     std::vector<std::uint16_t> covered;
+    std::vector<int> rank_of;  // by knot slot: its rank (-1: not in the order)
     std::vector<double> columns;  // headings and pairs for the lanes kernel
     std::vector<std::uint32_t> signatures;  // and its signatures (per leg)
     std::vector<unsigned char> doubt;       // and its flags (per leg)
