@@ -147,6 +147,7 @@ class Search {
     double best_ = kInf;       // the best knot in the window so far
 
     Knot& knot(int i) { return ws_.knots[i]; }
+    LegTables& tab(int i) { return ws_.tables[i]; }
 
     // Evaluate at x into slot i of the knot store (a new slot at the end, or the last one
     // again): the tables, the signature, every word's length, L and each leg's best word.
@@ -156,24 +157,29 @@ class Search {
     Knot& put(int i, double x, double c, double s) {
         Knot& k = slot(i);
         if (static_cast<std::size_t>(i) < ws_.approx.size()) ws_.approx[i] = 0;
-        k.tab = evaluate_both(pr_, pr_.allowed, x, c, s);
+        tab(i) = evaluate_both(pr_, pr_.allowed, x, c, s);
         k.u = {c, s};
         ++count_;
-        return finish(k, x);
+        return finish(i, x);
     }
 
     Knot& slot(int i) {
-        if (static_cast<std::size_t>(i) >= ws_.knots.size()) ws_.knots.resize(i + 1);
+        if (static_cast<std::size_t>(i) >= ws_.knots.size()) {
+            ws_.knots.resize(i + 1);
+            ws_.tables.resize(i + 1);
+        }
         return ws_.knots[i];
     }
 
     // The rest of a knot whose tables are in place.
-    Knot& finish(Knot& k, double x) {
+    Knot& finish(int i, double x) {
+        Knot& k = knot(i);
+        const LegTables& t = tab(i);
         k.alpha = x;
-        k.sig = signature(k.tab);
+        k.sig = signature(t);
         for (int leg = 0; leg < 2; ++leg)
             for (int w = 0; w < kWords; ++w) {
-                const double v = k.tab[leg].seg[w].sum() * pr_.r;
+                const double v = t[leg].seg[w].sum() * pr_.r;
                 k.len[leg][w] = v == v ? v : kInf;
             }
         return rank_words(k);
@@ -366,7 +372,10 @@ class Search {
         ws_.signatures.resize(2 * m);
         ws_.doubt.resize(2 * m);
         const std::size_t slots = static_cast<std::size_t>(nk_) + m;
-        if (ws_.knots.size() < slots) ws_.knots.resize(slots);
+        if (ws_.knots.size() < slots) {
+            ws_.knots.resize(slots);
+            ws_.tables.resize(slots);
+        }
         if (ws_.approx.size() < slots) ws_.approx.resize(slots, 0);
         double* p = store.data();
         LaneColumns col{};
@@ -390,10 +399,12 @@ class Search {
         static_assert(sizeof(Knot) % sizeof(double) == 0, "knots a whole number of doubles");
         constexpr std::size_t stride = sizeof(Knot) / sizeof(double);
         constexpr std::size_t int_stride = sizeof(Knot) / sizeof(int);
+        constexpr std::size_t tab_stride = sizeof(LegTables) / sizeof(double);
         Knot& k0 = ws_.knots[nk_];
-        return {&k0.tab[leg].seg[0].t, k0.tab[leg].margin.data(), flags, k0.len[leg].data(),
-                sig, stride, stride, stride, &k0.best[leg], &k0.runner_up[leg], int_stride,
-                stride};
+        LegTables& t0 = ws_.tables[nk_];
+        return {&t0[leg].seg[0].t, t0[leg].margin.data(), flags, k0.len[leg].data(),
+                sig, tab_stride, tab_stride, stride, &k0.best[leg], &k0.runner_up[leg],
+                int_stride, stride};
     }
 
     // Both legs by the lanes kernel: leg 0 start -> (A, alpha), leg 1 (B, alpha) -> goal.
@@ -449,9 +460,9 @@ class Search {
     // Knot i with pair_words' tables (at the cosine and sine it was evaluated at).
     void make_exact(int i) {
         if (!is_approx(i)) return;
-        Knot& k = knot(i);
-        k.tab = evaluate_both(pr_, pr_.allowed, k.alpha, k.u[0], k.u[1]);
-        finish(k, k.alpha);  // not counted again: the heading was evaluated once
+        const Knot& k = knot(i);
+        tab(i) = evaluate_both(pr_, pr_.allowed, k.alpha, k.u[0], k.u[1]);
+        finish(i, k.alpha);  // not counted again: the heading was evaluated once
         ws_.approx[i] = 0;
     }
 
@@ -462,7 +473,7 @@ class Search {
         if (!is_approx(i)) return;
         Knot& k = knot(i);
         const WordTable t = evaluate_leg(pr_, WordSet::only(w), k.alpha, k.u[0], k.u[1], leg);
-        k.tab[leg].seg[w] = t.seg[w];
+        tab(i)[leg].seg[w] = t.seg[w];
         const double v = t.seg[w].sum() * pr_.r;
         k.len[leg][w] = v == v ? v : kInf;
     }
@@ -560,7 +571,7 @@ class Search {
                 const std::uint64_t bits =
                     (differ >> (leg * kSigLeg + kSigAt[w])) & ((1u << kSigWidth[w]) - 1);
                 if (bits == 0) continue;
-                const bool e0 = exists(knot(i0).tab[leg], w), e1 = exists(knot(i1).tab[leg], w);
+                const bool e0 = exists(tab(i0)[leg], w), e1 = exists(tab(i1)[leg], w);
                 for (int seg = 0; seg < 3; ++seg) {
                     int kind;
                     if (e0 != e1) {
@@ -568,8 +579,8 @@ class Search {
                         kind = kExist;
                     } else if (e0 && kCurvature[w][seg] != 0.0) {
                         auto jump = [&] {
-                            return std::fabs(segment(knot(i1).tab[leg], w, seg) -
-                                             segment(knot(i0).tab[leg], w, seg));
+                            return std::fabs(segment(tab(i1)[leg], w, seg) -
+                                             segment(tab(i0)[leg], w, seg));
                         };
                         if (approx && std::fabs(jump() - kPi) <= 2.0 * arc_margin_ && !go_exact())
                             return false;
@@ -586,8 +597,8 @@ class Search {
                         seen_hi = seen_hi || ws_.events[e].hi == hi;
                     }
                     if (seen_lo && seen_hi) continue;
-                    double flo = event_value(kind, w, seg, knot(i0).tab[leg]);
-                    double fhi = event_value(kind, w, seg, knot(i1).tab[leg]);
+                    double flo = event_value(kind, w, seg, tab(i0)[leg]);
+                    double fhi = event_value(kind, w, seg, tab(i1)[leg]);
                     // a wrap bracket whose arc merely crossed pi has no sign change here
                     if (!(std::isfinite(flo) && std::isfinite(fhi)) ||
                         ((flo > 0) == (fhi > 0) && (flo < 0) == (fhi < 0)))
@@ -604,8 +615,8 @@ class Search {
                     if (approx && kind == kWrap) {  // the arcs' own bits at both ends
                         make_word_exact(i0, leg, w);
                         make_word_exact(i1, leg, w);
-                        flo = event_value(kind, w, seg, knot(i0).tab[leg]);
-                        fhi = event_value(kind, w, seg, knot(i1).tab[leg]);
+                        flo = event_value(kind, w, seg, tab(i0)[leg]);
+                        fhi = event_value(kind, w, seg, tab(i1)[leg]);
                     }
                     refine_event(Event{kind, leg, w, seg, lo, hi}, flo, fhi);
                     refined = true;
@@ -621,7 +632,7 @@ class Search {
     int prune_verdict(std::optional<floors::LazyCellFloors>& cf, int i0, int i1, int leg, int w,
                       bool approx) {
         if (!cf)
-            cf.emplace(pr_, knot(i0).tab, knot(i1).tab, knot(i0).alpha, knot(i1).alpha,
+            cf.emplace(pr_, tab(i0), tab(i1), knot(i0).alpha, knot(i1).alpha,
                        knot(i0).u, knot(i1).u, approx ? 4.0 * arc_margin_ : 0.0);  // arc tests
         const double slack = kFloorSlack * (1.0 + std::fabs(best_));
         const double floor = cf->tours_with(leg, w);
@@ -672,8 +683,8 @@ class Search {
             double x = 0.0;
             for (int attempt = 0; attempt < 10; ++attempt) {
                 x = which == 0 ? std::max(root - width, lo) : std::min(root + width, hi);
-                const Knot& k = put(nk_, x);
-                if (event_side(kind, w, seg, k.tab[leg]) == want) break;
+                put(nk_, x);
+                if (event_side(kind, w, seg, tab(nk_)[leg]) == want) break;
                 width *= 10.0;
             }
             if (pr_.inside(x)) best_ = std::min(best_, knot(nk_).total);
@@ -741,10 +752,11 @@ class Search {
     }
 
     double pair_slope(int rank, int w1, int w2) {
-        const Knot& k = knot(ws_.order[rank]);
+        const int i = ws_.order[rank];
+        const Knot& k = knot(i);
         const double c = k.u[0], s = k.u[1];
-        return leg_slope(pr_, k.alpha, c, s, k.tab[0], 0, w1) +
-               leg_slope(pr_, k.alpha, c, s, k.tab[1], 1, w2);
+        return leg_slope(pr_, k.alpha, c, s, tab(i)[0], 0, w1) +
+               leg_slope(pr_, k.alpha, c, s, tab(i)[1], 1, w2);
     }
 
     double pair_length(int rank, int w1, int w2) {

@@ -364,11 +364,12 @@ nb::tuple solve_one(const nb::tuple& problems, std::size_t i, int grid, bool kee
         if (keep) {
             for (int o : ws.order) {
                 const Knot& k = ws.knots[o];
+                const LegTables& t = ws.tables[o];
                 kal.push_back(k.alpha);
                 for (int leg = 0; leg < 2; ++leg)
                     for (int w = 0; w < kWords; ++w)
                         for (int seg = 0; seg < 3; ++seg)
-                            ktab.push_back(segment(k.tab[leg], w, seg));
+                            ktab.push_back(segment(t[leg], w, seg));
             }
             for (const Event& e : ws.events)
                 for (double x : {double(e.kind), double(e.leg), double(e.word), double(e.seg), e.lo,

@@ -144,11 +144,11 @@ inline double leg_slope(const TourProblem& pr, double alpha, const WordTable& t,
 
 // ---- knots and events ----
 
-// A heading the solver has evaluated.
+// A heading the solver has evaluated (its word tables apart, in Workspace::tables: what the
+// scans over the knots read fits the first-level cache without them).
 struct Knot {
     double alpha;
     std::array<double, 2> u;                     // cos(alpha), sin(alpha)
-    LegTables tab;
     std::uint64_t sig;                           // see signature() in tour_solver.cpp
     std::array<std::array<double, kWords>, 2> len;  // every word's length (inf where absent)
     double total;                                // L
@@ -229,6 +229,7 @@ inline double word_change(const TourProblem& pr, int leg, int wa, int wb, double
 class Workspace {
   public:
     std::vector<Knot> knots;
+    std::vector<LegTables> tables;  // by knot slot: both legs' word tables
     std::vector<int> order;
     std::vector<Event> events;
     std::vector<double> roots;
