@@ -658,18 +658,12 @@ def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words=
     infimum, inf_length, at_event, _ = solve_exact(ts, grid, workers=threads)
     alpha, _ = clear_headings(ts, infimum, inf_length, at_event, threads)
     ok = np.isfinite(alpha)
-    pid = np.flatnonzero(ok)
     heading = np.where(ok, alpha, np.nan)
-    t1, t2, _, _ = ts.tables(pid, alpha[ok])
-    l1, l2 = ts.lengths(pid, t1), ts.lengths(pid, t2)
-    i1, i2 = np.argmin(l1, axis=1), np.argmin(l2, axis=1)
-    rows = np.arange(pid.size)
-    legs = np.full(n, np.inf)
-    legs[pid] = l1[rows, i1] + l2[rows, i2]
+    legs, w1, w2 = np.empty(n), np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    evals = np.ascontiguousarray(ts.evaluations, dtype=np.int64)
+    _core.tour_legs_many(ts.problems(), heading, legs, w1, w2, evals, threads)
+    ts.evaluations = evals
     names = np.array(WORDS + ("",))
-    w1 = np.full(n, len(WORDS))
-    w2 = np.full(n, len(WORDS))
-    w1[pid], w2[pid] = i1, i2
     optimum = np.where(ok, np.where(at_event, "breakpoint", "stationary"), "")
     return {
         "heading": heading,

@@ -348,6 +348,47 @@ void clear_many(const nb::tuple& problems, Array heading, Array length, const CF
     });
 }
 
+// Each problem's tour at its reported heading: the legs' length (inf where the heading is NaN)
+// and each leg's shortest word (the first of equals; kWords where the heading is NaN), as
+// solve_tours reported them from tour_evaluate's tables (the same sums, bit for bit); one
+// heading evaluated is added to evals where it is finite.
+void legs_many(const nb::tuple& problems, const CArray& heading, Array legs, Index w1, Index w2,
+               Index evals, unsigned workers) {
+    const TourProblems ps(problems);
+    const std::size_t n = ps.size();
+    for (const std::size_t size : {heading.size(), legs.size(), w1.size(), w2.size(),
+                                   evals.size()})
+        need(size == n, "legs_many: one entry a problem");
+    nb::gil_scoped_release release;
+    parallel_for(n, workers, kMinProblemsPerThread, [&](std::size_t lo, std::size_t hi) {
+        for (std::size_t i = lo; i < hi; ++i) {
+            const double x = heading.data()[i];
+            std::int64_t* best[2] = {w1.data() + i, w2.data() + i};
+            if (!std::isfinite(x)) {
+                legs.data()[i] = kInf;
+                *best[0] = *best[1] = kWords;
+                continue;
+            }
+            const TourProblem pr = ps[i];
+            const LegTables t = evaluate_both(pr, pr.allowed, x);
+            double sum = 0.0;
+            for (int leg = 0; leg < 2; ++leg) {
+                double low = kInf;
+                int at = 0;
+                for (int w = 0; w < kWords; ++w) {
+                    const Segments& g = t[leg].seg[w];
+                    const double v = (g.t + g.p + g.q) * pr.r;  // NumPy's sum, then the radius
+                    if (v < low) low = v, at = w;               // NaN (absent) never is
+                }
+                sum += low;
+                *best[leg] = at;
+            }
+            legs.data()[i] = sum;
+            evals.data()[i] += 1;
+        }
+    });
+}
+
 // One problem, every event refined: (alpha, total, at_event, evaluations, knot headings (K,),
 // knot tables (K, 2, 6, 3) in heading order, events (E, 6): kind, leg, word, segment, lo, hi).
 // With keep false, the pruned search and no knots or events.
@@ -427,6 +468,9 @@ void bind_tour(nb::module_& m) {
     m.attr("EXIST_CLEARANCE") = kExistClearance;
     m.attr("ABSENT_MARGIN") = kAbsentMargin;
     m.attr("MARGIN_COST") = kMarginCost;
+    m.def("tour_legs_many", &legs_many, "problems"_a, "heading"_a, "legs"_a, "w1"_a, "w2"_a,
+          "evals"_a, "workers"_a = 0,
+          "Each problem's legs' length and shortest words at its heading, in place.");
     m.def("tour_solve_one", &solve_one, "problems"_a, "i"_a, "grid"_a, "keep"_a,
           "One problem: (alpha, total, at_event, evaluations, knot headings, knot tables, "
           "events).");
