@@ -13,8 +13,8 @@ moved off their knife edge (clear_headings), and its evaluations; the best word 
 that heading; and, on its first 300 problems, the full search that keeps its analysis
 (solve_one) gives heading, length, kind, evaluations and the numbers of knots and events.
 ``compare`` counts the problems whose length differs by more than 1e-12 relative, or whose
-words, kind or analysis differ ("mismatches"), and, apart, those that are not the same bits or
-not the same evaluation count.
+words, kind or analysis (knots, events) differ ("mismatches"), and, apart, those that are not
+the same bits or not the same evaluation count.
 """
 
 from __future__ import annotations
@@ -112,9 +112,11 @@ def compare(ref, new) -> int:
         for key in ("at_event", "w1", "w2"):
             bad |= a[key] != b[key]
         same_keep = (a["keep"] == b["keep"]) | (np.isnan(a["keep"]) & np.isnan(b["keep"]))
-        bad[: a["keep"].shape[0]] |= ~same_keep.all(1)
+        answer = [0, 1, 2, 4, 5]  # the full search's heading, length, kind, knots, events
+        bad[: a["keep"].shape[0]] |= ~same_keep[:, answer].all(1)
         moved = both & ((a["total"] != b["total"]) | (a["alpha"] != b["alpha"]))
         counted = a["evals"] != b["evals"]
+        counted[: a["keep"].shape[0]] |= ~same_keep[:, 3]  # and its evaluations
         if f"{k}_heading" in ref:  # the reported heading: breakpoints moved off the knife edge
             same = (ref[f"{k}_heading"] == b["heading"]) | (np.isnan(ref[f"{k}_heading"])
                                                             & np.isnan(b["heading"]))

@@ -773,7 +773,9 @@ class Search {
         for (int k = 0; k < m; ++k)
             if (pr_.inside(ka[k])) best = std::min(best, knot(ws_.order[k]).total);
         mark_cover(m);
-        const double bound = best + 1e-9 * (1.0 + std::fabs(best));
+        // the legs of a tour that could come down to the best knot (the pairs' lengths are the
+        // legs' alone, without the constraint segment)
+        const double bound = best - (pr_.la + pr_.lb) + 1e-9 * (1.0 + std::fabs(best));
         const double pair_rate = floors::csc_rate(pr_, 0) + floors::csc_rate(pr_, 1);
         int n_left = 0, kr = 0;
         for (int k = 0; k < m; ++k) {
