@@ -96,20 +96,25 @@ int lower_bound_of(const std::vector<double>& a, int n, double x) {
     return static_cast<int>(first - a.data()) + (*first < x);
 }
 
-// cos and sin of the grid's headings 2 pi i / grid, i = 0..grid: the same for every problem,
-// so each thread works them out once per grid size (a tenth of a problem's sines and cosines).
-const std::vector<std::array<double, 2>>& grid_cos_sin(int grid) {
-    thread_local std::vector<std::array<double, 2>> cs;
+// A grid heading 2 pi i / grid and its cosine and sine.
+struct GridHeading {
+    double h, c, s;
+};
+
+// The grid's headings, i = 0..grid: the same for every problem, so each thread works them out
+// once per grid size (a tenth of a problem's sines and cosines, and a division a heading).
+const std::vector<GridHeading>& grid_headings(int grid) {
+    thread_local std::vector<GridHeading> hs;
     thread_local int of = 0;
     if (of != grid) {
-        cs.resize(grid + 1);
+        hs.resize(grid + 1);
         for (int i = 0; i <= grid; ++i) {
             const double x = kTwoPi * i / grid;
-            cs[i] = {std::cos(x), std::sin(x)};
+            hs[i] = {x, std::cos(x), std::sin(x)};
         }
         of = grid;
     }
-    return cs;
+    return hs;
 }
 
 class Search {
@@ -282,12 +287,12 @@ class Search {
     }
 
     void place_knots() {
-        const std::vector<std::array<double, 2>>& cs = grid_cos_sin(grid_);
+        const std::vector<GridHeading>& gh = grid_headings(grid_);
         const ExtraKnots extra = extra_knots();
         if (lanes_) {
-            knots_in_lanes(cs, extra);
+            knots_in_lanes(gh, extra);
         } else {
-            for (int i = 0; i <= grid_; ++i) put(nk_++, kTwoPi * i / grid_, cs[i][0], cs[i][1]);
+            for (int i = 0; i <= grid_; ++i) put(nk_++, gh[i].h, gh[i].c, gh[i].s);
             for (int j = 0; j < extra.n; ++j) add(extra.x[j]);
         }
         order_first_knots(grid_ + 1);
@@ -313,7 +318,7 @@ class Search {
     // lanes kernel flags, and those whose values decide something at once, get pair_words'
     // tables (settle_lanes); the others stay approximate until a decision needs them
     // (make_exact).
-    void knots_in_lanes(const std::vector<std::array<double, 2>>& cs, const ExtraKnots& extra) {
+    void knots_in_lanes(const std::vector<GridHeading>& gh, const ExtraKnots& extra) {
         const std::size_t n_grid = static_cast<std::size_t>(grid_) + 1;
         const std::size_t n = n_grid + static_cast<std::size_t>(extra.n);
         const std::size_t m = lanes_for(n);
@@ -322,9 +327,9 @@ class Search {
             if (i >= n) {  // the padding repeats the last heading
                 col.h[i] = col.h[n - 1], col.c[i] = col.c[n - 1], col.s[i] = col.s[n - 1];
             } else if (i < n_grid) {
-                col.h[i] = kTwoPi * static_cast<int>(i) / grid_;
-                col.c[i] = cs[i][0];
-                col.s[i] = cs[i][1];
+                col.h[i] = gh[i].h;
+                col.c[i] = gh[i].c;
+                col.s[i] = gh[i].s;
             } else {  // as put(x) does
                 col.h[i] = extra.x[i - n_grid];
                 col.c[i] = std::cos(col.h[i]);
@@ -566,11 +571,18 @@ class Search {
             cf.reset();
             return true;
         };
-        for (int leg = 0; leg < 2; ++leg) {
+        // bit leg * kWords + w: the word's signature bits differ (found without branches; the
+        // words are then taken in that order, leg by leg)
+        unsigned words = 0;
+        for (int leg = 0; leg < 2; ++leg)
             for (int w = 0; w < kWords; ++w) {
                 const std::uint64_t bits =
                     (differ >> (leg * kSigLeg + kSigAt[w])) & ((1u << kSigWidth[w]) - 1);
-                if (bits == 0) continue;
+                words |= static_cast<unsigned>(bits != 0) << (leg * kWords + w);
+            }
+        for (; words != 0; words &= words - 1) {
+            const int at = __builtin_ctz(words), leg = at / kWords, w = at % kWords;
+            {
                 const bool e0 = exists(tab(i0)[leg], w), e1 = exists(tab(i1)[leg], w);
                 for (int seg = 0; seg < 3; ++seg) {
                     int kind;
