@@ -122,17 +122,24 @@ inline double word_floor(const TourProblem& pr, const WordTable& t0, const WordT
     return floor;
 }
 
+// |(dx, dy)|: the plain square root where its square is finite (a floor needs no correctly
+// rounded hypot, which cost 2 % of a problem), hypot where it would overflow.
+inline double distance(double dx, double dy) {
+    const double d2 = dx * dx + dy * dy;
+    return std::isfinite(d2) ? std::sqrt(d2) : std::hypot(dx, dy);
+}
+
 // A lower bound of the distance between a leg's two ends for alpha in [lo, hi] (e0, e1 the
 // constraint's ends at lo and hi): the moving end (A or B) travels |lever| per radian.
 inline double chord_floor(const TourProblem& pr, const Ends& e0, const Ends& e1, double lo,
                           double hi, int leg) {
     double d0, d1;
     if (leg == 0) {
-        d0 = std::hypot(e0.ax - pr.start.x, e0.ay - pr.start.y);
-        d1 = std::hypot(e1.ax - pr.start.x, e1.ay - pr.start.y);
+        d0 = distance(e0.ax - pr.start.x, e0.ay - pr.start.y);
+        d1 = distance(e1.ax - pr.start.x, e1.ay - pr.start.y);
     } else {
-        d0 = std::hypot(e0.bx - pr.goal.x, e0.by - pr.goal.y);
-        d1 = std::hypot(e1.bx - pr.goal.x, e1.by - pr.goal.y);
+        d0 = distance(e0.bx - pr.goal.x, e0.by - pr.goal.y);
+        d1 = distance(e1.bx - pr.goal.x, e1.by - pr.goal.y);
     }
     return 0.5 * (d0 + d1 - std::fabs(pr.lever(leg)) * (hi - lo));
 }
