@@ -151,33 +151,75 @@ def _random_net(rng, n: int):
     return _Net(np.arange(N), cols, L, rng.random((N, N)) < 0.5, copy, off)
 
 
+def _passes(net, n: int, hint, target: float, oracle: bool = False):
+    """F and G of the compiled passes (or the NumPy oracle's) with this pruning."""
+    from dubtour.bound_cells_hk import _backward, _backward_np, _forward, _forward_np, _steps
+
+    if oracle:
+        steps = _steps(n)
+        F = _forward_np(net, n, steps, hint, target)
+        return F, _backward_np(net, n, steps, F, target)
+    F = _forward(net, n, hint, target)
+    return F, _backward(net, n, F, target)
+
+
 @pytest.mark.parametrize("n", [1, 2, 3, 5, 7])
 def test_the_compiled_recursion_equals_the_numpy_one(n):
     """The compiled forward and backward passes and the links to price (_forward,
     _backward, _needed) against the NumPy passes they replaced (kept as the oracle), to the
-    bit, on random nets: whole targets without cells, inf links, zero links and ties."""
-    from dubtour.bound_cells_hk import (
-        _backward,
-        _backward_np,
-        _forward,
-        _forward_np,
-        _needed,
-        _needed_np,
-        _steps,
-    )
+    bit, on random nets: whole targets without cells, inf links, zero links and ties;
+    without pruning, and pruned at a target with random hints (some inf)."""
+    from dubtour.bound_cells_hk import _needed, _needed_np, _steps
 
     rng = np.random.default_rng(100 + n)
     steps = _steps(n)
     for _ in range(6):
         net = _random_net(rng, n)
-        F, G = _forward(net, n), _backward(net, n)
-        assert np.array_equal(F, _forward_np(net, n, steps))
-        assert np.array_equal(G, _backward_np(net, n, steps))
+        shape = (1 << n, len(net.ids))
+        F, G = _passes(net, n, np.zeros(shape), np.inf)
         value = float(np.min(F[-1] + net.L[:, -1]))
+        hint = rng.uniform(0, 4, shape)
+        hint[rng.random(shape) < 0.1] = np.inf
+        cases = [(np.zeros(shape), np.inf)] + ([(hint, value + 1.0), (np.zeros(shape), value),
+                                                (hint, value + 3.0)]
+                                               if np.isfinite(value) else [])
+        for h, target in cases:
+            F, G = _passes(net, n, h, target)
+            want_F, want_G = _passes(net, n, h, target, oracle=True)
+            assert np.array_equal(F, want_F) and np.array_equal(G, want_G)
+            if not np.isfinite(value):
+                continue
+            for level in (value, value + 0.5, value + 2.0):
+                assert np.array_equal(_needed(net, F, G, level),
+                                      _needed_np(net, steps, F, G, level))
+
+
+@pytest.mark.parametrize("n", [2, 4, 6])
+def test_the_pruning_keeps_every_state_below_the_target(n):
+    """Pruned with a hint at or below each state's rest (here the exact one: G of the
+    unpruned passes), every state whose least tour (unpruned F + G) is below the target
+    keeps its F and G to the bit, so the value and each cell's least tour below the target
+    are the unpruned ones; and the pruning does cut states (it is not a no-op)."""
+    rng = np.random.default_rng(7 + n)
+    cut = 0
+    for _ in range(8):
+        net = _random_net(rng, n)
+        shape = (1 << n, len(net.ids))
+        F0, G0 = _passes(net, n, np.zeros(shape), np.inf)
+        value = float(G0[0, 0])
         if not np.isfinite(value):
             continue
-        for level in (value, value + 0.5, value + 2.0):
-            assert np.array_equal(_needed(net, F, G, level), _needed_np(net, steps, F, G, level))
+        for target in (value + 0.3, value + 1.5):
+            F, G = _passes(net, n, G0, target)
+            below = F0 + G0 < target
+            assert G[0, 0] == value
+            assert np.array_equal(F[below], F0[below]) and np.array_equal(G[below], G0[below])
+            assert np.all(F[1:-1][~below[1:-1]] == np.inf)  # sizes 1 to n - 1: pruned
+            t0, t = np.min(F0 + G0, axis=0), np.min(F + G, axis=0)
+            assert np.array_equal(t[t0 < target], t0[t0 < target])
+            assert np.all(t[t0 >= target] >= target)
+            cut += int(np.sum(np.isfinite(F0) & ~np.isfinite(F)))
+    assert cut > 0
 
 
 def test_the_compiled_recursion_on_a_refined_net():
@@ -188,6 +230,7 @@ def test_the_compiled_recursion_on_a_refined_net():
         _backward_np,
         _forward,
         _forward_np,
+        _hint,
         _needed,
         _needed_np,
         _net,
@@ -207,12 +250,17 @@ def test_the_compiled_recursion_on_a_refined_net():
         live = _refine(cells, spec, net, live, res.through, 1e9, 1.0)
     net = _net(cells, spec, live, s, g, prices, net)
     assert net.copy.any()
-    F, G = _forward(net, n), _backward(net, n)
-    assert np.array_equal(F, _forward_np(net, n, steps))
-    assert np.array_equal(G, _backward_np(net, n, steps))
-    value = float(G[0, 0])
-    for level in (value, value * 1.01, value * 1.1):
-        assert np.array_equal(_needed(net, F, G, level), _needed_np(net, steps, F, G, level))
+    hint = _hint(net, n, res)
+    for h, target in ((np.zeros_like(hint), np.inf), (hint, 1.02 * res.value)):
+        F = _forward(net, n, h, target)
+        G = _backward(net, n, F, target)
+        want = _forward_np(net, n, steps, h, target)
+        assert np.array_equal(F, want)
+        assert np.array_equal(G, _backward_np(net, n, steps, want, target))
+        value = float(G[0, 0])
+        for level in (value, value * 1.01, value * 1.1):
+            assert np.array_equal(_needed(net, F, G, level),
+                                  _needed_np(net, steps, F, G, level))
 
 
 @pytest.mark.parametrize("case", [0, 1, 3])
@@ -234,3 +282,25 @@ def test_the_parents_floors_leave_the_rounds_values_unchanged(case, monkeypatch)
                                        time_limit=100.0)
         monkeypatch.setattr(hk, "HK_PARENT_FLOORS", True)
         assert got == pytest.approx(want, rel=0, abs=1e-6), (rounds, got, want)
+
+
+@pytest.mark.parametrize("case", [0, 1, 2])
+def test_the_last_rounds_hint_leaves_the_rounds_values_unchanged(case, monkeypatch):
+    """Each round's passes are pruned with the last round's G at each node's cell or its
+    parent (_hint). That G is at or below the rest of every tour below the target, so the
+    states such tours pass are kept and each round's value is the one without that hint
+    (zero: pruning only where F alone reaches the target): a hint taken from the wrong
+    cells would show here."""
+    import dubtour.bound_cells_hk as hk
+
+    start, goal, targets = _instances()[case]
+    upper = 1.05 * solve_mission(start, goal, targets, 1.0, order="optimize",
+                                 bound=False).length
+    for rounds in (3, 6):
+        got = hk.held_karp_disk_bound(start, goal, targets, 1.0, upper, gap=0.0,
+                                      rounds=rounds, time_limit=100.0)
+        with monkeypatch.context() as m:
+            m.setattr(hk, "_hint", lambda net, n, last: np.zeros((1 << n, len(net.ids))))
+            want = hk.held_karp_disk_bound(start, goal, targets, 1.0, upper, gap=0.0,
+                                           rounds=rounds, time_limit=100.0)
+        assert got == pytest.approx(want, rel=0, abs=1e-9), (rounds, got, want)

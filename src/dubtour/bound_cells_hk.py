@@ -27,8 +27,22 @@ below the GDIP of the parent's states, which hold the child's), and every link w
 tour, min over S of F(S, c) + link + G(S + j, c'), is below the target is then priced by the
 GDIP (:data:`HK_SLACK`), so the round's value is the recursion's at the GDIP prices
 wherever that is below the target. The passes over the subsets are compiled
-(``_core.hk_cells_forward``, ``hk_cells_backward``, ``hk_cells_through``); the NumPy passes
+(``_core.hk_cells_forward``, ``hk_cells_backward``, ``hk_cells_needed``); the NumPy passes
 they replaced are kept as their test oracle.
+
+Pruning. Only the states a tour below the target can pass are kept (about 0.5 % of them at
+10 targets, delta = 1, once the bound is within a few per cent). Take a tour T below the
+target and its first-touch path, choosing in each round the cell of each P_i among the
+children (or itself) of the last round's cell of P_i: the children cover their parent, and
+that cell's least tour was at most T's, so it was not dropped. Every state (S, c) of the
+path has F(S, c) at most T's length up to P_i, and T's rest from P_i is at least H(S, c),
+the last round's G at c's cell or its parent (whose state held P_i; G of a pass is at most
+the rest of such a tour at the states it kept), or the G of this round's earlier pass. So
+F + H < target on T's path: the forward pass drops the states of 1 to n - 1 targets with
+F + H >= target, the backward pass keeps only the states with F finite and F + G < target,
+and neither drops a state of T's path. The value is then at most T's length, for every T
+below the target, and each kept cell's least tour too: reported as at most the target, it
+is a bound, and the cells it drops (least tour above the target) no such tour uses.
 """
 
 from __future__ import annotations
@@ -92,7 +106,8 @@ class _Net:
     """One round's cells as nodes: 0 the start, then each target's live cells, last the
     goal; link floors ``L`` (inf where no link), which are GDIP-priced (``exact``), each
     target's node columns (``cols``; target t's are the run ``off[t]`` to ``off[t + 1]``)
-    and which nodes can lie in its disk (``copy``)."""
+    and which nodes can lie in its disk (``copy``); ``prev_at``: each node's position, or
+    its parent's, in the last round's net (-1: none)."""
 
     ids: np.ndarray
     cols: list[np.ndarray]
@@ -100,6 +115,7 @@ class _Net:
     exact: np.ndarray
     copy: np.ndarray
     off: np.ndarray
+    prev_at: np.ndarray | None = None
 
     def rows(self, t: int) -> np.ndarray:
         """Target t's nodes (-1: the start's)."""
@@ -115,6 +131,7 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
     L = np.full((len(ids), len(ids)), np.inf)
     exact = np.ones(L.shape, dtype=bool)
     fresh = np.ones(len(ids), dtype=bool)  # nodes not in the last round's net
+    prev_at = None
     pair = owner[:, None] != owner[None, :]  # the links: of two targets, not from the goal
     pair[-1], pair[:, 0] = False, False  # nor into the start
     if prev is not None:
@@ -125,10 +142,11 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
         old, was = np.flatnonzero(~fresh), at[~fresh]
         L[np.ix_(old, old)] = prev.L[np.ix_(was, was)]
         exact[np.ix_(old, old)] = prev.exact[np.ix_(was, was)]
+        # a new node is a child of a cell split in the last round (of its net)
+        src = prev_at = np.where(fresh, pos[cells["parent"][ids].astype(int)], at)
         if HK_PARENT_FLOORS:
             # a new cell's links start at its parent's (a cell of the last net): the child's
             # states are the parent's, so every path from them is at least the parent's link
-            src = np.where(fresh, pos[cells["parent"][ids].astype(int)], at)
             child = (fresh[:, None] | fresh[None, :]) & pair & (src[:, None] >= 0) & \
                 (src[None, :] >= 0)
             a, b = np.nonzero(child)
@@ -147,7 +165,7 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
             rows = np.flatnonzero((owner != t) & (owner != -2))
             copy[rows, t] = _can_lie_in(cells, spec, ids[rows], t)
     off = np.cumsum([1] + [len(c) for c in live]).astype(np.int64)
-    return _Net(ids, cols, L, exact, copy, off)
+    return _Net(ids, cols, L, exact, copy, off, prev_at)
 
 
 @dataclass
@@ -175,11 +193,21 @@ def _steps(n: int) -> list[list[_Step]]:
     return out
 
 
-def _forward_np(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
+def _sizes(n: int) -> np.ndarray:
+    """The number of targets in each subset (bit mask)."""
+    return np.array([bin(m).count("1") for m in range(1 << n)])
+
+
+def _forward_np(net: _Net, n: int, steps: list[list[_Step]], hint: np.ndarray,
+                target: float) -> np.ndarray:
     """The NumPy pass the compiled :func:`_forward` replaced, kept as its test oracle."""
     F = np.full((1 << n, len(net.ids)), np.inf)
     F[0, 0] = 0.0
-    for row in steps:
+    pop = _sizes(n)
+    for k, row in enumerate(steps):
+        if k:  # the subsets of size k are final: their states that no tour needs pruned
+            m = pop == k
+            F[m] = np.where(F[m] + hint[m] < target, F[m], np.inf)
         for st in row:
             cj, bit = net.cols[st.j], 1 << st.j
             for t, m in st.by:
@@ -192,12 +220,16 @@ def _forward_np(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
     return F
 
 
-def _backward_np(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
+def _backward_np(net: _Net, n: int, steps: list[list[_Step]], F: np.ndarray,
+                 target: float) -> np.ndarray:
     """The NumPy pass the compiled :func:`_backward` replaced, kept as its test oracle."""
     G = np.full((1 << n, len(net.ids)), np.inf)
     G[-1] = net.L[:, -1]
-    for row in reversed(steps):
-        for st in row:
+    pop = _sizes(n)
+    for k in reversed(range(len(steps))):
+        m = pop == k + 1  # final: the states the forward pass left, below the target
+        G[m] = np.where(np.isfinite(F[m]) & (F[m] + G[m] < target), G[m], np.inf)
+        for st in steps[k]:
             cj, bit = net.cols[st.j], 1 << st.j
             for t, m in st.by:
                 rows = net.rows(t)
@@ -211,83 +243,86 @@ def _backward_np(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
 def _needed_np(net: _Net, steps: list[list[_Step]], F: np.ndarray, G: np.ndarray,
                level: float) -> np.ndarray:
     """The NumPy version of :func:`_needed`, kept as its test oracle."""
-    maybe = ~net.exact & (F.min(axis=0)[:, None] + net.L + G.min(axis=0)[None, :] < level)
-    need = np.zeros(maybe.shape, dtype=bool)
+    need = np.zeros(net.L.shape, dtype=bool)
     need[:, -1] = ~net.exact[:, -1] & (F[-1] + net.L[:, -1] < level)  # no state at the goal
-    blocks = {}  # (t, j): the rows and columns of t -> j with candidates, and which
-    for t in range(-1, len(net.cols)):
-        for j, cj in enumerate(net.cols):
-            rows = net.rows(t)
-            sub = maybe[np.ix_(rows, cj)]
-            if t != j and sub.any():
-                r, c = np.flatnonzero(sub.any(axis=1)), np.flatnonzero(sub.any(axis=0))
-                blocks[t, j] = rows[r], cj[c], sub[np.ix_(r, c)]
     subsets: dict[tuple[int, int], list[np.ndarray]] = {}  # (t, j): every S of every size
     for row in steps:
         for st in row:
             for t, m in st.by:
-                if (t, st.j) in blocks:
-                    subsets.setdefault((t, st.j), []).append(m)
+                subsets.setdefault((t, st.j), []).append(m)
     for (t, j), ms in subsets.items():
-        a, b, sub = blocks[t, j]
-        m = np.concatenate(ms)
+        a, b, m = net.rows(t), net.cols[j], np.concatenate(ms)
         through = _minplus(F[m[:, None], a].T, G[(m | 1 << j)[:, None], b]) + \
             net.L[np.ix_(a, b)]
-        need[np.ix_(a, b)] |= sub & (through < level)
+        need[np.ix_(a, b)] |= ~net.exact[np.ix_(a, b)] & (through < level)
     return need
 
 
-def _forward(net: _Net, n: int) -> np.ndarray:
+def _forward(net: _Net, n: int, hint: np.ndarray, target: float) -> np.ndarray:
     """F[S, c]: the least cost from the start to the state (S, c) (inf where c is not the
-    start's or a cell of S's), in one compiled pass over the subsets."""
+    start's or a cell of S's), in one compiled pass over the subsets, over the states with
+    F + ``hint`` below ``target`` (the others inf: module docstring, "Pruning")."""
     F = np.empty((1 << n, len(net.ids)))
-    _core.hk_cells_forward(net.L, net.off, net.copy, F)
+    _core.hk_cells_forward(net.L, net.off, net.copy, hint, float(target), F)
     return F
 
 
-def _backward(net: _Net, n: int) -> np.ndarray:
-    """G[S, c]: the least cost from the state (S, c) to the goal (where c is the start's or
-    a cell of S's), in one compiled pass over the subsets."""
+def _backward(net: _Net, n: int, F: np.ndarray, target: float) -> np.ndarray:
+    """G[S, c]: the least cost from the state (S, c) to the goal, in one compiled pass over
+    the states the forward pass ``F`` left with F + G below ``target`` (G[0, 0] the value;
+    inf at every other state)."""
     G = np.empty((1 << n, len(net.ids)))
-    _core.hk_cells_backward(np.ascontiguousarray(net.L.T), net.off, net.copy, G)
+    _core.hk_cells_backward(net.L, net.off, net.copy, F, float(target), G)
     return G
 
 
 def _needed(net: _Net, F: np.ndarray, G: np.ndarray, level: float) -> np.ndarray:
-    """The unpriced links whose least tour, min over the subsets S of F(S, a) + link +
-    G(S + j, b), is below ``level``. Only the links that pass the cheaper test with each
-    side's least over S are tried (the compiled core's min over S)."""
-    maybe = ~net.exact & (F.min(axis=0)[:, None] + net.L + G.min(axis=0)[None, :] < level)
-    through = np.empty(net.L.shape)
-    _core.hk_cells_through(F, G, net.off, maybe, through)
-    need = maybe & (through + net.L < level)
-    need[:, -1] = ~net.exact[:, -1] & (F[-1] + net.L[:, -1] < level)  # no state at the goal
+    """The unpriced links whose least tour, min over the subsets S of F(S, a) + G(S + j, b)
+    plus the link, is below ``level`` (compiled: each node's row of sums from the subsets
+    where its F is finite)."""
+    need = np.empty(net.L.shape, dtype=bool)
+    _core.hk_cells_needed(F, G, net.off, net.L, net.exact, float(level), need)
     return need
 
 
 @dataclass
 class _Round:
-    """One round's value and each node's least tour through it."""
+    """One round's value, each node's least tour through it and the backward costs (the
+    next round's hint)."""
 
     value: float
     through: np.ndarray
+    G: np.ndarray
 
 
-def _solve(net: _Net, n: int, prices: _Prices, target: float) -> _Round:
+def _hint(net: _Net, n: int, last: _Round | None) -> np.ndarray:
+    """Each state's floor on the rest of a tour below the target from there: the last
+    round's G at the node's cell or its parent (0 where there is none)."""
+    if last is None or net.prev_at is None:
+        return np.zeros((1 << n, len(net.ids)))
+    at = net.prev_at
+    return np.where(at >= 0, last.G[:, np.maximum(at, 0)], 0.0)
+
+
+def _solve(net: _Net, n: int, prices: _Prices, target: float,
+           hint: np.ndarray | None = None) -> _Round:
     """The recursion's value once every link a tour below ``target`` could use is priced by
-    the GDIP (the floors are below it, so the others cannot bring it under)."""
+    the GDIP (the floors are below it, so the others cannot bring it under), over the states
+    a tour below the target can pass (``hint``: :func:`_hint`; None: every state)."""
     goal, settled = len(net.ids) - 1, False
+    hint = np.zeros((1 << n, len(net.ids))) if hint is None else hint
     while True:
-        F = _forward(net, n)
+        F = _forward(net, n, hint, target)
         value = float(np.min(F[-1] + net.L[:, goal]))
-        G = _backward(net, n)
+        G = _backward(net, n, F, target)
         level = min(target, value + HK_SLACK * (target - value))
         # once the links below the target were priced, none is left: pricing only raises
         # links, so every other link's least tour stays at or above the target
         a, b = (np.zeros(0, dtype=int),) * 2 if settled else np.nonzero(
             _needed(net, F, G, level))
         if not len(a):
-            return _Round(float(G[0, 0]), np.min(F + G, axis=0))
+            return _Round(float(G[0, 0]), np.min(F + G, axis=0), G)
+        hint = np.maximum(hint, G)  # this pass's G holds too, at the states it kept
         settled = level >= target
         prices.make_exact(net.ids[a], net.ids[b])
         value, net.exact[a, b] = prices.lookup(net.ids[a], net.ids[b])
@@ -343,11 +378,11 @@ def held_karp_disk_bound(start, goal, targets: Sequence, radius: float, upper: f
     target = upper * (1.0 - gap)
     spec, cells, s, g, live = _first_cells(start, goal, targets)
     prices = _Prices(cells, float(radius))
-    best, net = -np.inf, None
+    best, net, res = -np.inf, None, None
     for r in range(rounds + 1):
         t1 = time.monotonic()
         net = _net(cells, spec, live, s, g, prices, net)
-        res = _solve(net, n, prices, target)
+        res = _solve(net, n, prices, target, _hint(net, n, res))
         best = max(best, res.value)
         now = time.monotonic()
         # a round costs more than the last one (more cells): stop if it would overrun

@@ -6,9 +6,10 @@
 // The net's nodes are laid out as in dubtour.bound_cells_hk._net: node 0 the start, then
 // target t's cells at [off[t], off[t + 1]), the goal last (off[n]). A state (S, c) has c the
 // start or a cell of a target of S. Visiting j from (S, c) pays L[c, c'] into a cell c' of j,
-// or keeps c at no cost where copy[c, j]. Every value is a minimum of the same sums as the
-// NumPy passes (a minimum does not depend on the order it is taken in), so the two are
-// equal to the bit.
+// or keeps c at no cost where copy[c, j]. The passes skip the states no tour below the
+// target can pass (their rule: forward, backward), so they do work only for the few live
+// states. Every value is a minimum of the same sums as the NumPy passes with the same rule
+// (a minimum does not depend on the order it is taken in), so the two are equal to the bit.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
@@ -20,7 +21,6 @@
 #include <vector>
 
 #include "arrays.hpp"
-#include "dubtour/parallel.hpp"
 
 namespace nb = nanobind;
 using namespace dubtour::bindings;
@@ -120,45 +120,6 @@ std::vector<std::vector<std::size_t>> by_size(std::size_t n) {
     return out;
 }
 
-// fn(i) for i < count, split over the cores (parallel.hpp) when there is enough work (each i
-// writes its own rows, so the result does not depend on the split).
-template <class Fn>
-void parallel(std::size_t count, std::size_t work, Fn&& fn) {
-    const unsigned workers = work < 200000 ? 1u : 0u;  // 0: every core
-    dubtour::parallel_for(count, workers, 1, [&](std::size_t lo, std::size_t hi) {
-        for (std::size_t i = lo; i < hi; ++i) fn(i);
-    });
-}
-
-// The subsets S of size k without j and (t < n) with t, or (t == n, the start) all of them.
-void subsets_of(const std::vector<std::size_t>& size_k, std::size_t j, std::size_t t,
-                std::size_t n, std::vector<std::size_t>& out) {
-    out.clear();
-    for (const std::size_t S : size_k)
-        if (!((S >> j) & 1) && (t == n || (S >> t) & 1)) out.push_back(S);
-}
-
-// The links from t's rows [lo, hi) into j's cells (block Lj, rows contiguous), for the
-// subsets ss[p0, p1): X[S + j, b + k] = min over r of X[S, r] + Lj[r, k]. Each row of Lj is
-// read once for all the subsets.
-DUBTOUR_CLONES void links_forward(const double* Lj, std::size_t len, std::size_t b,
-                                  std::size_t lo, std::size_t hi, double* f, std::size_t N,
-                                  const std::size_t* ss, std::size_t count, std::size_t bit) {
-    for (std::size_t r = lo; r < hi; ++r) {
-        const double* row = Lj + r * len;
-        for (std::size_t i = 0; i < count; ++i) {
-            const std::size_t S = ss[i];
-            const double a = f[S * N + r];
-            if (!(a < kInf)) continue;  // a state not reached adds nothing
-            double* out = f + (S | bit) * N + b;
-            for (std::size_t k = 0; k < len; ++k) {
-                const double v = a + row[k];
-                out[k] = v < out[k] ? v : out[k];
-            }
-        }
-    }
-}
-
 // The copies of visiting j from S: a state (S, r) whose cell r lies in disk j keeps r at no
 // cost, so to[r] = min(to[r], from[r]) over S's nodes r with copy[r, j] (forward: from F[S],
 // to F[S + j]; backward: from G[S + j], to G[S]).
@@ -171,177 +132,193 @@ void copy_states(const Layout& net, const bool* cp, const double* from, double* 
             if (cp[r * n + j] && from[r] < to[r]) to[r] = from[r];
 }
 
-// F[S, c]: the least cost from the start to (S, c), inf where c is not a node of S's.
-void forward(const Matrix& L, const CIndex& off, const CopyFlags& copy, OutMatrix& F) {
+// The links of the states (S, r) into j's cells [b, e): out[c] = min(out[c], a + lr[c]), a
+// = F[S, r] and lr the row of L from r (forward), or best = min over c of lr[c] + g[c],
+// g = G[S + j] (backward). The sums are the same either way (a + b = b + a exactly).
+DUBTOUR_CLONES void push_links(const double* lr, double a, std::size_t b, std::size_t e,
+                               double* out) {
+    for (std::size_t c = b; c < e; ++c) {
+        const double v = a + lr[c];
+        out[c] = v < out[c] ? v : out[c];
+    }
+}
+
+DUBTOUR_CLONES double pull_links(const double* lr, const double* g, std::size_t b,
+                                 std::size_t e, double best) {
+    for (std::size_t c = b; c < e; ++c) {
+        const double v = lr[c] + g[c];
+        best = v < best ? v : best;
+    }
+    return best;
+}
+
+// The states (S, r) of one subset that the pass may use, after the pruning rule: F[S, r]
+// finite and (forward) F + H < target, or (backward) G[S, r] with F[S, r] finite and F + G
+// < target. The others are set to inf (in x: F forward, G backward).
+void prune(const Layout& net, std::size_t S, const double* fs, const double* hs,
+           double target, double* x, bool backward) {
+    const Runs rs = runs(net, S);
+    if (backward) {
+        for (std::size_t c = 0; c < net.nodes; ++c)
+            if (!(fs[c] < kInf && fs[c] + x[c] < target)) x[c] = kInf;
+        return;
+    }
+    for (std::size_t q = 0; q < rs.count; ++q)
+        for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r)
+            if (!(x[r] + hs[r] < target)) x[r] = kInf;
+}
+
+// F[S, c]: the least cost from the start to (S, c), inf where c is not a node of S's, over
+// the states that are not pruned: before a subset of 1 to n - 1 targets is used, its states
+// with F + H >= target are set to inf (H at or below every tour's rest from there: the last
+// round's G at the node's cell or its parent). Each live state pushes its row of L into the
+// cells of every target not in S, then its copies.
+void forward(const Matrix& L, const CIndex& off, const CopyFlags& copy, const Matrix& H,
+             double target, OutMatrix& F) {
     const Layout net = checked_net(L, off, copy, F, "F");
     const std::size_t N = net.nodes, n = net.targets, subsets = std::size_t{1} << n;
+    need(H.shape(0) == subsets && H.shape(1) == N, "H: expected (2^n, N)");
     const double* l = L.data();
+    const double* h = H.data();
     const bool* cp = copy.data();
     double* f = F.data();
     nb::gil_scoped_release release;
-    // L's columns of each target as one block, its rows contiguous
-    std::vector<double> blocks(N * N);
-    for (std::size_t j = 0; j < n; ++j) {
-        const std::size_t b = net.begin(j), len = net.end(j) - b;
-        for (std::size_t r = 0; r < N; ++r)
-            for (std::size_t k = 0; k < len; ++k) blocks[N * b + r * len + k] = l[r * N + b + k];
-    }
     for (std::size_t i = 0; i < subsets * N; ++i) f[i] = kInf;
     f[0] = 0.0;
     const auto sizes = by_size(n);
-    std::vector<std::size_t> ss;
     for (std::size_t k = 0; k < n; ++k)  // the subsets of size k are final before any is used
-        for (std::size_t j = 0; j < n; ++j) {
-            const std::size_t b = net.begin(j), len = net.end(j) - b, bit = std::size_t{1} << j;
-            for (std::size_t t = 0; t <= n; ++t) {  // t == n: the start
-                if (t == j) continue;
-                const std::size_t lo = t == n ? 0 : net.begin(t), hi = t == n ? 1 : net.end(t);
-                subsets_of(sizes[k], j, t, n, ss);
-                if (ss.empty() || lo == hi) continue;
-                const std::size_t parts = std::min<std::size_t>(ss.size(), 8);
-                parallel(parts, ss.size() * (hi - lo) * len, [&](std::size_t p) {
-                    const std::size_t p0 = p * ss.size() / parts, p1 = (p + 1) * ss.size() / parts;
-                    links_forward(blocks.data() + N * b, len, b, lo, hi, f, N, ss.data() + p0,
-                                  p1 - p0, bit);
-                });
-            }
-            subsets_of(sizes[k], j, n, n, ss);
-            for (const std::size_t S : ss)
-                copy_states(net, cp, f + S * N, f + (S | std::size_t{1} << j) * N, S, j);
+        for (const std::size_t S : sizes[k]) {
+            double* fs = f + S * N;
+            if (k > 0) prune(net, S, nullptr, h + S * N, target, fs, false);
+            const Runs rs = runs(net, S);
+            for (std::size_t q = 0; q < rs.count; ++q)
+                for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r) {
+                    if (!(fs[r] < kInf)) continue;  // a state not reached adds nothing
+                    for (std::size_t j = 0; j < n; ++j)
+                        if (!((S >> j) & 1))
+                            push_links(l + r * N, fs[r], net.begin(j), net.end(j),
+                                       f + (S | std::size_t{1} << j) * N);
+                }
+            for (std::size_t j = 0; j < n; ++j)
+                if (!((S >> j) & 1))
+                    copy_states(net, cp, fs, f + (S | std::size_t{1} << j) * N, S, j);
         }
 }
 
-// The links from t's rows [lo, hi) into j's cells, backwards, for the subsets ss: G[S, r]
-// = min over j's cells c of LT[c, r] + G[S + j, c] (LT: L transposed).
-DUBTOUR_CLONES void links_backward(const double* lt, std::size_t b, std::size_t e,
-                                   std::size_t lo, std::size_t hi, double* g, std::size_t N,
-                                   const std::size_t* ss, std::size_t count, std::size_t bit) {
-    for (std::size_t c = b; c < e; ++c) {
-        const double* row = lt + c * N + lo;
-        for (std::size_t i = 0; i < count; ++i) {
-            const std::size_t S = ss[i];
-            const double a = g[(S | bit) * N + c];
-            if (!(a < kInf)) continue;
-            double* out = g + S * N + lo;
-            for (std::size_t k = 0; k < hi - lo; ++k) {
-                const double v = a + row[k];
-                out[k] = v < out[k] ? v : out[k];
-            }
-        }
-    }
-}
-
-// G[S, c]: the least cost from (S, c) to the goal (inf where c is not a node of S's).
-// LT is L transposed (contiguous), so a cell of j's row of links in is a contiguous run.
-void backward(const Matrix& LT, const CIndex& off, const CopyFlags& copy, OutMatrix& G) {
-    const Layout net = checked_net(LT, off, copy, G, "G");
+// G[S, c]: the least cost from (S, c) to the goal, over the states the forward pass left
+// (F finite): before a subset of 1 to n targets is used, its states with F inf or F + G >=
+// target are set to inf, so G is inf there when the pass ends (and where c is not a node of
+// S's). Each state (S, r) with F finite pulls the least over the targets j not in S of
+// L[r, c] + G[S + j, c] over j's cells c, then its copies.
+void backward(const Matrix& L, const CIndex& off, const CopyFlags& copy, const Matrix& F,
+              double target, OutMatrix& G) {
+    const Layout net = checked_net(L, off, copy, G, "G");
     const std::size_t N = net.nodes, n = net.targets, subsets = std::size_t{1} << n;
-    const double* lt = LT.data();
+    need(F.shape(0) == subsets && F.shape(1) == N, "F: expected (2^n, N)");
+    const double* l = L.data();
+    const double* f = F.data();
     const bool* cp = copy.data();
     double* g = G.data();
     nb::gil_scoped_release release;
     for (std::size_t i = 0; i < (subsets - 1) * N; ++i) g[i] = kInf;
     double* all = g + (subsets - 1) * N;
-    for (std::size_t c = 0; c < N; ++c) all[c] = lt[(N - 1) * N + c];  // L[c, goal]
+    for (std::size_t c = 0; c < N; ++c) all[c] = l[c * N + N - 1];  // L[c, goal]
     const auto sizes = by_size(n);
-    std::vector<std::size_t> ss;
-    for (std::size_t k = n; k-- > 0;)  // the supersets of size k + 1 are final before use
-        for (std::size_t j = 0; j < n; ++j) {
-            const std::size_t b = net.begin(j), e = net.end(j), bit = std::size_t{1} << j;
-            for (std::size_t t = 0; t <= n; ++t) {  // t == n: the start
-                if (t == j) continue;
-                const std::size_t lo = t == n ? 0 : net.begin(t), hi = t == n ? 1 : net.end(t);
-                subsets_of(sizes[k], j, t, n, ss);
-                if (ss.empty() || lo == hi || b == e) continue;
-                const std::size_t parts = std::min<std::size_t>(ss.size(), 8);
-                parallel(parts, ss.size() * (hi - lo) * (e - b), [&](std::size_t p) {
-                    const std::size_t p0 = p * ss.size() / parts, p1 = (p + 1) * ss.size() / parts;
-                    links_backward(lt, b, e, lo, hi, g, N, ss.data() + p0, p1 - p0, bit);
-                });
-            }
-            subsets_of(sizes[k], j, n, n, ss);
-            for (const std::size_t S : ss)
-                copy_states(net, cp, g + (S | std::size_t{1} << j) * N, g + S * N, S, j);
-        }
-}
-
-// The rows rows[lo, hi) of one block of links from t (or the start) into j: out[r, b + k] =
-// min over the subsets S (ss) of F[S, r] + G[S + j, b + k].
-DUBTOUR_CLONES void through_rows(const double* f, const double* g, std::size_t N,
-                                 const std::vector<std::size_t>& ss, std::size_t j,
-                                 std::size_t b, std::size_t len,
-                                 const std::vector<std::size_t>& rows, std::size_t lo,
-                                 std::size_t hi, double* o) {
-    for (const std::size_t S : ss) {
-        const double* gs = g + (S | std::size_t{1} << j) * N + b;
-        for (std::size_t i = lo; i < hi; ++i) {
-            const std::size_t r = rows[i];
-            const double a = f[S * N + r];
-            if (!(a < kInf)) continue;
-            double* out = o + r * N + b;
-            for (std::size_t k = 0; k < len; ++k) {
-                const double v = a + gs[k];
-                out[k] = v < out[k] ? v : out[k];
-            }
+    for (std::size_t k = n; k-- > 0;) {  // the supersets of size k + 1 are final before use
+        for (const std::size_t S : sizes[k + 1])
+            prune(net, S, f + S * N, nullptr, target, g + S * N, true);
+        for (const std::size_t S : sizes[k]) {
+            const double* fs = f + S * N;
+            double* gs = g + S * N;
+            const Runs rs = runs(net, S);
+            for (std::size_t q = 0; q < rs.count; ++q)
+                for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r) {
+                    if (!(fs[r] < kInf)) continue;
+                    double best = gs[r];
+                    for (std::size_t j = 0; j < n; ++j)
+                        if (!((S >> j) & 1))
+                            best = pull_links(l + r * N, g + (S | std::size_t{1} << j) * N,
+                                              net.begin(j), net.end(j), best);
+                    gs[r] = best;
+                }
+            for (std::size_t j = 0; j < n; ++j)
+                if (!((S >> j) & 1))
+                    copy_states(net, cp, g + (S | std::size_t{1} << j) * N, gs, S, j);
         }
     }
 }
 
-// through[a, b] = min over the subsets S without b's target j, with a a node of S's, of
-// F[S, a] + G[S + j, b]: for each block of links from a target t (or the start) into j, on
-// the rows with a candidate (maybe[a, b] for some b of j), every b of j; inf elsewhere.
-void through(const Matrix& F, const Matrix& G, const CIndex& off, const CopyFlags& maybe,
-             OutMatrix& out) {
+// The links to price: need[a, b] where the link is not GDIP-priced (exact) and its least
+// tour, min over the subsets S without b's target j (a a node of S's) of F[S, a] + G[S + j,
+// b], plus L[a, b], is below level; into the goal, F[all, a] + L[a, goal] below it. Node by
+// node: the subsets where F[S, a] is finite push G[S + j] over the cells of each target j
+// not in S into one row of sums.
+void needed(const Matrix& F, const Matrix& G, const CIndex& off, const Matrix& L,
+            const CopyFlags& exact, double level, nb::ndarray<bool, nb::ndim<2>, nb::c_contig,
+            nb::device::cpu>& out) {
     const Layout net = layout(off, F.shape(1));
     const std::size_t N = net.nodes, n = net.targets, subsets = std::size_t{1} << n;
     need(F.shape(0) == subsets && G.shape(0) == subsets && G.shape(1) == N,
          "F, G: expected (2^n, N)");
-    need(maybe.shape(0) == N && maybe.shape(1) == N, "maybe: expected (N, N)");
-    need(out.shape(0) == N && out.shape(1) == N, "out: expected (N, N)");
+    need(L.shape(0) == N && L.shape(1) == N, "L: expected (N, N)");
+    need(exact.shape(0) == N && exact.shape(1) == N, "exact: expected (N, N)");
+    need(out.shape(0) == N && out.shape(1) == N, "need: expected (N, N)");
     const double* f = F.data();
     const double* g = G.data();
-    const bool* mb = maybe.data();
-    double* o = out.data();
+    const double* l = L.data();
+    const bool* ex = exact.data();
+    bool* o = out.data();
     nb::gil_scoped_release release;
-    for (std::size_t i = 0; i < N * N; ++i) o[i] = kInf;
-    std::vector<std::size_t> rows, ss;
-    for (std::size_t j = 0; j < n; ++j) {
-        const std::size_t b = net.begin(j), len = net.end(j) - b;
-        for (std::size_t t = 0; t <= n; ++t) {  // t == n: the start
-            if (t == j) continue;
-            const std::size_t lo = t == n ? 0 : net.begin(t), hi = t == n ? 1 : net.end(t);
-            rows.clear();
-            for (std::size_t r = lo; r < hi; ++r)
-                for (std::size_t k = 0; k < len; ++k)
-                    if (mb[r * N + b + k]) {
-                        rows.push_back(r);
-                        break;
-                    }
-            if (rows.empty()) continue;
-            ss.clear();
-            for (std::size_t S = 0; S < subsets; ++S)
-                if (!((S >> j) & 1) && (t == n || (S >> t) & 1)) ss.push_back(S);
-            // each part of the rows writes its own rows of out
-            const std::size_t parts = std::min<std::size_t>(rows.size(), 8);
-            parallel(parts, ss.size() * rows.size() * len, [&](std::size_t p) {
-                through_rows(f, g, N, ss, j, b, len, rows, p * rows.size() / parts,
-                             (p + 1) * rows.size() / parts, o);
-            });
+    // the subsets where each node's F is finite, as lists (CSR)
+    std::vector<std::size_t> start(N + 1, 0), at;
+    for (std::size_t S = 0; S + 1 < subsets; ++S)
+        for (std::size_t a = 0; a < N; ++a)
+            if (f[S * N + a] < kInf) ++start[a + 1];
+    for (std::size_t a = 0; a < N; ++a) start[a + 1] += start[a];
+    at.resize(start[N]);
+    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t S = 0; S + 1 < subsets; ++S)
+        for (std::size_t a = 0; a < N; ++a)
+            if (f[S * N + a] < kInf) at[fill[a]++] = S;
+    std::vector<double> row(N);
+    const double* last = f + (subsets - 1) * N;
+    for (std::size_t a = 0; a < N; ++a) {
+        bool* oa = o + a * N;
+        for (std::size_t b = 0; b < N; ++b) oa[b] = false;
+        if (start[a] < start[a + 1]) {
+            for (std::size_t b = 0; b < N; ++b) row[b] = kInf;
+            for (std::size_t i = start[a]; i < start[a + 1]; ++i) {
+                const std::size_t S = at[i];
+                for (std::size_t j = 0; j < n; ++j)
+                    if (!((S >> j) & 1))
+                        push_links(g + (S | std::size_t{1} << j) * N, f[S * N + a],
+                                   net.begin(j), net.end(j), row.data());
+            }
+            const double* la = l + a * N;
+            const bool* ea = ex + a * N;
+            for (std::size_t b = 1; b + 1 < N; ++b) oa[b] = !ea[b] && row[b] + la[b] < level;
         }
+        oa[N - 1] = !ex[a * N + N - 1] && last[a] + l[a * N + N - 1] < level;
     }
 }
 
 }  // namespace
 
 void bind_cell_recursion(nb::module_& m) {
-    m.def("hk_cells_forward", &forward, "L"_a, "off"_a, "copy"_a, "F"_a.noconvert(),
+    m.def("hk_cells_forward", &forward, "L"_a, "off"_a, "copy"_a, "H"_a, "target"_a,
+          "F"_a.noconvert(),
           "F[S, c] (2^n, N): the least cost from the start to the state (S, c) of the "
           "Held-Karp recursion over cells (node 0 the start, target t's cells "
-          "[off[t], off[t+1]), the goal last; L (N, N) the links, copy (N, n)).");
-    m.def("hk_cells_backward", &backward, "LT"_a, "off"_a, "copy"_a, "G"_a.noconvert(),
-          "G[S, c] (2^n, N): the least cost from the state (S, c) to the goal (LT: the "
-          "links transposed, contiguous).");
-    m.def("hk_cells_through", &through, "F"_a, "G"_a, "off"_a, "maybe"_a, "out"_a.noconvert(),
-          "out[a, b] (N, N): min over the subsets S without b's target j, a a node of S's, "
-          "of F[S, a] + G[S + j, b], on the rows of each block with a candidate (maybe).");
+          "[off[t], off[t+1]), the goal last; L (N, N) the links, copy (N, n)), the "
+          "states of 1 to n - 1 targets with F + H >= target pruned (inf) before use.");
+    m.def("hk_cells_backward", &backward, "L"_a, "off"_a, "copy"_a, "F"_a, "target"_a,
+          "G"_a.noconvert(),
+          "G[S, c] (2^n, N): the least cost from the state (S, c) to the goal, over the "
+          "states with F finite; the states of 1 to n targets with F inf or F + G >= "
+          "target pruned (inf) before use.");
+    m.def("hk_cells_needed", &needed, "F"_a, "G"_a, "off"_a, "L"_a, "exact"_a, "level"_a,
+          "need"_a.noconvert(),
+          "need[a, b] (N, N): the links not exact whose least tour, min over the subsets S "
+          "without b's target j (a a node of S's) of F[S, a] + G[S + j, b], plus L[a, b], "
+          "is below level (into the goal: F[all, a] + L[a, goal]).");
 }
