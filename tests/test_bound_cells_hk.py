@@ -300,7 +300,30 @@ def test_the_last_rounds_hint_leaves_the_rounds_values_unchanged(case, monkeypat
         got = hk.held_karp_disk_bound(start, goal, targets, 1.0, upper, gap=0.0,
                                       rounds=rounds, time_limit=100.0)
         with monkeypatch.context() as m:
-            m.setattr(hk, "_hint", lambda net, n, last: np.zeros((1 << n, len(net.ids))))
+            m.setattr(hk, "_hint", lambda net, n, last: np.zeros(
+                (1 << n, len(net.ids))))
             want = hk.held_karp_disk_bound(start, goal, targets, 1.0, upper, gap=0.0,
                                            rounds=rounds, time_limit=100.0)
         assert got == pytest.approx(want, rel=0, abs=1e-9), (rounds, got, want)
+
+
+def test_the_compiled_inheritance_against_numpy_gathers():
+    """hk_cells_inherit (a new net's links from the last net's, at each node's own or its
+    parent's position) against NumPy's gather, with inf links; fresh nodes are never
+    GDIP-priced; a position outside the last net is refused."""
+    from dubtour import _core
+
+    rng = np.random.default_rng(3)
+    M, N = 40, 57
+    Lp = rng.uniform(0, 5, (M, M))
+    Lp[rng.random((M, M)) < 0.2] = np.inf
+    ep = rng.random((M, M)) < 0.5
+    src = rng.integers(0, M, N).astype(np.int64)
+    fresh = rng.random(N) < 0.3
+    L, exact = np.empty((N, N)), np.empty((N, N), dtype=bool)
+    _core.hk_cells_inherit(Lp, ep, src, fresh, L, exact)
+    assert np.array_equal(L, Lp[np.ix_(src, src)])
+    assert np.array_equal(exact, ep[np.ix_(src, src)] & ~fresh[:, None] & ~fresh[None, :])
+    src[5] = M
+    with pytest.raises(ValueError, match="src"):
+        _core.hk_cells_inherit(Lp, ep, src, fresh, L, exact)

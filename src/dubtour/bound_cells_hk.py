@@ -75,12 +75,14 @@ HK_SPLIT = 4 * SPLIT
 8 and 10 targets, delta = 1, on benchmarks/bench_within.py's instances, 24 reaches further in
 the budget than 12 or 45)."""
 
-HK_SLACK = 1.0
+HK_SLACK = 0.5
 """Links are GDIP-priced where a tour through them could be below the value plus this
-fraction of its distance to the target (less: fewer GDIP calls, more passes of the
-recursion). At 1, every link a tour below the target could use is priced at once, and the
-passes after it need not look again (at n = 10, delta = 1 on benchmarks/bench_within.py's
-instance, 10 rounds in the budget at 1 against 8 at 0.25)."""
+fraction of its distance to the target, and the passes repeated until none is left (less:
+fewer GDIP calls, more passes of the recursion). Since the passes skip the states no tour
+below the target passes, they cost little, and the GDIP is most of a round: at n = 10,
+delta = 1 on benchmarks/bench_within.py's instance the rounds' values are those at 1 with
+0.6 x the GDIP links (870,000 against 1.44 million to reach the target; 0.35: 670,000, but
+the rounds gain less)."""
 
 HK_PARENT_FLOORS = True
 """A new cell's links start at its parent's in the last round's net (taken as they are,
@@ -139,11 +141,14 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
         pos[prev.ids] = np.arange(len(prev.ids))
         at = pos[ids]
         fresh = at < 0
+        # a new node is a child of a cell split in the last round (of its net)
+        src = np.where(fresh, pos[cells["parent"][ids].astype(int)], at)
+        if HK_PARENT_FLOORS and np.all(src >= 0):
+            return _inherited(cells, spec, live, ids, owner, prev, src, fresh)
         old, was = np.flatnonzero(~fresh), at[~fresh]
         L[np.ix_(old, old)] = prev.L[np.ix_(was, was)]
         exact[np.ix_(old, old)] = prev.exact[np.ix_(was, was)]
-        # a new node is a child of a cell split in the last round (of its net)
-        src = prev_at = np.where(fresh, pos[cells["parent"][ids].astype(int)], at)
+        prev_at = src
         if HK_PARENT_FLOORS:
             # a new cell's links start at its parent's (a cell of the last net): the child's
             # states are the parent's, so every path from them is at least the parent's link
@@ -158,6 +163,25 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
         fresh_pair = pair
     a, b = np.nonzero(fresh_pair)
     L[a, b], exact[a, b] = prices.lookup(ids[a], ids[b])
+    return _assembled(cells, spec, live, ids, owner, L, exact, prev_at)
+
+
+def _inherited(cells: _Cells, spec: _Spec, live: list[np.ndarray], ids: np.ndarray,
+               owner: np.ndarray, prev: _Net, src: np.ndarray, fresh: np.ndarray) -> _Net:
+    """:func:`_net` where every node is in ``prev`` or a child of one of its nodes (at
+    ``src``) and the children inherit their parents' links (:data:`HK_PARENT_FLOORS`): one
+    gather of the last net's links (between two cells of one target, into the start and
+    out of the goal they are inf there too), not GDIP-priced where a child is an end."""
+    shape = (len(ids), len(ids))
+    L, exact = np.empty(shape), np.empty(shape, dtype=bool)
+    _core.hk_cells_inherit(prev.L, prev.exact, src.astype(np.int64), fresh, L, exact)
+    return _assembled(cells, spec, live, ids, owner, L, exact, src)
+
+
+def _assembled(cells: _Cells, spec: _Spec, live: list[np.ndarray], ids: np.ndarray,
+               owner: np.ndarray, L: np.ndarray, exact: np.ndarray,
+               prev_at: np.ndarray | None) -> _Net:
+    """The net of these nodes and links: each target's columns, the copies and offsets."""
     cols = [np.flatnonzero(owner == t) for t in range(len(live))]
     copy = np.zeros((len(ids), len(live)), dtype=bool)
     for t in range(len(live)):
@@ -301,7 +325,9 @@ def _hint(net: _Net, n: int, last: _Round | None) -> np.ndarray:
     if last is None or net.prev_at is None:
         return np.zeros((1 << n, len(net.ids)))
     at = net.prev_at
-    return np.where(at >= 0, last.G[:, np.maximum(at, 0)], 0.0)
+    H = np.take(last.G, np.maximum(at, 0), axis=1)
+    H[:, at < 0] = 0.0
+    return H
 
 
 def _solve(net: _Net, n: int, prices: _Prices, target: float,
@@ -322,7 +348,8 @@ def _solve(net: _Net, n: int, prices: _Prices, target: float,
             _needed(net, F, G, level))
         if not len(a):
             return _Round(float(G[0, 0]), np.min(F + G, axis=0), G)
-        hint = np.maximum(hint, G)  # this pass's G holds too, at the states it kept
+        # this pass's G holds too, at the states it kept
+        hint = np.maximum(hint, G)
         settled = level >= target
         prices.make_exact(net.ids[a], net.ids[b])
         value, net.exact[a, b] = prices.lookup(net.ids[a], net.ids[b])

@@ -302,6 +302,40 @@ void needed(const Matrix& F, const Matrix& G, const CIndex& off, const Matrix& L
     }
 }
 
+// The links of a net whose nodes are the last net's or their children: L[a, b] =
+// L_prev[src[a], src[b]], exact likewise but false where a or b is fresh (a child's links
+// start at its parent's and are not its GDIP).
+void inherit(const Matrix& Lp, const CopyFlags& exact_p, const CIndex& src,
+             const CFlags1& fresh, OutMatrix& L, nb::ndarray<bool, nb::ndim<2>, nb::c_contig,
+             nb::device::cpu>& exact) {
+    const std::size_t M = Lp.shape(0), N = src.shape(0);
+    need(Lp.shape(1) == M && exact_p.shape(0) == M && exact_p.shape(1) == M,
+         "L_prev, exact_prev: expected (M, M)");
+    need(fresh.shape(0) == N, "fresh: expected N values");
+    need(L.shape(0) == N && L.shape(1) == N && exact.shape(0) == N && exact.shape(1) == N,
+         "L, exact: expected (N, N)");
+    const std::int64_t* at = src.data();
+    for (std::size_t i = 0; i < N; ++i)
+        need(at[i] >= 0 && static_cast<std::size_t>(at[i]) < M, "src: expected 0 <= src < M");
+    const double* lp = Lp.data();
+    const bool* ep = exact_p.data();
+    const bool* fr = fresh.data();
+    double* l = L.data();
+    bool* e = exact.data();
+    nb::gil_scoped_release release;
+    for (std::size_t a = 0; a < N; ++a) {
+        const double* row = lp + static_cast<std::size_t>(at[a]) * M;
+        const bool* erow = ep + static_cast<std::size_t>(at[a]) * M;
+        double* la = l + a * N;
+        bool* ea = e + a * N;
+        for (std::size_t b = 0; b < N; ++b) {
+            const std::size_t k = static_cast<std::size_t>(at[b]);
+            la[b] = row[k];
+            ea[b] = erow[k] && !fr[a] && !fr[b];
+        }
+    }
+}
+
 }  // namespace
 
 void bind_cell_recursion(nb::module_& m) {
@@ -316,6 +350,10 @@ void bind_cell_recursion(nb::module_& m) {
           "G[S, c] (2^n, N): the least cost from the state (S, c) to the goal, over the "
           "states with F finite; the states of 1 to n targets with F inf or F + G >= "
           "target pruned (inf) before use.");
+    m.def("hk_cells_inherit", &inherit, "L_prev"_a, "exact_prev"_a, "src"_a, "fresh"_a,
+          "L"_a.noconvert(), "exact"_a.noconvert(),
+          "L[a, b] = L_prev[src[a], src[b]] (N, N), exact likewise but false where a or b "
+          "is fresh (a child's links start at its parent's).");
     m.def("hk_cells_needed", &needed, "F"_a, "G"_a, "off"_a, "L"_a, "exact"_a, "level"_a,
           "need"_a.noconvert(),
           "need[a, b] (N, N): the links not exact whose least tour, min over the subsets S "
