@@ -130,21 +130,21 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
     net, whose links are the prices' at its end) are taken from it, the others looked up."""
     ids = np.concatenate([[s], *live, [g]]).astype(int)
     owner = np.concatenate([[-1], *[np.full(len(c), t) for t, c in enumerate(live)], [-2]])
-    L = np.full((len(ids), len(ids)), np.inf)
-    exact = np.ones(L.shape, dtype=bool)
-    fresh = np.ones(len(ids), dtype=bool)  # nodes not in the last round's net
-    prev_at = None
-    pair = owner[:, None] != owner[None, :]  # the links: of two targets, not from the goal
-    pair[-1], pair[:, 0] = False, False  # nor into the start
     if prev is not None:
         pos = np.full(len(cells.cols["x"]), -1)
         pos[prev.ids] = np.arange(len(prev.ids))
         at = pos[ids]
-        fresh = at < 0
+        fresh = at < 0  # nodes not in the last round's net
         # a new node is a child of a cell split in the last round (of its net)
         src = np.where(fresh, pos[cells["parent"][ids].astype(int)], at)
         if HK_PARENT_FLOORS and np.all(src >= 0):
             return _inherited(cells, spec, live, ids, owner, prev, src, fresh)
+    L = np.full((len(ids), len(ids)), np.inf)
+    exact = np.ones(L.shape, dtype=bool)
+    prev_at = None
+    pair = owner[:, None] != owner[None, :]  # the links: of two targets, not from the goal
+    pair[-1], pair[:, 0] = False, False  # nor into the start
+    if prev is not None:
         old, was = np.flatnonzero(~fresh), at[~fresh]
         L[np.ix_(old, old)] = prev.L[np.ix_(was, was)]
         exact[np.ix_(old, old)] = prev.exact[np.ix_(was, was)]
@@ -335,7 +335,7 @@ def _solve(net: _Net, n: int, prices: _Prices, target: float,
     """The recursion's value once every link a tour below ``target`` could use is priced by
     the GDIP (the floors are below it, so the others cannot bring it under), over the states
     a tour below the target can pass (``hint``: :func:`_hint`; None: every state)."""
-    goal, settled = len(net.ids) - 1, False
+    goal, settled, own_hint = len(net.ids) - 1, False, hint is None
     hint = np.zeros((1 << n, len(net.ids))) if hint is None else hint
     while True:
         F = _forward(net, n, hint, target)
@@ -347,9 +347,12 @@ def _solve(net: _Net, n: int, prices: _Prices, target: float,
         a, b = (np.zeros(0, dtype=int),) * 2 if settled else np.nonzero(
             _needed(net, F, G, level))
         if not len(a):
-            return _Round(float(G[0, 0]), np.min(F + G, axis=0), G)
-        # this pass's G holds too, at the states it kept
-        hint = np.maximum(hint, G)
+            through = np.empty(len(net.ids))
+            _core.hk_cells_least(F, G, through)
+            return _Round(float(G[0, 0]), through, G)
+        # this pass's G holds too, at the states it kept (the hint is this call's own)
+        hint = np.maximum(hint, G, out=hint if own_hint else None)
+        own_hint = True
         settled = level >= target
         prices.make_exact(net.ids[a], net.ids[b])
         value, net.exact[a, b] = prices.lookup(net.ids[a], net.ids[b])

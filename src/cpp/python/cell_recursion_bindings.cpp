@@ -336,6 +336,26 @@ void inherit(const Matrix& Lp, const CopyFlags& exact_p, const CIndex& src,
     }
 }
 
+// least[c] = min over the subsets S of F[S, c] + G[S, c]: each node's least tour.
+void least(const Matrix& F, const Matrix& G, Array& out) {
+    const std::size_t rows = F.shape(0), N = F.shape(1);
+    need(G.shape(0) == rows && G.shape(1) == N, "G: expected the shape of F");
+    need(out.ndim() == 1 && out.shape(0) == N, "least: expected N values");
+    const double* f = F.data();
+    const double* g = G.data();
+    double* o = out.data();
+    nb::gil_scoped_release release;
+    for (std::size_t c = 0; c < N; ++c) o[c] = kInf;
+    for (std::size_t S = 0; S < rows; ++S) {
+        const double* fs = f + S * N;
+        const double* gs = g + S * N;
+        for (std::size_t c = 0; c < N; ++c) {
+            const double v = fs[c] + gs[c];
+            o[c] = v < o[c] ? v : o[c];
+        }
+    }
+}
+
 }  // namespace
 
 void bind_cell_recursion(nb::module_& m) {
@@ -354,6 +374,8 @@ void bind_cell_recursion(nb::module_& m) {
           "L"_a.noconvert(), "exact"_a.noconvert(),
           "L[a, b] = L_prev[src[a], src[b]] (N, N), exact likewise but false where a or b "
           "is fresh (a child's links start at its parent's).");
+    m.def("hk_cells_least", &least, "F"_a, "G"_a, "least"_a.noconvert(),
+          "least[c] (N): min over the subsets S of F[S, c] + G[S, c].");
     m.def("hk_cells_needed", &needed, "F"_a, "G"_a, "off"_a, "L"_a, "exact"_a, "level"_a,
           "need"_a.noconvert(),
           "need[a, b] (N, N): the links not exact whose least tour, min over the subsets S "
