@@ -191,7 +191,7 @@ def test_the_compiled_recursion_equals_the_numpy_one(n):
                 continue
             for level in (value, value + 0.5, value + 2.0):
                 assert np.array_equal(_needed(net, F, G, level),
-                                      _needed_np(net, steps, F, G, level))
+                                      np.nonzero(_needed_np(net, steps, F, G, level)))
 
 
 @pytest.mark.parametrize("n", [2, 4, 6])
@@ -260,7 +260,7 @@ def test_the_compiled_recursion_on_a_refined_net():
         value = float(G[0, 0])
         for level in (value, value * 1.01, value * 1.1):
             assert np.array_equal(_needed(net, F, G, level),
-                                  _needed_np(net, steps, F, G, level))
+                                  np.nonzero(_needed_np(net, steps, F, G, level)))
 
 
 @pytest.mark.parametrize("case", [0, 1, 3])

@@ -300,13 +300,12 @@ def _backward(net: _Net, n: int, F: np.ndarray, target: float) -> np.ndarray:
     return G
 
 
-def _needed(net: _Net, F: np.ndarray, G: np.ndarray, level: float) -> np.ndarray:
-    """The unpriced links whose least tour, min over the subsets S of F(S, a) + G(S + j, b)
-    plus the link, is below ``level`` (compiled: each node's row of sums from the subsets
-    where its F is finite)."""
-    need = np.empty(net.L.shape, dtype=bool)
-    _core.hk_cells_needed(F, G, net.off, net.L, net.exact, float(level), need)
-    return need
+def _needed(net: _Net, F: np.ndarray, G: np.ndarray, level: float
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """The unpriced links (a, b), in row order, whose least tour, min over the subsets S of
+    F(S, a) + G(S + j, b) plus the link, is below ``level`` (compiled: each node's row of
+    sums from the subsets where its F is finite)."""
+    return _core.hk_cells_needed(F, G, net.off, net.L, net.exact, float(level))
 
 
 @dataclass
@@ -344,8 +343,7 @@ def _solve(net: _Net, n: int, prices: _Prices, target: float,
         level = min(target, value + HK_SLACK * (target - value))
         # once the links below the target were priced, none is left: pricing only raises
         # links, so every other link's least tour stays at or above the target
-        a, b = (np.zeros(0, dtype=int),) * 2 if settled else np.nonzero(
-            _needed(net, F, G, level))
+        a, b = (np.zeros(0, dtype=int),) * 2 if settled else _needed(net, F, G, level)
         if not len(a):
             through = np.empty(len(net.ids))
             _core.hk_cells_least(F, G, through)

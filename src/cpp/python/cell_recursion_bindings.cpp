@@ -248,58 +248,80 @@ void backward(const Matrix& L, const CIndex& off, const CopyFlags& copy, const M
     }
 }
 
-// The links to price: need[a, b] where the link is not GDIP-priced (exact) and its least
-// tour, min over the subsets S without b's target j (a a node of S's) of F[S, a] + G[S + j,
-// b], plus L[a, b], is below level; into the goal, F[all, a] + L[a, goal] below it. Node by
-// node: the subsets where F[S, a] is finite push G[S + j] over the cells of each target j
-// not in S into one row of sums.
-void needed(const Matrix& F, const Matrix& G, const CIndex& off, const Matrix& L,
-            const CopyFlags& exact, double level, nb::ndarray<bool, nb::ndim<2>, nb::c_contig,
-            nb::device::cpu>& out) {
-    const Layout net = layout(off, F.shape(1));
+// For each node a, the subsets S (not all targets) where F[S, a] is finite: at[start[a]]
+// to at[start[a + 1]].
+struct LiveSubsets {
+    std::vector<std::size_t> start, at;
+};
+
+LiveSubsets live_subsets(const double* f, std::size_t N, std::size_t subsets) {
+    LiveSubsets out;
+    out.start.assign(N + 1, 0);
+    for (std::size_t S = 0; S + 1 < subsets; ++S)
+        for (std::size_t a = 0; a < N; ++a)
+            if (f[S * N + a] < kInf) ++out.start[a + 1];
+    for (std::size_t a = 0; a < N; ++a) out.start[a + 1] += out.start[a];
+    out.at.resize(out.start[N]);
+    std::vector<std::size_t> fill(out.start.begin(), out.start.end() - 1);
+    for (std::size_t S = 0; S + 1 < subsets; ++S)
+        for (std::size_t a = 0; a < N; ++a)
+            if (f[S * N + a] < kInf) out.at[fill[a]++] = S;
+    return out;
+}
+
+// Links as two index lists, in row order.
+struct Pairs {
+    std::vector<std::int64_t> a, b;
+    void add(std::size_t i, std::size_t j) {
+        a.push_back(static_cast<std::int64_t>(i));
+        b.push_back(static_cast<std::int64_t>(j));
+    }
+};
+
+Pairs needed_pairs(const Layout& net, const double* f, const double* g, const double* l,
+                   const bool* ex, double level) {
     const std::size_t N = net.nodes, n = net.targets, subsets = std::size_t{1} << n;
-    need(F.shape(0) == subsets && G.shape(0) == subsets && G.shape(1) == N,
-         "F, G: expected (2^n, N)");
-    need(L.shape(0) == N && L.shape(1) == N, "L: expected (N, N)");
-    need(exact.shape(0) == N && exact.shape(1) == N, "exact: expected (N, N)");
-    need(out.shape(0) == N && out.shape(1) == N, "need: expected (N, N)");
-    const double* f = F.data();
-    const double* g = G.data();
-    const double* l = L.data();
-    const bool* ex = exact.data();
-    bool* o = out.data();
-    nb::gil_scoped_release release;
-    // the subsets where each node's F is finite, as lists (CSR)
-    std::vector<std::size_t> start(N + 1, 0), at;
-    for (std::size_t S = 0; S + 1 < subsets; ++S)
-        for (std::size_t a = 0; a < N; ++a)
-            if (f[S * N + a] < kInf) ++start[a + 1];
-    for (std::size_t a = 0; a < N; ++a) start[a + 1] += start[a];
-    at.resize(start[N]);
-    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
-    for (std::size_t S = 0; S + 1 < subsets; ++S)
-        for (std::size_t a = 0; a < N; ++a)
-            if (f[S * N + a] < kInf) at[fill[a]++] = S;
-    std::vector<double> row(N);
+    const LiveSubsets live = live_subsets(f, N, subsets);
     const double* last = f + (subsets - 1) * N;
+    std::vector<double> row(N);
+    Pairs out;
     for (std::size_t a = 0; a < N; ++a) {
-        bool* oa = o + a * N;
-        for (std::size_t b = 0; b < N; ++b) oa[b] = false;
-        if (start[a] < start[a + 1]) {
+        if (live.start[a] < live.start[a + 1]) {
             for (std::size_t b = 0; b < N; ++b) row[b] = kInf;
-            for (std::size_t i = start[a]; i < start[a + 1]; ++i) {
-                const std::size_t S = at[i];
+            for (std::size_t i = live.start[a]; i < live.start[a + 1]; ++i) {
+                const std::size_t S = live.at[i];
                 for (std::size_t j = 0; j < n; ++j)
                     if (!((S >> j) & 1))
                         push_links(g + (S | std::size_t{1} << j) * N, f[S * N + a],
                                    net.begin(j), net.end(j), row.data());
             }
-            const double* la = l + a * N;
-            const bool* ea = ex + a * N;
-            for (std::size_t b = 1; b + 1 < N; ++b) oa[b] = !ea[b] && row[b] + la[b] < level;
+            for (std::size_t b = 1; b + 1 < N; ++b)
+                if (!ex[a * N + b] && row[b] + l[a * N + b] < level) out.add(a, b);
         }
-        oa[N - 1] = !ex[a * N + N - 1] && last[a] + l[a * N + N - 1] < level;
+        if (!ex[a * N + N - 1] && last[a] + l[a * N + N - 1] < level) out.add(a, N - 1);
     }
+    return out;
+}
+
+// The links to price, (a, b) in row order: not GDIP-priced (exact) and their least tour,
+// min over the subsets S without b's target j (a a node of S's) of F[S, a] + G[S + j, b],
+// plus L[a, b], below level; into the goal, F[all, a] + L[a, goal] below it. Node by node:
+// the subsets where F[S, a] is finite push G[S + j] over the cells of each target j not in
+// S into one row of sums.
+nb::tuple needed(const Matrix& F, const Matrix& G, const CIndex& off, const Matrix& L,
+                 const CopyFlags& exact, double level) {
+    const Layout net = layout(off, F.shape(1));
+    const std::size_t N = net.nodes, subsets = std::size_t{1} << net.targets;
+    need(F.shape(0) == subsets && G.shape(0) == subsets && G.shape(1) == N,
+         "F, G: expected (2^n, N)");
+    need(L.shape(0) == N && L.shape(1) == N, "L: expected (N, N)");
+    need(exact.shape(0) == N && exact.shape(1) == N, "exact: expected (N, N)");
+    Pairs pairs;
+    {
+        nb::gil_scoped_release release;
+        pairs = needed_pairs(net, F.data(), G.data(), L.data(), exact.data(), level);
+    }
+    return nb::make_tuple(index_array(std::move(pairs.a)), index_array(std::move(pairs.b)));
 }
 
 // The links of a net whose nodes are the last net's or their children: L[a, b] =
@@ -377,8 +399,7 @@ void bind_cell_recursion(nb::module_& m) {
     m.def("hk_cells_least", &least, "F"_a, "G"_a, "least"_a.noconvert(),
           "least[c] (N): min over the subsets S of F[S, c] + G[S, c].");
     m.def("hk_cells_needed", &needed, "F"_a, "G"_a, "off"_a, "L"_a, "exact"_a, "level"_a,
-          "need"_a.noconvert(),
-          "need[a, b] (N, N): the links not exact whose least tour, min over the subsets S "
+          "(a, b), row by row: the links not exact whose least tour, min over the subsets S "
           "without b's target j (a a node of S's) of F[S, a] + G[S + j, b], plus L[a, b], "
           "is below level (into the goal: F[all, a] + L[a, goal]).");
 }
