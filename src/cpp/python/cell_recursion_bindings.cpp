@@ -13,7 +13,6 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
-#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -120,18 +119,6 @@ std::vector<std::vector<std::size_t>> by_size(std::size_t n) {
     return out;
 }
 
-// The copies of visiting j from S: a state (S, r) whose cell r lies in disk j keeps r at no
-// cost, so to[r] = min(to[r], from[r]) over S's nodes r with copy[r, j] (forward: from F[S],
-// to F[S + j]; backward: from G[S + j], to G[S]).
-void copy_states(const Layout& net, const bool* cp, const double* from, double* to,
-                 std::size_t S, std::size_t j) {
-    const std::size_t n = net.targets;
-    const Runs rs = runs(net, S);
-    for (std::size_t q = 0; q < rs.count; ++q)
-        for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r)
-            if (cp[r * n + j] && from[r] < to[r]) to[r] = from[r];
-}
-
 // The links of the states (S, r) into j's cells [b, e): out[c] = min(out[c], a + lr[c]), a
 // = F[S, r] and lr the row of L from r (forward), or best = min over c of lr[c] + g[c],
 // g = G[S + j] (backward). The sums are the same either way (a + b = b + a exactly).
@@ -145,11 +132,21 @@ DUBTOUR_CLONES void push_links(const double* lr, double a, std::size_t b, std::s
 
 DUBTOUR_CLONES double pull_links(const double* lr, const double* g, std::size_t b,
                                  std::size_t e, double best) {
-    for (std::size_t c = b; c < e; ++c) {
+    // four lanes, so the loop vectorises (a minimum does not depend on the order)
+    double lane[4] = {best, best, best, best};
+    std::size_t c = b;
+    for (; c + 4 <= e; c += 4)
+        for (std::size_t k = 0; k < 4; ++k) {
+            const double v = lr[c + k] + g[c + k];
+            lane[k] = v < lane[k] ? v : lane[k];
+        }
+    for (; c < e; ++c) {
         const double v = lr[c] + g[c];
-        best = v < best ? v : best;
+        lane[0] = v < lane[0] ? v : lane[0];
     }
-    return best;
+    const double lo = lane[0] < lane[1] ? lane[0] : lane[1];
+    const double hi = lane[2] < lane[3] ? lane[2] : lane[3];
+    return lo < hi ? lo : hi;
 }
 
 // The states (S, r) of one subset that the pass may use, after the pruning rule: F[S, r]
@@ -157,15 +154,35 @@ DUBTOUR_CLONES double pull_links(const double* lr, const double* g, std::size_t 
 // < target. The others are set to inf (in x: F forward, G backward).
 void prune(const Layout& net, std::size_t S, const double* fs, const double* hs,
            double target, double* x, bool backward) {
-    const Runs rs = runs(net, S);
-    if (backward) {
+    if (backward && S + 1 == std::size_t{1} << net.targets) {  // G[all] is set everywhere
         for (std::size_t c = 0; c < net.nodes; ++c)
             if (!(fs[c] < kInf && fs[c] + x[c] < target)) x[c] = kInf;
         return;
     }
+    // elsewhere only S's nodes are ever written
+    const Runs rs = runs(net, S);
     for (std::size_t q = 0; q < rs.count; ++q)
         for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r)
-            if (!(x[r] + hs[r] < target)) x[r] = kInf;
+            if (backward ? !(fs[r] < kInf && fs[r] + x[r] < target) : !(x[r] + hs[r] < target))
+                x[r] = kInf;
+}
+
+// S's nodes r where fs[r] is finite (the forward pass's states of S that it keeps).
+void live_nodes(const Layout& net, std::size_t S, const double* fs,
+                std::vector<std::size_t>& out) {
+    out.clear();
+    const Runs rs = runs(net, S);
+    for (std::size_t q = 0; q < rs.count; ++q)
+        for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r)
+            if (fs[r] < kInf) out.push_back(r);
+}
+
+// The copies of visiting j from S at the nodes `live` (to[r] = min(to[r], from[r]) where
+// copy[r, j]); at S's other nodes, forward, from[r] is inf, and backward, G is pruned.
+void copy_live(const Layout& net, const bool* cp, const double* from, double* to,
+               const std::vector<std::size_t>& live, std::size_t j) {
+    for (const std::size_t r : live)
+        if (cp[r * net.targets + j] && from[r] < to[r]) to[r] = from[r];
 }
 
 // F[S, c]: the least cost from the start to (S, c), inf where c is not a node of S's, over
@@ -186,22 +203,19 @@ void forward(const Matrix& L, const CIndex& off, const CopyFlags& copy, const Ma
     for (std::size_t i = 0; i < subsets * N; ++i) f[i] = kInf;
     f[0] = 0.0;
     const auto sizes = by_size(n);
+    std::vector<std::size_t> live;
     for (std::size_t k = 0; k < n; ++k)  // the subsets of size k are final before any is used
         for (const std::size_t S : sizes[k]) {
             double* fs = f + S * N;
             if (k > 0) prune(net, S, nullptr, h + S * N, target, fs, false);
-            const Runs rs = runs(net, S);
-            for (std::size_t q = 0; q < rs.count; ++q)
-                for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r) {
-                    if (!(fs[r] < kInf)) continue;  // a state not reached adds nothing
-                    for (std::size_t j = 0; j < n; ++j)
-                        if (!((S >> j) & 1))
-                            push_links(l + r * N, fs[r], net.begin(j), net.end(j),
-                                       f + (S | std::size_t{1} << j) * N);
-                }
-            for (std::size_t j = 0; j < n; ++j)
-                if (!((S >> j) & 1))
-                    copy_states(net, cp, fs, f + (S | std::size_t{1} << j) * N, S, j);
+            live_nodes(net, S, fs, live);  // a state not reached adds nothing
+            for (std::size_t j = 0; j < n; ++j) {
+                if ((S >> j) & 1) continue;
+                double* to = f + (S | std::size_t{1} << j) * N;
+                for (const std::size_t r : live)
+                    push_links(l + r * N, fs[r], net.begin(j), net.end(j), to);
+                copy_live(net, cp, fs, to, live, j);
+            }
         }
 }
 
@@ -224,26 +238,24 @@ void backward(const Matrix& L, const CIndex& off, const CopyFlags& copy, const M
     double* all = g + (subsets - 1) * N;
     for (std::size_t c = 0; c < N; ++c) all[c] = l[c * N + N - 1];  // L[c, goal]
     const auto sizes = by_size(n);
+    std::vector<std::size_t> live;
     for (std::size_t k = n; k-- > 0;) {  // the supersets of size k + 1 are final before use
         for (const std::size_t S : sizes[k + 1])
             prune(net, S, f + S * N, nullptr, target, g + S * N, true);
         for (const std::size_t S : sizes[k]) {
-            const double* fs = f + S * N;
             double* gs = g + S * N;
-            const Runs rs = runs(net, S);
-            for (std::size_t q = 0; q < rs.count; ++q)
-                for (std::size_t r = rs.lo[q]; r < rs.hi[q]; ++r) {
-                    if (!(fs[r] < kInf)) continue;
-                    double best = gs[r];
-                    for (std::size_t j = 0; j < n; ++j)
-                        if (!((S >> j) & 1))
-                            best = pull_links(l + r * N, g + (S | std::size_t{1} << j) * N,
-                                              net.begin(j), net.end(j), best);
-                    gs[r] = best;
-                }
+            live_nodes(net, S, f + S * N, live);
+            for (const std::size_t r : live) {
+                double best = gs[r];
+                for (std::size_t j = 0; j < n; ++j)
+                    if (!((S >> j) & 1))
+                        best = pull_links(l + r * N, g + (S | std::size_t{1} << j) * N,
+                                          net.begin(j), net.end(j), best);
+                gs[r] = best;
+            }
             for (std::size_t j = 0; j < n; ++j)
                 if (!((S >> j) & 1))
-                    copy_states(net, cp, g + (S | std::size_t{1} << j) * N, gs, S, j);
+                    copy_live(net, cp, g + (S | std::size_t{1} << j) * N, gs, live, j);
         }
     }
 }
@@ -295,8 +307,10 @@ Pairs needed_pairs(const Layout& net, const double* f, const double* g, const do
                         push_links(g + (S | std::size_t{1} << j) * N, f[S * N + a],
                                    net.begin(j), net.end(j), row.data());
             }
+            // a link is at least 0, so a sum at or above the level stays there
             for (std::size_t b = 1; b + 1 < N; ++b)
-                if (!ex[a * N + b] && row[b] + l[a * N + b] < level) out.add(a, b);
+                if (row[b] < level && !ex[a * N + b] && row[b] + l[a * N + b] < level)
+                    out.add(a, b);
         }
         if (!ex[a * N + N - 1] && last[a] + l[a * N + N - 1] < level) out.add(a, N - 1);
     }
