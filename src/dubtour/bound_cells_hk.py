@@ -104,6 +104,26 @@ def _minplus(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 @dataclass
+class _LinkBuffers:
+    """Two pairs of flat buffers for the nets' links and flags, used in turn (a new net's
+    are gathered from the last one's): the pages of a fresh (N, N) array cost about as much
+    as the gather itself at thousands of cells."""
+
+    flat: list[list[np.ndarray]]
+
+    def __init__(self) -> None:
+        self.flat = [[np.empty(0), np.empty(0, dtype=bool)] for _ in range(2)]
+
+    def take(self, N: int, prev: _Net) -> tuple[np.ndarray, np.ndarray]:
+        """(N, N) arrays for links and flags on the buffers ``prev``'s are not on."""
+        k = 1 if prev.L.base is self.flat[0][0] else 0
+        pair = self.flat[k]
+        if pair[0].size < N * N:  # room for growth: a round adds up to a tenth of the cells
+            pair[:] = [np.empty(3 * N * N // 2), np.empty(3 * N * N // 2, dtype=bool)]
+        return pair[0][:N * N].reshape(N, N), pair[1][:N * N].reshape(N, N)
+
+
+@dataclass
 class _Net:
     """One round's cells as nodes: 0 the start, then each target's live cells, last the
     goal; link floors ``L`` (inf where no link), which are GDIP-priced (``exact``), each
@@ -125,7 +145,8 @@ class _Net:
 
 
 def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
-         prices: _Prices, prev: _Net | None = None) -> _Net:
+         prices: _Prices, prev: _Net | None = None,
+         buffers: _LinkBuffers | None = None) -> _Net:
     """The round's net over the live cells; the links of pairs in ``prev`` (the last round's
     net, whose links are the prices' at its end) are taken from it, the others looked up."""
     ids = np.concatenate([[s], *live, [g]]).astype(int)
@@ -138,7 +159,7 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
         # a new node is a child of a cell split in the last round (of its net)
         src = np.where(fresh, pos[cells["parent"][ids].astype(int)], at)
         if HK_PARENT_FLOORS and np.all(src >= 0):
-            return _inherited(cells, spec, live, ids, owner, prev, src, fresh)
+            return _inherited(cells, spec, live, ids, owner, prev, src, fresh, buffers)
     L = np.full((len(ids), len(ids)), np.inf)
     exact = np.ones(L.shape, dtype=bool)
     prev_at = None
@@ -167,13 +188,15 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
 
 
 def _inherited(cells: _Cells, spec: _Spec, live: list[np.ndarray], ids: np.ndarray,
-               owner: np.ndarray, prev: _Net, src: np.ndarray, fresh: np.ndarray) -> _Net:
+               owner: np.ndarray, prev: _Net, src: np.ndarray, fresh: np.ndarray,
+               buffers: _LinkBuffers | None = None) -> _Net:
     """:func:`_net` where every node is in ``prev`` or a child of one of its nodes (at
     ``src``) and the children inherit their parents' links (:data:`HK_PARENT_FLOORS`): one
     gather of the last net's links (between two cells of one target, into the start and
     out of the goal they are inf there too), not GDIP-priced where a child is an end."""
     shape = (len(ids), len(ids))
-    L, exact = np.empty(shape), np.empty(shape, dtype=bool)
+    L, exact = buffers.take(len(ids), prev) if buffers else (np.empty(shape),
+                                                             np.empty(shape, dtype=bool))
     _core.hk_cells_inherit(prev.L, prev.exact, src.astype(np.int64), fresh, L, exact)
     return _assembled(cells, spec, live, ids, owner, L, exact, src)
 
@@ -406,10 +429,10 @@ def held_karp_disk_bound(start, goal, targets: Sequence, radius: float, upper: f
     target = upper * (1.0 - gap)
     spec, cells, s, g, live = _first_cells(start, goal, targets)
     prices = _Prices(cells, float(radius))
-    best, net, res = -np.inf, None, None
+    best, net, res, buffers = -np.inf, None, None, _LinkBuffers()
     for r in range(rounds + 1):
         t1 = time.monotonic()
-        net = _net(cells, spec, live, s, g, prices, net)
+        net = _net(cells, spec, live, s, g, prices, net, buffers)
         res = _solve(net, n, prices, target, _hint(net, n, res))
         best = max(best, res.value)
         now = time.monotonic()
