@@ -24,9 +24,10 @@ the start and to the goal); the :data:`HK_SPLIT` cheapest cells per target below
 them, so the value is reported as at most the target). The first round's links are the cheap
 floors, a new cell's links its parent's in the last round (:data:`HK_PARENT_FLOORS`; at or
 below the GDIP of the parent's states, which hold the child's), and every link whose least
-tour, min over S of F(S, c) + link + G(S + j, c'), is below the target is then priced by the
-GDIP (:data:`HK_SLACK`), so the round's value is the recursion's at the GDIP prices
-wherever that is below the target. The passes over the subsets are compiled
+tour, min over S of F(S, c) + link + G(S + j, c'), is below a level between the value and
+the target is then priced by the GDIP, and the passes repeated until none is left
+(:data:`HK_SLACK`), so the round's value is the recursion's at the GDIP prices wherever that
+is below the level. The passes over the subsets are compiled
 (``_core.hk_cells_forward``, ``hk_cells_backward``, ``hk_cells_needed``); the NumPy passes
 they replaced are kept as their test oracle.
 
@@ -87,8 +88,8 @@ the rounds gain less)."""
 HK_PARENT_FLOORS = True
 """A new cell's links start at its parent's in the last round's net (taken as they are,
 GDIP or floor), not at the cheap floors looked up pair by pair. Every link a tour below the
-target could use is GDIP-priced either way (:data:`HK_SLACK` 1), so the rounds' values are
-the same up to rounding (a GDIP below the parent's floor is raised to it: both hold).
+target could use is GDIP-priced either way (up to :data:`HK_SLACK`'s level), so the rounds'
+values are the same up to rounding (a GDIP below the parent's floor is raised to it: both hold).
 Looking up fewer pairs makes a round cheaper, though more links are GDIP-priced: at n = 8,
 delta = 1 on benchmarks/bench_within.py's instance, 15 rounds in 3.6 s against 4.3-4.6 s,
 load 2."""
