@@ -104,13 +104,10 @@ def _minplus(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return out
 
 
-@dataclass
 class _LinkBuffers:
     """Two pairs of flat buffers for the nets' links and flags, used in turn (a new net's
     are gathered from the last one's): the pages of a fresh (N, N) array cost about as much
     as the gather itself at thousands of cells."""
-
-    flat: list[list[np.ndarray]]
 
     def __init__(self) -> None:
         self.flat = [[np.empty(0), np.empty(0, dtype=bool)] for _ in range(2)]
@@ -355,9 +352,10 @@ def _hint(net: _Net, n: int, last: _Round | None) -> np.ndarray:
 
 def _solve(net: _Net, n: int, prices: _Prices, target: float,
            hint: np.ndarray | None = None) -> _Round:
-    """The recursion's value once every link a tour below ``target`` could use is priced by
-    the GDIP (the floors are below it, so the others cannot bring it under), over the states
-    a tour below the target can pass (``hint``: :func:`_hint`; None: every state)."""
+    """The recursion's value once every link a tour below the level (:data:`HK_SLACK`)
+    could use is priced by the GDIP (the floors are below it, so the others cannot bring it
+    under the level), over the states a tour below ``target`` can pass (``hint``:
+    :func:`_hint`; None: every state)."""
     goal, settled, own_hint = len(net.ids) - 1, False, hint is None
     hint = np.zeros((1 << n, len(net.ids))) if hint is None else hint
     while True:
