@@ -24,11 +24,26 @@ the start and to the goal); the :data:`HK_SPLIT` cheapest cells per target below
 them, so the value is reported as at most the target). The first round's links are the cheap
 floors, a new cell's links its parent's in the last round (:data:`HK_PARENT_FLOORS`; at or
 below the GDIP of the parent's states, which hold the child's), and every link whose least
-tour, min over S of F(S, c) + link + G(S + j, c'), is below the target is then priced by the
-GDIP (:data:`HK_SLACK`), so the round's value is the recursion's at the GDIP prices
-wherever that is below the target. The passes over the subsets are compiled
-(``_core.hk_cells_forward``, ``hk_cells_backward``, ``hk_cells_through``); the NumPy passes
+tour, min over S of F(S, c) + link + G(S + j, c'), is below a level between the value and
+the target is then priced by the GDIP, and the passes repeated until none is left
+(:data:`HK_SLACK`), so the round's value is the recursion's at the GDIP prices wherever that
+is below the level. The passes over the subsets are compiled
+(``_core.hk_cells_forward``, ``hk_cells_backward``, ``hk_cells_needed``); the NumPy passes
 they replaced are kept as their test oracle.
+
+Pruning. Only the states a tour below the target can pass are kept (about 0.5 % of them at
+10 targets, delta = 1, once the bound is within a few per cent). Take a tour T below the
+target and its first-touch path, choosing in each round the cell of each P_i among the
+children (or itself) of the last round's cell of P_i: the children cover their parent, and
+that cell's least tour was at most T's, so it was not dropped. Every state (S, c) of the
+path has F(S, c) at most T's length up to P_i, and T's rest from P_i is at least H(S, c),
+the last round's G at c's cell or its parent (whose state held P_i; G of a pass is at most
+the rest of such a tour at the states it kept), or the G of this round's earlier pass. So
+F + H < target on T's path: the forward pass drops the states of 1 to n - 1 targets with
+F + H >= target, the backward pass keeps only the states with F finite and F + G < target,
+and neither drops a state of T's path. The value is then at most T's length, for every T
+below the target, and each kept cell's least tour too: reported as at most the target, it
+is a bound, and the cells it drops (least tour above the target) no such tour uses.
 """
 
 from __future__ import annotations
@@ -61,18 +76,20 @@ HK_SPLIT = 4 * SPLIT
 8 and 10 targets, delta = 1, on benchmarks/bench_within.py's instances, 24 reaches further in
 the budget than 12 or 45)."""
 
-HK_SLACK = 1.0
+HK_SLACK = 0.5
 """Links are GDIP-priced where a tour through them could be below the value plus this
-fraction of its distance to the target (less: fewer GDIP calls, more passes of the
-recursion). At 1, every link a tour below the target could use is priced at once, and the
-passes after it need not look again (at n = 10, delta = 1 on benchmarks/bench_within.py's
-instance, 10 rounds in the budget at 1 against 8 at 0.25)."""
+fraction of its distance to the target, and the passes repeated until none is left (less:
+fewer GDIP calls, more passes of the recursion). Since the passes skip the states no tour
+below the target passes, they cost little, and the GDIP is most of a round: at n = 10,
+delta = 1 on benchmarks/bench_within.py's instance the rounds' values are those at 1 with
+0.6 x the GDIP links (870,000 against 1.44 million to reach the target; 0.35: 670,000, but
+the rounds gain less)."""
 
 HK_PARENT_FLOORS = True
 """A new cell's links start at its parent's in the last round's net (taken as they are,
 GDIP or floor), not at the cheap floors looked up pair by pair. Every link a tour below the
-target could use is GDIP-priced either way (:data:`HK_SLACK` 1), so the rounds' values are
-the same up to rounding (a GDIP below the parent's floor is raised to it: both hold).
+target could use is GDIP-priced either way (up to :data:`HK_SLACK`'s level), so the rounds'
+values are the same up to rounding (a GDIP below the parent's floor is raised to it: both hold).
 Looking up fewer pairs makes a round cheaper, though more links are GDIP-priced: at n = 8,
 delta = 1 on benchmarks/bench_within.py's instance, 15 rounds in 3.6 s against 4.3-4.6 s,
 load 2."""
@@ -87,12 +104,30 @@ def _minplus(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return out
 
 
+class _LinkBuffers:
+    """Two pairs of flat buffers for the nets' links and flags, used in turn (a new net's
+    are gathered from the last one's): the pages of a fresh (N, N) array cost about as much
+    as the gather itself at thousands of cells."""
+
+    def __init__(self) -> None:
+        self.flat = [[np.empty(0), np.empty(0, dtype=bool)] for _ in range(2)]
+
+    def take(self, N: int, prev: _Net) -> tuple[np.ndarray, np.ndarray]:
+        """(N, N) arrays for links and flags on the buffers ``prev``'s are not on."""
+        k = 1 if prev.L.base is self.flat[0][0] else 0
+        pair = self.flat[k]
+        if pair[0].size < N * N:  # room for growth: a round adds up to a tenth of the cells
+            pair[:] = [np.empty(3 * N * N // 2), np.empty(3 * N * N // 2, dtype=bool)]
+        return pair[0][:N * N].reshape(N, N), pair[1][:N * N].reshape(N, N)
+
+
 @dataclass
 class _Net:
     """One round's cells as nodes: 0 the start, then each target's live cells, last the
     goal; link floors ``L`` (inf where no link), which are GDIP-priced (``exact``), each
     target's node columns (``cols``; target t's are the run ``off[t]`` to ``off[t + 1]``)
-    and which nodes can lie in its disk (``copy``)."""
+    and which nodes can lie in its disk (``copy``); ``prev_at``: each node's position, or
+    its parent's, in the last round's net (-1: none)."""
 
     ids: np.ndarray
     cols: list[np.ndarray]
@@ -100,6 +135,7 @@ class _Net:
     exact: np.ndarray
     copy: np.ndarray
     off: np.ndarray
+    prev_at: np.ndarray | None = None
 
     def rows(self, t: int) -> np.ndarray:
         """Target t's nodes (-1: the start's)."""
@@ -107,28 +143,34 @@ class _Net:
 
 
 def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
-         prices: _Prices, prev: _Net | None = None) -> _Net:
+         prices: _Prices, prev: _Net | None = None,
+         buffers: _LinkBuffers | None = None) -> _Net:
     """The round's net over the live cells; the links of pairs in ``prev`` (the last round's
     net, whose links are the prices' at its end) are taken from it, the others looked up."""
     ids = np.concatenate([[s], *live, [g]]).astype(int)
     owner = np.concatenate([[-1], *[np.full(len(c), t) for t, c in enumerate(live)], [-2]])
-    L = np.full((len(ids), len(ids)), np.inf)
-    exact = np.ones(L.shape, dtype=bool)
-    fresh = np.ones(len(ids), dtype=bool)  # nodes not in the last round's net
-    pair = owner[:, None] != owner[None, :]  # the links: of two targets, not from the goal
-    pair[-1], pair[:, 0] = False, False  # nor into the start
     if prev is not None:
         pos = np.full(len(cells.cols["x"]), -1)
         pos[prev.ids] = np.arange(len(prev.ids))
         at = pos[ids]
-        fresh = at < 0
+        fresh = at < 0  # nodes not in the last round's net
+        # a new node is a child of a cell split in the last round (of its net)
+        src = np.where(fresh, pos[cells["parent"][ids].astype(int)], at)
+        if HK_PARENT_FLOORS and np.all(src >= 0):
+            return _inherited(cells, spec, live, ids, owner, prev, src, fresh, buffers)
+    L = np.full((len(ids), len(ids)), np.inf)
+    exact = np.ones(L.shape, dtype=bool)
+    prev_at = None
+    pair = owner[:, None] != owner[None, :]  # the links: of two targets, not from the goal
+    pair[-1], pair[:, 0] = False, False  # nor into the start
+    if prev is not None:
         old, was = np.flatnonzero(~fresh), at[~fresh]
         L[np.ix_(old, old)] = prev.L[np.ix_(was, was)]
         exact[np.ix_(old, old)] = prev.exact[np.ix_(was, was)]
+        prev_at = src
         if HK_PARENT_FLOORS:
             # a new cell's links start at its parent's (a cell of the last net): the child's
             # states are the parent's, so every path from them is at least the parent's link
-            src = np.where(fresh, pos[cells["parent"][ids].astype(int)], at)
             child = (fresh[:, None] | fresh[None, :]) & pair & (src[:, None] >= 0) & \
                 (src[None, :] >= 0)
             a, b = np.nonzero(child)
@@ -140,6 +182,27 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
         fresh_pair = pair
     a, b = np.nonzero(fresh_pair)
     L[a, b], exact[a, b] = prices.lookup(ids[a], ids[b])
+    return _assembled(cells, spec, live, ids, owner, L, exact, prev_at)
+
+
+def _inherited(cells: _Cells, spec: _Spec, live: list[np.ndarray], ids: np.ndarray,
+               owner: np.ndarray, prev: _Net, src: np.ndarray, fresh: np.ndarray,
+               buffers: _LinkBuffers | None = None) -> _Net:
+    """:func:`_net` where every node is in ``prev`` or a child of one of its nodes (at
+    ``src``) and the children inherit their parents' links (:data:`HK_PARENT_FLOORS`): one
+    gather of the last net's links (between two cells of one target, into the start and
+    out of the goal they are inf there too), not GDIP-priced where a child is an end."""
+    shape = (len(ids), len(ids))
+    L, exact = buffers.take(len(ids), prev) if buffers else (np.empty(shape),
+                                                             np.empty(shape, dtype=bool))
+    _core.hk_cells_inherit(prev.L, prev.exact, src.astype(np.int64), fresh, L, exact)
+    return _assembled(cells, spec, live, ids, owner, L, exact, src)
+
+
+def _assembled(cells: _Cells, spec: _Spec, live: list[np.ndarray], ids: np.ndarray,
+               owner: np.ndarray, L: np.ndarray, exact: np.ndarray,
+               prev_at: np.ndarray | None) -> _Net:
+    """The net of these nodes and links: each target's columns, the copies and offsets."""
     cols = [np.flatnonzero(owner == t) for t in range(len(live))]
     copy = np.zeros((len(ids), len(live)), dtype=bool)
     for t in range(len(live)):
@@ -147,7 +210,7 @@ def _net(cells: _Cells, spec: _Spec, live: list[np.ndarray], s: int, g: int,
             rows = np.flatnonzero((owner != t) & (owner != -2))
             copy[rows, t] = _can_lie_in(cells, spec, ids[rows], t)
     off = np.cumsum([1] + [len(c) for c in live]).astype(np.int64)
-    return _Net(ids, cols, L, exact, copy, off)
+    return _Net(ids, cols, L, exact, copy, off, prev_at)
 
 
 @dataclass
@@ -175,11 +238,21 @@ def _steps(n: int) -> list[list[_Step]]:
     return out
 
 
-def _forward_np(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
+def _sizes(n: int) -> np.ndarray:
+    """The number of targets in each subset (bit mask)."""
+    return np.array([bin(m).count("1") for m in range(1 << n)])
+
+
+def _forward_np(net: _Net, n: int, steps: list[list[_Step]], hint: np.ndarray,
+                target: float) -> np.ndarray:
     """The NumPy pass the compiled :func:`_forward` replaced, kept as its test oracle."""
     F = np.full((1 << n, len(net.ids)), np.inf)
     F[0, 0] = 0.0
-    for row in steps:
+    pop = _sizes(n)
+    for k, row in enumerate(steps):
+        if k:  # the subsets of size k are final: their states that no tour needs pruned
+            m = pop == k
+            F[m] = np.where(F[m] + hint[m] < target, F[m], np.inf)
         for st in row:
             cj, bit = net.cols[st.j], 1 << st.j
             for t, m in st.by:
@@ -192,12 +265,16 @@ def _forward_np(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
     return F
 
 
-def _backward_np(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
+def _backward_np(net: _Net, n: int, steps: list[list[_Step]], F: np.ndarray,
+                 target: float) -> np.ndarray:
     """The NumPy pass the compiled :func:`_backward` replaced, kept as its test oracle."""
     G = np.full((1 << n, len(net.ids)), np.inf)
     G[-1] = net.L[:, -1]
-    for row in reversed(steps):
-        for st in row:
+    pop = _sizes(n)
+    for k in reversed(range(len(steps))):
+        m = pop == k + 1  # final: the states the forward pass left, below the target
+        G[m] = np.where(np.isfinite(F[m]) & (F[m] + G[m] < target), G[m], np.inf)
+        for st in steps[k]:
             cj, bit = net.cols[st.j], 1 << st.j
             for t, m in st.by:
                 rows = net.rows(t)
@@ -211,83 +288,91 @@ def _backward_np(net: _Net, n: int, steps: list[list[_Step]]) -> np.ndarray:
 def _needed_np(net: _Net, steps: list[list[_Step]], F: np.ndarray, G: np.ndarray,
                level: float) -> np.ndarray:
     """The NumPy version of :func:`_needed`, kept as its test oracle."""
-    maybe = ~net.exact & (F.min(axis=0)[:, None] + net.L + G.min(axis=0)[None, :] < level)
-    need = np.zeros(maybe.shape, dtype=bool)
+    need = np.zeros(net.L.shape, dtype=bool)
     need[:, -1] = ~net.exact[:, -1] & (F[-1] + net.L[:, -1] < level)  # no state at the goal
-    blocks = {}  # (t, j): the rows and columns of t -> j with candidates, and which
-    for t in range(-1, len(net.cols)):
-        for j, cj in enumerate(net.cols):
-            rows = net.rows(t)
-            sub = maybe[np.ix_(rows, cj)]
-            if t != j and sub.any():
-                r, c = np.flatnonzero(sub.any(axis=1)), np.flatnonzero(sub.any(axis=0))
-                blocks[t, j] = rows[r], cj[c], sub[np.ix_(r, c)]
     subsets: dict[tuple[int, int], list[np.ndarray]] = {}  # (t, j): every S of every size
     for row in steps:
         for st in row:
             for t, m in st.by:
-                if (t, st.j) in blocks:
-                    subsets.setdefault((t, st.j), []).append(m)
+                subsets.setdefault((t, st.j), []).append(m)
     for (t, j), ms in subsets.items():
-        a, b, sub = blocks[t, j]
-        m = np.concatenate(ms)
+        a, b, m = net.rows(t), net.cols[j], np.concatenate(ms)
         through = _minplus(F[m[:, None], a].T, G[(m | 1 << j)[:, None], b]) + \
             net.L[np.ix_(a, b)]
-        need[np.ix_(a, b)] |= sub & (through < level)
+        need[np.ix_(a, b)] |= ~net.exact[np.ix_(a, b)] & (through < level)
     return need
 
 
-def _forward(net: _Net, n: int) -> np.ndarray:
+def _forward(net: _Net, n: int, hint: np.ndarray, target: float) -> np.ndarray:
     """F[S, c]: the least cost from the start to the state (S, c) (inf where c is not the
-    start's or a cell of S's), in one compiled pass over the subsets."""
+    start's or a cell of S's), in one compiled pass over the subsets, over the states with
+    F + ``hint`` below ``target`` (the others inf: module docstring, "Pruning")."""
     F = np.empty((1 << n, len(net.ids)))
-    _core.hk_cells_forward(net.L, net.off, net.copy, F)
+    _core.hk_cells_forward(net.L, net.off, net.copy, hint, float(target), F)
     return F
 
 
-def _backward(net: _Net, n: int) -> np.ndarray:
-    """G[S, c]: the least cost from the state (S, c) to the goal (where c is the start's or
-    a cell of S's), in one compiled pass over the subsets."""
+def _backward(net: _Net, n: int, F: np.ndarray, target: float) -> np.ndarray:
+    """G[S, c]: the least cost from the state (S, c) to the goal, in one compiled pass over
+    the states the forward pass ``F`` left with F + G below ``target`` (G[0, 0] the value;
+    inf at every other state)."""
     G = np.empty((1 << n, len(net.ids)))
-    _core.hk_cells_backward(np.ascontiguousarray(net.L.T), net.off, net.copy, G)
+    _core.hk_cells_backward(net.L, net.off, net.copy, F, float(target), G)
     return G
 
 
-def _needed(net: _Net, F: np.ndarray, G: np.ndarray, level: float) -> np.ndarray:
-    """The unpriced links whose least tour, min over the subsets S of F(S, a) + link +
-    G(S + j, b), is below ``level``. Only the links that pass the cheaper test with each
-    side's least over S are tried (the compiled core's min over S)."""
-    maybe = ~net.exact & (F.min(axis=0)[:, None] + net.L + G.min(axis=0)[None, :] < level)
-    through = np.empty(net.L.shape)
-    _core.hk_cells_through(F, G, net.off, maybe, through)
-    need = maybe & (through + net.L < level)
-    need[:, -1] = ~net.exact[:, -1] & (F[-1] + net.L[:, -1] < level)  # no state at the goal
-    return need
+def _needed(net: _Net, F: np.ndarray, G: np.ndarray, level: float
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """The unpriced links (a, b), in row order, whose least tour, min over the subsets S of
+    F(S, a) + G(S + j, b) plus the link, is below ``level`` (compiled: each node's row of
+    sums from the subsets where its F is finite)."""
+    return _core.hk_cells_needed(F, G, net.off, net.L, net.exact, float(level))
 
 
 @dataclass
 class _Round:
-    """One round's value and each node's least tour through it."""
+    """One round's value, each node's least tour through it and the backward costs (the
+    next round's hint)."""
 
     value: float
     through: np.ndarray
+    G: np.ndarray
 
 
-def _solve(net: _Net, n: int, prices: _Prices, target: float) -> _Round:
-    """The recursion's value once every link a tour below ``target`` could use is priced by
-    the GDIP (the floors are below it, so the others cannot bring it under)."""
-    goal, settled = len(net.ids) - 1, False
+def _hint(net: _Net, n: int, last: _Round | None) -> np.ndarray:
+    """Each state's floor on the rest of a tour below the target from there: the last
+    round's G at the node's cell or its parent (0 where there is none)."""
+    if last is None or net.prev_at is None:
+        return np.zeros((1 << n, len(net.ids)))
+    at = net.prev_at
+    H = np.take(last.G, np.maximum(at, 0), axis=1)
+    H[:, at < 0] = 0.0
+    return H
+
+
+def _solve(net: _Net, n: int, prices: _Prices, target: float,
+           hint: np.ndarray | None = None) -> _Round:
+    """The recursion's value once every link a tour below the level (:data:`HK_SLACK`)
+    could use is priced by the GDIP (the floors are below it, so the others cannot bring it
+    under the level), over the states a tour below ``target`` can pass (``hint``:
+    :func:`_hint`; None: every state)."""
+    goal, settled, own_hint = len(net.ids) - 1, False, hint is None
+    hint = np.zeros((1 << n, len(net.ids))) if hint is None else hint
     while True:
-        F = _forward(net, n)
+        F = _forward(net, n, hint, target)
         value = float(np.min(F[-1] + net.L[:, goal]))
-        G = _backward(net, n)
+        G = _backward(net, n, F, target)
         level = min(target, value + HK_SLACK * (target - value))
         # once the links below the target were priced, none is left: pricing only raises
         # links, so every other link's least tour stays at or above the target
-        a, b = (np.zeros(0, dtype=int),) * 2 if settled else np.nonzero(
-            _needed(net, F, G, level))
+        a, b = (np.zeros(0, dtype=int),) * 2 if settled else _needed(net, F, G, level)
         if not len(a):
-            return _Round(float(G[0, 0]), np.min(F + G, axis=0))
+            through = np.empty(len(net.ids))
+            _core.hk_cells_least(F, G, through)
+            return _Round(float(G[0, 0]), through, G)
+        # this pass's G holds too, at the states it kept (the hint is this call's own)
+        hint = np.maximum(hint, G, out=hint if own_hint else None)
+        own_hint = True
         settled = level >= target
         prices.make_exact(net.ids[a], net.ids[b])
         value, net.exact[a, b] = prices.lookup(net.ids[a], net.ids[b])
@@ -343,11 +428,11 @@ def held_karp_disk_bound(start, goal, targets: Sequence, radius: float, upper: f
     target = upper * (1.0 - gap)
     spec, cells, s, g, live = _first_cells(start, goal, targets)
     prices = _Prices(cells, float(radius))
-    best, net = -np.inf, None
+    best, net, res, buffers = -np.inf, None, None, _LinkBuffers()
     for r in range(rounds + 1):
         t1 = time.monotonic()
-        net = _net(cells, spec, live, s, g, prices, net)
-        res = _solve(net, n, prices, target)
+        net = _net(cells, spec, live, s, g, prices, net, buffers)
+        res = _solve(net, n, prices, target, _hint(net, n, res))
         best = max(best, res.value)
         now = time.monotonic()
         # a round costs more than the last one (more cells): stop if it would overrun
