@@ -73,16 +73,36 @@ def both_kernels(q0, q1, level, allowed):
     m = _core.tour_lanes_arc_margin(np.abs(q0[:, 2]).max(), np.abs(q1[:, 2]).max())
     tab, marg, doubt = np.empty((n, 6, 3)), np.empty((n, 6)), np.empty(n, dtype=bool)
     length, sig = np.empty((n, 6)), np.empty(n, dtype=np.uint32)
-    _core.tour_lanes_tables(q0, q1, 1.0, allowed, m, level, tab, marg, doubt, length, sig)
+    rank, runner_up, tie = np.empty(n, np.int32), np.empty(n), np.empty(n, dtype=bool)
+    _core.tour_lanes_tables(q0, q1, 1.0, allowed, m, level, tab, marg, doubt, length, sig,
+                            rank, runner_up, tie, TIE * m)
     # what the solver's knots take from the registers: each word's length and the signature,
     # the same bits as worked out from the lanes kernel's own tables
     with np.errstate(invalid="ignore"):
         sums = tab[:, :, 0] + tab[:, :, 1] + tab[:, :, 2]
     np.testing.assert_array_equal(length, np.where(np.isnan(sums), np.inf, sums))
     np.testing.assert_array_equal(sig, signature(tab))
+    check_ranks(length, rank, runner_up, tie, TIE * m)
     ref, ref_marg = np.empty((n, 6, 3)), np.empty((n, 6))
     _core.tables(q0, q1, np.ones(1), allowed, ref, ref_marg)
     return tab, marg, doubt, ref, ref_marg, m
+
+
+TIE = 16.0  # the solver's near-tie margin in arc margins (4 len_margin_, len_margin_ 4 r m)
+TIES = []  # near ties seen, per group (the check must see some)
+
+
+def check_ranks(length, rank, runner_up, tie, margin):
+    """The shortest word (the first of equals), the next shortest length and the near ties,
+    as the solver's rank_words and differs_by_more work them out from the lengths."""
+    np.testing.assert_array_equal(rank, np.argmin(length, axis=1))
+    np.testing.assert_array_equal(runner_up, np.sort(length, axis=1)[:, 1])
+    best = length[np.arange(len(rank)), rank]
+    with np.errstate(invalid="ignore"):  # inf - inf where no word exists
+        clear = runner_up - best > margin + 8.0 * np.finfo(float).eps * (
+            np.abs(runner_up) + np.abs(best))
+    np.testing.assert_array_equal(tie, (runner_up < np.inf) & ~clear)
+    TIES.append(int(tie.sum()))
 
 
 def signature(tab):
@@ -145,6 +165,7 @@ def test_lanes_tables_within_their_margin_of_pair_words(level, kind, words):
         assert flagged < 1e-3 * pairs  # the grid stays approximate: flags are rare
     else:
         assert near > 1000 and flagged > 1000  # the edges are reached, and flagged
+        assert sum(TIES[-len(groups):]) > 100  # and near ties (equal words on the lattice)
 
 
 SOLVE = """

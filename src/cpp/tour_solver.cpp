@@ -310,6 +310,7 @@ class Search {
         double* f[7];
         std::uint32_t* sig;
         unsigned char* doubt;
+        unsigned char* tie;  // per leg: its best word a near tie (simd::LaneTables::tie)
     };
 
     // The grid's knots and then the extra ones (in the slots put() would give them), with both
@@ -376,6 +377,7 @@ class Search {
         store.resize(14 * m);
         ws_.signatures.resize(2 * m);
         ws_.doubt.resize(2 * m);
+        ws_.ties.resize(2 * m);
         const std::size_t slots = static_cast<std::size_t>(nk_) + m;
         if (ws_.knots.size() < slots) {
             ws_.knots.resize(slots);
@@ -394,13 +396,15 @@ class Search {
         }
         col.sig = ws_.signatures.data();
         col.doubt = ws_.doubt.data();
+        col.tie = ws_.ties.data();
         return col;
     }
 
     // Where the lanes kernel puts leg `leg` of lane i: into knot slot nk_ + i's tables,
     // lengths, best word and runner-up (one Knot a lane apart), its signature into sig[i] and
     // its flag into flags[i].
-    simd::LaneTables into_knots(int leg, std::uint32_t* sig, unsigned char* flags) {
+    simd::LaneTables into_knots(int leg, std::uint32_t* sig, unsigned char* flags,
+                                unsigned char* ties) {
         static_assert(sizeof(Knot) % sizeof(double) == 0, "knots a whole number of doubles");
         constexpr std::size_t stride = sizeof(Knot) / sizeof(double);
         constexpr std::size_t int_stride = sizeof(Knot) / sizeof(int);
@@ -409,7 +413,7 @@ class Search {
         LegTables& t0 = ws_.tables[nk_];
         return {&t0[leg].seg[0].t, t0[leg].margin.data(), flags, k0.len[leg].data(),
                 sig, tab_stride, tab_stride, stride, &k0.best[leg], &k0.runner_up[leg],
-                int_stride, stride};
+                int_stride, stride, ties, 4.0 * len_margin_};  // differs_by_more's margin
     }
 
     // Both legs by the lanes kernel: leg 0 start -> (A, alpha), leg 1 (B, alpha) -> goal.
@@ -420,19 +424,21 @@ class Search {
         for (int k = 0; k < 7; ++k) std::fill(f[k], f[k] + m, start[k]);
         unsigned char* doubt = col.doubt;
         lanes_({f[0], f[1], f[2], f[3], f[4], col.ax, col.ay, col.h, col.c, col.s}, pr_.r,
-               pr_.allowed.bits, arc_margin_, into_knots(0, col.sig, doubt), m);
+               pr_.allowed.bits, arc_margin_, into_knots(0, col.sig, doubt, col.tie), m);
         // the goal's heading, cos and sin in the start's columns, which are free again
         std::fill(f[0], f[0] + m, pr_.goal.h);
         std::fill(f[1], f[1] + m, pr_.goal.c);
         std::fill(f[2], f[2] + m, pr_.goal.s);
         lanes_({col.bx, col.by, col.h, col.c, col.s, f[5], f[6], f[0], f[1], f[2]}, pr_.r,
-               pr_.allowed.bits, arc_margin_, into_knots(1, col.sig + m, doubt + m), m);
+               pr_.allowed.bits, arc_margin_,
+               into_knots(1, col.sig + m, doubt + m, col.tie + m), m);
     }
 
     // Lane i as the next knot: finish()'s work, on the tables, lengths and ranks the lanes
     // kernel put in its slot, with the signature from the kernel too; its flag is either leg's.
     void take_lane_knot(const LaneColumns& col, std::size_t i, std::size_t m) {
-        ws_.approx[nk_] = col.doubt[i] | col.doubt[m + i];
+        // flagged, or (for settle_lanes) a near tie of either leg's best word
+        ws_.approx[nk_] = col.doubt[i] | col.doubt[m + i] | col.tie[i] | col.tie[m + i];
         Knot& k = knot(nk_++);
         k.u = {col.c[i], col.s[i]};
         ++count_;
@@ -488,24 +494,17 @@ class Search {
         return a - b > 4.0 * len_margin_ + 8.0 * kEps * (std::fabs(a) + std::fabs(b));
     }
 
-    // Does each leg's best word at knot k win by more than the tables' error?
-    bool best_is_sure(const Knot& k) const {
-        for (int leg = 0; leg < 2; ++leg)
-            if (k.runner_up[leg] < kInf &&
-                !differs_by_more(k.runner_up[leg], k.len[leg][k.best[leg]]))
-                return false;
-        return true;
-    }
-
     // The decisions taken on the lanes kernel's new knots [first, end) at once: the knots it
-    // flags, those whose best word is a near tie, and those in the window that could be the
+    // flags, those whose best word is a near tie (a leg's runner-up not above its best by
+    // differs_by_more: the kernel tests that on its registers, simd::LaneTables::tie, and
+    // take_lane_knot marks them with the flagged ones), and those in the window that could be the
     // shortest get pair_words' tables. best_ and best_of_all then see pair_words' values: every
     // knot left approximate is longer than the shortest knot in the window (the new ones and
     // best_) by more than the error, in either tables.
     void settle_lanes(int first, int end) {
         double low = best_;
         for (int i = first; i < end; ++i) {
-            const bool now = ws_.approx[i] || !best_is_sure(knot(i));  // flagged, or a near tie
+            const bool now = ws_.approx[i];  // flagged, or a near tie (take_lane_knot)
             ws_.approx[i] = 1;
             if (now) make_exact(i);
             if (pr_.inside(knot(i).alpha)) low = std::min(low, knot(i).total);

@@ -158,15 +158,19 @@ nb::tuple at_one(const nb::tuple& problems, std::size_t i, double alpha) {
 }
 
 using Signatures = nb::ndarray<std::uint32_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Ranks = nb::ndarray<std::int32_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 
 // The touring solver's lanes kernel (simd/tables.hpp) on pairs of states, for the tests of its
 // error flags: tables into tab (n, 6, 3), margins into marg (n, 6), flags into doubt (n,), each
-// word's length into len (n, 6) and the signature bits into sig (n,) (simd::LaneTables), at
-// level avx2 or avx512 (which the CPU must run) with the bound arc_margin (what the solver
-// gives: tour_lanes_arc_margin); n must be a multiple of simd::kTableLanes (8).
+// word's length into len (n, 6), the signature bits into sig (n,), the shortest word into rank
+// (n,), the next shortest length into runner_up (n,) and the near ties at tie_margin into tie
+// (n,) (simd::LaneTables), at level avx2 or avx512 (which the CPU must run) with the bound
+// arc_margin (what the solver gives: tour_lanes_arc_margin); n must be a multiple of
+// simd::kTableLanes (8).
 void lanes_tables(const CArray& q0, const CArray& q1, double r, const CFlags1& allowed,
                   double arc_margin, const std::string& level, Array tab, Array marg,
-                  Flags1 doubt, Array len, Signatures sig) {
+                  Flags1 doubt, Array len, Signatures sig, Ranks rank, Array runner_up,
+                  Flags1 tie, double tie_margin) {
 #if DUBTOUR_X86
     const std::size_t n = doubt.shape(0);
     need(n % simd::kTableLanes == 0, "n must be a multiple of 8");
@@ -176,6 +180,9 @@ void lanes_tables(const CArray& q0, const CArray& q1, double r, const CFlags1& a
     need_size(marg, n * kWords, "marg");
     need_size(len, n * kWords, "len");
     need_size(sig, n, "sig");
+    need_size(rank, n, "rank");
+    need_size(runner_up, n, "runner_up");
+    need_size(tie, n, "tie");
     need(allowed.shape(0) == kWords, "allowed: six flags");
     simd::Level lv;
     need(simd::parse_level(level.c_str(), lv) && lv >= simd::Level::avx2,
@@ -194,13 +201,21 @@ void lanes_tables(const CArray& q0, const CArray& q1, double r, const CFlags1& a
                                c + 5 * n, c + 6 * n, c + 7 * n, c + 8 * n, c + 9 * n};
     const simd::PairWordsLanes fn =
         lv == simd::Level::avx512 ? simd::pair_words_avx512 : simd::pair_words_avx2;
-    std::vector<unsigned char> flags(n);
-    const simd::LaneTables out{tab.data(), marg.data(), flags.data(), len.data(), sig.data()};
+    std::vector<unsigned char> flags(n), ties(n);
+    simd::LaneTables out{tab.data(), marg.data(), flags.data(), len.data(), sig.data()};
+    out.rank = rank.data();
+    out.runner_up = runner_up.data();
+    out.tie = ties.data();
+    out.tie_margin = tie_margin;
     fn(in, r, word_set(allowed.data()).bits, arc_margin, out, n);
-    for (std::size_t i = 0; i < n; ++i) doubt.data()[i] = flags[i] != 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        doubt.data()[i] = flags[i] != 0;
+        tie.data()[i] = ties[i] != 0;
+    }
 #else
     (void)q0, (void)q1, (void)r, (void)allowed, (void)arc_margin, (void)level, (void)tab,
-        (void)marg, (void)doubt, (void)len, (void)sig;
+        (void)marg, (void)doubt, (void)len, (void)sig, (void)rank, (void)runner_up, (void)tie,
+        (void)tie_margin;
     throw std::invalid_argument("level: this build has no AVX2 or AVX-512 kernels");
 #endif
 }
@@ -454,8 +469,9 @@ void bind_tour(nb::module_& m) {
           "The bound of the lanes kernel's arc error the solver uses at these headings.");
     m.def("tour_lanes_tables", &lanes_tables, "q0"_a, "q1"_a, "r"_a, "allowed"_a,
           "arc_margin"_a, "level"_a, "tab"_a, "marg"_a, "doubt"_a, "len"_a, "sig"_a,
+          "rank"_a, "runner_up"_a, "tie"_a, "tie_margin"_a,
           "The solver's lanes kernel on pairs (tests): tables, margins, error flags, word "
-          "lengths and signature bits.");
+          "lengths, signature bits, shortest word, next shortest length and near ties.");
     m.def("tour_ends", &ends_many, "problems"_a, "pid"_a, "alpha"_a, "a"_a, "b"_a,
           "Entry and exit states (n, 3) of the constraint segment.");
     m.def("tour_solve_many", &solve_many, "problems"_a, "grid"_a, "alpha"_a, "total"_a,

@@ -241,6 +241,7 @@ class Workspace {
     std::vector<double> columns;  // headings and pairs for the lanes kernel
     std::vector<std::uint32_t> signatures;  // and its signatures (per leg)
     std::vector<unsigned char> doubt;       // and its flags (per leg)
+    std::vector<unsigned char> ties;        // and its near ties (per leg)
     std::vector<double> nudged;             // the headings just inside appearances
     // per knot slot (none past its end): 1 while its tables are still the lanes kernel's
     // (within the solver's error margin of pair_words'), 0 once they are pair_words' own

@@ -39,9 +39,11 @@ constexpr int kSignatureLeg = 20;
 // length r (t + p + q) at len + i * len_stride (inf where absent, as the solver sums it: the
 // same bits), and the leg's signature at sig[i]; and, with len, where rank is not null, the
 // leg's shortest word (the first of equals) at rank + i * rank_stride and the next shortest
-// length at runner_up + i * runner_up_stride, as the solver ranks them. The strides let the
-// solver's knots, one struct a heading, be written in place; the dense layout is (n, 6, 3),
-// (n, 6), (n, 6), (n,), (n,).
+// length at runner_up + i * runner_up_stride, as the solver ranks them; and, with rank, where
+// tie is not null, tie[i] 1 where a runner-up is not further from the shortest than
+// tie_margin and the rounding of both (the solver's differs_by_more fails: a near tie, which
+// settle_lanes makes exact), else 0. The strides let the solver's knots, one struct a
+// heading, be written in place; the dense layout is (n, 6, 3), (n, 6), (n, 6), (n,), (n,).
 struct LaneTables {
     double* tab;
     double* marg;
@@ -52,6 +54,8 @@ struct LaneTables {
     int* rank = nullptr;
     double* runner_up = nullptr;
     std::size_t rank_stride = 1, runner_up_stride = 1;
+    unsigned char* tie = nullptr;
+    double tie_margin = 0.0;
 };
 
 // n must be a multiple of this (the AVX-512 version's lanes; the AVX2 one's divide it).

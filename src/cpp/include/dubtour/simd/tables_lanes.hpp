@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstring>
+#include <limits>
 
 #include "dubtour/kernel.hpp"
 #include "dubtour/simd/math.hpp"
@@ -95,6 +96,12 @@ void summarise(const Seg* out, double r, const simd::LaneTables& to, std::size_t
         to.rank[(i0 + k) * to.rank_stride] = static_cast<int>(at[k]);
         to.runner_up[(i0 + k) * to.runner_up_stride] = next[k];
     }
+    if (!to.tie) return;
+    // the solver's differs_by_more(next, lo), the same operations: a near tie where it fails
+    constexpr double eps = std::numeric_limits<double>::epsilon();
+    const M clear = next - lo > to.tie_margin + 8.0 * eps * (vabs(next) + vabs(lo));
+    const M tie = (next < kInf) & ~clear;
+    for (int k = 0; k < kLanes; ++k) to.tie[i0 + k] = tie[k] != 0;
 }
 
 void lanes(const simd::PairColumns& in, double r, unsigned bits, double arc_margin,
