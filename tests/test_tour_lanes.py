@@ -75,7 +75,15 @@ def both_kernels(q0, q1, level, allowed):
     length, sig = np.empty((n, 6)), np.empty(n, dtype=np.uint32)
     rank, runner_up, tie = np.empty(n, np.int32), np.empty(n), np.empty(n, dtype=bool)
     _core.tour_lanes_tables(q0, q1, 1.0, allowed, m, level, tab, marg, doubt, length, sig,
-                            rank, runner_up, tie, TIE * m)
+                            rank, runner_up, tie, TIE * m, True)
+    # the solver's layout (a pair's segments and margins as one row, stored transposed from
+    # the registers) and the separate columns give the same bits
+    cols = [np.empty_like(a) for a in (tab, marg, doubt, length, sig, rank, runner_up, tie)]
+    _core.tour_lanes_tables(q0, q1, 1.0, allowed, m, level, *cols[:6], cols[6], cols[7],
+                            TIE * m, False)
+    for got, want in zip(cols, (tab, marg, doubt, length, sig, rank, runner_up, tie),
+                         strict=True):
+        np.testing.assert_array_equal(got, want)
     # what the solver's knots take from the registers: each word's length and the signature,
     # the same bits as worked out from the lanes kernel's own tables
     with np.errstate(invalid="ignore"):

@@ -166,11 +166,12 @@ using Ranks = nb::ndarray<std::int32_t, nb::ndim<1>, nb::c_contig, nb::device::c
 // (n,), the next shortest length into runner_up (n,) and the near ties at tie_margin into tie
 // (n,) (simd::LaneTables), at level avx2 or avx512 (which the CPU must run) with the bound
 // arc_margin (what the solver gives: tour_lanes_arc_margin); n must be a multiple of
-// simd::kTableLanes (8).
+// simd::kTableLanes (8). With rows, the kernel writes each pair's segments and margins as one
+// row of 24, the solver's layout (then copied out), else into tab and marg directly.
 void lanes_tables(const CArray& q0, const CArray& q1, double r, const CFlags1& allowed,
                   double arc_margin, const std::string& level, Array tab, Array marg,
                   Flags1 doubt, Array len, Signatures sig, Ranks rank, Array runner_up,
-                  Flags1 tie, double tie_margin) {
+                  Flags1 tie, double tie_margin, bool rows) {
 #if DUBTOUR_X86
     const std::size_t n = doubt.shape(0);
     need(n % simd::kTableLanes == 0, "n must be a multiple of 8");
@@ -202,7 +203,14 @@ void lanes_tables(const CArray& q0, const CArray& q1, double r, const CFlags1& a
     const simd::PairWordsLanes fn =
         lv == simd::Level::avx512 ? simd::pair_words_avx512 : simd::pair_words_avx2;
     std::vector<unsigned char> flags(n), ties(n);
+    constexpr std::size_t kRow = 4 * kWords;  // a pair's 18 segments, then its 6 margins
+    std::vector<double> whole(rows ? n * kRow : 0);
     simd::LaneTables out{tab.data(), marg.data(), flags.data(), len.data(), sig.data()};
+    if (rows) {
+        out.tab = whole.data();
+        out.marg = whole.data() + 3 * kWords;
+        out.tab_stride = out.marg_stride = kRow;
+    }
     out.rank = rank.data();
     out.runner_up = runner_up.data();
     out.tie = ties.data();
@@ -211,11 +219,14 @@ void lanes_tables(const CArray& q0, const CArray& q1, double r, const CFlags1& a
     for (std::size_t i = 0; i < n; ++i) {
         doubt.data()[i] = flags[i] != 0;
         tie.data()[i] = ties[i] != 0;
+        for (std::size_t k = 0; rows && k < kRow; ++k)
+            (k < 3 * kWords ? tab.data()[i * 3 * kWords + k]
+                            : marg.data()[i * kWords + k - 3 * kWords]) = whole[i * kRow + k];
     }
 #else
     (void)q0, (void)q1, (void)r, (void)allowed, (void)arc_margin, (void)level, (void)tab,
         (void)marg, (void)doubt, (void)len, (void)sig, (void)rank, (void)runner_up, (void)tie,
-        (void)tie_margin;
+        (void)tie_margin, (void)rows;
     throw std::invalid_argument("level: this build has no AVX2 or AVX-512 kernels");
 #endif
 }
@@ -469,7 +480,7 @@ void bind_tour(nb::module_& m) {
           "The bound of the lanes kernel's arc error the solver uses at these headings.");
     m.def("tour_lanes_tables", &lanes_tables, "q0"_a, "q1"_a, "r"_a, "allowed"_a,
           "arc_margin"_a, "level"_a, "tab"_a, "marg"_a, "doubt"_a, "len"_a, "sig"_a,
-          "rank"_a, "runner_up"_a, "tie"_a, "tie_margin"_a,
+          "rank"_a, "runner_up"_a, "tie"_a, "tie_margin"_a, "rows"_a,
           "The solver's lanes kernel on pairs (tests): tables, margins, error flags, word "
           "lengths, signature bits, shortest word, next shortest length and near ties.");
     m.def("tour_ends", &ends_many, "problems"_a, "pid"_a, "alpha"_a, "a"_a, "b"_a,

@@ -10,6 +10,7 @@
 
 #include <cstring>
 #include <limits>
+#include <utility>
 
 #include "dubtour/kernel.hpp"
 #include "dubtour/simd/math.hpp"
@@ -56,6 +57,50 @@ M doubtful(const Seg& s, int w, V m) {
     M out = near_edge(s.t, m) | near_edge(s.q, m);
     if (w >= RLR) out |= vabs(s.p - kPi) <= m;
     return out;
+}
+
+// The masks of one stage of a transpose of kLanes rows (__builtin_shuffle's two-register
+// indices: 0 .. kLanes - 1 the first row, kLanes .. the second): rows a and b exchange their
+// blocks of blk lanes, a keeping its even blocks and taking b's, b its odd ones.
+template <int blk, int... j>
+constexpr M stage_low(std::integer_sequence<int, j...>) {
+    return M{((j & blk) == 0 ? j : kLanes + j - blk)...};
+}
+
+template <int blk, int... j>
+constexpr M stage_high(std::integer_sequence<int, j...>) {
+    return M{((j & blk) == 0 ? j + blk : kLanes + j)...};
+}
+
+template <int blk>
+void transpose_stage(V* row) {
+    constexpr auto lanes = std::make_integer_sequence<int, kLanes>{};
+    for (int i = 0; i < kLanes; ++i) {
+        if (i & blk) continue;
+        const V a = row[i], b = row[i + blk];
+        row[i] = __builtin_shuffle(a, b, stage_low<blk>(lanes));
+        row[i + blk] = __builtin_shuffle(a, b, stage_high<blk>(lanes));
+    }
+}
+
+// A lane's table in one piece: its six words' (t, p, q) and its six margins, 24 doubles, where
+// the margins follow the segments (the solver's knots: marg == tab + 18, the same stride).
+// The 24 registers (one value of every lane each) transposed kLanes at a time, so that each
+// lane's values go out in whole registers rather than one double at a time.
+bool whole_rows(const simd::LaneTables& to) {
+    return to.marg == to.tab + 3 * kWords && to.marg_stride == to.tab_stride;
+}
+
+void store_rows(const simd::LaneTables& to, const V (&value)[4 * kWords], std::size_t i0) {
+    for (int first = 0; first < 4 * kWords; first += kLanes) {
+        V row[kLanes];
+        for (int c = 0; c < kLanes; ++c) row[c] = value[first + c];
+        transpose_stage<1>(row);
+        transpose_stage<2>(row);
+        if constexpr (kLanes == 8) transpose_stage<4>(row);
+        for (int k = 0; k < kLanes; ++k)
+            std::memcpy(to.tab + (i0 + k) * to.tab_stride + first, &row[k], sizeof(V));
+    }
 }
 
 void store(const simd::LaneTables& out, int w, const Seg& s, std::size_t lane0) {
@@ -134,15 +179,7 @@ void lanes(const simd::PairColumns& in, double r, unsigned bits, double arc_marg
     const V cos_rlr = (ccc + x2) * 0.125, cos_lrl = (ccc - x2) * 0.125;
     // margins_of()
     const V m_rlr = 1.0 - vabs(cos_rlr), m_lrl = 1.0 - vabs(cos_lrl);
-    for (int k = 0; k < kLanes; ++k) {
-        double* m = to.marg + (i0 + k) * to.marg_stride;
-        m[LSL] = kInf;
-        m[RSR] = kInf;
-        m[LSR] = p2_lsr[k];
-        m[RSL] = p2_rsl[k];
-        m[RLR] = m_rlr[k];
-        m[LRL] = m_lrl[k];
-    }
+    const V margins[kWords] = {splat(kInf), splat(kInf), p2_lsr, p2_rsl, m_rlr, m_lrl};
     const V nan = splat(kNaN);
     const Seg none{nan, nan, nan};
     auto has = [&](int w) { return (bits >> w) & 1u; };
@@ -188,9 +225,21 @@ void lanes(const simd::PairColumns& in, double r, unsigned bits, double arc_marg
     if (has(LSR)) out[LSR] = mixed_word(p2_lsr, 1.0);
     if (has(RSL)) out[RSL] = mixed_word(p2_rsl, -1.0);
     const V m = splat(arc_margin);
-    for (int w = 0; w < kWords; ++w) {
-        store(to, w, out[w], i0);
-        bad |= doubtful(out[w], w, m);
+    for (int w = 0; w < kWords; ++w) bad |= doubtful(out[w], w, m);
+    if (whole_rows(to)) {
+        V value[4 * kWords];
+        for (int w = 0; w < kWords; ++w) {
+            value[3 * w] = out[w].t;
+            value[3 * w + 1] = out[w].p;
+            value[3 * w + 2] = out[w].q;
+            value[3 * kWords + w] = margins[w];
+        }
+        store_rows(to, value, i0);
+    } else {
+        for (int w = 0; w < kWords; ++w) store(to, w, out[w], i0);
+        for (int k = 0; k < kLanes; ++k)
+            for (int w = 0; w < kWords; ++w)
+                to.marg[(i0 + k) * to.marg_stride + w] = margins[w][k];
     }
     for (int k = 0; k < kLanes; ++k) to.doubt[i0 + k] = bad[k] != 0;
     if (to.len) summarise(out, r, to, i0);
