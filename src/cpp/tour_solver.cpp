@@ -550,6 +550,16 @@ class Search {
         cell_events(i0, i1, known, differ);
     }
 
+    // One cell's state while its events are looked at: its knots, the events known from
+    // earlier rounds, whether an end is approximate, whether an event of it is refined yet, and
+    // its floors (made from its first event that asks).
+    struct CellScan {
+        int i0, i1, known;
+        bool approx;
+        bool refined = false;
+        std::optional<floors::LazyCellFloors> cf;
+    };
+
     // search_cell's work. With an approximate end a decision is taken only where the tables'
     // error cannot change it (a wrap is a jump of nearly a full turn, an event's floor is above
     // or below the bound by more than the error); where it could, the cell is left and false
@@ -558,18 +568,7 @@ class Search {
     // only exact values of its own function there: an appearance's margins are pair_words'
     // already, a wrap's arc is made exact (make_word_exact).
     bool cell_events(int i0, int i1, int known, std::uint64_t differ) {
-        bool approx = is_approx(i0) || is_approx(i1);
-        bool refined = false;  // an event of this cell is refined
-        std::optional<floors::LazyCellFloors> cf;  // the cell's floors, from its first event
-        // pair_words' tables at both ends from here on; false: leave the cell (nothing done)
-        auto go_exact = [&]() {
-            if (!refined) return false;
-            make_exact(i0);
-            make_exact(i1);
-            approx = false;
-            cf.reset();
-            return true;
-        };
+        CellScan c{i0, i1, known, is_approx(i0) || is_approx(i1), false, std::nullopt};
         // bit leg * kWords + w: the word's signature bits differ (found without branches; the
         // words are then taken in that order, leg by leg)
         unsigned words = 0;
@@ -581,59 +580,73 @@ class Search {
             }
         for (; words != 0; words &= words - 1) {
             const int at = __builtin_ctz(words), leg = at / kWords, w = at % kWords;
-            {
-                const bool e0 = exists(tab(i0)[leg], w), e1 = exists(tab(i1)[leg], w);
-                for (int seg = 0; seg < 3; ++seg) {
-                    int kind;
-                    if (e0 != e1) {
-                        if (seg > 0) break;
-                        kind = kExist;
-                    } else if (e0 && kCurvature[w][seg] != 0.0) {
-                        auto jump = [&] {
-                            return std::fabs(segment(tab(i1)[leg], w, seg) -
-                                             segment(tab(i0)[leg], w, seg));
-                        };
-                        if (approx && std::fabs(jump() - kPi) <= 2.0 * arc_margin_ && !go_exact())
-                            return false;
-                        if (!(jump() > kPi)) continue;
-                        kind = kWrap;
-                    } else {
-                        continue;
-                    }
-                    const double lo = knot(i0).alpha, hi = knot(i1).alpha;
-                    // brackets already refined are found again between their two sides
-                    bool seen_lo = false, seen_hi = false;
-                    for (int e = 0; e < known; ++e) {
-                        seen_lo = seen_lo || ws_.events[e].lo == lo;
-                        seen_hi = seen_hi || ws_.events[e].hi == hi;
-                    }
-                    if (seen_lo && seen_hi) continue;
-                    double flo = event_value(kind, w, seg, tab(i0)[leg]);
-                    double fhi = event_value(kind, w, seg, tab(i1)[leg]);
-                    // a wrap bracket whose arc merely crossed pi has no sign change here
-                    if (!(std::isfinite(flo) && std::isfinite(fhi)) ||
-                        ((flo > 0) == (fhi > 0) && (flo < 0) == (fhi < 0)))
-                        continue;
-                    // the breakpoint report (keep) needs every event refined
-                    if (!keep_) {
-                        const int v = prune_verdict(cf, i0, i1, leg, w, approx);
-                        if (v < 0 && !go_exact()) return false;
-                        if (v == 1 || (v < 0 && prune_verdict(cf, i0, i1, leg, w, false) == 1)) {
-                            ws_.events.push_back({kind + kPruned, leg, w, seg, lo, hi, i0, i1});
-                            continue;
-                        }
-                    }
-                    if (approx && kind == kWrap) {  // the arcs' own bits at both ends
-                        make_word_exact(i0, leg, w);
-                        make_word_exact(i1, leg, w);
-                        flo = event_value(kind, w, seg, tab(i0)[leg]);
-                        fhi = event_value(kind, w, seg, tab(i1)[leg]);
-                    }
-                    refine_event(Event{kind, leg, w, seg, lo, hi}, flo, fhi);
-                    refined = true;
-                }
+            const bool e0 = exists(tab(i0)[leg], w), e1 = exists(tab(i1)[leg], w);
+            for (int seg = 0; seg < (e0 != e1 ? 1 : 3); ++seg)  // an appearance is one event
+                if (!cell_event(c, leg, w, seg, e0, e1)) return false;
+        }
+        return true;
+    }
+
+    // pair_words' tables at both ends of the cell from here on; false: leave the cell instead
+    // (nothing of it is done yet).
+    bool go_exact(CellScan& c) {
+        if (!c.refined) return false;
+        make_exact(c.i0);
+        make_exact(c.i1);
+        c.approx = false;
+        c.cf.reset();
+        return true;
+    }
+
+    // The event of word w of the leg in the cell, if any: its appearance (e0 != e1: whether it
+    // exists at either end) or a wrap of segment seg; refined, or recorded as pruned. False:
+    // leave the cell (see cell_events).
+    bool cell_event(CellScan& c, int leg, int w, int seg, bool e0, bool e1) {
+        const int i0 = c.i0, i1 = c.i1;
+        int kind;
+        if (e0 != e1) {
+            kind = kExist;
+        } else if (e0 && kCurvature[w][seg] != 0.0) {
+            auto jump = [&] {
+                return std::fabs(segment(tab(i1)[leg], w, seg) - segment(tab(i0)[leg], w, seg));
+            };
+            if (c.approx && std::fabs(jump() - kPi) <= 2.0 * arc_margin_ && !go_exact(c))
+                return false;
+            if (!(jump() > kPi)) return true;
+            kind = kWrap;
+        } else {
+            return true;
+        }
+        const double lo = knot(i0).alpha, hi = knot(i1).alpha;
+        // brackets already refined are found again between their two sides
+        bool seen_lo = false, seen_hi = false;
+        for (int e = 0; e < c.known; ++e) {
+            seen_lo = seen_lo || ws_.events[e].lo == lo;
+            seen_hi = seen_hi || ws_.events[e].hi == hi;
+        }
+        if (seen_lo && seen_hi) return true;
+        double flo = event_value(kind, w, seg, tab(i0)[leg]);
+        double fhi = event_value(kind, w, seg, tab(i1)[leg]);
+        // a wrap bracket whose arc merely crossed pi has no sign change here
+        if (!(std::isfinite(flo) && std::isfinite(fhi)) ||
+            ((flo > 0) == (fhi > 0) && (flo < 0) == (fhi < 0)))
+            return true;
+        if (!keep_) {  // the breakpoint report (keep) needs every event refined
+            const int v = prune_verdict(c.cf, i0, i1, leg, w, c.approx);
+            if (v < 0 && !go_exact(c)) return false;
+            if (v == 1 || (v < 0 && prune_verdict(c.cf, i0, i1, leg, w, false) == 1)) {
+                ws_.events.push_back({kind + kPruned, leg, w, seg, lo, hi, i0, i1});
+                return true;
             }
         }
+        if (c.approx && kind == kWrap) {  // the arcs' own bits at both ends
+            make_word_exact(i0, leg, w);
+            make_word_exact(i1, leg, w);
+            flo = event_value(kind, w, seg, tab(i0)[leg]);
+            fhi = event_value(kind, w, seg, tab(i1)[leg]);
+        }
+        refine_event(Event{kind, leg, w, seg, lo, hi}, flo, fhi);
+        c.refined = true;
         return true;
     }
 
