@@ -27,9 +27,7 @@ using namespace nb::literals;
 
 namespace {
 
-using Matrix = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
-using OutMatrix = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
-using CopyFlags = nb::ndarray<const bool, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using CopyFlags = CFlags2;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
@@ -342,8 +340,7 @@ nb::tuple needed(const Matrix& F, const Matrix& G, const CIndex& off, const Matr
 // L_prev[src[a], src[b]], exact likewise but false where a or b is fresh (a child's links
 // start at its parent's and are not its GDIP).
 void inherit(const Matrix& Lp, const CopyFlags& exact_p, const CIndex& src,
-             const CFlags1& fresh, OutMatrix& L, nb::ndarray<bool, nb::ndim<2>, nb::c_contig,
-             nb::device::cpu>& exact) {
+             const CFlags1& fresh, OutMatrix& L, Flags2& exact) {
     const std::size_t M = Lp.shape(0), N = src.shape(0);
     need(Lp.shape(1) == M && exact_p.shape(0) == M && exact_p.shape(1) == M,
          "L_prev, exact_prev: expected (M, M)");

@@ -14,9 +14,6 @@ using namespace nb::literals;
 
 namespace {
 
-using Matrix = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
-using OutMatrix = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
-
 // x (m, k), y (k, n), out (m, n). A row of x's that is inf (a state not reached) adds nothing.
 void min_plus(const Matrix& x, const Matrix& y, OutMatrix& out) {
     const std::size_t m = x.shape(0), k = x.shape(1), n = y.shape(1);
