@@ -375,10 +375,10 @@ def _solve(net: _Net, n: int, prices: _Prices, target: float,
         own_hint = True
         settled = level >= target
         prices.make_exact(net.ids[a], net.ids[b])
-        value, net.exact[a, b] = prices.lookup(net.ids[a], net.ids[b])
+        priced, net.exact[a, b] = prices.lookup(net.ids[a], net.ids[b])
         # a link from a parent's floor (HK_PARENT_FLOORS) can be above the child's GDIP
         # (the child's disk reaches outside the parent's): both hold, so the larger is kept
-        net.L[a, b] = np.maximum(net.L[a, b], value)
+        net.L[a, b] = np.maximum(net.L[a, b], priced)
 
 
 def _refine(cells: _Cells, spec: _Spec, net: _Net, live: list[np.ndarray],
