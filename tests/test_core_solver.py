@@ -26,7 +26,7 @@ from dubtour import _core, solve_tours
 from dubtour.dubins import candidate_lengths
 from dubtour.errors import InvalidParameterError
 from dubtour.motion import advance
-from dubtour.tour_exact import solve_exact
+from dubtour.tour_exact import TourSet, solve_exact
 from dubtour.words import CURVATURE, WORDS
 
 TWO_PI = 2.0 * np.pi
@@ -134,6 +134,25 @@ def test_every_worker_count_gives_the_same_bits():
     for other in runs[1:]:
         for key, value in runs[0].items():
             np.testing.assert_array_equal(other[key], value)
+
+
+def test_legs_and_words_are_those_of_the_tables_at_the_heading():
+    """solve_tours' legs length and words (from _core.tour_legs_many) against the kernel's
+    tables at the reported heading, summed and ranked here: the same bits."""
+    ts = random_set(2000, seed=505, windows=False)
+    out = solve_tours(ts.start, ts.goal, ts.target, ts.radius, approach=ts.approach,
+                      depart=ts.depart, words="all")
+    ok = np.flatnonzero(np.isfinite(out["heading"]))
+    assert ok.size > 1900
+    every = TourSet.of(ts.start, ts.goal, ts.target, ts.radius, ts.approach, ts.depart,
+                       np.ones((ts.size, 6), dtype=bool))  # words="all"
+    t1, t2, _, _ = every.tables(ok, out["heading"][ok])
+    l1, l2 = every.lengths(ok, t1), every.lengths(ok, t2)
+    i1, i2 = np.argmin(l1, axis=1), np.argmin(l2, axis=1)
+    rows = np.arange(ok.size)
+    np.testing.assert_array_equal(out["legs_length"][ok], l1[rows, i1] + l2[rows, i2])
+    np.testing.assert_array_equal(out["inbound_word"][ok], np.array(WORDS)[i1])
+    np.testing.assert_array_equal(out["outbound_word"][ok], np.array(WORDS)[i2])
 
 
 @pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2"])
