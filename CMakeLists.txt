@@ -51,6 +51,7 @@ set(DUBTOUR_SOURCES
   src/cpp/python/min_plus_bindings.cpp
   src/cpp/python/cell_recursion_bindings.cpp
   src/cpp/tour_solver.cpp
+  src/cpp/tour_margin.cpp
   src/cpp/simd/kernel_batch.cpp
   src/cpp/simd/kernel_batch_baseline.cpp
 )

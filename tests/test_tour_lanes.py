@@ -181,10 +181,12 @@ import sys
 import numpy as np
 sys.path.insert(0, {tests!r})
 from test_tour_lanes import problems
-from dubtour.tour_exact import solve_exact
+from dubtour.tour_exact import clear_headings, solve_exact
 ts = problems()
 alpha, total, at_event, _ = solve_exact(ts, 128, workers=1)
-np.savez({out!r}, alpha=alpha, total=total, at_event=at_event, evals=ts.evaluations)
+heading, length = clear_headings(ts, alpha, total, at_event)
+np.savez({out!r}, alpha=alpha, total=total, at_event=at_event, evals=ts.evaluations,
+         heading=heading, length=length)
 """
 
 
@@ -226,7 +228,43 @@ def solve_at(level: str, path) -> dict[str, np.ndarray]:
 def test_search_same_bits_with_and_without_the_lanes_kernel(level, tmp_path):
     ref = solve_at("baseline", tmp_path / "baseline.npz")  # every knot by pair_words
     got = solve_at(level, tmp_path / f"{level}.npz")
-    for key in ("alpha", "total", "at_event", "evals"):
+    for key in ("alpha", "total", "at_event", "evals", "heading", "length"):
         np.testing.assert_array_equal(got[key], ref[key])
     total, at_event = got["total"], got["at_event"]
     assert np.isfinite(total).mean() > 0.9 and at_event.any() and not at_event.all()
+    assert (got["heading"] != got["alpha"]).sum() > 500  # breakpoints moved off
+
+
+def ladder_cases() -> list[TourSet]:
+    """problems() and the benchmark's kind (heading-free boxes, la in [0, 1], lb >= -la)."""
+    rng = np.random.default_rng(5)
+    n = 6000
+    la = rng.uniform(0, 1, n)
+    lb = np.maximum(rng.uniform(-0.3, 1, n), -la)
+    plain = TourSet.of(np.c_[rng.uniform(-3, 3, (n, 2)), rng.uniform(0, TWO_PI, n)],
+                       np.c_[rng.uniform(-3, 3, (n, 2)), rng.uniform(0, TWO_PI, n)],
+                       rng.uniform(-3, 3, (n, 2)), np.ones(n), la, lb,
+                       np.ones((n, 6), dtype=bool))
+    return [problems(), plain]
+
+
+@pytest.mark.parametrize("case", [0, 1])
+def test_clear_ladder_same_bits_with_and_without_the_lanes_kernel(case):
+    """clear_heading (four steps of both directions a call of the lanes kernel) against
+    clear_heading_exact (pair_words at every heading of the ladder): the same headings,
+    lengths and evaluation counts, on ladders short and long."""
+    ts = ladder_cases()[case]
+    from dubtour.tour_exact import solve_exact
+
+    alpha, total, at_event, _ = solve_exact(ts, 128, workers=1)
+    out = {}
+    for exact in (True, False):
+        h, length, evals = alpha.copy(), total.copy(), np.zeros(ts.size, dtype=np.int64)
+        _core.tour_clear_many(ts.problems(), h, length, at_event, evals, 1, exact)
+        out[exact] = (h, length, evals)
+    for ref, got in zip(out[True], out[False], strict=True):
+        np.testing.assert_array_equal(got, ref)
+    h, _, evals = out[True]
+    moved = h != alpha
+    assert moved.sum() > 500  # breakpoints moved off their knife edge
+    assert (evals >= 30).sum() > 100 and ((evals > 1) & (evals < 10)).sum() > 500  # long, short

@@ -1032,11 +1032,14 @@ double simd::lanes_arc_margin(double h0, double h1) {
     return 1e-12 + 2e-13 * heading;
 }
 
-// The lanes kernel for this CPU, chosen once, as the batch kernel's level (DUBTOUR_SIMD=baseline
-// or scalar: none).
-TourSolution solve(const TourProblem& pr, int grid, bool keep, Workspace& ws) {
+// Chosen once, as the batch kernel's level (DUBTOUR_SIMD=baseline or scalar: none).
+simd::PairWordsLanes simd::active_pair_words_lanes() {
     static const simd::PairWordsLanes lanes = grid_lanes();
-    return Search(pr, grid, keep, ws, lanes).run();
+    return lanes;
+}
+
+TourSolution solve(const TourProblem& pr, int grid, bool keep, Workspace& ws) {
+    return Search(pr, grid, keep, ws, simd::active_pair_words_lanes()).run();
 }
 
 }  // namespace dubtour

@@ -353,9 +353,10 @@ void solve_many(const nb::tuple& problems, int grid, Array alpha, Array total, F
 }
 
 // Each optimum moved a margin inside its feasible side where it is a breakpoint (see
-// tour_margin.hpp): heading and length in place, evaluations added to evals.
+// tour_margin.hpp): heading and length in place, evaluations added to evals. exact: pair_words
+// at every heading of the ladder (clear_heading_exact, the reference), not the lanes kernel.
 void clear_many(const nb::tuple& problems, Array heading, Array length, const CFlags1& at_event,
-                Index evals, unsigned workers) {
+                Index evals, unsigned workers, bool exact) {
     const TourProblems ps(problems);
     const std::size_t n = ps.size();
     need_size(heading, n, "heading");
@@ -365,8 +366,8 @@ void clear_many(const nb::tuple& problems, Array heading, Array length, const CF
     nb::gil_scoped_release release;
     parallel_for(n, workers, kMinProblemsPerThread, [&](std::size_t lo, std::size_t hi) {
         for (std::size_t i = lo; i < hi; ++i) {
-            const Cleared c = clear_heading(ps[i], heading.data()[i], length.data()[i],
-                                            at_event.data()[i]);
+            const Cleared c = (exact ? clear_heading_exact : clear_heading)(
+                ps[i], heading.data()[i], length.data()[i], at_event.data()[i]);
             heading.data()[i] = c.heading;
             length.data()[i] = c.length;
             evals.data()[i] += c.evaluations;
@@ -489,8 +490,9 @@ void bind_tour(nb::module_& m) {
           "at_event"_a, "evals"_a, "workers"_a = 0,
           "Every problem's best heading, length and kind (pruned search), on threads.");
     m.def("tour_clear_many", &clear_many, "problems"_a, "heading"_a, "length"_a, "at_event"_a,
-          "evals"_a, "workers"_a = 0,
-          "Breakpoint optima moved a margin inside their feasible side, in place.");
+          "evals"_a, "workers"_a = 0, "exact"_a = false,
+          "Breakpoint optima moved a margin inside their feasible side, in place (exact: "
+          "pair_words at every heading of the ladder, not the lanes kernel).");
     m.attr("ARC_MARGIN") = kArcMargin;
     m.attr("EXIST_CLEARANCE") = kExistClearance;
     m.attr("ABSENT_MARGIN") = kAbsentMargin;

@@ -18,9 +18,15 @@
 //
 // The move may cost at most kMarginCost (1 + the infimum); where no step within that clears the
 // margins (a degenerate problem), the infimum's heading is kept.
+//
+// clear_heading_exact climbs the ladder with pair_words at every heading; clear_heading (in
+// tour_margin.cpp) takes four steps of both directions at once from the lanes kernel and calls
+// pair_words only where the lanes' values could decide otherwise: the same headings, lengths
+// and evaluation counts, bit for bit.
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 
 #include "dubtour/tour.hpp"
 
@@ -47,7 +53,10 @@ inline double word_length(const WordTable& t, int w, double r) {
 }
 
 // One leg (its table, and its ends' squared distance in radii): does it clear the margins.
-inline bool leg_clear(const WordTable& t, WordSet allowed, double d2, int best) {
+// slack > 0 loosens every arc's test by that much (never a margin's): a table whose arcs are
+// within slack of pair_words' fails it only where pair_words' fails the exact test.
+inline bool leg_clear(const WordTable& t, WordSet allowed, double d2, int best,
+                      double slack = 0.0) {
     const auto turns = [&](int w, double out[3]) {
         out[0] = t.seg[w].t;
         out[1] = w >= RLR ? t.seg[w].p : kPi;  // a CCC middle arc is a turn too
@@ -55,17 +64,24 @@ inline bool leg_clear(const WordTable& t, WordSet allowed, double d2, int best) 
     };
     double tb[3];
     turns(best, tb);
-    bool ok = tb[0] >= kArcMargin && tb[1] >= kArcMargin && tb[2] >= kArcMargin;
-    ok = ok && (best >= LSR || t.seg[best].p >= kArcMargin);  // LSL, RSR: the straight
+    const double low = kArcMargin - slack, high = kTwoPi - kArcMargin + slack;
+    bool ok = tb[0] >= low && tb[1] >= low && tb[2] >= low;
+    ok = ok && (best >= LSR || t.seg[best].p >= low);  // LSL, RSR: the straight
     for (int w = 0; w < kWords && ok; ++w) {
         double tw[3];
         turns(w, tw);
-        for (const double v : tw) ok = ok && !(v > kTwoPi - kArcMargin);
+        for (const double v : tw) ok = ok && !(v > high);
         const double m = t.margin[w];
         const bool clear = m >= kExistClearance * (1.0 + d2) || m <= -kAbsentMargin;
         ok = ok && (clear || !allowed.has(w));
     }
     return ok;
+}
+
+// The squared distance in radii between a leg's ends.
+inline double ends_d2(double x0, double y0, double x1, double y1, double r) {
+    const double dx = x1 - x0, dy = y1 - y0;
+    return (dx * dx + dy * dy) / (r * r);
 }
 
 }  // namespace margin_detail
@@ -93,9 +109,8 @@ inline Clearance clearance(const TourProblem& pr, double alpha) {
     const double total = mins[0] + mins[1] + pr.la + pr.lb;
     bool ok = std::isfinite(total);
     for (int leg = 0; leg < 2 && ok; ++leg) {
-        const double dx = ends[leg][2] - ends[leg][0], dy = ends[leg][3] - ends[leg][1];
-        const double d2 = (dx * dx + dy * dy) / (pr.r * pr.r);
-        ok = leg_clear(tabs[leg], pr.allowed, d2, best[leg]);
+        const double* p = ends[leg];
+        ok = leg_clear(tabs[leg], pr.allowed, ends_d2(p[0], p[1], p[2], p[3], pr.r), best[leg]);
     }
     return {total, ok};
 }
@@ -107,7 +122,19 @@ struct Cleared {
     std::int64_t evaluations;
 };
 
-inline Cleared clear_heading(const TourProblem& pr, double alpha, double total, bool at_event) {
+// The ladder of moves: step k (kMoveStep0 2^k) in direction j (0: -, 1: +) is the heading
+// py_mod(alpha -/+ step, 2 pi).
+inline double ladder_heading(double alpha, int k, int j) {
+    const double step = kMoveStep0 * std::ldexp(1.0, k);
+    return py_mod(alpha + (j == 0 ? -step : step), kTwoPi);
+}
+
+// The heading and length to report for the solver's optimum (alpha, total), the ladder climbed
+// with probe(k, j, x): the Clearance at ladder heading x, or one that decides alike (a length
+// more than the budget above total, or total itself and not ok).
+template <class Probe>
+Cleared clear_on_ladder(const TourProblem& pr, double alpha, double total, bool at_event,
+                        Probe&& probe) {
     Cleared out{alpha, total, 0};
     if (!std::isfinite(alpha) || !at_event) return out;
     ++out.evaluations;
@@ -115,12 +142,11 @@ inline Cleared clear_heading(const TourProblem& pr, double alpha, double total, 
     const double budget = kMarginCost * (1.0 + total);
     bool looking[2] = {true, true};  // per direction (-, +): every step so far within budget
     for (int k = 0; k < kMoveSteps && (looking[0] || looking[1]); ++k) {
-        const double step = kMoveStep0 * std::ldexp(1.0, k);
         double best_t = kInf, best_x = kNaN;
         for (int j = 0; j < 2; ++j) {
             if (!looking[j]) continue;
-            const double x = py_mod(alpha + (j == 0 ? -step : step), kTwoPi);
-            const Clearance c = clearance(pr, x);
+            const double x = ladder_heading(alpha, k, j);
+            const Clearance c = probe(k, j, x);
             ++out.evaluations;
             const bool within = c.total - total <= budget;  // false for inf and NaN
             if (!within) looking[j] = false;
@@ -137,5 +163,15 @@ inline Cleared clear_heading(const TourProblem& pr, double alpha, double total, 
     }
     return out;
 }
+
+// The ladder with pair_words at every heading: the reference.
+inline Cleared clear_heading_exact(const TourProblem& pr, double alpha, double total,
+                                   bool at_event) {
+    return clear_on_ladder(pr, alpha, total, at_event,
+                           [&](int, int, double x) { return clearance(pr, x); });
+}
+
+// The same, with the lanes kernel where the CPU has it (tour_margin.cpp): the same bits.
+Cleared clear_heading(const TourProblem& pr, double alpha, double total, bool at_event);
 
 }  // namespace dubtour

@@ -71,6 +71,10 @@ void pair_words_avx512(const PairColumns& in, double r, unsigned bits, double ar
                        const LaneTables& out, std::size_t n);
 using PairWordsLanes = decltype(&pair_words_avx2);
 
+// The lanes kernel for this CPU, chosen once (AVX-512, else AVX2; null without either, or with
+// DUBTOUR_SIMD=baseline or scalar): the one the touring solver's grid and clear_heading use.
+PairWordsLanes active_pair_words_lanes();
+
 // The arc_margin the touring solver gives the lanes kernel for pairs with headings h0 and h1
 // (the fixed ends' raw headings; the moving end's is in [0, 2 pi)): a bound of the kernel's
 // error in an arc, or 0 where the solver does not use the kernel (tour_solver.cpp).
