@@ -251,7 +251,9 @@ class PartStore:
         table = table.cast(self.schema)
         sink = pa.BufferOutputStream()
         if self.kind == "parquet":
-            pq.write_table(table, sink, use_dictionary=dictionary_columns(self.schema))
+            # a part is read back only by the join: no statistics (they were half its write)
+            pq.write_table(table, sink, use_dictionary=dictionary_columns(self.schema),
+                           write_statistics=False)
         else:
             pcsv.write_csv(table, sink)
         data = sink.getvalue().to_pybytes()

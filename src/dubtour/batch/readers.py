@@ -40,8 +40,10 @@ class Source:
 
     def tables(self, rows: int) -> Iterator[pa.Table]:
         if self.kind == "parquet":
+            # one thread: pyarrow's pool decodes a chunk no sooner here, and its threads cost
+            # ~0.8 us of CPU a row that the solver threads would have had
             with pq.ParquetFile(self.path) as f:
-                for b in f.iter_batches(batch_size=rows):
+                for b in f.iter_batches(batch_size=rows, use_threads=False):
                     yield pa.Table.from_batches([b], schema=self.schema)
         elif self.kind == "csv":
             yield from _note_tables(_csv_records(self.path), self.schema, rows)
