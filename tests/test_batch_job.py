@@ -319,3 +319,32 @@ def test_the_join_written_with_the_parts_is_the_join_of_the_files(tmp_path, monk
     assert groups(streamed) == groups(out) == [8, 8, 6]
     assert pq.read_table(streamed).equals(pq.read_table(out))
     assert pq.read_table(streamed).num_rows == 22
+
+
+def test_the_job_allocates_from_the_system_pool_and_gives_the_pool_back(tmp_path, monkeypatch):
+    """pyarrow's buffers come from the C library's allocator while the job runs (the default
+    mimalloc pool re-faults huge pages it gave back); the pool before the job is restored,
+    also when the job fails, and a pool chosen by ARROW_DEFAULT_MEMORY_POOL is left alone."""
+    from dubtour.batch import job
+
+    write_parquet(tmp_path / "in.parquet", problems(6, seed=3))
+    seen = []
+    real = job.prepare
+
+    def spy(*a, **k):
+        seen.append(pa.default_memory_pool().backend_name)
+        return real(*a, **k)
+
+    monkeypatch.setattr(job, "prepare", spy)
+    monkeypatch.delenv("ARROW_DEFAULT_MEMORY_POOL", raising=False)
+    before = pa.default_memory_pool().backend_name
+    batch.run(tmp_path / "in.parquet", tmp_path / "out.parquet", workers=1, **quiet())
+    assert seen and set(seen) == {"system"}
+    assert pa.default_memory_pool().backend_name == before
+    with pytest.raises(batch.BatchError):  # the output exists: refused, the pool given back
+        batch.run(tmp_path / "in.parquet", tmp_path / "out.parquet", workers=1, **quiet())
+    assert pa.default_memory_pool().backend_name == before
+    monkeypatch.setenv("ARROW_DEFAULT_MEMORY_POOL", before)
+    seen.clear()
+    batch.run(tmp_path / "in.parquet", tmp_path / "out2.parquet", workers=1, **quiet())
+    assert set(seen) == {before}

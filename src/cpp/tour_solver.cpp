@@ -1039,7 +1039,8 @@ simd::PairWordsLanes simd::active_pair_words_lanes() {
 }
 
 TourSolution solve(const TourProblem& pr, int grid, bool keep, Workspace& ws) {
-    return Search(pr, grid, keep, ws, simd::active_pair_words_lanes()).run();
+    static const simd::PairWordsLanes lanes = grid_lanes();
+    return Search(pr, grid, keep, ws, lanes).run();
 }
 
 }  // namespace dubtour

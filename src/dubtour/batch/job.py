@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import shutil
@@ -96,6 +97,24 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
+@contextlib.contextmanager
+def _system_memory_pool():
+    """pyarrow's buffers from the C library's allocator while the job runs, then the pool
+    before it again. The default (mimalloc) hands the parts' and the join's freed pages back
+    and takes fresh ones, each zeroed by the kernel as a 2 MB huge page: 0.37-0.45 s of system
+    time for 2x10^5 rows, against 0.12-0.16 s with this pool (docs/benchmarks-batch.md).
+    A pool chosen by ARROW_DEFAULT_MEMORY_POOL is kept."""
+    if os.environ.get("ARROW_DEFAULT_MEMORY_POOL"):
+        yield
+        return
+    before = pa.default_memory_pool()
+    pa.set_memory_pool(pa.system_memory_pool())
+    try:
+        yield
+    finally:
+        pa.set_memory_pool(before)
+
+
 def run(input_path: str, output: str, *, resume: bool = False, workers: int | None = None,
         chunk_size: int | None = None, scheduler: str | None = None, grid: int | None = None,
         progress: bool | None = None, stream=None, progress_interval: float = 5.0
@@ -109,6 +128,13 @@ def run(input_path: str, output: str, *, resume: bool = False, workers: int | No
     (it cannot start, or an error such as a full disk stops it: the parts done are kept for
     ``resume``); bad rows are reported in the output instead.
     """
+    with _system_memory_pool():
+        return _run(input_path, output, resume, workers, chunk_size, scheduler, grid, progress,
+                    stream, progress_interval)
+
+
+def _run(input_path, output, resume, workers, chunk_size, scheduler, grid, progress, stream,
+         progress_interval) -> BatchSummary:
     t0 = time.monotonic()
     stream = sys.stderr if stream is None else stream
     input_path, output = os.fspath(input_path), os.fspath(output)
