@@ -155,6 +155,39 @@ def test_legs_and_words_are_those_of_the_tables_at_the_heading():
     np.testing.assert_array_equal(out["outbound_word"][ok], np.array(WORDS)[i2])
 
 
+@pytest.mark.parametrize("case", ["random", "degenerate"])
+def test_the_one_pass_report_is_the_three_passes(case):
+    """_core.tour_report_many (what solve_tours calls) against tour_solve_many, then
+    tour_clear_many, then tour_legs_many at the reported heading: the same bits in every
+    field. The tour at the heading is reused from the search or the ladder wherever either
+    evaluated that heading, so the one pass counts fewer evaluations, never more."""
+    if case == "random":
+        ts = random_set(3000, seed=606)
+    else:
+        sys.path.insert(0, str(pathlib.Path(__file__).parent))
+        from test_tour_lanes import problems
+
+        ts = problems(seed=12, n=3000)
+    n = ts.size
+    pr = ts.problems()
+    alpha, total, at_event = np.empty(n), np.empty(n), np.zeros(n, dtype=bool)
+    evals3 = np.zeros(n, dtype=np.int64)
+    _core.tour_solve_many(pr, 128, alpha, total, at_event, evals3, 1)
+    heading, length = alpha.copy(), total.copy()
+    _core.tour_clear_many(pr, heading, length, at_event, evals3, 1)
+    legs, w1, w2 = np.empty(n), np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    _core.tour_legs_many(pr, heading, legs, w1, w2, evals3, 1)
+    got = [np.empty(n), np.empty(n), np.zeros(n, dtype=bool), np.empty(n), np.empty(n),
+           np.empty(n), np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)]
+    evals1 = np.zeros(n, dtype=np.int64)
+    _core.tour_report_many(pr, 128, *got[:8], evals1, 1)
+    for g, want in zip(got, (alpha, total, at_event, heading, length, legs, w1, w2),
+                       strict=True):
+        np.testing.assert_array_equal(g, want)
+    assert (heading != alpha).sum() > 300  # breakpoints moved: the ladder's tours are used
+    assert np.all(evals1 <= evals3) and (evals1 < evals3).mean() > 0.9
+
+
 @pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2"])
 def test_bad_worker_counts_are_refused(workers):
     with pytest.raises(InvalidParameterError, match="workers"):

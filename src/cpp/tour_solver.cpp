@@ -970,7 +970,7 @@ class Search {
         const std::vector<double>& sides = ws_.sides;
         const int ns = static_cast<int>(sides.size());
         TourSolution out;
-        int at = 0;
+        int at = 0, best_knot = -1;
         for (int k = 0; k < m; ++k) {
             const double x = ws_.ka[k];
             if (!pr_.inside(x)) continue;
@@ -981,8 +981,10 @@ class Search {
                 out.alpha = x;
                 out.total = v;
                 out.at_event = side;
+                best_knot = ws_.order[k];
             }
         }
+        LegsAt at_best;  // the best root's tour
         for (double x : ws_.roots) {
             const LegTables tab = evaluate_both(pr_, pr_.allowed, x);
             ++count_;
@@ -998,11 +1000,28 @@ class Search {
                 out.alpha = x;
                 out.total = v;
                 out.at_event = false;
+                best_knot = -1;
+                at_best = legs_of(tab, pr_.r);
             }
         }
+        report_legs(out, best_knot, at_best);
         out.alpha = py_mod(out.alpha, kTwoPi);
         out.evaluations = count_;
         return out;
+    }
+
+    // The legs at the best heading, where it was evaluated by pair_words at that very heading
+    // (a knot at 2 pi is reported at 0, a heading evaluated anew).
+    void report_legs(TourSolution& out, int best_knot, const LegsAt& at_root) {
+        if (!(py_mod(out.alpha, kTwoPi) == out.alpha)) return;
+        LegsAt legs = at_root;
+        if (best_knot >= 0) {
+            if (is_approx(best_knot)) return;
+            const Knot& k = knot(best_knot);
+            legs = {k.len[0][k.best[0]] + k.len[1][k.best[1]], {k.best[0], k.best[1]}};
+        }
+        out.legs = legs.legs;
+        out.word = legs.word;
     }
 };
 

@@ -655,14 +655,17 @@ def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words=
     threads = as_workers(workers)
     ts, n = _tour_set(start, goal, target, radius, approach, depart, words)
     grid = as_count(grid, "grid", 8, MAX_GRID, "bracketing cells")
-    infimum, inf_length, at_event, _ = solve_exact(ts, grid, workers=threads)
-    alpha, _ = clear_headings(ts, infimum, inf_length, at_event, threads)
+    # the search, the move off a breakpoint (clear_headings) and the tour at the heading
+    # reported, in one compiled pass a problem
+    infimum, inf_length, alpha, legs = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    at_event = np.zeros(n, dtype=np.bool_)
+    w1, w2 = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    evals = np.ascontiguousarray(ts.evaluations, dtype=np.int64)
+    _core.tour_report_many(ts.problems(), grid, infimum, inf_length, at_event, alpha,
+                           np.empty(n), legs, w1, w2, evals, threads)
+    ts.evaluations = evals
     ok = np.isfinite(alpha)
     heading = np.where(ok, alpha, np.nan)
-    legs, w1, w2 = np.empty(n), np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
-    evals = np.ascontiguousarray(ts.evaluations, dtype=np.int64)
-    _core.tour_legs_many(ts.problems(), heading, legs, w1, w2, evals, threads)
-    ts.evaluations = evals
     names = np.array(WORDS + ("",))
     optimum = np.where(ok, np.where(at_event, "breakpoint", "stationary"), "")
     return {

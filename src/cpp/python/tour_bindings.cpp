@@ -375,6 +375,54 @@ void clear_many(const nb::tuple& problems, Array heading, Array length, const CF
     });
 }
 
+// solve_many, clear_many and legs_many in one pass a problem: the infimum (alpha, total,
+// at_event), the heading and length reported (heading, length) and the tour there (legs, w1,
+// w2), the same bits as the three passes give. The tour at the heading is taken from the search
+// or the ladder where either evaluated that very heading by pair_words, and evaluated (and
+// counted) only where neither did.
+void report_many(const nb::tuple& problems, int grid, Array alpha, Array total, Flags1 at_event,
+                 Array heading, Array length, Array legs, Index w1, Index w2, Index evals,
+                 unsigned workers) {
+    const TourProblems ps(problems);
+    const std::size_t n = ps.size();
+    need(grid >= 1, "grid must be >= 1");
+    for (const std::size_t size : {alpha.size(), total.size(), at_event.size(), heading.size(),
+                                   length.size(), legs.size(), w1.size(), w2.size(),
+                                   evals.size()})
+        need(size == n, "report_many: one entry a problem");
+    nb::gil_scoped_release release;
+    parallel_for(n, workers, kMinProblemsPerThread, [&](std::size_t lo, std::size_t hi) {
+        Workspace fresh;
+        Workspace& ws = grid <= kKeepWorkspaceGrid ? thread_workspace() : fresh;
+        for (std::size_t i = lo; i < hi; ++i) {
+            const TourProblem pr = ps[i];
+            const TourSolution s = solve(pr, grid, false, ws);
+            const Cleared c = clear_heading(pr, s.alpha, s.total, s.at_event);
+            LegsAt at = c.legs;
+            std::int64_t counted = s.evaluations + c.evaluations;
+            if (!std::isfinite(c.heading)) {
+                at = LegsAt{};
+            } else if (!(at.legs == at.legs)) {  // the ladder did not evaluate the heading
+                if (c.heading == s.alpha && s.legs == s.legs) {
+                    at = {s.legs, s.word};
+                } else {
+                    at = legs_of(evaluate_both(pr, pr.allowed, c.heading), pr.r);
+                    ++counted;
+                }
+            }
+            alpha.data()[i] = s.alpha;
+            total.data()[i] = s.total;
+            at_event.data()[i] = s.at_event;
+            heading.data()[i] = c.heading;
+            length.data()[i] = c.length;
+            legs.data()[i] = at.legs;
+            w1.data()[i] = at.word[0];
+            w2.data()[i] = at.word[1];
+            evals.data()[i] += counted;
+        }
+    });
+}
+
 // Each problem's tour at its reported heading: the legs' length (inf where the heading is NaN)
 // and each leg's shortest word (the first of equals; kWords where the heading is NaN), as
 // solve_tours reported them from tour_evaluate's tables (the same sums, bit for bit); one
@@ -397,20 +445,10 @@ void legs_many(const nb::tuple& problems, const CArray& heading, Array legs, Ind
                 continue;
             }
             const TourProblem pr = ps[i];
-            const LegTables t = evaluate_both(pr, pr.allowed, x);
-            double sum = 0.0;
-            for (int leg = 0; leg < 2; ++leg) {
-                double low = kInf;
-                int at = 0;
-                for (int w = 0; w < kWords; ++w) {
-                    const Segments& g = t[leg].seg[w];
-                    const double v = (g.t + g.p + g.q) * pr.r;  // NumPy's sum, then the radius
-                    if (v < low) low = v, at = w;               // NaN (absent) never is
-                }
-                sum += low;
-                *best[leg] = at;
-            }
-            legs.data()[i] = sum;
+            const LegsAt at = legs_of(evaluate_both(pr, pr.allowed, x), pr.r);
+            legs.data()[i] = at.legs;
+            *best[0] = at.word[0];
+            *best[1] = at.word[1];
             evals.data()[i] += 1;
         }
     });
@@ -497,6 +535,10 @@ void bind_tour(nb::module_& m) {
     m.attr("EXIST_CLEARANCE") = kExistClearance;
     m.attr("ABSENT_MARGIN") = kAbsentMargin;
     m.attr("MARGIN_COST") = kMarginCost;
+    m.def("tour_report_many", &report_many, "problems"_a, "grid"_a, "alpha"_a, "total"_a,
+          "at_event"_a, "heading"_a, "length"_a, "legs"_a, "w1"_a, "w2"_a, "evals"_a,
+          "workers"_a = 0,
+          "tour_solve_many, tour_clear_many and tour_legs_many in one pass, in place.");
     m.def("tour_legs_many", &legs_many, "problems"_a, "heading"_a, "legs"_a, "w1"_a, "w2"_a,
           "evals"_a, "workers"_a = 0,
           "Each problem's legs' length and shortest words at its heading, in place.");

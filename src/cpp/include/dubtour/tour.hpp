@@ -170,7 +170,33 @@ struct TourSolution {
     double total = kInf;     // its length L
     bool at_event = false;   // a breakpoint (one-sided limit at an event), else stationary
     std::int64_t evaluations = 0;  // headings evaluated (a leg's evaluation counts as one)
+    // The tour at alpha where the search evaluated it there by pair_words (else legs is NaN):
+    // the legs' length and each leg's shortest word (the first of equals), as LegsAt gives them.
+    double legs = kNaN;
+    std::array<int, 2> word = {kWords, kWords};
 };
+
+// A tour at one heading: the legs' length (inf where a leg has no word) and each leg's shortest
+// word (the first of equals; kWords where the heading is not finite), from pair_words' tables:
+// each word's length (t + p + q) r, NaN (absent) never the shortest.
+struct LegsAt {
+    double legs = kInf;
+    std::array<int, 2> word = {kWords, kWords};
+};
+
+inline LegsAt legs_of(const LegTables& t, double r) {
+    LegsAt out{0.0, {0, 0}};
+    for (int leg = 0; leg < 2; ++leg) {
+        double low = kInf;
+        for (int w = 0; w < kWords; ++w) {
+            const Segments& g = t[leg].seg[w];
+            const double v = (g.t + g.p + g.q) * r;
+            if (v < low) low = v, out.word[leg] = w;  // NaN (absent) never is
+        }
+        out.legs += low;
+    }
+    return out;
+}
 
 // ---- the root finder ----
 

@@ -43,14 +43,10 @@ constexpr int kMoveSteps = 38;        // 1e-11 ... 1.4 rad, doubling
 struct Clearance {
     double total;
     bool ok;
+    LegsAt at{};  // the tour there (its legs and words)
 };
 
 namespace margin_detail {
-
-inline double word_length(const WordTable& t, int w, double r) {
-    const double l = (t.seg[w].t + t.seg[w].p + t.seg[w].q) * r;
-    return std::isnan(l) ? kInf : l;
-}
 
 // One leg (its table, and its ends' squared distance in radii): does it clear the margins.
 // slack > 0 loosens every arc's test by that much (never a margin's): a table whose arcs are
@@ -93,33 +89,23 @@ inline Clearance clearance(const TourProblem& pr, double alpha) {
     const Ends e = pr.ends(c, s);
     const double ends[2][4] = {{pr.start.x, pr.start.y, e.ax, e.ay},
                                {e.bx, e.by, pr.goal.x, pr.goal.y}};
-    double mins[2];
-    int best[2];
-    for (int leg = 0; leg < 2; ++leg) {
-        mins[leg] = kInf;
-        best[leg] = 0;
-        for (int w = 0; w < kWords; ++w) {
-            const double l = word_length(tabs[leg], w, pr.r);
-            if (l < mins[leg]) {
-                mins[leg] = l;
-                best[leg] = w;
-            }
-        }
-    }
-    const double total = mins[0] + mins[1] + pr.la + pr.lb;
+    const LegsAt at = legs_of(tabs, pr.r);
+    const double total = at.legs + pr.la + pr.lb;
     bool ok = std::isfinite(total);
     for (int leg = 0; leg < 2 && ok; ++leg) {
         const double* p = ends[leg];
-        ok = leg_clear(tabs[leg], pr.allowed, ends_d2(p[0], p[1], p[2], p[3], pr.r), best[leg]);
+        ok = leg_clear(tabs[leg], pr.allowed, ends_d2(p[0], p[1], p[2], p[3], pr.r), at.word[leg]);
     }
-    return {total, ok};
+    return {total, ok, at};
 }
 
 // The heading and length to report for the solver's optimum (alpha, total); evaluations counts
-// the headings evaluated.
+// the headings evaluated. legs: the tour at the heading, where the ladder evaluated it there by
+// pair_words (a breakpoint), else legs.legs is NaN.
 struct Cleared {
     double heading, length;
     std::int64_t evaluations;
+    LegsAt legs{kNaN, {kWords, kWords}};
 };
 
 // The ladder of moves: step k (kMoveStep0 2^k) in direction j (0: -, 1: +) is the heading
@@ -138,7 +124,9 @@ Cleared clear_on_ladder(const TourProblem& pr, double alpha, double total, bool 
     Cleared out{alpha, total, 0};
     if (!std::isfinite(alpha) || !at_event) return out;
     ++out.evaluations;
-    if (clearance(pr, alpha).ok) return out;
+    const Clearance here = clearance(pr, alpha);
+    out.legs = here.at;  // kept where no move clears the margins
+    if (here.ok) return out;
     const double budget = kMarginCost * (1.0 + total);
     bool looking[2] = {true, true};  // per direction (-, +): every step so far within budget
     for (int k = 0; k < kMoveSteps && (looking[0] || looking[1]); ++k) {
@@ -153,6 +141,7 @@ Cleared clear_on_ladder(const TourProblem& pr, double alpha, double total, bool 
             if (c.ok && within && c.total < best_t) {  // on a tie of the step, the cheaper side
                 best_t = c.total;
                 best_x = x;
+                out.legs = c.at;  // (an ok clearance is pair_words')
             }
         }
         if (std::isfinite(best_t)) {
