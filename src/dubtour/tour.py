@@ -652,6 +652,27 @@ def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words=
     >>> out["heading"].round(4).tolist(), out["length"].round(4).tolist()
     ([0.9843, 0.3516], [11.9603, 12.4636])
     """
+    out = solve_tours_coded(start, goal, target, radius, approach=approach, depart=depart,
+                            words=words, grid=grid, workers=workers)
+    for key, names in CODED.items():
+        out[key] = np.array(names)[out[key]]
+    return out
+
+
+#: The columns that :func:`solve_tours_coded` gives as indices into these names.
+CODED = {"inbound_word": WORDS + ("",), "outbound_word": WORDS + ("",),
+         "optimum": ("stationary", "breakpoint", "")}
+
+
+def solve_tours_coded(start, goal, target, radius, *, approach=0.0, depart=0.0, words="all",
+                      grid: int = 128, workers: int | None = None) -> dict[str, np.ndarray]:
+    """:func:`solve_tours` with its text columns as indices into :data:`CODED`'s names
+    (what ``dubtour batch`` writes from, without building strings a row).
+
+    >>> out = solve_tours_coded([0, 0, 0], [4, 0, 0], [2, 1], 1.0, words="csc")
+    >>> [CODED[k][out[k][0]] for k in ("inbound_word", "outbound_word", "optimum")]
+    ['LSR', 'RSL', 'stationary']
+    """
     threads = as_workers(workers)
     ts, n = _tour_set(start, goal, target, radius, approach, depart, words)
     grid = as_count(grid, "grid", 8, MAX_GRID, "bracketing cells")
@@ -666,15 +687,13 @@ def solve_tours(start, goal, target, radius, *, approach=0.0, depart=0.0, words=
     ts.evaluations = evals
     ok = np.isfinite(alpha)
     heading = np.where(ok, alpha, np.nan)
-    names = np.array(WORDS + ("",))
-    optimum = np.where(ok, np.where(at_event, "breakpoint", "stationary"), "")
     return {
         "heading": heading,
         "length": legs + ts.approach + ts.depart,
         "legs_length": legs,
-        "inbound_word": names[w1],
-        "outbound_word": names[w2],
-        "optimum": optimum,
+        "inbound_word": w1,
+        "outbound_word": w2,
+        "optimum": np.where(ok, at_event.astype(np.int64), 2),
         "infimum_heading": np.where(ok, infimum, np.nan),
         # not moved: the same number as ``length`` (not the solver's own sum of it)
         "infimum_length": np.where(alpha == infimum, legs + ts.approach + ts.depart,

@@ -11,7 +11,7 @@ import os
 import numpy as np
 
 from ..errors import install_hint
-from ..tour import solve_tours
+from ..tour import CODED, solve_tours_coded
 from .errors import BatchError
 
 DEFAULT_GRID = 128
@@ -20,19 +20,20 @@ DEFAULT_GRID = 128
 def solve_payload(payload: dict, grid: int = DEFAULT_GRID) -> dict:
     """Solve the valid rows of one chunk; a problem the solver raises on is isolated and named.
 
-    Returns the arrays of :func:`dubtour.solve_tours` plus ``failed``, {position: message}.
+    Returns the arrays of :func:`dubtour.tour.solve_tours_coded` (the text columns as indices
+    into ``CODED``'s names) plus ``failed``, {position: message}.
     """
     n = payload["radius"].shape[0]
+    none = {k: len(names) - 1 for k, names in CODED.items()}  # the index of ""
     if n == 0:
         return {"heading": np.zeros(0), "length": np.zeros(0), "legs_length": np.zeros(0),
-                "inbound_word": np.zeros(0, "<U3"), "outbound_word": np.zeros(0, "<U3"),
-                "optimum": np.zeros(0, "<U10"), "infimum_heading": np.zeros(0),
+                **{k: np.zeros(0, np.int64) for k in CODED}, "infimum_heading": np.zeros(0),
                 "infimum_length": np.zeros(0), "failed": {}}
     words, index = payload["words"], payload["word_index"]
 
     def one(rows):
         w = words[0] if len(words) == 1 else [words[k] for k in index[rows]]
-        return solve_tours(payload["start"][rows], payload["goal"][rows],
+        return solve_tours_coded(payload["start"][rows], payload["goal"][rows],
                            payload["target"][rows], payload["radius"][rows],
                            approach=payload["approach"][rows], depart=payload["depart"][rows],
                            words=w, grid=grid, workers=1)  # the pool's threads share the cores
@@ -50,8 +51,8 @@ def solve_payload(payload: dict, grid: int = DEFAULT_GRID) -> dict:
         except Exception as exc:  # noqa: BLE001
             failed[i] = f"solver failed: {type(exc).__name__}: {exc}"
             parts.append({"heading": np.array([np.nan]), "length": np.array([np.inf]),
-                          "legs_length": np.array([np.inf]), "inbound_word": np.array([""]),
-                          "outbound_word": np.array([""]), "optimum": np.array([""]),
+                          "legs_length": np.array([np.inf]),
+                          **{k: np.array([v]) for k, v in none.items()},
                           "infimum_heading": np.array([np.nan]),
                           "infimum_length": np.array([np.inf])})
     out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}

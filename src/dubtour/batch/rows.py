@@ -19,6 +19,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from ..errors import DubtourError
+from ..tour import CODED
 from ..validate import MAX_EXTENT, MAX_HEADING, extent_message, extents, heading_bound_text
 from ..words import parse_words
 from .columns import HEADING_COLUMNS, PROBLEM_COLUMNS, RESULT_SCHEMA, WORDS_COLUMN
@@ -276,11 +277,10 @@ def finish(chunk: Chunk, result: dict) -> tuple[pa.Table, list[tuple[int, str]]]
             col[ok] = np.asarray(result[k])[good]
             arrays.append(pa.array(col, pa.float64(), mask=~solved))
         else:
-            # each column has a handful of distinct strings: build it from their indices
-            names, index = np.unique(np.asarray(result[k])[good], return_inverse=True)
+            # the solver gives these as indices into a handful of names (CODED)
             codes = np.full(n, -1, dtype=np.int32)
-            codes[ok] = index
-            arrays.append(pc.take(pa.array(names.tolist(), pa.string()),
+            codes[ok] = np.asarray(result[k])[good]
+            arrays.append(pc.take(pa.array(CODED[k], pa.string()),
                                   pa.array(codes, mask=codes < 0)))
     table = chunk.table
     for f, a in zip(RESULT_SCHEMA, arrays, strict=True):
