@@ -23,6 +23,12 @@ two rates is printed: the comparison that survives the shared machine's drift.
 native core (0e46932, Numba) needs its own virtual environment.
 
     python benchmarks/bench_batch.py --peer OLD/src --peer-python OLD/bin/python
+
+Whichever job runs second tends to be faster by a few per cent (measured 2–3 % here), so with
+``--rounds R`` each size runs R pairs in alternating order (this then the peer, then the peer
+then this, ...) and the median of the pairs' ratios is printed with each side's best rate.
+
+    python benchmarks/bench_batch.py --sizes 1000000 --sample 10 --peer OLD/src --rounds 4
 """
 
 from __future__ import annotations
@@ -204,6 +210,29 @@ def machine() -> dict:
             "dubtour": dubtour.__version__, "load_average": os.getloadavg()}
 
 
+def this_job(inp: str, out: str, args, limit, n: int) -> dict:
+    clear(out)
+    r = run_batch(inp, out, args, limit)
+    r["n"] = n
+    r["estimated_seconds"] = n / r["rate"]
+    done = "complete" if r["complete"] else f"killed after {r['seconds']:.0f} s"
+    print(f"N={n:,}: {r['rows']:,} rows in {r['seconds']:.1f} s ({done}), "
+          f"{r['rate']:,.0f} tours/s ({r['cpu_us_per_row']:.1f} us of CPU a row), "
+          f"est. {r['estimated_seconds'] / 60:.1f} min for all; "
+          f"peak tree RSS {r['peak_tree_mb']:.0f} MB, largest process "
+          f"{r['max_single_rss_mb']:.0f} MB", flush=True)
+    return r
+
+
+def peer_job(inp: str, out: str, args, limit) -> dict:
+    clear(out)
+    other = run_batch(inp, out, args, limit, args.peer, args.peer_python)
+    print(f"    peer {args.peer}: {other['rows']:,} rows in {other['seconds']:.1f} s, "
+          f"{other['rate']:,.0f} tours/s ({other['cpu_us_per_row']:.1f} us of CPU a row)",
+          flush=True)
+    return other
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[10_000, 1_000_000])
@@ -219,6 +248,8 @@ def main() -> None:
     ap.add_argument("--peer", help="src directory of another dubtour checkout: its job runs too")
     ap.add_argument("--peer-python", help="the interpreter for --peer's job (default: this one), "
                     "e.g. the venv of a tree with other dependencies")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="With --peer: pairs of jobs a size, in alternating order.")
     args = ap.parse_args()
 
     report = {"machine": machine(), "sizes": []}
@@ -245,25 +276,30 @@ def main() -> None:
             limit = None
             if last_rate and n / last_rate > args.budget:
                 limit = args.partial
-            r = run_batch(inp, out, args, limit)
-            r["n"] = n
-            r["estimated_seconds"] = n / r["rate"]
-            report["sizes"].append(r)
-            last_rate = r["rate"]
-            done = "complete" if r["complete"] else f"killed after {r['seconds']:.0f} s"
-            print(f"N={n:,}: {r['rows']:,} rows in {r['seconds']:.1f} s ({done}), "
-                  f"{r['rate']:,.0f} tours/s ({r['cpu_us_per_row']:.1f} us of CPU a row), "
-                  f"est. {r['estimated_seconds'] / 60:.1f} min for all; "
-                  f"peak tree RSS {r['peak_tree_mb']:.0f} MB, largest process "
-                  f"{r['max_single_rss_mb']:.0f} MB", flush=True)
-            if args.peer:
-                clear(out)
-                other = run_batch(inp, out, args, limit, args.peer, args.peer_python)
-                r["peer"] = other
-                print(f"    peer {args.peer}: {other['rows']:,} rows in {other['seconds']:.1f} s, "
-                      f"{other['rate']:,.0f} tours/s ({other['cpu_us_per_row']:.1f} us of CPU a "
-                      f"row); this / peer = {r['rate'] / other['rate']:.3f} (wall), "
-                      f"{other['cpu_us_per_row'] / r['cpu_us_per_row']:.3f} (CPU)", flush=True)
+            pairs = []
+            for k in range(args.rounds if args.peer else 1):
+                peer_first = k % 2 == 1
+                if peer_first:
+                    other = peer_job(inp, out, args, limit)
+                r = this_job(inp, out, args, limit, n)
+                if args.peer and not peer_first:
+                    other = peer_job(inp, out, args, limit)
+                if args.peer:
+                    r["peer"] = other
+                    r["peer_first"] = peer_first
+                    pairs.append(r)
+                    print(f"    this / peer = {r['rate'] / other['rate']:.3f} (wall), "
+                          f"{other['cpu_us_per_row'] / r['cpu_us_per_row']:.3f} (CPU)"
+                          f"{', the peer first' if peer_first else ''}", flush=True)
+                report["sizes"].append(r)
+                last_rate = r["rate"]
+            if len(pairs) > 1:
+                wall = sorted(p["rate"] / p["peer"]["rate"] for p in pairs)
+                cpu = sorted(p["peer"]["cpu_us_per_row"] / p["cpu_us_per_row"] for p in pairs)
+                print(f"N={n:,}, {len(pairs)} pairs: this / peer median {np.median(wall):.3f} "
+                      f"(wall; {wall[0]:.3f} .. {wall[-1]:.3f}), {np.median(cpu):.3f} (CPU); "
+                      f"best {max(p['rate'] for p in pairs):,.0f} against "
+                      f"{max(p['peer']['rate'] for p in pairs):,.0f} tours/s", flush=True)
             clear(inp)
             clear(out)
     finally:
