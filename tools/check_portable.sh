@@ -17,7 +17,7 @@ pairs=${1:-20000}
 tours=${2:-3000}
 flags=(-std=c++17 -O3 -ffp-contract=off -fno-math-errno -Wall -Wextra -Werror -Wno-psabi
        -I"$here/src/cpp/include")
-common=("$here/tools/portable_check.cpp" "$here/src/cpp/tour_solver.cpp"
+common=("$here/tools/portable_check.cpp" "$here/src/cpp/tour_solver.cpp" "$here/src/cpp/tour_margin.cpp"
         "$here/src/cpp/simd/kernel_batch.cpp" "$here/src/cpp/simd/kernel_batch_baseline.cpp")
 
 echo "x86-64 with AVX2 / AVX-512 copies"

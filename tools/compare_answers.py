@@ -2,8 +2,9 @@
 
 The first file is the reference. The builds use no fused multiply-add (-ffp-contract=off)
 and the same libm algorithms, so they must round alike: the scalar kernel's lengths and the
-solver's headings, lengths, kinds of optimum and evaluation counts must be the same bits in
-every build (the largest relative difference is printed too). Each build's batch driver must be
+solver's headings, lengths, kinds of optimum and evaluation counts, and the heading, length and
+count reported once a breakpoint is moved off its knife edge, must be the same bits in every
+build (the largest relative difference is printed too). Each build's batch driver must be
 within 1e-13 (1 + L) of its own scalar kernel (the block kernel's stated bound). Exit status 1
 if any check fails.
 """
@@ -49,11 +50,16 @@ def main(paths: list[str]) -> int:
         same_t = sum(g[:2] == r[:2] for g, r in tours)
         kind = sum(g[2] != r[2] for g, r in tours)
         evals = sum(g[3] != r[3] for g, r in tours)
+        # the heading and length reported once a breakpoint is moved off its knife edge, and
+        # the headings that took
+        cleared = sum(g[4:6] != r[4:6] or g[6] != r[6] for g, r in tours)
         print(f"{name}: pairs {len(pairs)} (scalar vs reference: max rel {worst_p:.1e}, "
               f"{same_p} same bits; batch vs own scalar: max {own:.1e} (1 + L)); "
               f"tours {len(tours)} (max rel {worst_t:.1e}, {same_t} same bits, {kind} other "
-              f"kind, {evals} other evaluation count)")
-        if same_p < len(pairs) or same_t < len(tours) or kind or evals or own > 1e-13:
+              f"kind, {evals} other evaluation count, {cleared} other reported heading, "
+              f"length or its count)")
+        if same_p < len(pairs) or same_t < len(tours) or kind or evals or cleared or \
+                own > 1e-13:
             bad += 1
     print("ok" if not bad else "FAILED")
     return 1 if bad else 0

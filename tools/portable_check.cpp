@@ -17,6 +17,7 @@
 #include "dubtour/kernel.hpp"
 #include "dubtour/simd/batch.hpp"
 #include "dubtour/tour.hpp"
+#include "dubtour/tour_margin.hpp"
 
 namespace {
 
@@ -79,8 +80,12 @@ void tours(std::size_t n, Stream& rng) {
         }
         pr.allowed = dubtour::WordSet::all();
         const dubtour::TourSolution s = dubtour::solve(pr, 128, false, ws);
-        std::printf("tour %zu %a %a %d %" PRId64 "\n", i, s.alpha, s.total,
-                    static_cast<int>(s.at_event), s.evaluations);
+        // and the heading reported (a breakpoint moved off its knife edge: the lanes kernel's
+        // ladder where the build has it, pair_words' elsewhere)
+        const dubtour::Cleared c = dubtour::clear_heading(pr, s.alpha, s.total, s.at_event);
+        std::printf("tour %zu %a %a %d %" PRId64 " %a %a %" PRId64 "\n", i, s.alpha, s.total,
+                    static_cast<int>(s.at_event), s.evaluations, c.heading, c.length,
+                    c.evaluations);
     }
 }
 
