@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include "dubtour/simd/tables.hpp"
 #include "dubtour/tour_margin.hpp"
@@ -49,7 +50,7 @@ public:
     }
 
 private:
-    static constexpr double kEps = 2.220446049250313e-16;
+    static constexpr double kEps = std::numeric_limits<double>::epsilon();
     static constexpr std::size_t kN = simd::kTableLanes;
 
     // Steps k0 .. k0 + kStepsABlock - 1, both directions, by the lanes kernel (steps past the
@@ -61,18 +62,10 @@ private:
             h_[i] = ladder_heading(alpha_, k, static_cast<int>(i % 2));
             c_[i] = std::cos(h_[i]);
             s_[i] = std::sin(h_[i]);
-            const Ends e = pr_.ends(c_[i], s_[i]);
-            ax_[i] = e.ax, ay_[i] = e.ay, bx_[i] = e.bx, by_[i] = e.by;
         }
-        double f[10][kN];
-        const double fixed[10] = {pr_.start.x, pr_.start.y, pr_.start.h, pr_.start.c,
-                                  pr_.start.s, pr_.goal.x,  pr_.goal.y,  pr_.goal.h,
-                                  pr_.goal.c,  pr_.goal.s};
-        for (int c = 0; c < 10; ++c) std::fill(f[c], f[c] + kN, fixed[c]);
-        lanes_({f[0], f[1], f[2], f[3], f[4], ax_, ay_, h_, c_, s_}, pr_.r, pr_.allowed.bits, m_,
-               into(0), kN);
-        lanes_({bx_, by_, h_, c_, s_, f[5], f[6], f[7], f[8], f[9]}, pr_.r, pr_.allowed.bits, m_,
-               into(1), kN);
+        double fixed[7 * kN];
+        both_legs_in_lanes(lanes_, pr_, {h_, c_, s_, ax_, ay_, bx_, by_}, fixed, m_, into(0),
+                           into(1), kN);
     }
 
     simd::LaneTables into(int leg) {

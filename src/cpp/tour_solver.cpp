@@ -301,13 +301,13 @@ class Search {
     }
 
     // The lanes kernel's columns in the workspace: m headings (h, c, s) and the constraint's
-    // ends there (a, b), the fixed ends' columns (f: seven, every lane the same), and per leg
+    // ends there (a, b), scratch for the fixed ends' columns (f: seven), and per leg
     // the signatures and flags (in the workspace's own stores). The knot slots nk_ .. nk_ + m
     // - 1 are made to exist: the kernel writes their tables and lengths (the padding's are
     // scratch, which put() overwrites).
     struct LaneColumns {
         double *h, *c, *s, *ax, *ay, *bx, *by;
-        double* f[7];
+        double* f;  // 7 m: both_legs_in_lanes' scratch
         std::uint32_t* sig;
         unsigned char* doubt;
         unsigned char* tie;  // per leg: its best word a near tie (simd::LaneTables::tie)
@@ -362,11 +362,9 @@ class Search {
 
     // Lanes [0, n) of col (headings filled in) as the next n knots, then settled.
     void knots_from_lanes(LaneColumns& col, std::size_t n, std::size_t m) {
-        for (std::size_t i = 0; i < m; ++i) {
-            const Ends e = pr_.ends(col.c[i], col.s[i]);
-            col.ax[i] = e.ax, col.ay[i] = e.ay, col.bx[i] = e.bx, col.by[i] = e.by;
-        }
-        run_lanes(col, m);
+        both_legs_in_lanes(lanes_, pr_, {col.h, col.c, col.s, col.ax, col.ay, col.bx, col.by},
+                           col.f, arc_margin_, into_knots(0, col.sig, col.doubt, col.tie),
+                           into_knots(1, col.sig + m, col.doubt + m, col.tie + m), m);
         const int first = nk_;
         for (std::size_t i = 0; i < n; ++i) take_lane_knot(col, i, m);
         settle_lanes(first, nk_);
@@ -390,10 +388,7 @@ class Search {
             *v = p;
             p += m;
         }
-        for (double*& v : col.f) {
-            v = p;
-            p += m;
-        }
+        col.f = p;  // the last 7 m
         col.sig = ws_.signatures.data();
         col.doubt = ws_.doubt.data();
         col.tie = ws_.ties.data();
@@ -414,24 +409,6 @@ class Search {
         return {&t0[leg].seg[0].t, t0[leg].margin.data(), flags, k0.len[leg].data(),
                 sig, tab_stride, tab_stride, stride, &k0.best[leg], &k0.runner_up[leg],
                 int_stride, stride, ties, 4.0 * len_margin_};  // differs_by_more's margin
-    }
-
-    // Both legs by the lanes kernel: leg 0 start -> (A, alpha), leg 1 (B, alpha) -> goal.
-    void run_lanes(LaneColumns& col, std::size_t m) {
-        double** f = col.f;
-        const double start[7] = {pr_.start.x, pr_.start.y, pr_.start.h, pr_.start.c,
-                                 pr_.start.s, pr_.goal.x,  pr_.goal.y};
-        for (int k = 0; k < 7; ++k) std::fill(f[k], f[k] + m, start[k]);
-        unsigned char* doubt = col.doubt;
-        lanes_({f[0], f[1], f[2], f[3], f[4], col.ax, col.ay, col.h, col.c, col.s}, pr_.r,
-               pr_.allowed.bits, arc_margin_, into_knots(0, col.sig, doubt, col.tie), m);
-        // the goal's heading, cos and sin in the start's columns, which are free again
-        std::fill(f[0], f[0] + m, pr_.goal.h);
-        std::fill(f[1], f[1] + m, pr_.goal.c);
-        std::fill(f[2], f[2] + m, pr_.goal.s);
-        lanes_({col.bx, col.by, col.h, col.c, col.s, f[5], f[6], f[0], f[1], f[2]}, pr_.r,
-               pr_.allowed.bits, arc_margin_,
-               into_knots(1, col.sig + m, doubt + m, col.tie + m), m);
     }
 
     // Lane i as the next knot: finish()'s work, on the tables, lengths and ranks the lanes

@@ -12,6 +12,7 @@
 //   constants ........... widths and tolerances of the search (the Python side reads them)
 //   TourProblem ......... one problem with named fields; its window test and constraint ends
 //   evaluate_leg/_both .. both legs' word tables at one heading (the kernel's pair_words)
+//   both_legs_in_lanes .. the same at many headings by the lanes kernel (simd/tables.hpp)
 //   leg_slope ........... d(length of a leg's word)/d(alpha), from the costate
 //   Knot ................ a heading evaluated: tables, signature, every word's length, L
 //   Event ............... a wrap or an appearance of one word of one leg, with its two sides
@@ -26,6 +27,7 @@
 #include <vector>
 
 #include "dubtour/kernel.hpp"
+#include "dubtour/simd/tables.hpp"
 
 namespace dubtour {
 
@@ -111,6 +113,41 @@ inline LegTables evaluate_both(const TourProblem& pr, WordSet allowed, double al
 
 inline LegTables evaluate_both(const TourProblem& pr, WordSet allowed, double alpha) {
     return evaluate_both(pr, allowed, alpha, std::cos(alpha), std::sin(alpha));
+}
+
+// n headings in columns (h, c, s: each heading, its cosine and sine) and the constraint's ends
+// there (a, b), which both_legs_in_lanes fills in.
+struct LaneHeadings {
+    const double *h, *c, *s;
+    double *ax, *ay, *bx, *by;
+};
+
+// Both legs at n headings (a multiple of simd::kTableLanes) by the lanes kernel `lanes`, as
+// evaluate_both pairs them: leg 0 start -> (A, alpha) into to0, leg 1 (B, alpha) -> goal into
+// to1 (simd/tables.hpp: arcs within arc_margin of pair_words'). fixed: 7 n doubles of scratch
+// for the fixed ends' columns.
+inline void both_legs_in_lanes(simd::PairWordsLanes lanes, const TourProblem& pr,
+                               const LaneHeadings& col, double* fixed, double arc_margin,
+                               const simd::LaneTables& to0, const simd::LaneTables& to1,
+                               std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) {
+        const Ends e = pr.ends(col.c[i], col.s[i]);
+        col.ax[i] = e.ax, col.ay[i] = e.ay, col.bx[i] = e.bx, col.by[i] = e.by;
+    }
+    double* f[7];
+    for (int k = 0; k < 7; ++k) f[k] = fixed + k * n;
+    const double start[7] = {pr.start.x, pr.start.y, pr.start.h, pr.start.c,
+                             pr.start.s, pr.goal.x,  pr.goal.y};
+    for (int k = 0; k < 7; ++k) std::fill(f[k], f[k] + n, start[k]);
+    const unsigned bits = pr.allowed.bits;
+    lanes({f[0], f[1], f[2], f[3], f[4], col.ax, col.ay, col.h, col.c, col.s}, pr.r, bits,
+          arc_margin, to0, n);
+    // the goal's heading, cos and sin in the start's columns, which are free again
+    std::fill(f[0], f[0] + n, pr.goal.h);
+    std::fill(f[1], f[1] + n, pr.goal.c);
+    std::fill(f[2], f[2] + n, pr.goal.s);
+    lanes({col.bx, col.by, col.h, col.c, col.s, f[5], f[6], f[0], f[1], f[2]}, pr.r, bits,
+          arc_margin, to1, n);
 }
 
 inline bool exists(const WordTable& t, int w) { return t.seg[w].t == t.seg[w].t; }
