@@ -137,7 +137,7 @@ def test_every_worker_count_gives_the_same_bits():
 
 
 def test_legs_and_words_are_those_of_the_tables_at_the_heading():
-    """solve_tours' legs length and words (from _core.tour_legs_many) against the kernel's
+    """solve_tours' legs length and words (from _core.tour_report_many) against the kernel's
     tables at the reported heading, summed and ranked here: the same bits."""
     ts = random_set(2000, seed=505, windows=False)
     out = solve_tours(ts.start, ts.goal, ts.target, ts.radius, approach=ts.approach,

@@ -424,9 +424,9 @@ void report_many(const nb::tuple& problems, int grid, Array alpha, Array total, 
 }
 
 // Each problem's tour at its reported heading: the legs' length (inf where the heading is NaN)
-// and each leg's shortest word (the first of equals; kWords where the heading is NaN), as
-// solve_tours reported them from tour_evaluate's tables (the same sums, bit for bit); one
-// heading evaluated is added to evals where it is finite.
+// and each leg's shortest word (the first of equals; kWords where the heading is NaN), from
+// pair_words' tables there (legs_of); one heading evaluated is added to evals where it is
+// finite. The reference report_many's reused tours are tested against.
 void legs_many(const nb::tuple& problems, const CArray& heading, Array legs, Index w1, Index w2,
                Index evals, unsigned workers) {
     const TourProblems ps(problems);
